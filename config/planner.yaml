@@ -1,0 +1,25 @@
+# Preshape planner configuration: the hand model and the planner's parameters.
+# SI units (metres, radians). Every field may be left out; these are the defaults.
+hand:
+  link_lengths: [0.045, 0.028, 0.020]   # proximal, middle, distal (m)
+  thumb_base: [-0.030, 0.0, 0.0]        # palm frame (m)
+  finger_1_base: [0.030, 0.012, 0.0]    # +y side
+  finger_2_base: [0.030, -0.012, 0.0]   # -y side
+  fingertip_radius: 0.008               # sphere at the distal link's end; the link is a capsule
+  leeway: 0.005                         # wrist/object uncertainty, each side of the aperture
+  joint_limits:                         # [min, max] rad
+    proximal: [0.0, 1.5707963267948966]
+    middle: [0.0, 1.5707963267948966]
+    distal: [0.0, 1.5707963267948966]
+    abduction: [0.0, 1.5]
+planner:
+  sampling_resolution: 0.001            # thumb-tip sample spacing (m)
+  useful_decrease: 1.0e-6               # variance decrease worth moving off centre (m^2)
+  min_feature_area: 2.5e-4              # m^2
+  max_normal_tilt: 0.5235987755982988   # 30 deg from horizontal
+  max_opposition_angle: 1.3089969389957472  # 75 deg
+  max_friction_coefficient: 1.0
+  max_height_shift: 0.02                # verification shifts the aperture plane by up to this (m)
+  height_shift_step: 0.0                # 0: the sampling resolution
+  sweep_step: 0.008726646259971648      # 0.5 deg
+  trajectory_points: 11

@@ -1,0 +1,144 @@
+//! Planner parameters. Every field has a default; unknown fields are rejected by name.
+//! Loading from text lives here (pure); reading files is the shell's job.
+
+use crate::hand::HandModel;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    /// Spacing of thumb-tip samples over the thumb feature, m (the striper's 1 mm grid).
+    pub sampling_resolution: f64,
+    /// The hand moves off the thumb feature's centre only to lower the distance variance by
+    /// more than this, m².
+    pub useful_decrease: f64,
+    /// Smallest patch area a fingertip can use, m².
+    pub min_feature_area: f64,
+    /// Largest angle between a feature's normal and the horizontal, rad: fingertips move in the
+    /// (horizontal) aperture plane.
+    pub max_normal_tilt: f64,
+    /// Largest angle between a finger feature's horizontal normal and the reversed thumb feature
+    /// normal for the two to oppose, rad.
+    pub max_opposition_angle: f64,
+    /// Grasps needing more friction than this fail.
+    pub max_friction_coefficient: f64,
+    /// Verification shifts the aperture plane down, then up, by up to this much, m.
+    pub max_height_shift: f64,
+    /// Step of those shifts, m (defaults to the sampling resolution when 0).
+    pub height_shift_step: f64,
+    /// Closure-variable step of the trajectory sweep before refinement, rad.
+    pub sweep_step: f64,
+    /// Points in each sampled closure trajectory (preshape to contact, inclusive).
+    pub trajectory_points: usize,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            sampling_resolution: 0.001,
+            useful_decrease: 1e-6,
+            // A fingertip of 8 mm radius needs about 16 × 16 mm.
+            min_feature_area: 2.5e-4,
+            max_normal_tilt: 30f64.to_radians(),
+            max_opposition_angle: 75f64.to_radians(),
+            max_friction_coefficient: 1.0,
+            max_height_shift: 0.02,
+            height_shift_step: 0.0,
+            sweep_step: 0.5f64.to_radians(),
+            trajectory_points: 11,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("planner parameter {name} = {value} {why}")]
+pub struct ParamError {
+    pub name: &'static str,
+    pub value: f64,
+    pub why: &'static str,
+}
+
+impl PlannerParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let check = |name, value: f64, ok: bool, why| {
+            if value.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(ParamError { name, value, why })
+            }
+        };
+        let p = self;
+        check("sampling_resolution", p.sampling_resolution, p.sampling_resolution >= 1e-5, "must be at least 1e-5 m")?;
+        check("useful_decrease", p.useful_decrease, p.useful_decrease >= 0.0, "must be ≥ 0")?;
+        check("min_feature_area", p.min_feature_area, p.min_feature_area >= 0.0, "must be ≥ 0")?;
+        check("max_normal_tilt", p.max_normal_tilt, (0.0..std::f64::consts::FRAC_PI_2).contains(&p.max_normal_tilt), "must lie in [0, π/2)")?;
+        check("max_opposition_angle", p.max_opposition_angle, (0.0..std::f64::consts::FRAC_PI_2).contains(&p.max_opposition_angle), "must lie in [0, π/2)")?;
+        check("max_friction_coefficient", p.max_friction_coefficient, p.max_friction_coefficient >= 0.0, "must be ≥ 0")?;
+        check("max_height_shift", p.max_height_shift, p.max_height_shift >= 0.0, "must be ≥ 0")?;
+        check("height_shift_step", p.height_shift_step, p.height_shift_step >= 0.0, "must be ≥ 0")?;
+        check("sweep_step", p.sweep_step, p.sweep_step > 1e-5 && p.sweep_step < 0.2, "must lie in (1e-5, 0.2) rad")?;
+        check("trajectory_points", p.trajectory_points as f64, (2..=1000).contains(&p.trajectory_points), "must lie in [2, 1000]")?;
+        Ok(())
+    }
+
+    pub fn shift_step(&self) -> f64 {
+        if self.height_shift_step > 0.0 {
+            self.height_shift_step
+        } else {
+            self.sampling_resolution
+        }
+    }
+}
+
+/// The planner's whole configuration: `config/preshape.yaml`'s `hand` and `planner` sections.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    pub hand: HandModel,
+    pub planner: PlannerParams,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("config: {0}")]
+    Yaml(#[from] serde_yaml_ng::Error),
+    #[error("config: {0}")]
+    Hand(#[from] crate::hand::HandError),
+    #[error("config: {0}")]
+    Param(#[from] ParamError),
+}
+
+impl PlannerConfig {
+    /// Parses and validates YAML text with `hand:` and `planner:` sections.
+    pub fn from_yaml(text: &str) -> Result<Self, ConfigError> {
+        let c: PlannerConfig = if text.trim().is_empty() {
+            PlannerConfig::default()
+        } else {
+            serde_yaml_ng::from_str(text)?
+        };
+        c.hand.validate()?;
+        c.planner.validate()?;
+        Ok(c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_config_equals_the_defaults() {
+        let text = include_str!("../config/planner.yaml");
+        assert_eq!(PlannerConfig::from_yaml(text).unwrap(), PlannerConfig::default());
+    }
+
+    #[test]
+    fn bad_values_and_unknown_fields_are_named() {
+        let e = PlannerConfig::from_yaml("planner:\n  sampling_resolution: -1\n").unwrap_err();
+        assert!(e.to_string().contains("sampling_resolution"), "{e}");
+        let e = PlannerConfig::from_yaml("planner:\n  samplng_resolution: 0.002\n").unwrap_err();
+        assert!(e.to_string().contains("samplng_resolution"), "{e}");
+        let e = PlannerConfig::from_yaml("hand:\n  fingertip_radius: 0\n").unwrap_err();
+        assert!(e.to_string().contains("fingertip_radius"), "{e}");
+    }
+}

@@ -1,0 +1,145 @@
+//! Graspable features (paper §1.2, §2.1): patches large enough for a fingertip, with curvature that
+//! suits a soft fingertip, and a normal that fingertips moving in the aperture plane can meet.
+
+use crate::config::PlannerParams;
+use crate::geometry::all_finite;
+use crate::hand::HandModel;
+use crate::surface::{Surface, SurfacePatch};
+
+/// Why a patch is or is not a graspable feature.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FeatureVerdict {
+    Graspable,
+    Support,
+    Invalid(String),
+    TooSmall { area: f64, min: f64 },
+    /// Narrower than a fingertip in some direction of its plane.
+    TooNarrow { width: f64, min: f64 },
+    /// Normal more than `max` from horizontal (e.g. the top face).
+    TooSteep { tilt: f64, max: f64 },
+    Concave,
+    TooCurved { radius: f64, fingertip_radius: f64 },
+}
+
+impl FeatureVerdict {
+    pub fn is_graspable(&self) -> bool {
+        matches!(self, FeatureVerdict::Graspable)
+    }
+}
+
+impl std::fmt::Display for FeatureVerdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FeatureVerdict::Graspable => write!(f, "graspable"),
+            FeatureVerdict::Support => write!(f, "the support (table) plane"),
+            FeatureVerdict::Invalid(s) => write!(f, "invalid patch: {s}"),
+            FeatureVerdict::TooSmall { area, min } => {
+                write!(f, "too small for a fingertip ({area:.2e} m² < {min:.2e} m²)")
+            }
+            FeatureVerdict::TooNarrow { width, min } => {
+                write!(f, "too narrow for a fingertip ({width:.4} m < {min:.4} m)")
+            }
+            FeatureVerdict::TooSteep { tilt, max } => write!(
+                f,
+                "normal {:.1}° from horizontal (> {:.1}°): not reachable in the aperture plane",
+                tilt.to_degrees(),
+                max.to_degrees()
+            ),
+            FeatureVerdict::Concave => write!(f, "concave: a soft fingertip gets no good contact"),
+            FeatureVerdict::TooCurved {
+                radius,
+                fingertip_radius,
+            } => write!(
+                f,
+                "radius {radius:.4} m is below the fingertip radius {fingertip_radius:.4} m"
+            ),
+        }
+    }
+}
+
+/// Checks what a patch from outside the core must satisfy before any geometry is done with it.
+pub fn validate_patch(p: &SurfacePatch) -> Result<(), String> {
+    if p.boundary.len() < 3 {
+        return Err(format!("boundary has {} vertices", p.boundary.len()));
+    }
+    if let Some(i) = p.boundary.iter().position(|v| !all_finite(v)) {
+        return Err(format!("boundary vertex {i} is not finite"));
+    }
+    if !(all_finite(&p.centroid) && p.normal.iter().all(|c| c.is_finite())) {
+        return Err("centroid or normal is not finite".into());
+    }
+    if (p.normal.norm() - 1.0).abs() > 1e-6 {
+        return Err("normal is not a unit vector".into());
+    }
+    if !(p.area.is_finite() && p.area > 0.0) {
+        return Err(format!("area {} is not positive", p.area));
+    }
+    if let Some(plane) = p.plane() {
+        if !(plane.offset.is_finite() && plane.normal.iter().all(|c| c.is_finite())) {
+            return Err("plane parameters are not finite".into());
+        }
+        if let Some(i) = p
+            .boundary
+            .iter()
+            .position(|v| plane.signed_distance(v).abs() > crate::surface::PLANARITY_TOLERANCE)
+        {
+            return Err(format!("boundary vertex {i} is off the patch plane"));
+        }
+    }
+    Ok(())
+}
+
+/// Classifies one patch.
+pub fn classify(p: &SurfacePatch, hand: &HandModel, params: &PlannerParams) -> FeatureVerdict {
+    if let Err(s) = validate_patch(p) {
+        return FeatureVerdict::Invalid(s);
+    }
+    if p.support {
+        return FeatureVerdict::Support;
+    }
+    if p.area < params.min_feature_area {
+        return FeatureVerdict::TooSmall {
+            area: p.area,
+            min: params.min_feature_area,
+        };
+    }
+    let width = narrowest_width(p);
+    let min_width = 2.0 * hand.fingertip_radius;
+    if width < min_width {
+        return FeatureVerdict::TooNarrow {
+            width,
+            min: min_width,
+        };
+    }
+    if let Surface::Quadric { convex, radius, .. } = p.surface {
+        if !convex {
+            return FeatureVerdict::Concave;
+        }
+        if radius < hand.fingertip_radius {
+            return FeatureVerdict::TooCurved {
+                radius,
+                fingertip_radius: hand.fingertip_radius,
+            };
+        }
+    }
+    let tilt = p.normal.z.clamp(-1.0, 1.0).asin().abs();
+    if tilt > params.max_normal_tilt {
+        return FeatureVerdict::TooSteep {
+            tilt,
+            max: params.max_normal_tilt,
+        };
+    }
+    FeatureVerdict::Graspable
+}
+
+/// The patch's smaller extent in its plane, along the horizontal and the up-slope directions.
+pub fn narrowest_width(p: &SurfacePatch) -> f64 {
+    let (_, poly) = p.boundary_2d();
+    let span = |f: fn(&crate::geometry::P2) -> f64| {
+        let (lo, hi) = poly
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| (lo.min(f(q)), hi.max(f(q))));
+        hi - lo
+    };
+    span(|q| q.x).min(span(|q| q.y))
+}

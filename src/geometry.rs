@@ -1,0 +1,199 @@
+//! Small typed geometry shared by every stage: planes, planar polygons, horizontal projections.
+//!
+//! The planning frame has `z` up (REP 103); "horizontal" always means the world x/y plane, which is
+//! the aperture plane's orientation (DESIGN.md §1).
+
+use nalgebra::{Point2, Point3, Unit, Vector2, Vector3};
+
+pub type P3 = Point3<f64>;
+pub type V3 = Vector3<f64>;
+pub type P2 = Point2<f64>;
+pub type V2 = Vector2<f64>;
+
+/// World up.
+pub fn up() -> V3 {
+    V3::z()
+}
+
+/// A plane `normal · p = offset`, with a unit normal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    pub normal: Unit<V3>,
+    pub offset: f64,
+}
+
+impl Plane {
+    pub fn through(point: &P3, normal: Unit<V3>) -> Self {
+        Plane {
+            offset: normal.dot(&point.coords),
+            normal,
+        }
+    }
+
+    /// Signed distance, positive on the side the normal points to.
+    pub fn signed_distance(&self, p: &P3) -> f64 {
+        self.normal.dot(&p.coords) - self.offset
+    }
+
+    pub fn project(&self, p: &P3) -> P3 {
+        p - self.normal.into_inner() * self.signed_distance(p)
+    }
+
+    /// The plane moved by `d` along its normal.
+    pub fn offset_by(&self, d: f64) -> Plane {
+        Plane {
+            normal: self.normal,
+            offset: self.offset + d,
+        }
+    }
+}
+
+/// An orthonormal basis of a plane: `u` horizontal (along the plane's trace in any horizontal
+/// plane) when the plane is not horizontal, `v = n × u` (up the slope).
+#[derive(Debug, Clone, Copy)]
+pub struct PlaneBasis {
+    pub origin: P3,
+    pub u: V3,
+    pub v: V3,
+    pub n: V3,
+}
+
+impl PlaneBasis {
+    pub fn new(origin: P3, normal: &Unit<V3>) -> Self {
+        let n = normal.into_inner();
+        let h = up().cross(&n);
+        let u = if h.norm() > 1e-9 {
+            h.normalize()
+        } else {
+            // A horizontal plane: any horizontal u will do.
+            V3::x()
+        };
+        let v = n.cross(&u);
+        PlaneBasis { origin, u, v, n }
+    }
+
+    pub fn to_2d(&self, p: &P3) -> P2 {
+        let d = p - self.origin;
+        P2::new(d.dot(&self.u), d.dot(&self.v))
+    }
+
+    pub fn to_3d(&self, q: &P2) -> P3 {
+        self.origin + self.u * q.x + self.v * q.y
+    }
+}
+
+/// Newell's method: the area-weighted normal of a (possibly slightly non-planar) polygon; its
+/// length is twice the area.
+pub fn newell_normal(poly: &[P3]) -> V3 {
+    let mut n = V3::zeros();
+    for (i, a) in poly.iter().enumerate() {
+        let b = &poly[(i + 1) % poly.len()];
+        n.x += (a.y - b.y) * (a.z + b.z);
+        n.y += (a.z - b.z) * (a.x + b.x);
+        n.z += (a.x - b.x) * (a.y + b.y);
+    }
+    n
+}
+
+/// Signed area and centroid of a 2-D polygon (shoelace).
+pub fn polygon_area_centroid_2d(poly: &[P2]) -> (f64, P2) {
+    let mut a2 = 0.0;
+    let mut c = V2::zeros();
+    for (i, p) in poly.iter().enumerate() {
+        let q = &poly[(i + 1) % poly.len()];
+        let cross = p.x * q.y - q.x * p.y;
+        a2 += cross;
+        c += (p.coords + q.coords) * cross;
+    }
+    if a2.abs() < 1e-300 {
+        let mean = poly.iter().fold(V2::zeros(), |s, p| s + p.coords) / poly.len().max(1) as f64;
+        return (0.0, P2::from(mean));
+    }
+    (a2 / 2.0, P2::from(c / (3.0 * a2)))
+}
+
+/// Even-odd point-in-polygon test in 2-D (boundary points count as inside within `tol`).
+pub fn point_in_polygon_2d(p: &P2, poly: &[P2], tol: f64) -> bool {
+    let mut inside = false;
+    let n = poly.len();
+    for i in 0..n {
+        let a = &poly[i];
+        let b = &poly[(i + 1) % n];
+        if distance_to_segment_2d(p, a, b) <= tol {
+            return true;
+        }
+        if (a.y > p.y) != (b.y > p.y) {
+            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if p.x < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+pub fn distance_to_segment_2d(p: &P2, a: &P2, b: &P2) -> f64 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
+}
+
+/// The horizontal part of a vector, normalised; `None` when it is (nearly) vertical.
+pub fn horizontal_direction(v: &V3) -> Option<V3> {
+    let h = V3::new(v.x, v.y, 0.0);
+    let n = h.norm();
+    (n > 1e-9).then(|| h / n)
+}
+
+/// 2-D cross product (z of the 3-D one).
+pub fn cross2(a: &V2, b: &V2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+pub fn all_finite(p: &P3) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn newell_normal_of_unit_square_is_twice_its_area_along_z() {
+        let sq = [
+            P3::new(0., 0., 0.),
+            P3::new(1., 0., 0.),
+            P3::new(1., 1., 0.),
+            P3::new(0., 1., 0.),
+        ];
+        let n = newell_normal(&sq);
+        assert!((n - V3::new(0., 0., 2.)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn point_in_polygon_handles_inside_outside_and_edges() {
+        let sq = [
+            P2::new(0., 0.),
+            P2::new(2., 0.),
+            P2::new(2., 1.),
+            P2::new(0., 1.),
+        ];
+        assert!(point_in_polygon_2d(&P2::new(1., 0.5), &sq, 0.0));
+        assert!(!point_in_polygon_2d(&P2::new(2.5, 0.5), &sq, 0.0));
+        assert!(point_in_polygon_2d(&P2::new(2.0, 0.5), &sq, 1e-9));
+        let (a, c) = polygon_area_centroid_2d(&sq);
+        assert!((a - 2.0).abs() < 1e-12 && (c - P2::new(1., 0.5)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn plane_basis_u_is_horizontal_for_a_vertical_plane() {
+        let b = PlaneBasis::new(P3::origin(), &Unit::new_normalize(V3::new(1., 1., 0.)));
+        assert!(b.u.z.abs() < 1e-12);
+        assert!((b.v - V3::z()).norm() < 1e-12);
+    }
+}

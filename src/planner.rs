@@ -1,0 +1,235 @@
+//! The planner: graspable features → candidate sets → preshape → fitting → verification →
+//! quality, for both strategies, over analytic patches in the planning frame.
+
+use crate::candidates::{self, CandidateSet, SetCounts};
+use crate::config::{ParamError, PlannerParams};
+use crate::failure::Failure;
+use crate::features::{self, FeatureVerdict};
+use crate::geometry::{horizontal_direction, Plane, P2, V2};
+use crate::hand::{HandError, HandModel, HandPosture};
+use crate::preshape::{self, PreshapeChoice};
+use crate::quality::{self, PlanarContact};
+use crate::strategy::{Preshape, Strategy};
+use crate::surface::SurfacePatch;
+use crate::verification::{self, DigitContact};
+use crate::fitting;
+use nalgebra::Isometry3;
+use std::collections::HashMap;
+
+/// One point of a closure trajectory: every digit moves from its preshape value to its contact
+/// value, linearly in its closure variable, over `fraction` ∈ [0, 1].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryPoint {
+    pub fraction: f64,
+    pub posture: HandPosture,
+}
+
+/// A planned, verified grasp with everything the messages need.
+#[derive(Debug, Clone)]
+pub struct PlannedGrasp {
+    /// e.g. `P1-t3-f5+6`.
+    pub id: String,
+    pub strategy: Strategy,
+    pub set: CandidateSet,
+    /// finger_1's and finger_2's patches.
+    pub finger_patches: [u32; 2],
+    /// The palm frame's pose in the planning frame.
+    pub wrist_pose: Isometry3<f64>,
+    pub aperture: f64,
+    pub abduction: f64,
+    pub preshape: Preshape,
+    pub pre_grasp_posture: HandPosture,
+    /// Preshape to contact; the last point is the contact posture.
+    pub grasp_posture: Vec<TrajectoryPoint>,
+    /// thumb, finger_1, finger_2.
+    pub contacts: [DigitContact; 3],
+    /// Variance of the projected preshape-to-contact distances from fitting, m².
+    pub distance_variance: f64,
+    pub min_friction_coefficient: f64,
+    /// RMS closure angle of the digits, rad.
+    pub preshape_deviation: f64,
+    /// Aperture-plane shift verification needed, m.
+    pub height_shift: f64,
+    pub quality: f64,
+}
+
+/// One candidate set tried with one strategy.
+#[derive(Debug, Clone)]
+pub struct PlanAttempt {
+    pub set: CandidateSet,
+    pub strategy: Strategy,
+    /// The grasp's id, or why it failed.
+    pub result: Result<String, Failure>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub features: Vec<(u32, FeatureVerdict)>,
+    pub counts: SetCounts,
+    pub attempts: Vec<PlanAttempt>,
+    /// Best first.
+    pub grasps: Vec<PlannedGrasp>,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("no surface patches to plan on")]
+    NoPatches,
+    #[error("patch id {0} appears more than once")]
+    DuplicateId(u32),
+    #[error("{0}")]
+    Hand(#[from] HandError),
+    #[error("{0}")]
+    Param(#[from] ParamError),
+}
+
+/// Plans every candidate set with both strategies.
+pub fn plan(
+    patches: &[SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<Plan, PlanError> {
+    if patches.is_empty() {
+        return Err(PlanError::NoPatches);
+    }
+    hand.validate()?;
+    params.validate()?;
+    let mut by_id: HashMap<u32, &SurfacePatch> = HashMap::new();
+    for p in patches {
+        if by_id.insert(p.id, p).is_some() {
+            return Err(PlanError::DuplicateId(p.id));
+        }
+    }
+    let verdicts: Vec<(u32, FeatureVerdict)> = patches
+        .iter()
+        .map(|p| (p.id, features::classify(p, hand, params)))
+        .collect();
+    let graspable: Vec<&SurfacePatch> = patches
+        .iter()
+        .zip(&verdicts)
+        .filter(|(_, (_, v))| v.is_graspable())
+        .map(|(p, _)| p)
+        .collect();
+    // The support plane the digits may not pass through (the first valid one).
+    let support = patches
+        .iter()
+        .zip(&verdicts)
+        .find(|(_, (_, v))| *v == FeatureVerdict::Support)
+        .and_then(|(p, _)| p.plane());
+    let sets = candidates::candidate_sets(&graspable, params.max_opposition_angle);
+    let mut attempts = Vec::new();
+    let mut grasps = Vec::new();
+    for set in &sets {
+        for strategy in Strategy::ALL {
+            let result = plan_set(set, strategy, &by_id, support.as_ref(), hand, params);
+            attempts.push(PlanAttempt {
+                set: set.clone(),
+                strategy,
+                result: result.as_ref().map(|g| g.id.clone()).map_err(Clone::clone),
+            });
+            if let Ok(g) = result {
+                grasps.push(g);
+            }
+        }
+    }
+    grasps.sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
+    Ok(Plan {
+        features: verdicts,
+        counts: candidates::count(&sets),
+        attempts,
+        grasps,
+    })
+}
+
+/// Plans one candidate set with one strategy. `patches` must hold the set's patches.
+pub fn plan_set(
+    set: &CandidateSet,
+    strategy: Strategy,
+    patches: &HashMap<u32, &SurfacePatch>,
+    support: Option<&Plane>,
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<PlannedGrasp, Failure> {
+    let thumb = patches[&set.thumb];
+    let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
+    let choice = preshape::choose(set, thumb, &fingers, hand)?;
+    plan_choice(set, strategy, &choice, patches, support, hand, params)
+}
+
+fn plan_choice(
+    set: &CandidateSet,
+    strategy: Strategy,
+    choice: &PreshapeChoice,
+    patches: &HashMap<u32, &SurfacePatch>,
+    support: Option<&Plane>,
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<PlannedGrasp, Failure> {
+    let pre = preshape::for_strategy(choice, strategy, hand)?;
+    let targets = [
+        patches[&set.thumb],
+        patches[&choice.finger_features[0]],
+        patches[&choice.finger_features[1]],
+    ];
+    let fit = fitting::fit(hand, &pre, choice, targets, params)?;
+    let ver = verification::verify(hand, &pre, &fit.wrist, targets, support, params)?;
+    let q_contact = ver.contacts.clone().map(|c| c.closure_contact);
+    let q0 = pre.closure_range().0;
+    let contact_posture = pre.posture_at(q_contact);
+    hand.check_posture(&contact_posture)?;
+
+    let planar: Vec<PlanarContact> = ver
+        .contacts
+        .iter()
+        .map(|c| {
+            let push = horizontal_direction(&-c.normal).unwrap_or(-c.normal);
+            PlanarContact {
+                point: P2::new(c.point.x, c.point.y),
+                push: V2::new(push.x, push.y).normalize(),
+            }
+        })
+        .collect();
+    let mu = quality::min_friction(&planar).ok_or(Failure::NoEquilibrium)?;
+    if mu > params.max_friction_coefficient {
+        return Err(Failure::InsufficientFriction {
+            needed: mu,
+            max: params.max_friction_coefficient,
+        });
+    }
+    let deviation = (ver
+        .contacts
+        .iter()
+        .map(|c| c.closure_angle().powi(2))
+        .sum::<f64>()
+        / 3.0)
+        .sqrt();
+    let n = params.trajectory_points;
+    let grasp_posture = (0..n)
+        .map(|k| {
+            let f = k as f64 / (n - 1) as f64;
+            TrajectoryPoint {
+                fraction: f,
+                posture: pre.posture_at(q_contact.map(|qc| q0 + f * (qc - q0))),
+            }
+        })
+        .collect();
+    let fingers: Vec<String> = set.fingers.iter().map(|f| f.to_string()).collect();
+    Ok(PlannedGrasp {
+        id: format!("{}-t{}-f{}", strategy, set.thumb, fingers.join("+")),
+        strategy,
+        set: set.clone(),
+        finger_patches: choice.finger_features,
+        wrist_pose: ver.wrist,
+        aperture: choice.aperture,
+        abduction: choice.abduction,
+        preshape: pre,
+        pre_grasp_posture: pre.posture(),
+        grasp_posture,
+        contacts: ver.contacts,
+        distance_variance: fit.variance,
+        min_friction_coefficient: mu,
+        preshape_deviation: deviation,
+        height_shift: ver.height_shift,
+        quality: quality::score(mu, fit.variance, deviation),
+    })
+}

@@ -1,0 +1,271 @@
+//! Surface patches: what segmentation produces and the planner consumes, in the planning frame.
+
+use crate::geometry::{
+    all_finite, newell_normal, point_in_polygon_2d, polygon_area_centroid_2d, Plane, PlaneBasis,
+    P2, P3, V3,
+};
+use nalgebra::Unit;
+use serde::{Deserialize, Serialize};
+
+/// The class of a quadric patch (Besl & Jain's surface types that a grasp can use).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum QuadricClass {
+    Cylinder,
+    Sphere,
+    Other,
+}
+
+/// The analytic surface a patch was fitted with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Surface {
+    Plane(PlaneParams),
+    /// A quadric patch. `coefficients` are those of
+    /// `a x² + b y² + c z² + d xy + e yz + f zx + g x + h y + i z + j = 0` in the planning frame;
+    /// `radius` is the principal radius that matters for a fingertip (cylinder or sphere radius),
+    /// `convex` whether the patch bulges towards the outward normal.
+    Quadric {
+        class: QuadricClass,
+        coefficients: [f64; 10],
+        radius: f64,
+        convex: bool,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlaneParams {
+    /// Unit normal, outward (out of the object, towards the sensor).
+    pub normal: [f64; 3],
+    /// `normal · p = offset`.
+    pub offset: f64,
+}
+
+/// One segmented surface patch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfacePatch {
+    pub id: u32,
+    /// Which striper view it came from.
+    pub view: u32,
+    pub surface: Surface,
+    /// Ordered boundary polygon in the planning frame (for a plane: on the plane).
+    pub boundary: Vec<P3>,
+    /// Outward unit normal (for a quadric: at the centroid).
+    pub normal: Unit<V3>,
+    pub centroid: P3,
+    /// m².
+    pub area: f64,
+    pub point_count: u32,
+    /// RMS residual of the surface fit, m.
+    pub fit_rms: f64,
+    /// The support (table) plane: never a graspable feature.
+    pub support: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PatchError {
+    #[error("patch {id}: boundary has {n} vertices, a polygon needs at least 3")]
+    TooFewVertices { id: u32, n: usize },
+    #[error("patch {id}: boundary vertex {index} is not finite ({x}, {y}, {z})")]
+    NotFinite {
+        id: u32,
+        index: usize,
+        x: f64,
+        y: f64,
+        z: f64,
+    },
+    #[error("patch {id}: zero area (degenerate polygon)")]
+    ZeroArea { id: u32 },
+    #[error("patch {id}: polygon is not planar (vertex {index} is {distance:.4} m off its plane, tolerance {tolerance} m)")]
+    NotPlanar {
+        id: u32,
+        index: usize,
+        distance: f64,
+        tolerance: f64,
+    },
+    #[error("patch {id}: outward hint is not finite or is zero")]
+    BadHint { id: u32 },
+}
+
+/// Vertices may sit this far off the fitted plane (segmentation noise is well under it).
+pub const PLANARITY_TOLERANCE: f64 = 1e-3;
+
+impl SurfacePatch {
+    /// A planar patch from its boundary polygon. `outward` picks the normal's sense (any vector
+    /// with a positive component along the true outward normal).
+    pub fn planar(id: u32, view: u32, boundary: Vec<P3>, outward: V3) -> Result<Self, PatchError> {
+        if boundary.len() < 3 {
+            return Err(PatchError::TooFewVertices {
+                id,
+                n: boundary.len(),
+            });
+        }
+        for (index, p) in boundary.iter().enumerate() {
+            if !all_finite(p) {
+                return Err(PatchError::NotFinite {
+                    id,
+                    index,
+                    x: p.x,
+                    y: p.y,
+                    z: p.z,
+                });
+            }
+        }
+        if !(outward.iter().all(|c| c.is_finite()) && outward.norm() > 0.0) {
+            return Err(PatchError::BadHint { id });
+        }
+        let nw = newell_normal(&boundary);
+        let scale = boundary
+            .iter()
+            .map(|p| (p - boundary[0]).norm())
+            .fold(0.0, f64::max);
+        if nw.norm() <= 1e-12 * scale.max(1e-12).powi(2) || nw.norm() < 1e-14 {
+            return Err(PatchError::ZeroArea { id });
+        }
+        let mut normal = Unit::new_normalize(nw);
+        if normal.dot(&outward) < 0.0 {
+            normal = -normal;
+        }
+        let mean = boundary.iter().fold(V3::zeros(), |s, p| s + p.coords) / boundary.len() as f64;
+        let plane = Plane::through(&P3::from(mean), normal);
+        for (index, p) in boundary.iter().enumerate() {
+            let distance = plane.signed_distance(p).abs();
+            if distance > PLANARITY_TOLERANCE {
+                return Err(PatchError::NotPlanar {
+                    id,
+                    index,
+                    distance,
+                    tolerance: PLANARITY_TOLERANCE,
+                });
+            }
+        }
+        let basis = PlaneBasis::new(P3::from(mean), &normal);
+        let poly2: Vec<P2> = boundary.iter().map(|p| basis.to_2d(p)).collect();
+        let (area, c2) = polygon_area_centroid_2d(&poly2);
+        if area.abs() < 1e-10 {
+            return Err(PatchError::ZeroArea { id });
+        }
+        Ok(SurfacePatch {
+            id,
+            view,
+            surface: Surface::Plane(PlaneParams {
+                normal: [normal.x, normal.y, normal.z],
+                offset: plane.offset,
+            }),
+            boundary,
+            normal,
+            centroid: basis.to_3d(&c2),
+            area: area.abs(),
+            point_count: 0,
+            fit_rms: 0.0,
+            support: false,
+        })
+    }
+
+    pub fn as_support(mut self) -> Self {
+        self.support = true;
+        self
+    }
+
+    /// The patch's plane, for a planar patch.
+    pub fn plane(&self) -> Option<Plane> {
+        match &self.surface {
+            Surface::Plane(p) => Some(Plane {
+                normal: Unit::new_normalize(V3::from(p.normal)),
+                offset: p.offset,
+            }),
+            Surface::Quadric { .. } => None,
+        }
+    }
+
+    pub fn is_planar(&self) -> bool {
+        matches!(self.surface, Surface::Plane(_))
+    }
+
+    /// The boundary in the patch plane's 2-D coordinates, with that basis.
+    pub fn boundary_2d(&self) -> (PlaneBasis, Vec<P2>) {
+        let basis = PlaneBasis::new(self.centroid, &self.normal);
+        let poly = self.boundary.iter().map(|p| basis.to_2d(p)).collect();
+        (basis, poly)
+    }
+
+    /// Lowest and highest boundary point (m, planning-frame z).
+    pub fn z_range(&self) -> (f64, f64) {
+        self.boundary
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.z), hi.max(p.z))
+            })
+    }
+
+    /// Range of `p · dir` over the boundary.
+    pub fn extent_along(&self, dir: &V3) -> (f64, f64) {
+        self.boundary
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                let s = p.coords.dot(dir);
+                (lo.min(s), hi.max(s))
+            })
+    }
+}
+
+/// A patch's boundary ready for repeated point-in-polygon tests.
+#[derive(Debug, Clone)]
+pub struct PatchRegion {
+    pub basis: PlaneBasis,
+    pub polygon: Vec<P2>,
+}
+
+impl PatchRegion {
+    pub fn of(patch: &SurfacePatch) -> Self {
+        let (basis, polygon) = patch.boundary_2d();
+        PatchRegion { basis, polygon }
+    }
+
+    /// Whether a point on (or near) the patch plane falls inside the boundary.
+    pub fn contains(&self, p: &P3, tol: f64) -> bool {
+        point_in_polygon_2d(&self.basis.to_2d(p), &self.polygon, tol)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(z: f64) -> Vec<P3> {
+        vec![
+            P3::new(0., 0., z),
+            P3::new(0.1, 0., z),
+            P3::new(0.1, 0.1, z),
+            P3::new(0., 0.1, z),
+        ]
+    }
+
+    #[test]
+    fn planar_patch_has_area_centroid_and_outward_normal() {
+        let p = SurfacePatch::planar(1, 0, square(0.2), V3::new(0., 0., -1.)).unwrap();
+        assert!((p.area - 0.01).abs() < 1e-12);
+        assert!((p.centroid - P3::new(0.05, 0.05, 0.2)).norm() < 1e-12);
+        assert!((p.normal.into_inner() - V3::new(0., 0., -1.)).norm() < 1e-12);
+        let plane = p.plane().unwrap();
+        assert!(plane.signed_distance(&P3::new(0.3, 0.3, 0.1)) > 0.0);
+    }
+
+    #[test]
+    fn degenerate_patches_are_rejected_with_reasons() {
+        let z = V3::z();
+        let e = SurfacePatch::planar(3, 0, square(0.)[..2].to_vec(), z).unwrap_err();
+        assert!(matches!(e, PatchError::TooFewVertices { n: 2, .. }));
+        let line = vec![P3::new(0., 0., 0.), P3::new(1., 0., 0.), P3::new(2., 0., 0.)];
+        assert!(matches!(
+            SurfacePatch::planar(4, 0, line, z).unwrap_err(),
+            PatchError::ZeroArea { .. }
+        ));
+        let mut bent = square(0.);
+        bent[2].z = 0.05;
+        let e = SurfacePatch::planar(5, 0, bent, z).unwrap_err();
+        assert!(matches!(e, PatchError::NotPlanar { id: 5, .. }), "{e}");
+        let mut nan = square(0.);
+        nan[1].y = f64::NAN;
+        let e = SurfacePatch::planar(6, 0, nan, z).unwrap_err();
+        assert!(e.to_string().contains("vertex 1 is not finite"), "{e}");
+    }
+}

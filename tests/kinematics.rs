@@ -1,0 +1,70 @@
+//! Forward kinematics and strategy preshapes against fingertip positions computed by hand.
+
+use preshape::hand::{Digit, DigitJoints, HandModel};
+use preshape::strategy::{aperture, Strategy};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+fn close(a: [f64; 3], b: [f64; 3], tol: f64) {
+    for k in 0..3 {
+        assert!((a[k] - b[k]).abs() < tol, "{a:?} vs {b:?}");
+    }
+}
+
+#[test]
+fn p1_preshape_fingertips_by_hand() {
+    let hand = HandModel::default();
+    // P1, θ0 = π/4: β = 45°, 90°, 120°.
+    // r = 45 cos45 + 28 cos90 + 20 cos120 = 31.8198 + 0 − 10 = 21.8198 mm
+    // h = 45 sin45 + 28 sin90 + 20 sin120 = 31.8198 + 28 + 17.3205 = 77.1403 mm
+    let j = Strategy::P1.preshape_joints(FRAC_PI_4);
+    let (r, h) = (0.021_819_8, 0.077_140_3);
+    let t = hand.fingertip(Digit::Thumb, &j, 0.0);
+    close(t.coords.into(), [-0.030 - r, 0.0, h], 1e-6);
+    for alpha_deg in [0.0f64, 20.0, 45.0] {
+        let a = alpha_deg.to_radians();
+        let f1 = hand.fingertip(Digit::Finger1, &j, a);
+        let f2 = hand.fingertip(Digit::Finger2, &j, a);
+        close(f1.coords.into(), [0.030 + r * a.cos(), 0.012 + r * a.sin(), h], 1e-6);
+        close(f2.coords.into(), [0.030 + r * a.cos(), -0.012 - r * a.sin(), h], 1e-6);
+    }
+}
+
+#[test]
+fn p2_preshape_fingertips_by_hand() {
+    let hand = HandModel::default();
+    // P2, θ0 = 0.5: φ0 = 0.3π − 0.3 = 0.642478, ψ0 = 2φ0/3; β = 0.5, 1.142478, π/2.
+    // r = 45 cos0.5 + 28 cos1.142478 + 20·0 = 39.4913 + 11.6338 = 51.1251 mm
+    // h = 45 sin0.5 + 28 sin1.142478 + 20 = 21.5742 + 25.4690 + 20 = 67.0432 mm
+    let j = Strategy::P2.preshape_joints(0.5);
+    assert!((j.phi - 0.642_477_8).abs() < 1e-6);
+    let (r, h) = (0.051_125_1, 0.067_043_2);
+    let a = 30f64.to_radians();
+    let f1 = hand.fingertip(Digit::Finger1, &j, a);
+    close(f1.coords.into(), [0.030 + r * 0.866_025_4, 0.012 + r * 0.5, h], 2e-7);
+    let f2 = hand.fingertip(Digit::Finger2, &j, 60f64.to_radians());
+    close(f2.coords.into(), [0.030 + r * 0.5, -0.012 - r * 0.866_025_4, h], 2e-7);
+}
+
+#[test]
+fn closure_moves_fingertips_inward_and_distal_links_start_vertical() {
+    let hand = HandModel::default();
+    // The distal link (tip − distal joint) points straight out of the palm, +z palm, for P1 at
+    // θ0 = π/12 and for P2 at every θ0.
+    for (s, t0) in [(Strategy::P1, PI / 12.0), (Strategy::P2, 0.2), (Strategy::P2, 1.3)] {
+        let j = s.preshape_joints(t0);
+        for d in Digit::ALL {
+            let p = hand.digit_points(d, &j, 0.4);
+            let link = (p[3] - p[2]).normalize();
+            assert!((link.z - 1.0).abs() < 1e-12, "{s} θ0={t0} {d}: {link:?}");
+        }
+    }
+    // P1 closure at θ = π/2 (end): r = 45·0 + 28 cos135° + 20 cos165° = −19.799 − 19.319 = −39.118 mm
+    let end = Strategy::P1.joints_at(0.5, FRAC_PI_2);
+    let (r, _) = hand.reach(&end);
+    assert!((r + 0.039_118).abs() < 1e-6, "{r}");
+    // The P1 aperture range at α = 0 is 60 mm + 2r over θ0 ∈ (π/12, π/2):
+    // r(π/12) = 45 cos15° + 28 cos60° + 20 cos90° = 43.467 + 14 + 0 = 57.467 mm → 174.93 mm.
+    let a = aperture(&hand, Strategy::P1, PI / 12.0, 0.0);
+    assert!((a - 0.174_935).abs() < 1e-5, "{a}");
+    let _ = DigitJoints { theta: 0.0, phi: 0.0, psi: 0.0 };
+}
