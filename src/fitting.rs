@@ -7,7 +7,7 @@
 
 use crate::config::PlannerParams;
 use crate::failure::Failure;
-use crate::geometry::{Plane, P3, V3};
+use crate::geometry::{P2, P3, V2, V3};
 use crate::hand::{Digit, HandModel};
 use crate::preshape::PreshapeChoice;
 use crate::strategy::Preshape;
@@ -95,82 +95,108 @@ pub struct Fit {
     pub feasible: usize,
 }
 
-/// Per-finger constants of the in-plane problem.
+/// Per-finger constants of the in-plane problem, as affine functions of the thumb sample's
+/// plane coordinates (u, v) and the thumb's distance x, so that each sample costs a few
+/// multiply-adds.
 struct FingerLine<'a> {
-    plane: Plane,
     region: &'a PatchRegion,
-    closing: V3,
-    /// Offset of the fingertip from the thumb tip at the preshape, planning frame.
-    offset: V3,
+    /// Distance along the closing ray to the feature (offset by the fingertip radius):
+    /// a0 + au u + av v + k x.
+    a0: f64,
+    au: f64,
+    av: f64,
+    k: f64,
+    /// The contact point in the feature's plane coordinates: q0 + u qu + v qv + x qx.
+    q0: P2,
+    qu: V2,
+    qv: V2,
+    qx: V2,
     capacity: f64,
 }
 
 enum Reject {
     Interval,
     Outside(usize),
-    Parallel(usize),
 }
 
-/// The least-variance placement for one thumb contact sample `s`: returns
-/// (thumb distance, distances, variance).
+/// Constants of the variance minimisation over the thumb distance x: the three distances are
+/// (x, a1 + k1 x, a2 + k2 x) with fixed slopes, so the quadratic's curvature is fixed too.
+struct VarianceForm {
+    /// k_i − mean(1, k1, k2), for the two fingers.
+    wc: [f64; 2],
+    /// Σ (w_j − mean)², the quadratic's curvature (×3).
+    ww: f64,
+    inv_ww: f64,
+    inv_k: [f64; 2],
+}
+
+impl VarianceForm {
+    fn new(k: [f64; 2]) -> Self {
+        let w = [1.0, k[0], k[1]];
+        let m = (w[0] + w[1] + w[2]) / 3.0;
+        let ww: f64 = w.iter().map(|v| (v - m) * (v - m)).sum();
+        VarianceForm {
+            wc: [w[1] - m, w[2] - m],
+            ww,
+            inv_ww: if ww > 1e-18 { 1.0 / ww } else { 0.0 },
+            inv_k: k.map(|k| if k.abs() < 1e-12 { 0.0 } else { 1.0 / k }),
+        }
+    }
+}
+
+/// The least-variance placement for the thumb sample (u, v): (distances, variance), the
+/// distances being the thumb's and each finger's along their projected trajectories.
+/// `q_row` holds each finger's contact-point offset for the row (q0 + v qv).
 fn place(
-    c_t: &P3,
-    d: &V3,
+    u: f64,
+    v: f64,
+    q_row: &[P2; 2],
     cap_t: f64,
     fingers: &[FingerLine; 2],
-    r: f64,
+    form: &VarianceForm,
     clearance: f64,
 ) -> Result<([f64; 3], f64), Reject> {
-    // Finger i's distance to its feature (offset by r) along its closing ray is a_i + k_i x,
-    // x being the thumb's distance: the hand slides along d as x grows.
-    let mut a = [0.0; 2];
-    let mut k = [0.0; 2];
-    for (i, f) in fingers.iter().enumerate() {
-        let den = f.plane.normal.dot(&f.closing);
-        if den > -1e-9 {
-            return Err(Reject::Parallel(i));
-        }
-        let origin = c_t + f.offset;
-        a[i] = (f.plane.offset + r - f.plane.normal.dot(&origin.coords)) / den;
-        k[i] = f.plane.normal.dot(d) / den;
-    }
+    let a = [0, 1].map(|i| fingers[i].a0 + fingers[i].au * u + fingers[i].av * v);
     // Feasible x: every digit keeps at least `clearance` to travel (the hand descends beside the
     // object) and no more than its trajectory's in-plane reach: c ≤ x ≤ cap_t, c ≤ a_i + k_i x ≤ cap_i.
     let (mut lo, mut hi) = (clearance, cap_t);
     for i in 0..2 {
         let cap = fingers[i].capacity;
-        if k[i].abs() < 1e-12 {
+        if form.inv_k[i] == 0.0 {
             if a[i] < clearance || a[i] > cap {
                 return Err(Reject::Interval);
             }
         } else {
-            let (u, v) = ((clearance - a[i]) / k[i], (cap - a[i]) / k[i]);
-            lo = lo.max(u.min(v));
-            hi = hi.min(u.max(v));
+            // Inputs are finite here, so plain comparisons do (f64::max/min also handle NaN).
+            let (p, q) = ((clearance - a[i]) * form.inv_k[i], (cap - a[i]) * form.inv_k[i]);
+            let (p, q) = if p < q { (p, q) } else { (q, p) };
+            if p > lo {
+                lo = p;
+            }
+            if q < hi {
+                hi = q;
+            }
         }
     }
     if lo > hi {
         return Err(Reject::Interval);
     }
-    let w = [1.0, k[0], k[1]];
-    let b = [0.0, a[0], a[1]];
-    let wm = (w[0] + w[1] + w[2]) / 3.0;
-    let bm = (b[0] + b[1] + b[2]) / 3.0;
-    let (mut ww, mut wb) = (0.0, 0.0);
-    for j in 0..3 {
-        ww += (w[j] - wm) * (w[j] - wm);
-        wb += (w[j] - wm) * (b[j] - bm);
-    }
-    let x = if ww > 1e-18 { -wb / ww } else { 0.5 * (lo + hi) }.clamp(lo, hi);
-    let dist = [x, a[0] + k[0] * x, a[1] + k[1] * x];
+    // Minimise the variance of (x, a1 + k1 x, a2 + k2 x), a quadratic in x (the thumb's b = 0).
+    let x = if form.ww > 1e-18 {
+        -(form.wc[0] * a[0] + form.wc[1] * a[1]) * form.inv_ww
+    } else {
+        0.5 * (lo + hi)
+    };
+    let x = if x < lo { lo } else if x > hi { hi } else { x };
+    let dist = [x, a[0] + fingers[0].k * x, a[1] + fingers[1].k * x];
     for (i, f) in fingers.iter().enumerate() {
-        let contact = c_t + f.offset - d * x + f.closing * dist[i + 1] - f.plane.normal.into_inner() * r;
-        if !f.region.contains(&contact, 1e-9) {
+        let q = q_row[i] + f.qu * u + f.qx * x;
+        if !f.region.polygon.contains(&q, 1e-9) {
             return Err(Reject::Outside(i));
         }
     }
     let m = (dist[0] + dist[1] + dist[2]) / 3.0;
-    let var = dist.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / 3.0;
+    let var = ((dist[0] - m).powi(2) + (dist[1] - m).powi(2) + (dist[2] - m).powi(2)) / 3.0;
     Ok((dist, var))
 }
 
@@ -192,60 +218,89 @@ pub fn fit(
         patch: thumb.id,
         what: "quadric",
     })?;
+    let thumb_region = PatchRegion::of(thumb);
+    let tb = &thumb_region.basis;
+    let d = choice.axes.x;
+    // Thumb-tip centre at contact: c0 + u e_u + v e_v.
+    let c0 = tb.origin + thumb_plane.normal.into_inner() * r;
     let regions: Vec<PatchRegion> = targets[1..].iter().map(|p| PatchRegion::of(p)).collect();
     let mut fingers = Vec::with_capacity(2);
     for i in 0..2 {
         let p = targets[i + 1];
+        let plane = p.plane().ok_or(Failure::Unsupported {
+            patch: p.id,
+            what: "quadric",
+        })?;
+        let n = plane.normal.into_inner();
+        let closing = rot * traj[i + 1].closing;
+        let offset = rot * (traj[i + 1].tip - traj[0].tip);
+        let den = n.dot(&closing);
+        if den > -1e-9 {
+            return Err(Failure::NoFeasibleFit {
+                thumb: thumb.id,
+                samples: 0,
+                resolution: params.sampling_resolution,
+                why: format!(
+                    "{} closes parallel to or away from patch {}",
+                    Digit::ALL[i + 1],
+                    p.id
+                ),
+            });
+        }
+        let a0 = (plane.offset + r - n.dot(&(c0 + offset).coords)) / den;
+        let (au, av, k) = (-n.dot(&tb.u) / den, -n.dot(&tb.v) / den, n.dot(&d) / den);
+        let rb = &regions[i].basis;
+        let to2 = |w: V3| V2::new(w.dot(&rb.u), w.dot(&rb.v));
         fingers.push(FingerLine {
-            plane: p.plane().ok_or(Failure::Unsupported {
-                patch: p.id,
-                what: "quadric",
-            })?,
             region: &regions[i],
-            closing: rot * traj[i + 1].closing,
-            offset: rot * (traj[i + 1].tip - traj[0].tip),
+            a0,
+            au,
+            av,
+            k,
+            q0: rb.to_2d(&(c0 + offset - n * r + closing * a0)),
+            qu: to2(tb.u + closing * au),
+            qv: to2(tb.v + closing * av),
+            qx: to2(-d + closing * k),
             capacity: traj[i + 1].capacity,
         });
     }
     let fingers: [FingerLine; 2] = fingers.try_into().ok().expect("two fingers");
-    let d = choice.axes.x;
-    let thumb_region = PatchRegion::of(thumb);
+    let form = VarianceForm::new([fingers[0].k, fingers[1].k]);
 
     // Grid over the thumb feature in its plane, centred on its centroid.
     let res = params.sampling_resolution;
-    let (umin, umax, vmin, vmax) = thumb_region.polygon.iter().fold(
+    let (umin, umax, vmin, vmax) = thumb_region.polygon.vertices.iter().fold(
         (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
         |(a, b, c, e), q| (a.min(q.x), b.max(q.x), c.min(q.y), e.max(q.y)),
     );
     let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
     let (j0, j1) = ((vmin / res).ceil() as i64, (vmax / res).floor() as i64);
-    let lift = r * thumb_plane.normal.z;
     // The leeway, less a hair so that an exactly centred fit (every distance = leeway) stays in.
     let clearance = hand.leeway * (1.0 - 1e-9);
     let (zlo, zhi) = (band.0 - 0.5 * res, band.1 + 0.5 * res);
     let mut samples = 0usize;
-    let mut feasible: Vec<(f64, f64, P3, [f64; 3])> = Vec::new(); // (dist² from centre, var, s, dists)
-    let (mut n_interval, mut n_outside, mut n_parallel) = (0usize, [0usize; 2], [0usize; 2]);
+    // (distance² from the centre, variance, u, v, distances)
+    let mut feasible: Vec<(f64, f64, f64, f64, [f64; 3])> = Vec::with_capacity(4096);
+    let (mut n_interval, mut n_outside) = (0usize, [0usize; 2]);
+    // u is horizontal, so a row of samples (fixed v) shares one height: the band and the thumb
+    // feature's boundary are tested once per row.
     for j in j0..=j1 {
         let v = j as f64 * res;
-        for i in i0..=i1 {
-            let u = i as f64 * res;
-            let q = nalgebra::Point2::new(u, v);
-            if !crate::geometry::point_in_polygon_2d(&q, &thumb_region.polygon, 1e-12) {
-                continue;
-            }
-            let s = thumb_region.basis.to_3d(&q);
-            let zc = s.z + lift;
-            if zc < zlo || zc > zhi {
-                continue;
-            }
-            samples += 1;
-            let c_t = s + thumb_plane.normal.into_inner() * r;
-            match place(&c_t, &d, traj[0].capacity, &fingers, r, clearance) {
-                Ok((dist, var)) => feasible.push((u * u + v * v, var, s, dist)),
-                Err(Reject::Interval) => n_interval += 1,
-                Err(Reject::Outside(f)) => n_outside[f] += 1,
-                Err(Reject::Parallel(f)) => n_parallel[f] += 1,
+        let zc = c0.z + v * tb.v.z;
+        if zc < zlo || zc > zhi {
+            continue;
+        }
+        let q_row = [0, 1].map(|f| fingers[f].q0 + fingers[f].qv * v);
+        for (ulo, uhi) in thumb_region.polygon.row_spans(v) {
+            let (ia, ib) = ((ulo / res).ceil() as i64, (uhi / res).floor() as i64);
+            for i in ia.max(i0)..=ib.min(i1) {
+                let u = i as f64 * res;
+                samples += 1;
+                match place(u, v, &q_row, traj[0].capacity, &fingers, &form, clearance) {
+                    Ok((dist, var)) => feasible.push((u * u + v * v, var, u, v, dist)),
+                    Err(Reject::Interval) => n_interval += 1,
+                    Err(Reject::Outside(f)) => n_outside[f] += 1,
+                }
             }
         }
     }
@@ -257,8 +312,8 @@ pub fn fit(
             )
         } else {
             format!(
-                "{n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch, {} / {} closing away from it",
-                n_outside[0], n_outside[1], n_parallel[0], n_parallel[1]
+                "{n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch",
+                n_outside[0], n_outside[1]
             )
         };
         return Err(Failure::NoFeasibleFit {
@@ -276,7 +331,8 @@ pub fn fit(
         .filter(|f| f.1 <= best + params.useful_decrease)
         .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)))
         .expect("the best sample qualifies");
-    let (_, variance, s, distances) = *chosen;
+    let (_, variance, u, v, distances) = *chosen;
+    let s = tb.to_3d(&P2::new(u, v));
     let c_t = s + thumb_plane.normal.into_inner() * r;
     let thumb_tip = c_t - d * distances[0];
     let origin = thumb_tip - rot * traj[0].tip.coords;

@@ -119,9 +119,6 @@ pub fn point_in_polygon_2d(p: &P2, poly: &[P2], tol: f64) -> bool {
     for i in 0..n {
         let a = &poly[i];
         let b = &poly[(i + 1) % n];
-        if distance_to_segment_2d(p, a, b) <= tol {
-            return true;
-        }
         if (a.y > p.y) != (b.y > p.y) {
             let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
             if p.x < x {
@@ -130,6 +127,74 @@ pub fn point_in_polygon_2d(p: &P2, poly: &[P2], tol: f64) -> bool {
         }
     }
     inside
+        || (tol > 0.0
+            && (0..n).any(|i| distance_to_segment_2d(p, &poly[i], &poly[(i + 1) % n]) <= tol))
+}
+
+/// A 2-D polygon prepared for many containment tests: convex polygons get their edges'
+/// half-planes (a handful of multiply-adds per test), others the even-odd test.
+#[derive(Debug, Clone)]
+pub struct Polygon2 {
+    pub vertices: Vec<P2>,
+    half_planes: Option<Vec<(V2, f64)>>,
+}
+
+impl Polygon2 {
+    pub fn new(vertices: Vec<P2>) -> Self {
+        let n = vertices.len();
+        let turn = |i: usize| {
+            let (a, b, c) = (vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]);
+            cross2(&(b - a), &(c - b))
+        };
+        let (mut pos, mut neg) = (false, false);
+        for i in 0..n {
+            let t = turn(i);
+            pos |= t > 1e-15;
+            neg |= t < -1e-15;
+        }
+        let half_planes = (n >= 3 && !(pos && neg)).then(|| {
+            let sign = if neg { -1.0 } else { 1.0 };
+            (0..n)
+                .filter_map(|i| {
+                    let e = vertices[(i + 1) % n] - vertices[i];
+                    let len = e.norm();
+                    // Outward normal of a counter-clockwise edge is (e.y, −e.x).
+                    (len > 1e-15).then(|| {
+                        let nrm = V2::new(e.y, -e.x) * (sign / len);
+                        (nrm, nrm.dot(&vertices[i].coords))
+                    })
+                })
+                .collect()
+        });
+        Polygon2 {
+            vertices,
+            half_planes,
+        }
+    }
+
+    /// The x-intervals where the horizontal line at `y` lies inside the polygon (even-odd), in
+    /// increasing order.
+    pub fn row_spans(&self, y: f64) -> Vec<(f64, f64)> {
+        let n = self.vertices.len();
+        let mut xs: Vec<f64> = (0..n)
+            .filter_map(|i| {
+                let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
+                ((a.y > y) != (b.y > y)).then(|| a.x + (y - a.y) / (b.y - a.y) * (b.x - a.x))
+            })
+            .collect();
+        xs.sort_by(f64::total_cmp);
+        xs.chunks_exact(2).map(|c| (c[0], c[1])).collect()
+    }
+
+    /// Inside or within `tol` of the boundary.
+    pub fn contains(&self, p: &P2, tol: f64) -> bool {
+        match &self.half_planes {
+            Some(hp) => hp
+                .iter()
+                .all(|(n, h)| n.x * p.x + n.y * p.y <= h + tol),
+            None => point_in_polygon_2d(p, &self.vertices, tol),
+        }
+    }
 }
 
 pub fn distance_to_segment_2d(p: &P2, a: &P2, b: &P2) -> f64 {
@@ -188,6 +253,23 @@ mod tests {
         assert!(point_in_polygon_2d(&P2::new(2.0, 0.5), &sq, 1e-9));
         let (a, c) = polygon_area_centroid_2d(&sq);
         assert!((a - 2.0).abs() < 1e-12 && (c - P2::new(1., 0.5)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn convex_and_concave_polygons_agree_with_the_even_odd_test() {
+        let sq = Polygon2::new(vec![P2::new(0., 0.), P2::new(2., 0.), P2::new(2., 1.), P2::new(0., 1.)]);
+        let cw = Polygon2::new(sq.vertices.iter().rev().cloned().collect());
+        let ell = Polygon2::new(vec![
+            P2::new(0., 0.), P2::new(2., 0.), P2::new(2., 1.), P2::new(1., 1.), P2::new(1., 2.), P2::new(0., 2.),
+        ]);
+        for (x, y) in [(1.0, 0.5), (2.5, 0.5), (1.5, 1.5), (0.5, 1.5), (-0.1, 0.0)] {
+            let p = P2::new(x, y);
+            assert_eq!(sq.contains(&p, 0.0), point_in_polygon_2d(&p, &sq.vertices, 0.0));
+            assert_eq!(cw.contains(&p, 0.0), sq.contains(&p, 0.0));
+            assert_eq!(ell.contains(&p, 0.0), point_in_polygon_2d(&p, &ell.vertices, 0.0));
+        }
+        assert!(!ell.contains(&P2::new(1.5, 1.5), 0.0));
+        assert!(sq.contains(&P2::new(2.05, 0.5), 0.1));
     }
 
     #[test]

@@ -49,6 +49,9 @@ pub fn min_friction(contacts: &[PlanarContact]) -> Option<f64> {
     if k == 0 || k > 3 {
         return None;
     }
+    if n == 3 && k == 3 {
+        return min_friction_3(&null);
+    }
     // Rows over y (the null-space coordinates): c_i = b_i·y, s_i = a_i·y.
     let b: Vec<DVector<f64>> = (0..n).map(|i| null.row(i).transpose()).collect();
     let a: Vec<DVector<f64>> = (0..n).map(|i| null.row(n + i).transpose()).collect();
@@ -111,6 +114,73 @@ pub fn min_friction(contacts: &[PlanarContact]) -> Option<f64> {
     best
 }
 
+/// The same enumeration for three contacts, on fixed-size 3 × 3 matrices (no allocation in the
+/// loop over the 84 constraint triples).
+fn min_friction_3(null: &DMatrix<f64>) -> Option<f64> {
+    use nalgebra::{Matrix3, Vector3};
+    let row = |r: usize| Vector3::new(null[(r, 0)], null[(r, 1)], null[(r, 2)]);
+    let b = [row(0), row(1), row(2)];
+    let a = [row(3), row(4), row(5)];
+    // Constraint rows p + μ q: ±s_i − μ c_i = 0, and c_i = 0.
+    let mut rows = [(Vector3::zeros(), Vector3::zeros()); 9];
+    for i in 0..3 {
+        rows[3 * i] = (a[i], -b[i]);
+        rows[3 * i + 1] = (-a[i], -b[i]);
+        rows[3 * i + 2] = (b[i], Vector3::zeros());
+    }
+    let eval = |y: &Vector3<f64>| -> Option<f64> {
+        let c = [b[0].dot(y), b[1].dot(y), b[2].dot(y)];
+        let sum = c[0] + c[1] + c[2];
+        if sum.abs() < 1e-12 {
+            return None;
+        }
+        let mut mu: f64 = 0.0;
+        for i in 0..3 {
+            let (ci, si) = (c[i] / sum, a[i].dot(y) / sum);
+            if ci < -1e-9 {
+                return None;
+            }
+            if ci <= 1e-12 {
+                if si.abs() > 1e-9 {
+                    return None;
+                }
+            } else {
+                mu = mu.max(si.abs() / ci);
+            }
+        }
+        Some(mu)
+    };
+    let mut best: Option<f64> = None;
+    for i in 0..9 {
+        for j in i + 1..9 {
+            for l in j + 1..9 {
+                let m = |mu: f64| {
+                    Matrix3::from_rows(&[
+                        (rows[i].0 + rows[i].1 * mu).transpose(),
+                        (rows[j].0 + rows[j].1 * mu).transpose(),
+                        (rows[l].0 + rows[l].1 * mu).transpose(),
+                    ])
+                };
+                for mu in polynomial_roots(|mu| m(mu).determinant(), 3) {
+                    if mu < -1e-12 {
+                        continue;
+                    }
+                    let mm = m(mu.max(0.0));
+                    let y = [(0, 1), (0, 2), (1, 2)]
+                        .iter()
+                        .map(|&(p, q)| mm.row(p).transpose().cross(&mm.row(q).transpose()))
+                        .max_by(|u, v| u.norm().total_cmp(&v.norm()))
+                        .filter(|y| y.norm() > 1e-12);
+                    if let Some(v) = y.and_then(|y| eval(&y)) {
+                        best = Some(best.map_or(v, |b: f64| b.min(v)));
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
 /// Orthonormal basis of the null space of `e` (columns).
 fn null_space(e: &DMatrix<f64>) -> DMatrix<f64> {
     let ete = e.transpose() * e;
@@ -151,15 +221,14 @@ fn kernel_vector(m: &DMatrix<f64>) -> Option<DVector<f64>> {
 /// Real roots of a polynomial of degree ≤ `deg` (≤ 3) given as a function, via exact
 /// interpolation at deg + 1 points. An identically zero polynomial has no isolated roots.
 fn polynomial_roots(f: impl Fn(f64) -> f64, deg: usize) -> Vec<f64> {
-    let xs = [0.0, 1.0, -1.0, 2.0];
-    let ys: Vec<f64> = xs[..=deg].iter().map(|&x| f(x)).collect();
-    // Coefficients c0 + c1 x + c2 x² + c3 x³ from the Vandermonde system.
-    let v = DMatrix::from_fn(deg + 1, deg + 1, |r, c| xs[r].powi(c as i32));
-    let Some(coef) = v.lu().solve(&DVector::from_vec(ys)) else {
-        return vec![];
-    };
-    let mut c = [0.0; 4];
-    c[..=deg].copy_from_slice(coef.as_slice());
+    // Coefficients c0 + c1 x + c2 x² + c3 x³ from values at 0, ±1, 2 (exact for degree ≤ 3;
+    // a lower degree simply gives zero leading coefficients).
+    let _ = deg;
+    let (f0, f1, fm, f2) = (f(0.0), f(1.0), f(-1.0), f(2.0));
+    let c2 = 0.5 * (f1 + fm) - f0;
+    let c3 = (f2 - 2.0 * f1 + f0 - 2.0 * c2) / 6.0;
+    let c1 = 0.5 * (f1 - fm) - c3;
+    let mut c = [f0, c1, c2, c3];
     let scale = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if scale < 1e-14 {
         return vec![];

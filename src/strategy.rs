@@ -194,19 +194,29 @@ pub fn flexion_for_aperture(
             max: flo + target,
         });
     }
+    // Safeguarded Newton (secant derivative): converges in a few steps, falls back to bisection
+    // whenever a step leaves the bracket.
     let (mut a, mut b) = (lo, hi);
-    for _ in 0..80 {
-        let m = 0.5 * (a + b);
-        if f(m) > 0.0 {
-            a = m;
-        } else {
-            b = m;
+    let mut t = 0.5 * (a + b);
+    for _ in 0..100 {
+        let ft = f(t);
+        if ft.abs() < 1e-15 {
+            return Ok(t);
         }
+        if ft > 0.0 {
+            a = t;
+        } else {
+            b = t;
+        }
+        let h = 1e-7;
+        let slope = (f(t + h) - ft) / h;
+        let next = t - ft / slope;
+        t = if slope < 0.0 && next > a && next < b { next } else { 0.5 * (a + b) };
         if b - a < 1e-14 {
             break;
         }
     }
-    Ok(0.5 * (a + b))
+    Ok(t)
 }
 
 #[cfg(test)]

@@ -1,8 +1,7 @@
 //! Surface patches: what segmentation produces and the planner consumes, in the planning frame.
 
 use crate::geometry::{
-    all_finite, newell_normal, point_in_polygon_2d, polygon_area_centroid_2d, Plane, PlaneBasis,
-    P2, P3, V3,
+    all_finite, newell_normal, polygon_area_centroid_2d, Plane, PlaneBasis, Polygon2, P2, P3, V3,
 };
 use nalgebra::Unit;
 use serde::{Deserialize, Serialize};
@@ -211,18 +210,21 @@ impl SurfacePatch {
 #[derive(Debug, Clone)]
 pub struct PatchRegion {
     pub basis: PlaneBasis,
-    pub polygon: Vec<P2>,
+    pub polygon: Polygon2,
 }
 
 impl PatchRegion {
     pub fn of(patch: &SurfacePatch) -> Self {
         let (basis, polygon) = patch.boundary_2d();
-        PatchRegion { basis, polygon }
+        PatchRegion {
+            basis,
+            polygon: Polygon2::new(polygon),
+        }
     }
 
     /// Whether a point on (or near) the patch plane falls inside the boundary.
     pub fn contains(&self, p: &P3, tol: f64) -> bool {
-        point_in_polygon_2d(&self.basis.to_2d(p), &self.polygon, tol)
+        self.polygon.contains(&self.basis.to_2d(p), tol)
     }
 }
 

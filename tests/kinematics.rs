@@ -33,11 +33,11 @@ fn p1_preshape_fingertips_by_hand() {
 fn p2_preshape_fingertips_by_hand() {
     let hand = HandModel::default();
     // P2, θ0 = 0.5: φ0 = 0.3π − 0.3 = 0.642478, ψ0 = 2φ0/3; β = 0.5, 1.142478, π/2.
-    // r = 45 cos0.5 + 28 cos1.142478 + 20·0 = 39.4913 + 11.6338 = 51.1251 mm
-    // h = 45 sin0.5 + 28 sin1.142478 + 20 = 21.5742 + 25.4690 + 20 = 67.0432 mm
+    // r = 45 cos0.5 + 28 cos1.142478 + 20·0 = 39.4912 + 11.6295 = 51.1208 mm
+    // h = 45 sin0.5 + 28 sin1.142478 + 20 = 21.5739 + 25.4709 + 20 = 67.0448 mm
     let j = Strategy::P2.preshape_joints(0.5);
     assert!((j.phi - 0.642_477_8).abs() < 1e-6);
-    let (r, h) = (0.051_125_1, 0.067_043_2);
+    let (r, h) = (0.051_120_8, 0.067_044_8);
     let a = 30f64.to_radians();
     let f1 = hand.fingertip(Digit::Finger1, &j, a);
     close(f1.coords.into(), [0.030 + r * 0.866_025_4, 0.012 + r * 0.5, h], 2e-7);
