@@ -3,7 +3,7 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use preshape::candidates::CandidateSet;
-use preshape::geometry::{Plane, V2, P2};
+use preshape::geometry::{Plane, P2, V2};
 use preshape::objects::{table_patch, Solid};
 use preshape::planner::{plan, plan_set};
 use preshape::quality::{min_friction, PlanarContact};
@@ -23,28 +23,57 @@ fn bench(c: &mut Criterion) {
     let cuboid = scene(&Solid::cuboid(0.060, 0.040, 0.080));
     let by_id: HashMap<u32, &SurfacePatch> = cuboid.iter().map(|p| (p.id, p)).collect();
     let support: Option<Plane> = cuboid.last().unwrap().plane();
-    let set = CandidateSet { thumb: 5, fingers: vec![3] };
+    let set = CandidateSet {
+        thumb: 5,
+        fingers: vec![3],
+    };
     for s in Strategy::ALL {
         c.bench_function(&format!("plan_set/cuboid_60x40x80/{s}"), |b| {
-            b.iter(|| plan_set(black_box(&set), s, &by_id, support.as_ref(), &hand, &params).unwrap())
+            b.iter(|| {
+                plan_set(black_box(&set), s, &by_id, support.as_ref(), &hand, &params).unwrap()
+            })
         });
     }
     let prism = scene(&Solid::triangular_prism(0.06, 0.05));
     let by_id: HashMap<u32, &SurfacePatch> = prism.iter().map(|p| (p.id, p)).collect();
-    let set3 = CandidateSet { thumb: 4, fingers: vec![2, 3] };
+    let set3 = CandidateSet {
+        thumb: 4,
+        fingers: vec![2, 3],
+    };
     c.bench_function("plan_set/prism_3_feature/P1", |b| {
-        b.iter(|| plan_set(black_box(&set3), Strategy::P1, &by_id, support.as_ref(), &hand, &params).unwrap())
+        b.iter(|| {
+            plan_set(
+                black_box(&set3),
+                Strategy::P1,
+                &by_id,
+                support.as_ref(),
+                &hand,
+                &params,
+            )
+            .unwrap()
+        })
     });
     let poly = scene(&Solid::six_plane_polyhedron());
     c.bench_function("plan/six_plane_polyhedron (12 sets x 2 strategies)", |b| {
         b.iter(|| plan(black_box(&poly), &hand, &params).unwrap())
     });
     let contacts = [
-        PlanarContact { point: P2::new(-0.03, 0.0), push: V2::new(1.0, 0.0) },
-        PlanarContact { point: P2::new(0.03, 0.012), push: V2::new(-1.0, 0.1).normalize() },
-        PlanarContact { point: P2::new(0.03, -0.012), push: V2::new(-1.0, -0.2).normalize() },
+        PlanarContact {
+            point: P2::new(-0.03, 0.0),
+            push: V2::new(1.0, 0.0),
+        },
+        PlanarContact {
+            point: P2::new(0.03, 0.012),
+            push: V2::new(-1.0, 0.1).normalize(),
+        },
+        PlanarContact {
+            point: P2::new(0.03, -0.012),
+            push: V2::new(-1.0, -0.2).normalize(),
+        },
     ];
-    c.bench_function("quality/min_friction (3 contacts)", |b| b.iter(|| min_friction(black_box(&contacts))));
+    c.bench_function("quality/min_friction (3 contacts)", |b| {
+        b.iter(|| min_friction(black_box(&contacts)))
+    });
 }
 
 criterion_group! {

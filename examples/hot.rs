@@ -8,6 +8,19 @@ fn main() {
     p.push(table_patch(100, 0.3));
     let by: HashMap<u32, _> = p.iter().map(|x| (x.id, x)).collect();
     let sup = p.last().unwrap().plane();
-    let set = CandidateSet { thumb: 5, fingers: vec![3] };
-    for _ in 0..200 { plan_set(&set, Strategy::P1, &by, sup.as_ref(), &HandModel::default(), &PlannerParams::default()).unwrap(); }
+    let set = CandidateSet {
+        thumb: 5,
+        fingers: vec![3],
+    };
+    for _ in 0..200 {
+        plan_set(
+            &set,
+            Strategy::P1,
+            &by,
+            sup.as_ref(),
+            &HandModel::default(),
+            &PlannerParams::default(),
+        )
+        .unwrap();
+    }
 }

@@ -68,16 +68,66 @@ impl PlannerParams {
             }
         };
         let p = self;
-        check("sampling_resolution", p.sampling_resolution, p.sampling_resolution >= 1e-5, "must be at least 1e-5 m")?;
-        check("useful_decrease", p.useful_decrease, p.useful_decrease >= 0.0, "must be ≥ 0")?;
-        check("min_feature_area", p.min_feature_area, p.min_feature_area >= 0.0, "must be ≥ 0")?;
-        check("max_normal_tilt", p.max_normal_tilt, (0.0..std::f64::consts::FRAC_PI_2).contains(&p.max_normal_tilt), "must lie in [0, π/2)")?;
-        check("max_opposition_angle", p.max_opposition_angle, (0.0..std::f64::consts::FRAC_PI_2).contains(&p.max_opposition_angle), "must lie in [0, π/2)")?;
-        check("max_friction_coefficient", p.max_friction_coefficient, p.max_friction_coefficient >= 0.0, "must be ≥ 0")?;
-        check("max_height_shift", p.max_height_shift, p.max_height_shift >= 0.0, "must be ≥ 0")?;
-        check("height_shift_step", p.height_shift_step, p.height_shift_step >= 0.0, "must be ≥ 0")?;
-        check("sweep_step", p.sweep_step, p.sweep_step > 1e-5 && p.sweep_step < 0.2, "must lie in (1e-5, 0.2) rad")?;
-        check("trajectory_points", p.trajectory_points as f64, (2..=1000).contains(&p.trajectory_points), "must lie in [2, 1000]")?;
+        check(
+            "sampling_resolution",
+            p.sampling_resolution,
+            p.sampling_resolution >= 1e-5,
+            "must be at least 1e-5 m",
+        )?;
+        check(
+            "useful_decrease",
+            p.useful_decrease,
+            p.useful_decrease >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "min_feature_area",
+            p.min_feature_area,
+            p.min_feature_area >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "max_normal_tilt",
+            p.max_normal_tilt,
+            (0.0..std::f64::consts::FRAC_PI_2).contains(&p.max_normal_tilt),
+            "must lie in [0, π/2)",
+        )?;
+        check(
+            "max_opposition_angle",
+            p.max_opposition_angle,
+            (0.0..std::f64::consts::FRAC_PI_2).contains(&p.max_opposition_angle),
+            "must lie in [0, π/2)",
+        )?;
+        check(
+            "max_friction_coefficient",
+            p.max_friction_coefficient,
+            p.max_friction_coefficient >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "max_height_shift",
+            p.max_height_shift,
+            p.max_height_shift >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "height_shift_step",
+            p.height_shift_step,
+            p.height_shift_step >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "sweep_step",
+            p.sweep_step,
+            p.sweep_step > 1e-5 && p.sweep_step < 0.2,
+            "must lie in (1e-5, 0.2) rad",
+        )?;
+        check(
+            "trajectory_points",
+            p.trajectory_points as f64,
+            (2..=1000).contains(&p.trajectory_points),
+            "must lie in [2, 1000]",
+        )?;
         Ok(())
     }
 
@@ -129,7 +179,10 @@ mod tests {
     #[test]
     fn shipped_config_equals_the_defaults() {
         let text = include_str!("../config/planner.yaml");
-        assert_eq!(PlannerConfig::from_yaml(text).unwrap(), PlannerConfig::default());
+        assert_eq!(
+            PlannerConfig::from_yaml(text).unwrap(),
+            PlannerConfig::default()
+        );
     }
 
     #[test]

@@ -12,13 +12,25 @@ pub enum FeatureVerdict {
     Graspable,
     Support,
     Invalid(String),
-    TooSmall { area: f64, min: f64 },
+    TooSmall {
+        area: f64,
+        min: f64,
+    },
     /// Narrower than a fingertip in some direction of its plane.
-    TooNarrow { width: f64, min: f64 },
+    TooNarrow {
+        width: f64,
+        min: f64,
+    },
     /// Normal more than `max` from horizontal (e.g. the top face).
-    TooSteep { tilt: f64, max: f64 },
+    TooSteep {
+        tilt: f64,
+        max: f64,
+    },
     Concave,
-    TooCurved { radius: f64, fingertip_radius: f64 },
+    TooCurved {
+        radius: f64,
+        fingertip_radius: f64,
+    },
 }
 
 impl FeatureVerdict {
@@ -34,7 +46,10 @@ impl std::fmt::Display for FeatureVerdict {
             FeatureVerdict::Support => write!(f, "the support (table) plane"),
             FeatureVerdict::Invalid(s) => write!(f, "invalid patch: {s}"),
             FeatureVerdict::TooSmall { area, min } => {
-                write!(f, "too small for a fingertip ({area:.2e} m² < {min:.2e} m²)")
+                write!(
+                    f,
+                    "too small for a fingertip ({area:.2e} m² < {min:.2e} m²)"
+                )
             }
             FeatureVerdict::TooNarrow { width, min } => {
                 write!(f, "too narrow for a fingertip ({width:.4} m < {min:.4} m)")
@@ -138,7 +153,9 @@ pub fn narrowest_width(p: &SurfacePatch) -> f64 {
     let span = |f: fn(&crate::geometry::P2) -> f64| {
         let (lo, hi) = poly
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| (lo.min(f(q)), hi.max(f(q))));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                (lo.min(f(q)), hi.max(f(q)))
+            });
         hi - lo
     };
     span(|q| q.x).min(span(|q| q.y))

@@ -168,7 +168,10 @@ fn place(
             }
         } else {
             // Inputs are finite here, so plain comparisons do (f64::max/min also handle NaN).
-            let (p, q) = ((clearance - a[i]) * form.inv_k[i], (cap - a[i]) * form.inv_k[i]);
+            let (p, q) = (
+                (clearance - a[i]) * form.inv_k[i],
+                (cap - a[i]) * form.inv_k[i],
+            );
             let (p, q) = if p < q { (p, q) } else { (q, p) };
             if p > lo {
                 lo = p;
@@ -187,7 +190,13 @@ fn place(
     } else {
         0.5 * (lo + hi)
     };
-    let x = if x < lo { lo } else if x > hi { hi } else { x };
+    let x = if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    };
     let dist = [x, a[0] + fingers[0].k * x, a[1] + fingers[1].k * x];
     for (i, f) in fingers.iter().enumerate() {
         let q = q_row[i] + f.qu * u + f.qx * x;
@@ -270,7 +279,12 @@ pub fn fit(
     // Grid over the thumb feature in its plane, centred on its centroid.
     let res = params.sampling_resolution;
     let (umin, umax, vmin, vmax) = thumb_region.polygon.vertices.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
         |(a, b, c, e), q| (a.min(q.x), b.max(q.x), c.min(q.y), e.max(q.y)),
     );
     let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
@@ -336,10 +350,7 @@ pub fn fit(
     let c_t = s + thumb_plane.normal.into_inner() * r;
     let thumb_tip = c_t - d * distances[0];
     let origin = thumb_tip - rot * traj[0].tip.coords;
-    let wrist = Isometry3::from_parts(
-        Translation3::from(origin.coords),
-        choice.axes.quaternion(),
-    );
+    let wrist = Isometry3::from_parts(Translation3::from(origin.coords), choice.axes.quaternion());
     Ok(Fit {
         wrist,
         thumb_contact: s,

@@ -189,9 +189,7 @@ impl Polygon2 {
     /// Inside or within `tol` of the boundary.
     pub fn contains(&self, p: &P2, tol: f64) -> bool {
         match &self.half_planes {
-            Some(hp) => hp
-                .iter()
-                .all(|(n, h)| n.x * p.x + n.y * p.y <= h + tol),
+            Some(hp) => hp.iter().all(|(n, h)| n.x * p.x + n.y * p.y <= h + tol),
             None => point_in_polygon_2d(p, &self.vertices, tol),
         }
     }
@@ -257,16 +255,32 @@ mod tests {
 
     #[test]
     fn convex_and_concave_polygons_agree_with_the_even_odd_test() {
-        let sq = Polygon2::new(vec![P2::new(0., 0.), P2::new(2., 0.), P2::new(2., 1.), P2::new(0., 1.)]);
+        let sq = Polygon2::new(vec![
+            P2::new(0., 0.),
+            P2::new(2., 0.),
+            P2::new(2., 1.),
+            P2::new(0., 1.),
+        ]);
         let cw = Polygon2::new(sq.vertices.iter().rev().cloned().collect());
         let ell = Polygon2::new(vec![
-            P2::new(0., 0.), P2::new(2., 0.), P2::new(2., 1.), P2::new(1., 1.), P2::new(1., 2.), P2::new(0., 2.),
+            P2::new(0., 0.),
+            P2::new(2., 0.),
+            P2::new(2., 1.),
+            P2::new(1., 1.),
+            P2::new(1., 2.),
+            P2::new(0., 2.),
         ]);
         for (x, y) in [(1.0, 0.5), (2.5, 0.5), (1.5, 1.5), (0.5, 1.5), (-0.1, 0.0)] {
             let p = P2::new(x, y);
-            assert_eq!(sq.contains(&p, 0.0), point_in_polygon_2d(&p, &sq.vertices, 0.0));
+            assert_eq!(
+                sq.contains(&p, 0.0),
+                point_in_polygon_2d(&p, &sq.vertices, 0.0)
+            );
             assert_eq!(cw.contains(&p, 0.0), sq.contains(&p, 0.0));
-            assert_eq!(ell.contains(&p, 0.0), point_in_polygon_2d(&p, &ell.vertices, 0.0));
+            assert_eq!(
+                ell.contains(&p, 0.0),
+                point_in_polygon_2d(&p, &ell.vertices, 0.0)
+            );
         }
         assert!(!ell.contains(&P2::new(1.5, 1.5), 0.0));
         assert!(sq.contains(&P2::new(2.05, 0.5), 0.1));

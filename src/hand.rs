@@ -174,7 +174,9 @@ impl HandModel {
         let bad = |s: String| Err(HandError::InvalidModel(s));
         for (i, l) in self.link_lengths.iter().enumerate() {
             if !(l.is_finite() && *l > 0.0) {
-                return bad(format!("link_lengths[{i}] = {l} must be a positive length in metres"));
+                return bad(format!(
+                    "link_lengths[{i}] = {l} must be a positive length in metres"
+                ));
             }
         }
         if !(self.fingertip_radius.is_finite() && self.fingertip_radius > 0.0) {
@@ -196,7 +198,10 @@ impl HandModel {
             }
         }
         if self.finger_1_base[0] <= self.thumb_base[0] {
-            return bad("finger bases must lie on the +x side of the thumb base (x is the opposition axis)".into());
+            return bad(
+                "finger bases must lie on the +x side of the thumb base (x is the opposition axis)"
+                    .into(),
+            );
         }
         let l = &self.joint_limits;
         for (name, [lo, hi]) in [
@@ -206,7 +211,9 @@ impl HandModel {
             ("abduction", l.abduction),
         ] {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return bad(format!("joint_limits.{name} = [{lo}, {hi}] must be finite with min < max"));
+                return bad(format!(
+                    "joint_limits.{name} = [{lo}, {hi}] must be finite with min < max"
+                ));
             }
         }
         if l.abduction[0] < 0.0 || l.abduction[1] >= FRAC_PI_2 {
@@ -347,11 +354,24 @@ mod tests {
         assert!(h.check_posture(&p).is_ok());
         p.finger_2.phi = 0.5; // β3 < π/2: distal link points away from the centre
         let e = h.check_posture(&p).unwrap_err();
-        assert!(matches!(e, HandError::DistalRule { digit: Digit::Finger2, .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                HandError::DistalRule {
+                    digit: Digit::Finger2,
+                    ..
+                }
+            ),
+            "{e}"
+        );
         let bad = HandModel {
             link_lengths: [0.04, -0.01, 0.02],
             ..HandModel::default()
         };
-        assert!(bad.validate().unwrap_err().to_string().contains("link_lengths[1]"));
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("link_lengths[1]"));
     }
 }

@@ -42,7 +42,12 @@ impl Solid {
             let (a, b) = (base[i], base[(i + 1) % base.len()]);
             let e = b - a;
             faces.push(Face {
-                polygon: vec![lift(&a, 0.0), lift(&b, 0.0), lift(&b, height), lift(&a, height)],
+                polygon: vec![
+                    lift(&a, 0.0),
+                    lift(&b, 0.0),
+                    lift(&b, height),
+                    lift(&a, height),
+                ],
                 normal: V3::new(e.y, -e.x, 0.0).normalize(),
                 label: faces.len() as u32 + 1,
             });
@@ -56,7 +61,12 @@ impl Solid {
     /// A cuboid `sx × sy × sz` centred on the z axis, on the table.
     pub fn cuboid(sx: f64, sy: f64, sz: f64) -> Solid {
         let (x, y) = (sx / 2.0, sy / 2.0);
-        let base = [P2::new(-x, -y), P2::new(x, -y), P2::new(x, y), P2::new(-x, y)];
+        let base = [
+            P2::new(-x, -y),
+            P2::new(x, -y),
+            P2::new(x, y),
+            P2::new(-x, y),
+        ];
         Solid::vertical_prism("cuboid", &base, sz)
     }
 
@@ -80,7 +90,10 @@ impl Solid {
             .map(|i| {
                 // Vertex between edge i−1 and edge i: solve n_{i−1}·p = h_{i−1}, n_i·p = h_i.
                 let j = (i + n - 1) % n;
-                let (a, b) = (V2::new(angles[j].cos(), angles[j].sin()), V2::new(angles[i].cos(), angles[i].sin()));
+                let (a, b) = (
+                    V2::new(angles[j].cos(), angles[j].sin()),
+                    V2::new(angles[i].cos(), angles[i].sin()),
+                );
                 let det = a.x * b.y - a.y * b.x;
                 P2::new(
                     (support[j] * b.y - support[i] * a.y) / det,
@@ -102,7 +115,12 @@ impl Solid {
     pub fn six_plane_polyhedron() -> Solid {
         let deg = [35.0f64, 90.0, 145.0, 215.0, 325.0].map(f64::to_radians);
         let (h1, h2) = (0.0235, 0.0105);
-        Solid::from_edge_normals("six_plane_polyhedron", &deg, &[h1, 0.026, h2, h1, h2], 0.060)
+        Solid::from_edge_normals(
+            "six_plane_polyhedron",
+            &deg,
+            &[h1, 0.026, h2, h1, h2],
+            0.060,
+        )
     }
 
     pub fn transformed(&self, iso: &Isometry3<f64>) -> Solid {
@@ -166,7 +184,12 @@ mod tests {
             let centre = P3::new(0.0, 0.0, 0.02);
             for f in &s.faces {
                 assert!(face_is_consistent(f), "{} face {}", s.name, f.label);
-                assert!((f.polygon[0] - centre).dot(&f.normal) > 0.0, "{} face {}", s.name, f.label);
+                assert!(
+                    (f.polygon[0] - centre).dot(&f.normal) > 0.0,
+                    "{} face {}",
+                    s.name,
+                    f.label
+                );
             }
         }
         let c = Solid::cuboid(0.06, 0.04, 0.08);

@@ -5,6 +5,7 @@ use crate::candidates::{self, CandidateSet, SetCounts};
 use crate::config::{ParamError, PlannerParams};
 use crate::failure::Failure;
 use crate::features::{self, FeatureVerdict};
+use crate::fitting;
 use crate::geometry::{horizontal_direction, Plane, P2, V2};
 use crate::hand::{HandError, HandModel, HandPosture};
 use crate::preshape::{self, PreshapeChoice};
@@ -12,7 +13,6 @@ use crate::quality::{self, PlanarContact};
 use crate::strategy::{Preshape, Strategy};
 use crate::surface::SurfacePatch;
 use crate::verification::{self, DigitContact};
-use crate::fitting;
 use nalgebra::Isometry3;
 use std::collections::HashMap;
 

@@ -185,7 +185,12 @@ fn min_friction_3(null: &DMatrix<f64>) -> Option<f64> {
 fn null_space(e: &DMatrix<f64>) -> DMatrix<f64> {
     let ete = e.transpose() * e;
     let eig = nalgebra::SymmetricEigen::new(ete);
-    let max = eig.eigenvalues.iter().cloned().fold(0.0, f64::max).max(1e-300);
+    let max = eig
+        .eigenvalues
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max)
+        .max(1e-300);
     let cols: Vec<DVector<f64>> = (0..eig.eigenvalues.len())
         .filter(|&i| eig.eigenvalues[i] < 1e-10 * max)
         .map(|i| eig.eigenvectors.column(i).into_owned())
@@ -202,7 +207,11 @@ fn kernel_vector(m: &DMatrix<f64>) -> Option<DVector<f64>> {
     match k {
         1 => Some(DVector::from_element(1, 1.0)),
         2 => {
-            let r = if m.row(0).norm() >= m.row(1).norm() { 0 } else { 1 };
+            let r = if m.row(0).norm() >= m.row(1).norm() {
+                0
+            } else {
+                1
+            };
             let (x, y) = (m[(r, 0)], m[(r, 1)]);
             (x.hypot(y) > 1e-12).then(|| DVector::from_vec(vec![-y, x]))
         }
@@ -272,5 +281,8 @@ pub const DEVIATION_SCALE: f64 = 0.5;
 /// preshape without moving: 1 / (1 + μ/0.5 + σ/5 mm + deviation/0.5 rad), σ the standard deviation
 /// of the projected distances and deviation the RMS closure angle of the digits.
 pub fn score(mu: f64, distance_variance: f64, deviation: f64) -> f64 {
-    1.0 / (1.0 + mu / MU_SCALE + distance_variance.max(0.0).sqrt() / SPREAD_SCALE + deviation / DEVIATION_SCALE)
+    1.0 / (1.0
+        + mu / MU_SCALE
+        + distance_variance.max(0.0).sqrt() / SPREAD_SCALE
+        + deviation / DEVIATION_SCALE)
 }

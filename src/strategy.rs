@@ -211,7 +211,11 @@ pub fn flexion_for_aperture(
         let h = 1e-7;
         let slope = (f(t + h) - ft) / h;
         let next = t - ft / slope;
-        t = if slope < 0.0 && next > a && next < b { next } else { 0.5 * (a + b) };
+        t = if slope < 0.0 && next > a && next < b {
+            next
+        } else {
+            0.5 * (a + b)
+        };
         if b - a < 1e-14 {
             break;
         }

@@ -256,7 +256,11 @@ mod tests {
         let z = V3::z();
         let e = SurfacePatch::planar(3, 0, square(0.)[..2].to_vec(), z).unwrap_err();
         assert!(matches!(e, PatchError::TooFewVertices { n: 2, .. }));
-        let line = vec![P3::new(0., 0., 0.), P3::new(1., 0., 0.), P3::new(2., 0., 0.)];
+        let line = vec![
+            P3::new(0., 0., 0.),
+            P3::new(1., 0., 0.),
+            P3::new(2., 0., 0.),
+        ];
         assert!(matches!(
             SurfacePatch::planar(4, 0, line, z).unwrap_err(),
             PatchError::ZeroArea { .. }

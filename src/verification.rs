@@ -154,12 +154,28 @@ fn sweep(
     };
     let n_path = params.trajectory_points;
     let path: Vec<P3> = (0..n_path)
-        .map(|k| digit_world(hand, preshape, wrist, d, q0 + (qc - q0) * k as f64 / (n_path - 1) as f64)[3])
+        .map(|k| {
+            digit_world(
+                hand,
+                preshape,
+                wrist,
+                d,
+                q0 + (qc - q0) * k as f64 / (n_path - 1) as f64,
+            )[3]
+        })
         .collect();
     // Arc length by a fine polyline (the path is a smooth curve; 32 chords are within 1e-7 m).
     const ARC: usize = 32;
     let tips: Vec<P3> = (0..=ARC)
-        .map(|k| digit_world(hand, preshape, wrist, d, q0 + (qc - q0) * k as f64 / ARC as f64)[3])
+        .map(|k| {
+            digit_world(
+                hand,
+                preshape,
+                wrist,
+                d,
+                q0 + (qc - q0) * k as f64 / ARC as f64,
+            )[3]
+        })
         .collect();
     let travel = tips.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
     Ok(DigitContact {

@@ -15,15 +15,24 @@ fn c(x: f64, y: f64, nx: f64, ny: f64) -> PlanarContact {
 /// Feasibility of frictional equilibrium at μ, as a linear programme.
 fn feasible(contacts: &[PlanarContact], mu: f64) -> bool {
     let mut p = Problem::new(OptimizationDirection::Minimize);
-    let cs: Vec<_> = contacts.iter().map(|_| p.add_var(0.0, (0.0, f64::INFINITY))).collect();
-    let ss: Vec<_> = contacts.iter().map(|_| p.add_var(0.0, (f64::NEG_INFINITY, f64::INFINITY))).collect();
+    let cs: Vec<_> = contacts
+        .iter()
+        .map(|_| p.add_var(0.0, (0.0, f64::INFINITY)))
+        .collect();
+    let ss: Vec<_> = contacts
+        .iter()
+        .map(|_| p.add_var(0.0, (f64::NEG_INFINITY, f64::INFINITY)))
+        .collect();
     let mut fx = vec![];
     let mut fy = vec![];
     let mut m = vec![];
     // Moments about the first contact, in units of the grasp's size, so that the solver's
     // tolerances are relative.
     let o = contacts[0].point;
-    let size = contacts.iter().map(|k| (k.point - o).norm()).fold(1e-9, f64::max);
+    let size = contacts
+        .iter()
+        .map(|k| (k.point - o).norm())
+        .fold(1e-9, f64::max);
     for (i, k) in contacts.iter().enumerate() {
         let r = (k.point - o) / size;
         let t = V2::new(-k.push.y, k.push.x);
@@ -39,7 +48,11 @@ fn feasible(contacts: &[PlanarContact], mu: f64) -> bool {
     p.add_constraint(fx, ComparisonOp::Eq, 0.0);
     p.add_constraint(fy, ComparisonOp::Eq, 0.0);
     p.add_constraint(m, ComparisonOp::Eq, 0.0);
-    p.add_constraint(cs.iter().map(|v| (*v, 1.0)).collect::<Vec<_>>(), ComparisonOp::Eq, 1.0);
+    p.add_constraint(
+        cs.iter().map(|v| (*v, 1.0)).collect::<Vec<_>>(),
+        ComparisonOp::Eq,
+        1.0,
+    );
     p.solve().is_ok()
 }
 
@@ -71,9 +84,15 @@ fn antipodal_pair_needs_tan_beta() {
         let mu = min_friction(&pair).unwrap();
         assert!((mu - b.tan()).abs() < 1e-9, "β = {beta_deg}°: μ = {mu}");
         // The same with the contact line along x and the normals tilted by β.
-        let pair = [c(0.0, 0.0, b.cos(), b.sin()), c(0.03, 0.0, -b.cos(), b.sin())];
+        let pair = [
+            c(0.0, 0.0, b.cos(), b.sin()),
+            c(0.03, 0.0, -b.cos(), b.sin()),
+        ];
         let mu = min_friction(&pair).unwrap();
-        assert!((mu - b.tan()).abs() < 1e-9, "β = {beta_deg}° (tilted): μ = {mu}");
+        assert!(
+            (mu - b.tan()).abs() < 1e-9,
+            "β = {beta_deg}° (tilted): μ = {mu}"
+        );
     }
 }
 
@@ -82,7 +101,11 @@ fn equilateral_midline_contacts_need_no_friction() {
     // An equilateral triangle of side 60 mm; contacts at the midpoints of its sides, pushing
     // along the inward normals: the three lines of action meet at the centroid.
     let h = 0.06 * 3f64.sqrt() / 2.0;
-    let verts = [P2::new(-h / 3.0, -0.03), P2::new(2.0 * h / 3.0, 0.0), P2::new(-h / 3.0, 0.03)];
+    let verts = [
+        P2::new(-h / 3.0, -0.03),
+        P2::new(2.0 * h / 3.0, 0.0),
+        P2::new(-h / 3.0, 0.03),
+    ];
     let contacts: Vec<PlanarContact> = (0..3)
         .map(|i| {
             let (a, b) = (verts[i], verts[(i + 1) % 3]);
@@ -98,7 +121,11 @@ fn equilateral_midline_contacts_need_no_friction() {
 #[test]
 fn no_equilibrium_when_every_push_points_one_way() {
     // Identical push directions: every force has a positive x component below any μ < ∞.
-    let same = [c(0.0, 0.0, 1.0, 0.0), c(0.0, 0.02, 1.0, 0.0), c(0.01, -0.02, 1.0, 0.0)];
+    let same = [
+        c(0.0, 0.0, 1.0, 0.0),
+        c(0.0, 0.02, 1.0, 0.0),
+        c(0.01, -0.02, 1.0, 0.0),
+    ];
     assert_eq!(min_friction(&same), None);
     assert_eq!(lp_min_friction(&same, 1e3), None);
 }
@@ -131,7 +158,10 @@ fn three_contacts_agree_with_the_lp_peer() {
             (Some(a), Some(b)) => {
                 // microlp accepts constraints violated by about 1e-6 (its feasibility tolerance),
                 // so the bisection can land a little below the exact optimum.
-                assert!((a - b).abs() < 2e-5 * (1.0 + b), "exact {a} vs LP {b} for {contacts:?}");
+                assert!(
+                    (a - b).abs() < 2e-5 * (1.0 + b),
+                    "exact {a} vs LP {b} for {contacts:?}"
+                );
                 compared += 1;
             }
             (None, None) => {}

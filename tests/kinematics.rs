@@ -24,8 +24,16 @@ fn p1_preshape_fingertips_by_hand() {
         let a = alpha_deg.to_radians();
         let f1 = hand.fingertip(Digit::Finger1, &j, a);
         let f2 = hand.fingertip(Digit::Finger2, &j, a);
-        close(f1.coords.into(), [0.030 + r * a.cos(), 0.012 + r * a.sin(), h], 1e-6);
-        close(f2.coords.into(), [0.030 + r * a.cos(), -0.012 - r * a.sin(), h], 1e-6);
+        close(
+            f1.coords.into(),
+            [0.030 + r * a.cos(), 0.012 + r * a.sin(), h],
+            1e-6,
+        );
+        close(
+            f2.coords.into(),
+            [0.030 + r * a.cos(), -0.012 - r * a.sin(), h],
+            1e-6,
+        );
     }
 }
 
@@ -40,9 +48,17 @@ fn p2_preshape_fingertips_by_hand() {
     let (r, h) = (0.051_120_8, 0.067_044_8);
     let a = 30f64.to_radians();
     let f1 = hand.fingertip(Digit::Finger1, &j, a);
-    close(f1.coords.into(), [0.030 + r * 0.866_025_4, 0.012 + r * 0.5, h], 2e-7);
+    close(
+        f1.coords.into(),
+        [0.030 + r * 0.866_025_4, 0.012 + r * 0.5, h],
+        2e-7,
+    );
     let f2 = hand.fingertip(Digit::Finger2, &j, 60f64.to_radians());
-    close(f2.coords.into(), [0.030 + r * 0.5, -0.012 - r * 0.866_025_4, h], 2e-7);
+    close(
+        f2.coords.into(),
+        [0.030 + r * 0.5, -0.012 - r * 0.866_025_4, h],
+        2e-7,
+    );
 }
 
 #[test]
@@ -50,7 +66,11 @@ fn closure_moves_fingertips_inward_and_distal_links_start_vertical() {
     let hand = HandModel::default();
     // The distal link (tip − distal joint) points straight out of the palm, +z palm, for P1 at
     // θ0 = π/12 and for P2 at every θ0.
-    for (s, t0) in [(Strategy::P1, PI / 12.0), (Strategy::P2, 0.2), (Strategy::P2, 1.3)] {
+    for (s, t0) in [
+        (Strategy::P1, PI / 12.0),
+        (Strategy::P2, 0.2),
+        (Strategy::P2, 1.3),
+    ] {
         let j = s.preshape_joints(t0);
         for d in Digit::ALL {
             let p = hand.digit_points(d, &j, 0.4);
@@ -66,5 +86,9 @@ fn closure_moves_fingertips_inward_and_distal_links_start_vertical() {
     // r(π/12) = 45 cos15° + 28 cos60° + 20 cos90° = 43.467 + 14 + 0 = 57.467 mm → 174.93 mm.
     let a = aperture(&hand, Strategy::P1, PI / 12.0, 0.0);
     assert!((a - 0.174_935).abs() < 1e-5, "{a}");
-    let _ = DigitJoints { theta: 0.0, phi: 0.0, psi: 0.0 };
+    let _ = DigitJoints {
+        theta: 0.0,
+        phi: 0.0,
+        psi: 0.0,
+    };
 }

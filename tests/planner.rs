@@ -49,12 +49,23 @@ fn assert_contacts_touch(g: &PlannedGrasp, patches: &[SurfacePatch], hand: &Hand
     for c in &g.contacts {
         let patch = patches.iter().find(|p| p.id == c.patch).unwrap();
         let plane = plane_of(patch);
-        assert!(plane.signed_distance(&c.point).abs() < 0.5 * MM, "{} contact off its face", c.digit);
+        assert!(
+            plane.signed_distance(&c.point).abs() < 0.5 * MM,
+            "{} contact off its face",
+            c.digit
+        );
         let pts = hand.digit_points(c.digit, last.digit(c.digit), g.abduction);
         let joint = g.wrist_pose * pts[2];
         let tip = g.wrist_pose * pts[3];
-        let gap = plane.signed_distance(&joint).min(plane.signed_distance(&tip)) - hand.fingertip_radius;
-        assert!(gap.abs() < 0.5 * MM, "{}: capsule is {gap} m from touching", c.digit);
+        let gap = plane
+            .signed_distance(&joint)
+            .min(plane.signed_distance(&tip))
+            - hand.fingertip_radius;
+        assert!(
+            gap.abs() < 0.5 * MM,
+            "{}: capsule is {gap} m from touching",
+            c.digit
+        );
         // The published path ends at the fingertip centre of the contact posture.
         assert!((c.path.last().unwrap() - tip).norm() < 1e-9);
     }
@@ -69,10 +80,15 @@ fn cuboid_both_strategies_grasp_opposite_faces() {
     let plan = plan_default(&patches);
     let res = PlannerParams::default().sampling_resolution;
     for s in Strategy::ALL {
-        for (thumb, finger, across) in [(5, 3, 0.060), (3, 5, 0.060), (2, 4, 0.040), (4, 2, 0.040)] {
+        for (thumb, finger, across) in [(5, 3, 0.060), (3, 5, 0.060), (2, 4, 0.040), (4, 2, 0.040)]
+        {
             let g = grasp(&plan, s, thumb, &[finger]);
             // Aperture = distance across + 2 (8 mm fingertip + 5 mm leeway).
-            assert!((g.aperture - (across + 0.026)).abs() < 1e-12, "{}", g.aperture);
+            assert!(
+                (g.aperture - (across + 0.026)).abs() < 1e-12,
+                "{}",
+                g.aperture
+            );
             assert!(g.abduction.abs() < 1e-12);
             assert_contacts_touch(g, &patches, &hand);
             // The thumb's closing path, seen from above, runs along its face's inward normal.
@@ -80,9 +96,16 @@ fn cuboid_both_strategies_grasp_opposite_faces() {
             let d = tp.last().unwrap() - tp[0];
             let n = patches[thumb as usize - 1].normal.into_inner();
             let horizontal = V3::new(d.x, d.y, 0.0).normalize();
-            assert!((horizontal + n).norm() < 1e-6, "thumb path {horizontal:?} vs normal {n:?}");
+            assert!(
+                (horizontal + n).norm() < 1e-6,
+                "thumb path {horizontal:?} vs normal {n:?}"
+            );
             // Centred contacts: no friction needed.
-            assert!(g.min_friction_coefficient < 1e-6, "μ = {}", g.min_friction_coefficient);
+            assert!(
+                g.min_friction_coefficient < 1e-6,
+                "μ = {}",
+                g.min_friction_coefficient
+            );
             // Equal travel (the shape is symmetric about the palm's x-z plane and the digits are
             // identical), and it equals the leeway: the preshape stops 5 mm short of each face.
             let t: Vec<f64> = g.contacts.iter().map(|c| c.travel).collect();
@@ -93,13 +116,29 @@ fn cuboid_both_strategies_grasp_opposite_faces() {
             // Contacts centred on the thumb face and at the finger bases' ±12 mm on the other.
             let c = &g.contacts;
             let lateral = |p: &P3| if across == 0.060 { p.y } else { p.x };
-            assert!(lateral(&c[0].point).abs() < res, "thumb off centre: {:?}", c[0].point);
+            assert!(
+                lateral(&c[0].point).abs() < res,
+                "thumb off centre: {:?}",
+                c[0].point
+            );
             assert!((lateral(&c[1].point).abs() - 0.012).abs() < res);
             assert!((lateral(&c[2].point).abs() - 0.012).abs() < res);
-            assert!((c[0].point.z - 0.040).abs() < 2.0 * MM, "thumb height {:?}", c[0].point);
+            assert!(
+                (c[0].point.z - 0.040).abs() < 2.0 * MM,
+                "thumb height {:?}",
+                c[0].point
+            );
             // Paper Fig. 2: P1 makes fingertip contacts, P2 lateral ones on the distal pad.
-            let want = if s == Strategy::P1 { ContactKind::Tip } else { ContactKind::Lateral };
-            assert!(c.iter().all(|k| k.kind == want), "{s}: {:?}", c.iter().map(|k| k.kind).collect::<Vec<_>>());
+            let want = if s == Strategy::P1 {
+                ContactKind::Tip
+            } else {
+                ContactKind::Lateral
+            };
+            assert!(
+                c.iter().all(|k| k.kind == want),
+                "{s}: {:?}",
+                c.iter().map(|k| k.kind).collect::<Vec<_>>()
+            );
             // The closure trajectory starts at the preshape and ends at the contact posture.
             assert_eq!(g.grasp_posture[0].posture, g.pre_grasp_posture);
             for (d, k) in Digit::ALL.iter().zip(c) {
@@ -122,16 +161,29 @@ fn triangular_prism_fingers_abduct_to_meet_their_faces_normally() {
     for (thumb, fingers) in [(4, [2, 3]), (2, [3, 4]), (3, [2, 4])] {
         for s in Strategy::ALL {
             let g = grasp(&plan, s, thumb, &fingers);
-            assert!((g.abduction - 60f64.to_radians()).abs() < 1e-9, "α = {}", g.abduction.to_degrees());
+            assert!(
+                (g.abduction - 60f64.to_radians()).abs() < 1e-9,
+                "α = {}",
+                g.abduction.to_degrees()
+            );
             assert_contacts_touch(g, &patches, &hand);
             for c in &g.contacts[1..] {
                 let d = c.path.last().unwrap() - c.path[0];
                 let h = V3::new(d.x, d.y, 0.0).normalize();
-                assert!((h + c.normal).norm() < 1e-6, "{} closes along {h:?}, face normal {:?}", c.digit, c.normal);
+                assert!(
+                    (h + c.normal).norm() < 1e-6,
+                    "{} closes along {h:?}, face normal {:?}",
+                    c.digit,
+                    c.normal
+                );
             }
             // Symmetric contacts about the thumb face's midline: the three normal lines of
             // action meet, so no friction is needed.
-            assert!(g.min_friction_coefficient < 1e-6, "μ = {}", g.min_friction_coefficient);
+            assert!(
+                g.min_friction_coefficient < 1e-6,
+                "μ = {}",
+                g.min_friction_coefficient
+            );
         }
     }
 }
@@ -145,7 +197,11 @@ fn unreachable_and_unopposed_sets_fail_for_the_right_reason() {
     for a in &plan.attempts {
         match &a.result {
             Err(Failure::Aperture(e)) => {
-                let max = if a.strategy == Strategy::P1 { 0.174_935 } else { 0.182_916 };
+                let max = if a.strategy == Strategy::P1 {
+                    0.174_935
+                } else {
+                    0.182_916
+                };
                 assert!((e.max - max).abs() < 1e-5, "{e}");
                 assert!((e.aperture - 0.226).abs() < 1e-9);
             }
@@ -173,31 +229,55 @@ fn six_plane_polyhedron_sets_and_strategies() {
     let solid = Solid::six_plane_polyhedron();
     let patches = scene(&solid);
     let plan = plan_default(&patches);
-    println!("candidate sets: {} two-feature, {} three-feature", plan.counts.two_feature, plan.counts.three_feature);
+    println!(
+        "candidate sets: {} two-feature, {} three-feature",
+        plan.counts.two_feature, plan.counts.three_feature
+    );
     for a in &plan.attempts {
-        println!("  {:<24} {}: {}", a.set.to_string(), a.strategy, match &a.result {
-            Ok(id) => format!("ok {id}"),
-            Err(e) => format!("fails: {e}"),
-        });
+        println!(
+            "  {:<24} {}: {}",
+            a.set.to_string(),
+            a.strategy,
+            match &a.result {
+                Ok(id) => format!("ok {id}"),
+                Err(e) => format!("fails: {e}"),
+            }
+        );
     }
     assert_eq!(plan.counts.two_feature, 8);
     assert_eq!(plan.counts.three_feature, 4);
     let ok = |t: u32, f: &[u32], s: Strategy| {
-        plan.attempts.iter().find(|a| a.set.thumb == t && a.set.fingers == f && a.strategy == s).unwrap().result.is_ok()
+        plan.attempts
+            .iter()
+            .find(|a| a.set.thumb == t && a.set.fingers == f && a.strategy == s)
+            .unwrap()
+            .result
+            .is_ok()
     };
     let reason = |t: u32, f: &[u32], s: Strategy| {
-        plan.attempts.iter().find(|a| a.set.thumb == t && a.set.fingers == f && a.strategy == s).unwrap().result.clone().unwrap_err()
+        plan.attempts
+            .iter()
+            .find(|a| a.set.thumb == t && a.set.fingers == f && a.strategy == s)
+            .unwrap()
+            .result
+            .clone()
+            .unwrap_err()
     };
     // Across the 21 mm 145°/325° pair the aperture is 21 + 26 = 47 mm: P1 closes that far, P2
     // cannot (its aperture at α = 0 is at least 60 mm, at θ0 → π/2).
     for (t, f) in [(4, 6), (6, 4)] {
         assert!(ok(t, &[f], Strategy::P1));
-        assert!(matches!(reason(t, &[f], Strategy::P2), Failure::Aperture(ref e) if (e.min - 0.060).abs() < 1e-5));
+        assert!(
+            matches!(reason(t, &[f], Strategy::P2), Failure::Aperture(ref e) if (e.min - 0.060).abs() < 1e-5)
+        );
     }
     // The 35° and 215° faces are 17.9 and 22.3 mm long: two fingertips 24 mm apart do not fit.
     for (t, f) in [(2, 5), (5, 2)] {
         for s in Strategy::ALL {
-            assert!(matches!(reason(t, &[f], s), Failure::NoFeasibleFit { .. }), "{t}/{f} {s}");
+            assert!(
+                matches!(reason(t, &[f], s), Failure::NoFeasibleFit { .. }),
+                "{t}/{f} {s}"
+            );
         }
     }
     // Both fingers on a face 70° off the thumb's direction (α stays 0 for a shared feature).
@@ -235,7 +315,10 @@ fn bad_input_gives_errors_not_panics() {
     let mut patches = scene(&Solid::cuboid(0.06, 0.04, 0.08));
     let dup = patches[0].clone();
     patches.push(dup);
-    assert_eq!(plan(&patches, &hand, &params).unwrap_err(), PlanError::DuplicateId(1));
+    assert_eq!(
+        plan(&patches, &hand, &params).unwrap_err(),
+        PlanError::DuplicateId(1)
+    );
     patches.pop();
     // A patch whose fields were corrupted after construction is reported, not used.
     let mut bad = patches[1].clone();
@@ -247,18 +330,49 @@ fn bad_input_gives_errors_not_panics() {
     patches.push(bad);
     patches.push(bad2);
     let plan = plan(&patches, &hand, &params).unwrap();
-    let verdict = |id| plan.features.iter().find(|(i, _)| *i == id).unwrap().1.to_string();
+    let verdict = |id| {
+        plan.features
+            .iter()
+            .find(|(i, _)| *i == id)
+            .unwrap()
+            .1
+            .to_string()
+    };
     assert!(verdict(50).contains("not finite"), "{}", verdict(50));
     assert!(verdict(51).contains("area"), "{}", verdict(51));
     assert_eq!(plan.counts.two_feature, 4);
     // Degenerate polygons are refused at construction.
-    let flat = vec![P3::new(0., 0., 0.), P3::new(0.1, 0., 0.), P3::new(0.2, 0., 0.)];
+    let flat = vec![
+        P3::new(0., 0., 0.),
+        P3::new(0.1, 0., 0.),
+        P3::new(0.2, 0., 0.),
+    ];
     assert!(SurfacePatch::planar(1, 0, flat, V3::x()).is_err());
-    let bent = vec![P3::new(0., 0., 0.), P3::new(0.1, 0., 0.), P3::new(0.1, 0.1, 0.01), P3::new(0., 0.1, 0.)];
-    assert!(SurfacePatch::planar(1, 0, bent, V3::z()).unwrap_err().to_string().contains("not planar"));
+    let bent = vec![
+        P3::new(0., 0., 0.),
+        P3::new(0.1, 0., 0.),
+        P3::new(0.1, 0.1, 0.01),
+        P3::new(0., 0.1, 0.),
+    ];
+    assert!(SurfacePatch::planar(1, 0, bent, V3::z())
+        .unwrap_err()
+        .to_string()
+        .contains("not planar"));
     // An impossible hand is refused before planning.
-    let tiny = HandModel { fingertip_radius: -0.01, ..hand };
-    assert!(matches!(preshape::plan(&patches, &tiny, &params), Err(PlanError::Hand(_))));
-    let p = PlannerParams { sampling_resolution: 0.0, ..params };
-    assert!(matches!(preshape::plan(&patches, &hand, &p), Err(PlanError::Param(_))));
+    let tiny = HandModel {
+        fingertip_radius: -0.01,
+        ..hand
+    };
+    assert!(matches!(
+        preshape::plan(&patches, &tiny, &params),
+        Err(PlanError::Hand(_))
+    ));
+    let p = PlannerParams {
+        sampling_resolution: 0.0,
+        ..params
+    };
+    assert!(matches!(
+        preshape::plan(&patches, &hand, &p),
+        Err(PlanError::Param(_))
+    ));
 }
