@@ -13,11 +13,15 @@ pub mod features;
 pub mod fitting;
 pub mod geometry;
 pub mod hand;
+pub mod obj;
 pub mod objects;
 pub mod planner;
 pub mod preshape;
 pub mod quality;
+pub mod scene;
+pub mod segmentation;
 pub mod strategy;
+pub mod striper;
 pub mod surface;
 pub mod verification;
 
