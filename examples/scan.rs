@@ -14,8 +14,34 @@ fn main() {
         "cylinder" => Scene::cylinder(0.035, 0.08, 128, nalgebra::Vector3::zeros()),
         "sphere" => Scene::sphere(0.04, 64, nalgebra::Vector3::zeros()),
         "prism" => Scene::from_solid(&Solid::triangular_prism(0.06, 0.05), &Isometry3::identity()),
-        "poly" => Scene::from_solid(&Solid::six_plane_polyhedron(), &Isometry3::identity()),
-        _ => Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity()),
+        "poly" => Scene::from_solid(
+            &Solid::six_plane_polyhedron(),
+            &Isometry3::from_parts(
+                nalgebra::Translation3::identity(),
+                nalgebra::UnitQuaternion::from_axis_angle(
+                    &nalgebra::Vector3::z_axis(),
+                    (-20f64).to_radians(),
+                ),
+            ),
+        ),
+        "cuboid2" => Scene::from_solid(
+            &Solid::cuboid(0.08, 0.05, 0.05),
+            &Isometry3::from_parts(
+                nalgebra::Translation3::identity(),
+                nalgebra::UnitQuaternion::from_axis_angle(
+                    &nalgebra::Vector3::z_axis(),
+                    30f64.to_radians(),
+                ),
+            ),
+        ),
+        "cuboid" => Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity()),
+        m => {
+            let raw = preshape::obj::load_obj(std::path::Path::new(&format!(
+                "../shared/data/meshes/{m}.obj"
+            )))
+            .unwrap();
+            Scene::from_mesh(m, &raw, &nalgebra::UnitQuaternion::identity(), 0.3)
+        }
     };
     let cfg = StriperConfig {
         noise,
@@ -66,5 +92,10 @@ fn main() {
             *gtc.entry(*l).or_insert(0) += 1;
         }
         println!("  gt counts {gtc:?}");
+        let truth: Vec<String> = gtc
+            .keys()
+            .filter_map(|l| scene.truth(*l).map(|t| format!("{l}: {t:?}")))
+            .collect();
+        println!("  truth {truth:?}");
     }
 }

@@ -13,6 +13,7 @@ pub mod features;
 pub mod fitting;
 pub mod geometry;
 pub mod hand;
+pub mod hoover;
 pub mod obj;
 pub mod objects;
 pub mod planner;

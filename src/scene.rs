@@ -180,8 +180,8 @@ impl Scene {
 
     /// A mesh (e.g. from an OBJ file) placed on the table: rotated by `rotation`, centred on
     /// the z axis and lowered onto z = 0. Ground-truth faces are the smooth groups of triangles
-    /// (edge-adjacent, dihedral angle under 15°); a group whose normals all agree within 2° is a
-    /// plane, any other is curved.
+    /// (edge-adjacent, meeting at under 30°: the creases a segmentation must respect are the
+    /// sharper ones); a group whose normals all agree within 2° is a plane, any other is curved.
     pub fn from_mesh(name: &str, raw: &Mesh, rotation: &UnitQuaternion<f64>, yaw: f64) -> Scene {
         let r = Isometry3::from_parts(Translation3::identity(), *rotation);
         let mut m = raw.transformed(&r);
@@ -216,7 +216,8 @@ fn smooth_groups(m: &Mesh) -> (Vec<u32>, Vec<Option<FaceTruth>>) {
         )
     };
     let normals: Vec<Option<V3>> = m.triangles.iter().map(|t| triangle_normal(m, t)).collect();
-    let mut edges: HashMap<((i64, i64, i64), (i64, i64, i64)), Vec<usize>> = HashMap::new();
+    type Key = (i64, i64, i64);
+    let mut edges: HashMap<(Key, Key), Vec<usize>> = HashMap::new();
     for (ti, t) in m.triangles.iter().enumerate() {
         for e in 0..3 {
             let (a, b) = (
@@ -238,7 +239,7 @@ fn smooth_groups(m: &Mesh) -> (Vec<u32>, Vec<Option<FaceTruth>>) {
         }
         r
     }
-    let smooth = 15f64.to_radians().cos();
+    let smooth = 30f64.to_radians().cos();
     for tris in edges.values() {
         for i in 0..tris.len() {
             for j in i + 1..tris.len() {

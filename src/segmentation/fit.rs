@@ -12,6 +12,19 @@ pub enum Model {
     Plane { n: Vector3<f64>, d: f64 },
     /// z = c0 + c1 x + c2 y + c3 x² + c4 xy + c5 y², in coordinates centred at `origin`.
     Graph { c: [f64; 6], origin: [f64; 2] },
+    /// Distance r from the axis through `point` along unit `axis`; `sense` +1 when the surface
+    /// faces away from the axis (convex towards the sensor), −1 when it faces it.
+    Cylinder {
+        axis: Vector3<f64>,
+        point: Vector3<f64>,
+        r: f64,
+        sense: f64,
+    },
+    Sphere {
+        centre: Vector3<f64>,
+        r: f64,
+        sense: f64,
+    },
 }
 
 impl Model {
@@ -23,6 +36,21 @@ impl Model {
                 let (x, y) = (p[0] - origin[0], p[1] - origin[1]);
                 p[2] - (c[0] + c[1] * x + c[2] * y + c[3] * x * x + c[4] * x * y + c[5] * y * y)
             }
+            Model::Cylinder { axis, point, r, .. } => {
+                let d = Vector3::from(*p) - point;
+                (d - axis * d.dot(axis)).norm() - r
+            }
+            Model::Sphere { centre, r, .. } => (Vector3::from(*p) - centre).norm() - r,
+        }
+    }
+
+    /// The residual along the sensor's ray (depth), where range noise lives: the geometric
+    /// residual over |n_z|. A surface seen nearly edge-on is thereby not credited with points
+    /// that lie close to it only because they are displaced along the ray.
+    pub fn depth_residual(&self, p: &P) -> f64 {
+        match self {
+            Model::Graph { .. } => self.residual(p),
+            _ => self.residual(p) / self.normal(p).z.abs().max(0.1),
         }
     }
 
@@ -35,6 +63,15 @@ impl Model {
                 let fx = c[1] + 2.0 * c[3] * x + c[4] * y;
                 let fy = c[2] + c[4] * x + 2.0 * c[5] * y;
                 Vector3::new(fx, fy, -1.0).normalize()
+            }
+            Model::Cylinder {
+                axis, point, sense, ..
+            } => {
+                let d = Vector3::from(*p) - point;
+                (d - axis * d.dot(axis)).normalize() * *sense
+            }
+            Model::Sphere { centre, sense, .. } => {
+                (Vector3::from(*p) - centre).normalize() * *sense
             }
         }
     }
@@ -147,7 +184,8 @@ pub fn fit_cylinder(pts: &[P], normals: &[Vector3<f64>]) -> Option<Cylinder> {
     let s = ata.cholesky()?.solve(&atb);
     let (mut a, mut b) = (-s[0] / 2.0, -s[1] / 2.0);
     let r2 = a * a + b * b - s[2];
-    if !(r2 > 0.0) {
+    // NaN-safe: a non-positive or undefined radius² is no circle.
+    if r2.is_nan() || r2 <= 0.0 {
         return None;
     }
     let mut r = r2.sqrt();
@@ -208,7 +246,8 @@ pub fn fit_sphere(pts: &[P]) -> Option<Sphere> {
     let s = ata.cholesky()?.solve(&atb);
     let centre = Vector3::new(-s[0] / 2.0, -s[1] / 2.0, -s[2] / 2.0);
     let r2 = centre.norm_squared() - s[3];
-    if !(r2 > 0.0) {
+    // NaN-safe: a non-positive or undefined radius² is no circle.
+    if r2.is_nan() || r2 <= 0.0 {
         return None;
     }
     let radius = r2.sqrt();

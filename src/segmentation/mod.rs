@@ -53,7 +53,7 @@ pub struct SegmentationParams {
 impl Default for SegmentationParams {
     fn default() -> Self {
         SegmentationParams {
-            window: 11,
+            window: 7,
             seed_erosion: 3,
             min_seed: 30,
             min_region: 60,
@@ -125,7 +125,7 @@ const MAX_CELLS: usize = 4096 * 4096;
 impl SegmentationParams {
     fn validate(&self) -> Result<(), SegmentationError> {
         let bad = |s: &str| Err(SegmentationError::Param(s.into()));
-        if self.window < 3 || self.window % 2 == 0 || self.window > 31 {
+        if self.window < 3 || self.window.is_multiple_of(2) || self.window > 31 {
             return bad("window must be odd, 3..=31");
         }
         if !(self.grid_resolution.is_finite() && self.grid_resolution > 1e-5) {
@@ -207,7 +207,8 @@ fn to_grid(
         let cx = ((p[0] as f64 - lo[0]) / s).round().min(w as f64 - 1.0) as usize;
         let cy = ((p[1] as f64 - lo[1]) / s).round().min(h as f64 - 1.0) as usize;
         let k = cy * w + cx;
-        if !(depth[k] <= p[2] as f64) {
+        // Keep the nearest point per cell (NaN marks an empty cell).
+        if depth[k].is_nan() || (p[2] as f64) < depth[k] {
             depth[k] = p[2] as f64;
         }
         cell[i] = Some(k);
@@ -239,7 +240,7 @@ fn organized_grid(input: &ViewInput) -> Option<DepthGrid> {
     }
     let mid = steps.len() / 2;
     let s = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
-    if !(s > 1e-6) {
+    if s.is_nan() || s <= 1e-6 {
         return None;
     }
     let mut x0: Vec<f64> = (0..w * h)
@@ -398,7 +399,9 @@ struct Grower<'a> {
 }
 
 impl Grower<'_> {
-    /// Variable order: a plane, unless a graph quadric explains the points clearly better.
+    /// Variable order: a plane, unless a graph quadric explains the points clearly better; a
+    /// curved region that is a cylinder or a sphere then grows under that surface, whose
+    /// geometric residual holds up to the silhouette where a graph quadric's cannot.
     fn fit(&self, pix: &[usize]) -> Option<Model> {
         let pts: Vec<P> = pix.iter().map(|&k| self.g.point(k)).collect();
         let plane = fit_plane(&pts)?;
@@ -408,18 +411,58 @@ impl Grower<'_> {
         let Some(quad) = fit_graph(&pts) else {
             return Some(plane);
         };
-        Some(if prefers_quadric(rms(&plane, &pts), rms(&quad, &pts)) {
-            quad
-        } else {
-            plane
-        })
+        let quad_rms = rms(&quad, &pts);
+        if !prefers_quadric(rms(&plane, &pts), quad_rms) {
+            return Some(plane);
+        }
+        let normals: Vec<Vector3<f64>> = pix
+            .iter()
+            .filter_map(|&k| self.d.normal(k))
+            .map(Vector3::from)
+            .collect();
+        let c = fit::centroid(&pts);
+        let n_c = quad.normal(&[c.x, c.y, c.z]);
+        let limit = (1.5 * quad_rms).max(0.5 * self.tau);
+        let cyl = fit_cylinder(&pts, &normals).filter(|cy| cy.rms <= limit);
+        let sph = fit_sphere(&pts).filter(|sp| sp.rms <= limit);
+        // The better of the two: a strip of a sphere also passes for a cylinder, and vice versa.
+        match (cyl, sph) {
+            (Some(cy), s) if s.is_none_or(|s| cy.rms <= s.rms) => {
+                let foot = cy.point + cy.axis * (c - cy.point).dot(&cy.axis);
+                let sense = if (c - foot).dot(&n_c) > 0.0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                return Some(Model::Cylinder {
+                    axis: cy.axis,
+                    point: cy.point,
+                    r: cy.radius,
+                    sense,
+                });
+            }
+            (_, Some(sp)) => {
+                let sense = if (c - sp.centre).dot(&n_c) > 0.0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                return Some(Model::Sphere {
+                    centre: sp.centre,
+                    r: sp.radius,
+                    sense,
+                });
+            }
+            _ => {}
+        }
+        Some(quad)
     }
 
     /// Grows from `seed` under `model` over unclaimed pixels; returns the region.
     fn grow(&mut self, seed: &[usize], model: &Model, mark: u32) -> Vec<usize> {
         let tol = match model {
             Model::Plane { .. } => self.params.plane_normal_tolerance,
-            Model::Graph { .. } => self.params.quadric_normal_tolerance,
+            _ => self.params.quadric_normal_tolerance,
         }
         .cos();
         let (w, h) = (self.g.width, self.g.height);
@@ -428,7 +471,7 @@ impl Grower<'_> {
                 return false;
             }
             let p = self.g.point(k);
-            if model.residual(&p).abs() > self.tau {
+            if model.depth_residual(&p).abs() > self.tau {
                 return false;
             }
             match self.d.normal(k) {
@@ -507,42 +550,59 @@ pub fn segment_view(
         d: 0.0,
     }]; // index 0 unused
     let mut mark = 0u32;
-    for seed in &seeds {
-        let free: Vec<usize> = seed
-            .iter()
-            .copied()
-            .filter(|&k| gr.region[k] == 0)
-            .collect();
-        if free.len() * 2 < seed.len() || free.len() < params.min_seed {
-            continue;
-        }
-        let Some(mut model) = gr.fit(&free) else {
-            continue;
-        };
-        let mut reg = Vec::new();
-        for _ in 0..5 {
-            mark += 1;
-            let next = gr.grow(&free, &model, mark);
-            if next.len() < params.min_seed {
-                break;
+    let mut grow_all = |gr: &mut Grower, models: &mut Vec<Model>, seeds: &[Vec<usize>]| {
+        for seed in seeds {
+            let free: Vec<usize> = seed
+                .iter()
+                .copied()
+                .filter(|&k| gr.region[k] == 0)
+                .collect();
+            if free.len() * 2 < seed.len() || free.len() < params.min_seed {
+                continue;
             }
-            let changed = next.len().abs_diff(reg.len()) * 50 > next.len();
-            reg = next;
-            let Some(m) = gr.fit(&reg) else { break };
-            model = m;
-            if !changed {
-                break;
+            let Some(mut model) = gr.fit(&free) else {
+                continue;
+            };
+            let mut reg = Vec::new();
+            for _ in 0..5 {
+                mark += 1;
+                let next = gr.grow(&free, &model, mark);
+                if next.len() < params.min_seed {
+                    break;
+                }
+                let changed = next.len().abs_diff(reg.len()) * 50 > next.len();
+                reg = next;
+                let Some(m) = gr.fit(&reg) else {
+                    break;
+                };
+                model = m;
+                if !changed {
+                    break;
+                }
             }
+            if reg.len() < params.min_seed {
+                continue;
+            }
+            let id = models.len() as u32;
+            for &k in &reg {
+                gr.region[k] = id;
+            }
+            models.push(model);
         }
-        if reg.len() < params.min_seed {
-            continue;
-        }
-        let id = models.len() as u32;
-        for &k in &reg {
-            gr.region[k] = id;
-        }
-        models.push(model);
-    }
+    };
+    grow_all(&mut gr, &mut models, &seeds);
+    // Curvature near the noise threshold leaves a smooth surface with no same-type interior:
+    // the interiors of what is left unclaimed (creases have no derivative, so these stop at
+    // creases) seed a second round.
+    let leftover: Vec<Option<SurfaceType>> = (0..w * h)
+        .map(|k| (gr.region[k] == 0 && d.is_valid(k)).then_some(SurfaceType::Flat))
+        .collect();
+    let more = self::seeds(&leftover, w, h, params);
+    grow_all(&mut gr, &mut models, &more);
+    // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
+    // is still unclaimed gets a RANSAC plane per connected piece.
+    fill_margins(&g, &mut gr.region, &models, 1.5 * tau);
+    leftover_planes(&g, &mut gr.region, &mut models, tau, params);
     fill_margins(&g, &mut gr.region, &models, 1.5 * tau);
 
     // Patches, in the planning frame.
@@ -594,6 +654,125 @@ pub fn segment_view(
 
 /// Gives each unclaimed pixel next to a region to the region whose surface it lies closest to
 /// (within `tau`), cheapest first: the edge margins the derivative window could not classify.
+/// Connected unclaimed pieces of at least `min_region` pixels: the plane with most inliers
+/// (within τ) of 64 deterministic RANSAC draws, refitted; its connected inliers form a region
+/// when it holds at least `min_region` pixels and fits within the noise.
+fn leftover_planes(
+    g: &DepthGrid,
+    region: &mut [u32],
+    models: &mut Vec<Model>,
+    tau: f64,
+    params: &SegmentationParams,
+) {
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+    let (w, h) = (g.width, g.height);
+    let mut seen = vec![false; w * h];
+    let mut rng = StdRng::seed_from_u64(7);
+    for start in 0..w * h {
+        if seen[start] || region[start] != 0 || !g.valid(start) {
+            continue;
+        }
+        let mut comp = vec![start];
+        seen[start] = true;
+        let mut i = 0;
+        while i < comp.len() {
+            let k = comp[i];
+            i += 1;
+            for q in neighbours4(k, w, h) {
+                if !seen[q] && region[q] == 0 && g.valid(q) {
+                    seen[q] = true;
+                    comp.push(q);
+                }
+            }
+        }
+        if comp.len() < params.min_region {
+            continue;
+        }
+        let pts: Vec<P> = comp.iter().map(|&k| g.point(k)).collect();
+        let mut best: Option<(usize, Model)> = None;
+        for _ in 0..64 {
+            let tri = [0, 1, 2].map(|_| pts[rng.random_range(0..pts.len())]);
+            let Some(m) = fit_plane(&tri) else { continue };
+            let count = pts
+                .iter()
+                .filter(|p| m.depth_residual(p).abs() <= tau)
+                .count();
+            if best.as_ref().is_none_or(|(c, _)| count > *c) {
+                best = Some((count, m));
+            }
+        }
+        let Some((_, m)) = best else { continue };
+        let inliers: Vec<P> = pts
+            .iter()
+            .copied()
+            .filter(|p| m.depth_residual(p).abs() <= tau)
+            .collect();
+        let Some(m) = fit_plane(&inliers) else {
+            continue;
+        };
+        // The largest connected set of inliers.
+        let is_in = |k: usize| m.depth_residual(&g.point(k)).abs() <= tau;
+        let mut taken = vec![false; comp.len()];
+        let index: std::collections::HashMap<usize, usize> =
+            comp.iter().enumerate().map(|(i, &k)| (k, i)).collect();
+        let mut best_set: Vec<usize> = Vec::new();
+        for (ci, &k0) in comp.iter().enumerate() {
+            if taken[ci] || !is_in(k0) {
+                continue;
+            }
+            let mut set = vec![k0];
+            taken[ci] = true;
+            let mut j = 0;
+            while j < set.len() {
+                let k = set[j];
+                j += 1;
+                for q in neighbours4(k, w, h) {
+                    if let Some(&qi) = index.get(&q) {
+                        if !taken[qi] && is_in(q) {
+                            taken[qi] = true;
+                            set.push(q);
+                        }
+                    }
+                }
+            }
+            if set.len() > best_set.len() {
+                best_set = set;
+            }
+        }
+        let set_pts: Vec<P> = best_set.iter().map(|&k| g.point(k)).collect();
+        if best_set.len() >= params.min_region && rms(&m, &set_pts) <= 0.6 * tau {
+            let id = models.len() as u32;
+            for &k in &best_set {
+                region[k] = id;
+            }
+            models.push(m);
+        }
+    }
+}
+
+/// cos 35°: 3 × 3 central-difference normals on quantised depth scatter by about 10°.
+const FILL_NORMAL_COS: f64 = 0.819_152;
+
+/// The normal from central differences over a pixel's 3 × 3 neighbourhood (towards the sensor).
+fn local_normal(g: &DepthGrid, k: usize) -> Option<Vector3<f64>> {
+    let (w, h) = (g.width, g.height);
+    let (x, y) = (k % w, k / w);
+    if x == 0 || y == 0 || x + 1 >= w || y + 1 >= h {
+        return None;
+    }
+    let (l, r, u, d) = (
+        g.depth[k - 1],
+        g.depth[k + 1],
+        g.depth[k - w],
+        g.depth[k + w],
+    );
+    if !(l.is_finite() && r.is_finite() && u.is_finite() && d.is_finite()) {
+        return None;
+    }
+    let s = 2.0 * g.spacing;
+    Some(Vector3::new((r - l) / s, (d - u) / s, -1.0).normalize())
+}
+
 fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64) {
     let (w, h) = (g.width, g.height);
     let mut heap = BinaryHeap::new();
@@ -601,8 +780,14 @@ fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64) {
         |heap: &mut BinaryHeap<(std::cmp::Reverse<u64>, usize, u32)>, region: &[u32], k: usize| {
             for q in neighbours4(k, w, h) {
                 if region[q] == 0 && g.valid(q) {
-                    let res = models[region[k] as usize].residual(&g.point(q)).abs();
-                    if res <= tau {
+                    let model = &models[region[k] as usize];
+                    let p = g.point(q);
+                    let res = model.depth_residual(&p).abs();
+                    // Where the pixel's own small-scale normal exists, it must roughly agree:
+                    // this stops the fill at sharp creases.
+                    let agrees = local_normal(g, q)
+                        .is_none_or(|n| n.dot(&model.normal(&p)) >= FILL_NORMAL_COS);
+                    if res <= tau && agrees {
                         heap.push((std::cmp::Reverse(res.to_bits()), q, region[k]));
                     }
                 }
@@ -692,7 +877,7 @@ fn make_patch(
     let tau = params.residual_sigmas * sigma;
     let n_c = graph.normal(&[centroid_s.x, centroid_s.y, centroid_s.z]);
     let (class, q4, radius, convex, fit_rms) = match (cyl, sph) {
-        (Some(c), _) if c.rms <= tau.max(graph_rms) => {
+        (Some(c), s) if c.rms <= tau.max(graph_rms) && s.is_none_or(|s| c.rms <= s.rms) => {
             let a = c.axis;
             let foot = c.point + a * (centroid_s - c.point).dot(&a);
             let convex = (centroid_s - foot).dot(&n_c) > 0.0;

@@ -1,0 +1,280 @@
+//! Segmentation of simulated striper views against the simulator's ground truth, scored with the
+//! Hoover et al. comparison at T = 0.8.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use preshape::hoover::{angle_between, compare};
+use preshape::objects::Solid;
+use preshape::scene::{FaceTruth, Scene, TABLE_LABEL};
+use preshape::segmentation::{
+    segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput,
+};
+use preshape::striper::{default_views, scan, RangeScan, StriperConfig};
+use preshape::surface::{QuadricClass, Surface};
+use std::collections::HashMap;
+use std::path::Path;
+
+fn meshes() -> Vec<Scene> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes");
+    ["toy_cube", "toy_prism", "toy_cylinder", "mug"]
+        .iter()
+        .map(|m| {
+            let raw = preshape::obj::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
+            Scene::from_mesh(m, &raw, &UnitQuaternion::identity(), 0.3)
+        })
+        .collect()
+}
+
+fn scenes() -> Vec<Scene> {
+    let yaw = |deg: f64| {
+        Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg.to_radians()),
+        )
+    };
+    let mut v = vec![
+        Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity()),
+        Scene::from_solid(&Solid::cuboid(0.080, 0.050, 0.050), &yaw(30.0)),
+        Scene::from_solid(&Solid::triangular_prism(0.060, 0.050), &yaw(10.0)),
+        Scene::from_solid(&Solid::six_plane_polyhedron(), &yaw(-20.0)),
+        Scene::cylinder(0.035, 0.080, 128, Vector3::zeros()),
+        Scene::sphere(0.040, 64, Vector3::zeros()),
+    ];
+    v.extend(meshes());
+    v
+}
+
+fn input(s: &RangeScan) -> ViewInput<'_> {
+    ViewInput {
+        view: s.view,
+        width: s.width,
+        height: s.height,
+        points: &s.points,
+        sensor_pose: s.sensor_pose,
+    }
+}
+
+#[test]
+fn planar_faces_are_detected_and_nothing_spans_a_sharp_crease() {
+    let params = SegmentationParams::default();
+    let (mut cases, mut found, mut normals_ok) = (0, 0, 0);
+    let mut cylinder_checked = 0;
+    let mut failures = Vec::new();
+    for scene in scenes() {
+        for noise in [0.0, 0.0003] {
+            let cfg = StriperConfig {
+                noise,
+                ..Default::default()
+            };
+            for (v, pose) in default_views().iter().enumerate() {
+                let s = scan(&scene, pose, v as u32, &cfg);
+                let seg = segment_view(&input(&s), 1, &params).unwrap();
+                let h = compare(&s.labels, &seg.labels, 0.8);
+                let mut visible: HashMap<u32, usize> = HashMap::new();
+                for l in &s.labels {
+                    *visible.entry(*l).or_default() += 1;
+                }
+                let what = format!("{} σ={noise} view {v}", scene.name);
+                // Every ground-truth planar face with ≥ 400 visible points, correct at T = 0.8,
+                // its patch's normal within 2°.
+                for (&label, &count) in &visible {
+                    let Some(FaceTruth::Plane { normal }) = scene.truth(label) else {
+                        continue;
+                    };
+                    if label == 0 || count < 400 {
+                        continue;
+                    }
+                    cases += 1;
+                    match h.is_correct(label) {
+                        Some(pid) => {
+                            found += 1;
+                            let p = seg.patches.iter().find(|p| p.id == pid).unwrap();
+                            let err = angle_between(&p.normal.into_inner(), normal).to_degrees();
+                            if err <= 2.0 {
+                                normals_ok += 1;
+                            } else {
+                                failures
+                                    .push(format!("{what}: face {label} normal off by {err:.2}°"));
+                            }
+                            if label == TABLE_LABEL {
+                                assert!(
+                                    p.support,
+                                    "{what}: the table patch is not marked as support"
+                                );
+                            }
+                        }
+                        None => failures.push(format!(
+                            "{what}: face {label} ({count} px) not correctly detected"
+                        )),
+                    }
+                }
+                // No patch spans two faces meeting at 30° or more (each holding ≥ 10% and 20 px).
+                for p in &seg.patches {
+                    let mut inside: HashMap<u32, usize> = HashMap::new();
+                    for (k, l) in seg.labels.iter().enumerate() {
+                        if *l == p.id && s.labels[k] != 0 {
+                            *inside.entry(s.labels[k]).or_default() += 1;
+                        }
+                    }
+                    let big: Vec<u32> = inside
+                        .iter()
+                        .filter(|(_, &c)| c >= 20 && c * 10 >= p.point_count as usize)
+                        .map(|(l, _)| *l)
+                        .collect();
+                    for a in &big {
+                        for b in &big {
+                            if let (
+                                Some(FaceTruth::Plane { normal: na }),
+                                Some(FaceTruth::Plane { normal: nb }),
+                            ) = (scene.truth(*a), scene.truth(*b))
+                            {
+                                let ang = na.angle(nb).to_degrees();
+                                assert!(
+                                    a == b || ang < 30.0,
+                                    "{what}: patch {} spans faces {a} and {b} ({ang:.0}° apart)",
+                                    p.id
+                                );
+                            }
+                        }
+                    }
+                }
+                // The cylinder's curved face: one cylinder patch, radius within 5%.
+                if scene.name == "cylinder" {
+                    let (_, pid) = compare(&s.labels, &seg.labels, 0.8)
+                        .correct
+                        .iter()
+                        .copied()
+                        .find(|(g, _)| *g == 2)
+                        .unwrap_or_else(|| panic!("{what}: curved face not correctly detected"));
+                    let p = seg.patches.iter().find(|p| p.id == pid).unwrap();
+                    match p.surface {
+                        Surface::Quadric {
+                            class: QuadricClass::Cylinder,
+                            radius,
+                            convex,
+                            ..
+                        } => {
+                            assert!(
+                                (radius - 0.035).abs() <= 0.05 * 0.035,
+                                "{what}: radius {radius}"
+                            );
+                            assert!(convex, "{what}");
+                        }
+                        ref other => panic!("{what}: curved face came out as {other:?}"),
+                    }
+                    cylinder_checked += 1;
+                }
+            }
+        }
+    }
+    println!("planar faces ≥ 400 px: {found}/{cases} correctly detected, {normals_ok} with normals within 2°");
+    for f in &failures {
+        println!("  {f}");
+    }
+    assert!(cases >= 60, "{cases} cases");
+    assert!(
+        found as f64 >= 0.95 * cases as f64,
+        "{found}/{cases}: {failures:#?}"
+    );
+    assert!(normals_ok as f64 >= 0.95 * cases as f64);
+    assert_eq!(cylinder_checked, 4);
+}
+
+#[test]
+fn bad_clouds_give_errors_or_empty_results() {
+    let p = SegmentationParams::default();
+    let pose = Isometry3::identity();
+    let v = |w: usize, h: usize, pts: &[[f32; 3]]| {
+        segment_view(
+            &ViewInput {
+                view: 0,
+                width: w,
+                height: h,
+                points: pts,
+                sensor_pose: pose,
+            },
+            1,
+            &p,
+        )
+    };
+    assert!(matches!(v(0, 0, &[]), Err(SegmentationError::Empty { .. })));
+    let nan = vec![[f32::NAN; 3]; 100];
+    assert!(matches!(
+        v(10, 10, &nan),
+        Err(SegmentationError::TooFewPoints { valid: 0, .. })
+    ));
+    let few: Vec<[f32; 3]> = (0..40).map(|i| [i as f32 * 0.001, 0.0, 0.3]).collect();
+    assert!(matches!(
+        v(40, 1, &few),
+        Err(SegmentationError::TooFewPoints { .. })
+    ));
+    assert!(matches!(
+        v(7, 7, &few),
+        Err(SegmentationError::Dimensions { .. })
+    ));
+    // A flat table with no object: only the support.
+    let cfg = StriperConfig::default();
+    let mut empty = Scene::cylinder(0.0001, 0.0001, 8, Vector3::zeros());
+    empty.mesh.triangles.truncate(2);
+    empty.mesh.labels.truncate(2);
+    let s = scan(&empty, &default_views()[0], 0, &cfg);
+    let seg = segment_view(&input(&s), 1, &p).unwrap();
+    assert!(!seg.patches.is_empty());
+    assert!(
+        seg.patches.iter().all(|p| p.support),
+        "{:?}",
+        seg.patches
+            .iter()
+            .map(|p| (p.id, p.normal))
+            .collect::<Vec<_>>()
+    );
+    // Infinite coordinates are no return.
+    let mut pts = s.points.clone();
+    pts[1000] = [f32::INFINITY, 0.0, 0.3];
+    assert!(segment_view(
+        &ViewInput {
+            points: &pts,
+            ..input(&s)
+        },
+        1,
+        &p
+    )
+    .is_ok());
+}
+
+#[test]
+fn unorganized_clouds_match_organized_ones() {
+    // The cuboid's view as an unorganized (height 1) shuffled cloud: projected back onto the
+    // 1 mm grid along the optical axis it gives the same faces.
+    let scene = Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
+    let s = scan(&scene, &default_views()[0], 0, &StriperConfig::default());
+    let (mut pts, mut gt) = (Vec::new(), Vec::new());
+    let mut order: Vec<usize> = (0..s.points.len())
+        .filter(|&k| s.points[k][2].is_finite())
+        .collect();
+    order.reverse();
+    for k in order {
+        pts.push(s.points[k]);
+        gt.push(s.labels[k]);
+    }
+    let seg = segment_view(
+        &ViewInput {
+            view: 0,
+            width: pts.len(),
+            height: 1,
+            points: &pts,
+            sensor_pose: s.sensor_pose,
+        },
+        1,
+        &SegmentationParams::default(),
+    )
+    .unwrap();
+    let h = compare(&gt, &seg.labels, 0.8);
+    for face in [TABLE_LABEL, 3, 4, 7] {
+        assert!(h.is_correct(face).is_some(), "face {face}: {h:?}");
+    }
+    // Two views: ids run on.
+    let s1 = scan(&scene, &default_views()[1], 1, &StriperConfig::default());
+    let both = segment_views(&[input(&s), input(&s1)], &SegmentationParams::default()).unwrap();
+    let n0 = both[0].patches.len() as u32;
+    assert_eq!(both[1].patches[0].id, n0 + 1);
+}
