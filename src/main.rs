@@ -1,11 +1,16 @@
 //! `preshape`: the command-line shell around the planning library.
 
-use anyhow::{Context, Result};
-use clap::{Parser, Subcommand, ValueEnum};
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use preshape::objects::{table_patch, Solid};
 use preshape::planner::Plan;
+use preshape::scene::{FaceTruth, Scene};
+use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
+use preshape::striper::{scan, view_from, RangeScan, StriperConfig};
 use preshape::PlannerConfig;
 use std::path::PathBuf;
+use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -23,25 +28,135 @@ enum Object {
     Cuboid,
     Prism,
     Polyhedron,
+    Cylinder,
+    Sphere,
+}
+
+/// A scene: a built-in object or a mesh file, on the table.
+#[derive(Args, Clone)]
+struct SceneArgs {
+    /// Built-in object.
+    #[arg(long, value_enum, default_value = "cuboid")]
+    object: Object,
+    /// A Wavefront OBJ mesh instead of a built-in object (metres; placed with its stored +z up).
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+    /// Rotation about the vertical axis, degrees.
+    #[arg(long, default_value_t = 0.0)]
+    yaw: f64,
+    /// Gaussian depth noise of the striper, m.
+    #[arg(long, default_value_t = 0.0)]
+    noise: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Azimuths of the two striper views, degrees from +x towards +y (45° above the table).
+    #[arg(long, value_delimiter = ',', default_values_t = [225.0, 45.0])]
+    azimuths: Vec<f64>,
+}
+
+impl SceneArgs {
+    fn scene(&self) -> Result<Scene> {
+        let yaw = self.yaw.to_radians();
+        if let Some(path) = &self.mesh {
+            let raw = preshape::obj::load_obj(path).map_err(anyhow::Error::msg)?;
+            let name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "mesh".into());
+            return Ok(Scene::from_mesh(
+                &name,
+                &raw,
+                &UnitQuaternion::identity(),
+                yaw,
+            ));
+        }
+        let pose = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+        );
+        Ok(match self.object {
+            Object::Cuboid => Scene::from_solid(&solid(self.object), &pose),
+            Object::Prism => Scene::from_solid(&solid(self.object), &pose),
+            Object::Polyhedron => Scene::from_solid(&solid(self.object), &pose),
+            Object::Cylinder => Scene::cylinder(0.035, 0.080, 128, Vector3::zeros()),
+            Object::Sphere => Scene::sphere(0.040, 64, Vector3::zeros()),
+        })
+    }
+
+    fn scans(&self) -> Result<(Scene, Vec<RangeScan>)> {
+        if !(self.noise.is_finite() && self.noise >= 0.0) {
+            bail!("--noise must be a non-negative depth in metres");
+        }
+        if self.azimuths.is_empty() || self.azimuths.iter().any(|a| !a.is_finite()) {
+            bail!("--azimuths takes one or more finite angles in degrees, e.g. 225,45");
+        }
+        let scene = self.scene()?;
+        let cfg = StriperConfig {
+            noise: self.noise,
+            seed: self.seed,
+            ..Default::default()
+        };
+        let scans = self
+            .azimuths
+            .iter()
+            .enumerate()
+            .map(|(v, az)| scan(&scene, &view_from(az.to_radians()), v as u32, &cfg))
+            .collect();
+        Ok((scene, scans))
+    }
+}
+
+fn solid(o: Object) -> Solid {
+    match o {
+        Object::Prism => Solid::triangular_prism(0.060, 0.050),
+        Object::Polyhedron => Solid::six_plane_polyhedron(),
+        _ => Solid::cuboid(0.060, 0.040, 0.080),
+    }
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Plan grasps on an analytic object standing on the table (perfect segmentation) and print
-    /// every candidate set, strategy and result.
+    /// Plan grasps and print every candidate set, strategy and result. By default on the
+    /// object's exact faces (perfect segmentation); with --simulate, from simulated range data
+    /// of both striper views through HK segmentation.
     Plan {
-        #[arg(long, value_enum, default_value = "cuboid")]
-        object: Object,
-        /// Planner configuration (YAML with `hand:` and `planner:`; default: built-in defaults,
-        /// the same as config/planner.yaml).
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Scan the scene with the striper simulator and segment it, instead of using exact faces.
+        #[arg(long)]
+        simulate: bool,
+        /// Planner configuration (YAML with `hand:` and `planner:`; default: the built-in
+        /// defaults, the same as config/planner.yaml).
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Scan a scene from the two striper views and write view_0.pcd, view_1.pcd (x y z label,
+    /// sensor pose as VIEWPOINT) and scene.yaml (poses, ground-truth faces) to a directory.
+    Simulate {
+        #[command(flatten)]
+        scene: SceneArgs,
+        #[arg(long, default_value = "scan")]
+        out: PathBuf,
+    },
 }
 
-fn main() -> Result<()> {
-    match Cli::parse().command {
-        Command::Plan { object, config } => {
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Plan {
+            scene,
+            simulate,
+            config,
+        } => {
             let cfg = match config {
                 Some(p) => PlannerConfig::from_yaml(
                     &std::fs::read_to_string(&p)
@@ -49,15 +164,98 @@ fn main() -> Result<()> {
                 )?,
                 None => PlannerConfig::default(),
             };
-            let solid = match object {
-                Object::Cuboid => Solid::cuboid(0.060, 0.040, 0.080),
-                Object::Prism => Solid::triangular_prism(0.060, 0.050),
-                Object::Polyhedron => Solid::six_plane_polyhedron(),
+            let (name, patches) = if simulate {
+                let (sc, scans) = scene.scans()?;
+                let t = Instant::now();
+                let inputs: Vec<ViewInput> = scans
+                    .iter()
+                    .map(|s| ViewInput {
+                        view: s.view,
+                        width: s.width,
+                        height: s.height,
+                        points: &s.points,
+                        sensor_pose: s.sensor_pose,
+                    })
+                    .collect();
+                let segs = segment_views(&inputs, &SegmentationParams::default())?;
+                println!(
+                    "segmented {} views in {:.1} ms",
+                    segs.len(),
+                    t.elapsed().as_secs_f64() * 1e3
+                );
+                for s in &segs {
+                    println!(
+                        "  view {}: {} patches, noise σ ≈ {:.2} mm",
+                        s.view,
+                        s.patches.len(),
+                        s.noise * 1e3
+                    );
+                }
+                (
+                    format!("{} (simulated range data)", sc.name),
+                    segs.into_iter().flat_map(|s| s.patches).collect(),
+                )
+            } else {
+                if scene.mesh.is_some() || matches!(scene.object, Object::Cylinder | Object::Sphere)
+                {
+                    bail!("exact faces exist for the planar objects only; use --simulate for curved objects and meshes");
+                }
+                let s = solid(scene.object).transformed(&Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), scene.yaw.to_radians()),
+                ));
+                let mut p = s.patches(1)?;
+                p.push(table_patch(100, 0.3));
+                (s.name.clone(), p)
             };
-            let mut patches = solid.patches(1)?;
-            patches.push(table_patch(100, 0.3));
+            let t = Instant::now();
             let plan = preshape::plan(&patches, &cfg.hand, &cfg.planner)?;
-            print_plan(&solid.name, &plan);
+            print_plan(&name, &plan);
+            println!("\nplanned in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        }
+        Command::Simulate { scene, out } => {
+            let (sc, scans) = scene.scans()?;
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            let mut yaml = format!("object: {}\nviews:\n", sc.name);
+            for s in &scans {
+                let path = out.join(format!("view_{}.pcd", s.view));
+                let mut f = std::io::BufWriter::new(
+                    std::fs::File::create(&path)
+                        .with_context(|| format!("creating {}", path.display()))?,
+                );
+                preshape::pcd::write(s, &mut f)?;
+                let (t, q) = (
+                    s.sensor_pose.translation.vector,
+                    s.sensor_pose.rotation.quaternion(),
+                );
+                yaml += &format!(
+                    "  - file: view_{}.pcd\n    frame_id: striper_view_{}_optical\n    translation: [{}, {}, {}]\n    rotation_xyzw: [{}, {}, {}, {}]\n    points_with_return: {}\n",
+                    s.view, s.view, t.x, t.y, t.z, q.i, q.j, q.k, q.w, s.valid_count()
+                );
+                println!(
+                    "{}: {} × {} points, {} with a return",
+                    path.display(),
+                    s.width,
+                    s.height,
+                    s.valid_count()
+                );
+            }
+            yaml += "faces:\n";
+            for (label, t) in sc.truth.iter().enumerate() {
+                if let Some(t) = t {
+                    let desc = match t {
+                        FaceTruth::Plane { normal } => format!(
+                            "plane, normal: [{:.6}, {:.6}, {:.6}]",
+                            normal.x, normal.y, normal.z
+                        ),
+                        FaceTruth::Cylinder { radius, .. } => format!("cylinder, radius: {radius}"),
+                        FaceTruth::Sphere { radius } => format!("sphere, radius: {radius}"),
+                        FaceTruth::Curved => "curved".into(),
+                    };
+                    yaml += &format!("  {label}: {{ kind: {desc} }}\n");
+                }
+            }
+            std::fs::write(out.join("scene.yaml"), yaml)?;
         }
     }
     Ok(())

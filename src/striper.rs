@@ -100,15 +100,21 @@ pub fn look_at(eye: P3, target: P3) -> Isometry3<f64> {
 /// table, from the (−x, −y) and (+x, +y) diagonals, so that together they see every vertical face
 /// of a box and its top.
 pub fn default_views() -> [Isometry3<f64>; 2] {
+    [
+        view_from(225f64.to_radians()),
+        view_from(45f64.to_radians()),
+    ]
+}
+
+/// A viewpoint 0.35 m from a point 40 mm above the table centre, 45° above the table, at
+/// azimuth `az` (rad, from +x towards +y).
+pub fn view_from(az: f64) -> Isometry3<f64> {
     let target = P3::new(0.0, 0.0, 0.04);
     let (d, e) = (0.35, 45f64.to_radians());
-    let at = |az: f64| {
-        look_at(
-            target + V3::new(az.cos() * e.cos(), az.sin() * e.cos(), e.sin()) * d,
-            target,
-        )
-    };
-    [at(225f64.to_radians()), at(45f64.to_radians())]
+    look_at(
+        target + V3::new(az.cos() * e.cos(), az.sin() * e.cos(), e.sin()) * d,
+        target,
+    )
 }
 
 /// Scans `scene` from `sensor_pose` with a z-buffer over the orthographic grid.

@@ -167,8 +167,8 @@ pub fn hk(d: &Derivatives, k: usize) -> Option<(f64, f64)> {
     let (hx, hy, hxx, hxy, hyy) = (-d.zx[k], -d.zy[k], -d.zxx[k], -d.zxy[k], -d.zyy[k]);
     let g = 1.0 + hx * hx + hy * hy;
     let kk = (hxx * hyy - hxy * hxy) / (g * g);
-    let hh =
-        ((1.0 + hx * hx) * hyy - 2.0 * hx * hy * hxy + (1.0 + hy * hy) * hxx) / (2.0 * g.powf(1.5));
+    let hh = ((1.0 + hx * hx) * hyy - 2.0 * hx * hy * hxy + (1.0 + hy * hy) * hxx)
+        / (2.0 * g * g.sqrt());
     Some((hh, kk))
 }
 

@@ -19,7 +19,7 @@ use crate::geometry::{P3, V3};
 use crate::surface::{QuadricClass, Surface, SurfacePatch};
 use derivatives::{classify, derivatives, hk, Derivatives, SurfaceType};
 use fit::{fit_cylinder, fit_graph, fit_plane, fit_sphere, rms, Model, P};
-use grid::{DepthGrid, Sat};
+use grid::DepthGrid;
 use nalgebra::{Isometry3, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BinaryHeap;
@@ -231,7 +231,10 @@ fn organized_grid(input: &ViewInput) -> Option<DepthGrid> {
     let (w, h) = (input.width, input.height);
     let pts = input.points;
     let ok = |k: usize| pts[k].iter().all(|c| c.is_finite());
+    // Spacing and origin from a sample of the points (medians); every point is then checked.
+    let sample = (w * h / 4000).max(1);
     let mut steps: Vec<f64> = (0..w * h)
+        .step_by(sample)
         .filter(|&k| k % w + 1 < w && ok(k) && ok(k + 1))
         .map(|k| (pts[k + 1][0] - pts[k][0]) as f64)
         .collect();
@@ -244,10 +247,12 @@ fn organized_grid(input: &ViewInput) -> Option<DepthGrid> {
         return None;
     }
     let mut x0: Vec<f64> = (0..w * h)
+        .step_by(sample)
         .filter(|&k| ok(k))
         .map(|k| pts[k][0] as f64 - (k % w) as f64 * s)
         .collect();
     let mut y0: Vec<f64> = (0..w * h)
+        .step_by(sample)
         .filter(|&k| ok(k))
         .map(|k| pts[k][1] as f64 - (k / w) as f64 * s)
         .collect();
@@ -279,8 +284,9 @@ fn ok_point(p: &[f32; 3]) -> bool {
 /// (trimmed of the largest 10%, which straddle edges).
 fn estimate_noise(g: &DepthGrid) -> f64 {
     let (w, h) = (g.width, g.height);
-    let mut r2: Vec<f64> = Vec::with_capacity(w * h);
-    for y in 0..h {
+    // Every second row and column is plenty for one number.
+    let mut r2: Vec<f64> = Vec::with_capacity(w * h / 2);
+    for y in (0..h).step_by(2) {
         for x in 1..w.saturating_sub(1) {
             let k = y * w + x;
             let (a, b, c) = (g.depth[k - 1], g.depth[k], g.depth[k + 1]);
@@ -290,7 +296,7 @@ fn estimate_noise(g: &DepthGrid) -> f64 {
         }
     }
     for y in 1..h.saturating_sub(1) {
-        for x in 0..w {
+        for x in (0..w).step_by(2) {
             let k = y * w + x;
             let (a, b, c) = (g.depth[k - w], g.depth[k], g.depth[k + w]);
             if a.is_finite() && b.is_finite() && c.is_finite() {
@@ -315,34 +321,7 @@ fn seeds(
     h: usize,
     params: &SegmentationParams,
 ) -> Vec<Vec<usize>> {
-    use SurfaceType::*;
-    let e = params.seed_erosion as isize;
-    let all = [
-        Peak,
-        Pit,
-        Ridge,
-        Valley,
-        Flat,
-        Minimal,
-        SaddleRidge,
-        SaddleValley,
-    ];
-    let mut interior = vec![false; w * h];
-    for t in all {
-        if !types.contains(&Some(t)) {
-            continue;
-        }
-        let sat = Sat::new(w, h, |k| types[k] == Some(t));
-        let full = ((2 * e + 1) * (2 * e + 1)) as u32;
-        for y in e..h as isize - e {
-            for x in e..w as isize - e {
-                let k = y as usize * w + x as usize;
-                if types[k] == Some(t) && sat.sum(x - e, y - e, x + e, y + e) == full {
-                    interior[k] = true;
-                }
-            }
-        }
-    }
+    let interior = uniform_boxes(types, w, h, params.seed_erosion);
     let mut seen = vec![false; w * h];
     let mut out = Vec::new();
     for start in 0..w * h {
@@ -368,6 +347,57 @@ fn seeds(
         }
     }
     out.sort_by_key(|c| std::cmp::Reverse(c.len()));
+    out
+}
+
+/// Pixels whose (2e+1)² box holds one surface type throughout (erosion of every type region at
+/// once): a box is uniform when every row through it is uniform over ±e and the column of those
+/// rows' types is uniform over ±e, both from run lengths.
+fn uniform_boxes(types: &[Option<SurfaceType>], w: usize, h: usize, e: usize) -> Vec<bool> {
+    let mut row_ok = vec![false; w * h];
+    let mut left = vec![0usize; w];
+    for y in 0..h {
+        let row = &types[y * w..(y + 1) * w];
+        left.iter_mut().for_each(|v| *v = 0);
+        for x in 1..w {
+            if row[x].is_some() && row[x] == row[x - 1] {
+                left[x] = left[x - 1] + 1;
+            }
+        }
+        let mut right = 0usize;
+        for x in (0..w).rev() {
+            right = if x + 1 < w && row[x].is_some() && row[x] == row[x + 1] {
+                right + 1
+            } else {
+                0
+            };
+            row_ok[y * w + x] = row[x].is_some() && left[x] >= e && right >= e;
+        }
+    }
+    let mut out = vec![false; w * h];
+    let mut up = vec![0usize; h];
+    for x in 0..w {
+        let same = |y: usize| row_ok[y * w + x];
+        up.iter_mut().for_each(|v| *v = 0);
+        for y in 1..h {
+            if same(y) && same(y - 1) && types[y * w + x] == types[(y - 1) * w + x] {
+                up[y] = up[y - 1] + 1;
+            }
+        }
+        let mut down = 0usize;
+        for y in (0..h).rev() {
+            down = if y + 1 < h
+                && same(y)
+                && same(y + 1)
+                && types[y * w + x] == types[(y + 1) * w + x]
+            {
+                down + 1
+            } else {
+                0
+            };
+            out[y * w + x] = same(y) && up[y] >= e && down >= e;
+        }
+    }
     out
 }
 
@@ -403,6 +433,11 @@ impl Grower<'_> {
     /// curved region that is a cylinder or a sphere then grows under that surface, whose
     /// geometric residual holds up to the silhouette where a graph quadric's cannot.
     fn fit(&self, pix: &[usize]) -> Option<Model> {
+        // Model choice during growth needs no more than a few thousand points; the patch is
+        // refitted on all of them at the end.
+        let stride = pix.len().div_ceil(3000).max(1);
+        let pix: Vec<usize> = pix.iter().copied().step_by(stride).collect();
+        let pix = &pix[..];
         let pts: Vec<P> = pix.iter().map(|&k| self.g.point(k)).collect();
         let plane = fit_plane(&pts)?;
         if pts.len() < 50 {
@@ -575,8 +610,15 @@ pub fn segment_view(
                 let Some(m) = gr.fit(&reg) else {
                     break;
                 };
+                // A refit that moves the surface by under a tenth of the tolerance anywhere on
+                // the region would grow the same region again.
+                let step = reg.len().div_ceil(200).max(1);
+                let moved = reg.iter().step_by(step).any(|&k| {
+                    let p = gr.g.point(k);
+                    (m.depth_residual(&p) - model.depth_residual(&p)).abs() > 0.1 * tau
+                });
                 model = m;
-                if !changed {
+                if !changed || !moved {
                     break;
                 }
             }
@@ -597,13 +639,18 @@ pub fn segment_view(
     let leftover: Vec<Option<SurfaceType>> = (0..w * h)
         .map(|k| (gr.region[k] == 0 && d.is_valid(k)).then_some(SurfaceType::Flat))
         .collect();
-    let more = self::seeds(&leftover, w, h, params);
-    grow_all(&mut gr, &mut models, &more);
+    if leftover.iter().filter(|t| t.is_some()).count() >= params.min_seed {
+        let more = self::seeds(&leftover, w, h, params);
+        grow_all(&mut gr, &mut models, &more);
+    }
     // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
     // is still unclaimed gets a RANSAC plane per connected piece.
     fill_margins(&g, &mut gr.region, &models, 1.5 * tau);
+    let before = models.len();
     leftover_planes(&g, &mut gr.region, &mut models, tau, params);
-    fill_margins(&g, &mut gr.region, &models, 1.5 * tau);
+    if models.len() > before {
+        fill_margins(&g, &mut gr.region, &models, 1.5 * tau);
+    }
 
     // Patches, in the planning frame.
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); models.len()];
@@ -955,8 +1002,8 @@ fn graph_hk(c: &[f64; 6]) -> (f64, f64) {
     let (hx, hy, hxx, hxy, hyy) = (-c[1], -c[2], -2.0 * c[3], -c[4], -2.0 * c[5]);
     let g = 1.0 + hx * hx + hy * hy;
     let k = (hxx * hyy - hxy * hxy) / (g * g);
-    let h =
-        ((1.0 + hx * hx) * hyy - 2.0 * hx * hy * hxy + (1.0 + hy * hy) * hxx) / (2.0 * g.powf(1.5));
+    let h = ((1.0 + hx * hx) * hyy - 2.0 * hx * hy * hxy + (1.0 + hy * hy) * hxx)
+        / (2.0 * g * g.sqrt());
     (h, k)
 }
 

@@ -1,0 +1,29 @@
+use nalgebra::Isometry3;
+use preshape::objects::Solid;
+use preshape::scene::Scene;
+use preshape::segmentation::{segment_view, SegmentationParams, ViewInput};
+use preshape::striper::{default_views, scan, StriperConfig};
+fn main() {
+    let scene = Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity());
+    let s = scan(
+        &scene,
+        &default_views()[0],
+        0,
+        &StriperConfig {
+            noise: 0.0003,
+            ..Default::default()
+        },
+    );
+    let inp = ViewInput {
+        view: 0,
+        width: s.width,
+        height: s.height,
+        points: &s.points,
+        sensor_pose: s.sensor_pose,
+    };
+    let t = std::time::Instant::now();
+    for _ in 0..20 {
+        segment_view(&inp, 1, &SegmentationParams::default()).unwrap();
+    }
+    eprintln!("{:?} per view", t.elapsed() / 20);
+}
