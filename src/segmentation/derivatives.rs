@@ -51,15 +51,30 @@ impl Derivatives {
     }
 }
 
+/// Derivatives with an odd window of 3 to 15 pixels (other sizes are refused by the
+/// parameters' validation; they fall back to 7).
 pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
+    match window {
+        3 => derivatives_n::<3>(g),
+        5 => derivatives_n::<5>(g),
+        9 => derivatives_n::<9>(g),
+        11 => derivatives_n::<11>(g),
+        13 => derivatives_n::<13>(g),
+        15 => derivatives_n::<15>(g),
+        _ => derivatives_n::<7>(g),
+    }
+}
+
+/// The window as a const parameter: fixed-size taps let the compiler unroll the inner loops.
+fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
     let (w, h) = (g.width, g.height);
-    let k = (window / 2) as isize;
-    let n = (2 * k + 1) as f64;
+    let k = (N / 2) as isize;
+    let n = N as f64;
     let dx = g.spacing;
-    let t: Vec<f64> = (-k..=k).map(|i| i as f64 * dx).collect();
+    let t: [f64; N] = std::array::from_fn(|i| (i as isize - k) as f64 * dx);
     let st2: f64 = t.iter().map(|v| v * v).sum();
     let mean_t2 = st2 / n;
-    let p2: Vec<f64> = t.iter().map(|v| v * v - mean_t2).collect();
+    let p2: [f64; N] = t.map(|v| v * v - mean_t2);
     let sp2: f64 = p2.iter().map(|v| v * v).sum();
 
     // Windows with a missing pixel: a summed-area table of invalid pixels.
@@ -71,40 +86,41 @@ pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
         }
         invalid.sum(xi - k, yi - k, xi + k, yi + k) == 0
     };
-    // Depth about a reference, so that Σ z² keeps its precision.
+    // Depth about a reference, so that Σ z² keeps its precision; missing pixels read 0 (windows
+    // through them are never used).
     let zref = g
         .depth
         .iter()
         .copied()
         .find(|v| v.is_finite())
         .unwrap_or(0.0);
-    let z = |x: usize, y: usize| {
-        let v = g.depth[y * w + x];
-        if v.is_finite() {
-            v - zref
-        } else {
-            0.0
-        }
-    };
+    let zc: Vec<f64> = g
+        .depth
+        .iter()
+        .map(|v| if v.is_finite() { v - zref } else { 0.0 })
+        .collect();
+    let ku = k as usize;
     // Row passes: Σ z, Σ t z, Σ P2(t) z, Σ z² over the horizontal window.
     let mut r0 = vec![0.0; w * h];
     let mut r1 = vec![0.0; w * h];
     let mut r2 = vec![0.0; w * h];
     let mut r3 = vec![0.0; w * h];
     for y in 0..h {
-        for x in k as usize..w.saturating_sub(k as usize) {
+        for x in ku..w.saturating_sub(ku) {
+            let i = y * w + x;
+            let win: &[f64; N] = zc[i - ku..i + ku + 1].try_into().expect("N taps");
             let (mut a, mut b, mut c, mut e) = (0.0, 0.0, 0.0, 0.0);
-            for (j, (tj, pj)) in t.iter().zip(&p2).enumerate() {
-                let v = z(x + j - k as usize, y);
+            for j in 0..N {
+                let v = win[j];
                 a += v;
-                b += tj * v;
-                c += pj * v;
+                b += t[j] * v;
+                c += p2[j] * v;
                 e += v * v;
             }
-            r0[y * w + x] = a;
-            r1[y * w + x] = b;
-            r2[y * w + x] = c;
-            r3[y * w + x] = e;
+            r0[i] = a;
+            r1[i] = b;
+            r2[i] = c;
+            r3[i] = e;
         }
     }
     let nan = vec![f64::NAN; w * h];
@@ -116,35 +132,36 @@ pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
         nan.clone(),
     );
     let mut fit_rms = nan;
-    for y in k as usize..h.saturating_sub(k as usize) {
-        for x in k as usize..w.saturating_sub(k as usize) {
+    for y in ku..h.saturating_sub(ku) {
+        for x in ku..w.saturating_sub(ku) {
             if !full(x, y) {
                 continue;
             }
             let (mut s1, mut sy0, mut s2, mut sp0, mut sy1) = (0.0, 0.0, 0.0, 0.0, 0.0);
             let (mut s0, mut szz) = (0.0, 0.0);
-            for (j, (tj, pj)) in t.iter().zip(&p2).enumerate() {
-                let i = (y + j - k as usize) * w + x;
-                s1 += r1[i];
-                sy0 += tj * r0[i];
+            for j in 0..N {
+                let i = (y + j - ku) * w + x;
+                let (q0, q1) = (r0[i], r1[i]);
+                s1 += q1;
+                sy0 += t[j] * q0;
                 s2 += r2[i];
-                sp0 += pj * r0[i];
-                sy1 += tj * r1[i];
-                s0 += r0[i];
+                sp0 += p2[j] * q0;
+                sy1 += t[j] * q1;
+                s0 += q0;
                 szz += r3[i];
             }
-            // Residual sum of squares: Σz² less the energy in the six orthogonal basis functions.
-            let explained = s0 * s0 / (n * n)
-                + (s1 * s1 + sy0 * sy0) / (n * st2)
-                + (s2 * s2 + sp0 * sp0) / (n * sp2)
-                + sy1 * sy1 / (st2 * st2);
-            fit_rms[y * w + x] = ((szz - explained).max(0.0) / (n * n - 6.0)).sqrt();
             let i = y * w + x;
             zx[i] = s1 / (n * st2);
             zy[i] = sy0 / (n * st2);
             zxx[i] = 2.0 * s2 / (n * sp2);
             zyy[i] = 2.0 * sp0 / (n * sp2);
             zxy[i] = sy1 / (st2 * st2);
+            // Residual sum of squares: Σz² less the energy in the six orthogonal basis functions.
+            let explained = s0 * s0 / (n * n)
+                + (s1 * s1 + sy0 * sy0) / (n * st2)
+                + (s2 * s2 + sp0 * sp0) / (n * sp2)
+                + sy1 * sy1 / (st2 * st2);
+            fit_rms[i] = ((szz - explained).max(0.0) / (n * n - 6.0)).sqrt();
         }
     }
     Derivatives {

@@ -125,8 +125,8 @@ const MAX_CELLS: usize = 4096 * 4096;
 impl SegmentationParams {
     fn validate(&self) -> Result<(), SegmentationError> {
         let bad = |s: &str| Err(SegmentationError::Param(s.into()));
-        if self.window < 3 || self.window.is_multiple_of(2) || self.window > 31 {
-            return bad("window must be odd, 3..=31");
+        if self.window < 3 || self.window.is_multiple_of(2) || self.window > 15 {
+            return bad("window must be odd, 3..=15");
         }
         if !(self.grid_resolution.is_finite() && self.grid_resolution > 1e-5) {
             return bad("grid_resolution must be > 1e-5 m");
@@ -147,11 +147,18 @@ impl SegmentationParams {
     }
 }
 
+/// Which grid cell each input point fell in.
+enum Cells {
+    /// Organized on the grid: point i is cell i.
+    Identity,
+    Projected(Vec<Option<usize>>),
+}
+
 /// Builds the depth grid and the map from input points to cells.
 fn to_grid(
     input: &ViewInput,
     params: &SegmentationParams,
-) -> Result<(DepthGrid, Vec<Option<usize>>), SegmentationError> {
+) -> Result<(DepthGrid, Cells), SegmentationError> {
     let view = input.view;
     let n = input.points.len();
     if n == 0 {
@@ -176,7 +183,7 @@ fn to_grid(
     }
     if input.height > 1 {
         if let Some(g) = organized_grid(input) {
-            return Ok((g, (0..n).map(Some).collect()));
+            return Ok((g, Cells::Identity));
         }
     }
     // Project onto a grid along the optical axis.
@@ -222,7 +229,7 @@ fn to_grid(
             y0: lo[1],
             depth,
         },
-        cell,
+        Cells::Projected(cell),
     ))
 }
 
@@ -672,24 +679,27 @@ pub fn segment_view(
         }
     }
     mark_support(&mut patches, params.support_tilt);
-    let labels = cells
-        .iter()
-        .enumerate()
-        .map(|(i, c)| match c {
-            Some(k) => {
-                let r = relabel[gr.region[*k] as usize];
+    let labels = match cells {
+        Cells::Identity => gr.region.iter().map(|r| relabel[*r as usize]).collect(),
+        Cells::Projected(cells) => cells
+            .iter()
+            .enumerate()
+            .map(|(i, c)| match c {
                 // An unorganized point shares its cell's label if it lies on that surface.
-                if r != 0
-                    && (input.points[i][2] as f64 - g.depth[*k]).abs() <= 2.0 * tau.max(g.spacing)
-                {
-                    r
-                } else {
-                    0
+                Some(k) => {
+                    let r = relabel[gr.region[*k] as usize];
+                    let near =
+                        (input.points[i][2] as f64 - g.depth[*k]).abs() <= 2.0 * tau.max(g.spacing);
+                    if r != 0 && near {
+                        r
+                    } else {
+                        0
+                    }
                 }
-            }
-            None => 0,
-        })
-        .collect();
+                None => 0,
+            })
+            .collect(),
+    };
     Ok(ViewSegmentation {
         view: input.view,
         patches,
@@ -893,11 +903,15 @@ fn make_patch(
         .filter_map(|&k| d.normal(k))
         .map(Vector3::from)
         .collect();
-    let graph = fit_graph(&pts);
+    // Plane or quadric is decided on a sample (a large table need not be fitted twice in full).
+    let stride = pts.len().div_ceil(5000).max(1);
+    let sample: Vec<P> = pts.iter().copied().step_by(stride).collect();
+    let sample_plane = fit_plane(&sample)?;
+    let graph = fit_graph(&sample);
     let flat = normals.len() < 10
         || graph
             .as_ref()
-            .is_none_or(|q| !prefers_quadric(plane_rms, rms(q, &pts)));
+            .is_none_or(|q| !prefers_quadric(rms(&sample_plane, &sample), rms(q, &sample)));
     if flat {
         let Model::Plane { n, d: off } = plane else {
             return None;
@@ -917,7 +931,7 @@ fn make_patch(
     }
     // A quadric patch: cylinder, sphere or a general graph quadric.
     let centroid_s = fit::centroid(&pts);
-    let graph = graph?;
+    let graph = fit_graph(&pts)?;
     let graph_rms = rms(&graph, &pts);
     let cyl = fit_cylinder(&pts, &normals);
     let sph = fit_sphere(&pts);
