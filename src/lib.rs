@@ -6,21 +6,26 @@
 //! [`preshape`], [`fitting`], [`verification`], [`quality`], joined by [`planner`].
 //! Units are SI throughout; the planning frame has z up.
 
+pub mod bag;
 pub mod candidates;
 pub mod config;
+pub mod convert;
 pub mod failure;
 pub mod features;
 pub mod fitting;
 pub mod geometry;
 pub mod hand;
 pub mod hoover;
+pub mod msgs;
 pub mod obj;
 pub mod objects;
 pub mod pcd;
+pub mod pipeline;
 pub mod planner;
 pub mod pointcloud;
 pub mod preshape;
 pub mod quality;
+pub mod replay;
 pub mod scene;
 pub mod segmentation;
 pub mod strategy;

@@ -131,12 +131,39 @@ enum Command {
         config: Option<PathBuf>,
     },
     /// Scan a scene from the two striper views and write view_0.pcd, view_1.pcd (x y z label,
-    /// sensor pose as VIEWPOINT) and scene.yaml (poses, ground-truth faces) to a directory.
+    /// sensor pose as VIEWPOINT) and scene.yaml (poses, ground-truth faces) to a directory, or,
+    /// with --bag, an MCAP bag with /tf_static and --frames pairs of clouds.
     Simulate {
         #[command(flatten)]
         scene: SceneArgs,
         #[arg(long, default_value = "scan")]
         out: PathBuf,
+        /// Write an MCAP bag (ros2 profile) instead of PCD files.
+        #[arg(long)]
+        bag: Option<PathBuf>,
+        /// Pairs of views in the bag, one a second (each scanned with its own noise).
+        #[arg(long, default_value_t = 3)]
+        frames: u32,
+    },
+    /// Run the pipeline over a recorded MCAP bag without DDS; print a table per pair of views and
+    /// write the input plus plans, markers and labelled clouds to --out.
+    Replay {
+        bag: PathBuf,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The two cloud topics, one per striper view.
+        #[arg(long, value_delimiter = ',', default_values_t = ["/striper/view_a/points".to_string(), "/striper/view_b/points".to_string()])]
+        topics: Vec<String>,
+        #[arg(long, default_value = "world")]
+        planning_frame: String,
+        /// Largest stamp difference within a pair, s.
+        #[arg(long, default_value_t = 0.05)]
+        pair_tolerance: f64,
+        /// Also write a JSON summary of every pair (for scripts and the peer tests).
+        #[arg(long)]
+        summary: Option<PathBuf>,
     },
 }
 
@@ -213,7 +240,83 @@ fn run(cli: Cli) -> Result<()> {
             print_plan(&name, &plan);
             println!("\nplanned in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
         }
-        Command::Simulate { scene, out } => {
+        Command::Simulate {
+            scene,
+            bag: Some(bag),
+            frames,
+            ..
+        } => simulate_bag(&scene, &bag, frames)?,
+        Command::Replay {
+            bag,
+            out,
+            config,
+            topics,
+            planning_frame,
+            pair_tolerance,
+            summary,
+        } => {
+            let mut pairs_json = Vec::new();
+            let cfg = load_config(config)?;
+            let msgs = preshape::bag::read(&bag)?;
+            let opts = preshape::replay::ReplayOptions {
+                view_topics: topics,
+                planning_frame,
+                pair_tolerance,
+                ..Default::default()
+            };
+            let mut writer = match &out {
+                Some(p) => Some(preshape::bag::BagWriter::create(p)?),
+                None => None,
+            };
+            let bar = indicatif::ProgressBar::new(msgs.len() as u64);
+            if msgs.len() < 50 {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            }
+            let mut pair = 0;
+            let stats = preshape::replay::replay(
+                &msgs,
+                &opts,
+                &cfg,
+                &SegmentationParams::default(),
+                writer.as_mut(),
+                |res, log_time| {
+                    pair += 1;
+                    pairs_json.push(pair_summary(res, log_time));
+                    bar.suspend(|| {
+                        println!("\n=== pair {pair} at {:.3} s ===", log_time as f64 * 1e-9);
+                        let t: Vec<String> = res
+                            .timings
+                            .iter()
+                            .map(|(s, t)| format!("{s} {:.1} ms", t * 1e3))
+                            .collect();
+                        println!("stages: {}; {} patches", t.join(", "), res.patches.len());
+                        print_plan(&format!("pair {pair}"), &res.plan);
+                    });
+                },
+                |i| bar.set_position(i as u64),
+            )?;
+            bar.finish_and_clear();
+            if let Some(w) = writer {
+                w.finish()?;
+            }
+            println!(
+                "\n{}: {} messages, {} pairs planned",
+                bag.display(),
+                stats.messages,
+                stats.pairs
+            );
+            for (why, n) in &stats.rejected {
+                println!("  not planned ({n}×): {why}");
+            }
+            if let Some(p) = out {
+                println!("wrote {}", p.display());
+            }
+            if let Some(p) = summary {
+                std::fs::write(&p, serde_json::to_string_pretty(&pairs_json)?)
+                    .with_context(|| format!("writing {}", p.display()))?;
+            }
+        }
+        Command::Simulate { scene, out, .. } => {
             let (sc, scans) = scene.scans()?;
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             let mut yaml = format!("object: {}\nviews:\n", sc.name);
@@ -258,6 +361,110 @@ fn run(cli: Cli) -> Result<()> {
             std::fs::write(out.join("scene.yaml"), yaml)?;
         }
     }
+    Ok(())
+}
+
+fn pair_summary(res: &preshape::pipeline::PairOutput, log_time: u64) -> serde_json::Value {
+    let g = &res.grasp_plan;
+    serde_json::json!({
+        "log_time": log_time,
+        "patches": g.patches.len(),
+        "two_feature_sets": g.two_feature_sets,
+        "three_feature_sets": g.three_feature_sets,
+        "attempts": g.attempts.len(),
+        "grasps": g.grasps.iter().map(|p| serde_json::json!({
+            "id": p.id,
+            "strategy": p.strategy,
+            "aperture": p.aperture,
+            "abduction": p.abduction,
+            "min_friction_coefficient": p.min_friction_coefficient,
+            "position": [p.wrist_pose.pose.position.x, p.wrist_pose.pose.position.y, p.wrist_pose.pose.position.z],
+            "orientation_xyzw": [p.wrist_pose.pose.orientation.x, p.wrist_pose.pose.orientation.y, p.wrist_pose.pose.orientation.z, p.wrist_pose.pose.orientation.w],
+            "contacts": p.contacts.iter().map(|c| serde_json::json!({"digit": c.digit, "point": [c.point.x, c.point.y, c.point.z], "kind": c.kind})).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn load_config(path: Option<PathBuf>) -> Result<PlannerConfig> {
+    Ok(match path {
+        Some(p) => PlannerConfig::from_yaml(
+            &std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?,
+        )?,
+        None => PlannerConfig::default(),
+    })
+}
+
+/// A bag as the striper would record it: /tf_static with the two sensor frames, then `frames`
+/// pairs of organized clouds (x y z label) on /striper/view_{a,b}/points, one pair a second.
+fn simulate_bag(scene: &SceneArgs, path: &std::path::Path, frames: u32) -> Result<()> {
+    use preshape::msgs::builtin_interfaces::msg::Time;
+    use preshape::msgs::geometry_msgs::msg::{Transform, TransformStamped};
+    use preshape::msgs::std_msgs::msg::Header;
+    use preshape::msgs::tf2_msgs::msg::TFMessage;
+    let sc = scene.scene()?;
+    let names = ["a", "b"];
+    if scene.azimuths.len() != 2 {
+        bail!("a bag has two views: give two --azimuths");
+    }
+    let mut w = preshape::bag::BagWriter::create(path)?;
+    let t0 = 1_700_000_000.0;
+    let ns = |t: f64| (t * 1e9) as u64;
+    let poses: Vec<Isometry3<f64>> = scene
+        .azimuths
+        .iter()
+        .map(|a| view_from(a.to_radians()))
+        .collect();
+    let tf = TFMessage {
+        transforms: poses
+            .iter()
+            .zip(names)
+            .map(|(p, n)| {
+                let pose = preshape::convert::pose(p);
+                TransformStamped {
+                    header: Header {
+                        stamp: Time::from_secs(t0),
+                        frame_id: "world".into(),
+                    },
+                    child_frame_id: format!("striper_view_{n}_optical"),
+                    transform: Transform {
+                        translation: preshape::msgs::geometry_msgs::msg::Vector3 {
+                            x: pose.position.x,
+                            y: pose.position.y,
+                            z: pose.position.z,
+                        },
+                        rotation: pose.orientation,
+                    },
+                }
+            })
+            .collect(),
+    };
+    w.write("/tf_static", ns(t0), &tf)?;
+    for k in 0..frames {
+        for (v, (pose, n)) in poses.iter().zip(names).enumerate() {
+            let cfg = StriperConfig {
+                noise: scene.noise,
+                seed: scene.seed + k as u64 * 7,
+                ..Default::default()
+            };
+            let s = scan(&sc, pose, v as u32, &cfg);
+            // The second view's stripe sweep ends 10 ms after the first's.
+            let t = t0 + 0.5 + k as f64 + 0.01 * v as f64;
+            let header = Header {
+                stamp: Time::from_secs(t),
+                frame_id: format!("striper_view_{n}_optical"),
+            };
+            let cloud =
+                preshape::pointcloud::build(header, s.width, s.height, &s.points, &s.labels);
+            w.write(&format!("/striper/view_{n}/points"), ns(t), &cloud)?;
+        }
+    }
+    w.finish()?;
+    println!(
+        "wrote {}: {} ({frames} pairs of views, azimuths {:?}°)",
+        path.display(),
+        sc.name,
+        scene.azimuths
+    );
     Ok(())
 }
 

@@ -1,73 +1,10 @@
 //! sensor_msgs/PointCloud2 as data: building one from a scan, and reading x, y, z (and an
 //! optional `label`) out of any PointCloud2 with every layout error caught and named.
 //!
-//! The struct mirrors the ROS 2 message field for field (sensor_msgs/msg/PointCloud2), so the
-//! DDS and bag layers serialise it as it is.
+//! The types are the generated sensor_msgs ones (see [`crate::msgs`]).
 
-use serde::{Deserialize, Serialize};
-
-/// builtin_interfaces/Time.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Time {
-    pub sec: i32,
-    pub nanosec: u32,
-}
-
-impl Time {
-    pub fn from_secs(t: f64) -> Time {
-        let sec = t.floor();
-        Time {
-            sec: sec as i32,
-            nanosec: ((t - sec) * 1e9).round().min(999_999_999.0) as u32,
-        }
-    }
-
-    pub fn as_secs(&self) -> f64 {
-        self.sec as f64 + self.nanosec as f64 * 1e-9
-    }
-}
-
-/// std_msgs/Header.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Header {
-    pub stamp: Time,
-    pub frame_id: String,
-}
-
-/// sensor_msgs/PointField.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PointField {
-    pub name: String,
-    pub offset: u32,
-    pub datatype: u8,
-    pub count: u32,
-}
-
-impl PointField {
-    pub const INT8: u8 = 1;
-    pub const UINT8: u8 = 2;
-    pub const INT16: u8 = 3;
-    pub const UINT16: u8 = 4;
-    pub const INT32: u8 = 5;
-    pub const UINT32: u8 = 6;
-    pub const FLOAT32: u8 = 7;
-    pub const FLOAT64: u8 = 8;
-}
-
-/// sensor_msgs/PointCloud2.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct PointCloud2 {
-    pub header: Header,
-    pub height: u32,
-    pub width: u32,
-    pub fields: Vec<PointField>,
-    pub is_bigendian: bool,
-    pub point_step: u32,
-    pub row_step: u32,
-    #[serde(with = "serde_bytes")]
-    pub data: Vec<u8>,
-    pub is_dense: bool,
-}
+pub use crate::msgs::sensor_msgs::msg::{PointCloud2, PointField};
+pub use crate::msgs::std_msgs::msg::Header;
 
 /// Points read from a cloud: row-major, NaN where there is no return.
 #[derive(Debug, Clone, PartialEq)]
@@ -172,8 +109,14 @@ pub fn build(
     }
 }
 
-/// Reads x, y, z (and `label` when present as a 32-bit integer field) with every layout check.
-pub fn read(c: &PointCloud2, max_points: u64) -> Result<CloudPoints, CloudError> {
+/// The offsets and types of x, y, z and of a 32-bit `label`, once every layout check passed.
+pub struct Layout {
+    xyz: [(u32, u8); 3],
+    label: Option<u32>,
+}
+
+/// Checks a cloud's layout without reading its points.
+pub fn validate(c: &PointCloud2, max_points: u64) -> Result<Layout, CloudError> {
     if c.is_bigendian {
         return Err(CloudError::BigEndian);
     }
@@ -240,6 +183,15 @@ pub fn read(c: &PointCloud2, max_points: u64) -> Result<CloudPoints, CloudError>
             need,
         });
     }
+    Ok(Layout {
+        xyz,
+        label: label.map(|f| f.offset),
+    })
+}
+
+/// Reads x, y, z (and `label` when present as a 32-bit integer field) with every layout check.
+pub fn read(c: &PointCloud2, max_points: u64) -> Result<CloudPoints, CloudError> {
+    let Layout { xyz, label } = validate(c, max_points)?;
     let (w, h) = (c.width as usize, c.height as usize);
     let mut points = Vec::with_capacity(w * h);
     let mut labels = label.map(|_| Vec::with_capacity(w * h));
@@ -261,8 +213,8 @@ pub fn read(c: &PointCloud2, max_points: u64) -> Result<CloudPoints, CloudError>
                 p = [f32::NAN; 3];
             }
             points.push(p);
-            if let (Some(ls), Some(f)) = (labels.as_mut(), label) {
-                let i = base + f.offset as usize;
+            if let (Some(ls), Some(off)) = (labels.as_mut(), label) {
+                let i = base + off as usize;
                 ls.push(u32::from_le_bytes(
                     c.data[i..i + 4].try_into().expect("4 bytes"),
                 ));

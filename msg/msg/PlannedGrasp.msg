@@ -1,0 +1,20 @@
+# A planned, verified precision grasp (names follow moveit_msgs/Grasp where they mean the same).
+uint8 STRATEGY_P1 = 1       # closure by the proximal joint ("clasping")
+uint8 STRATEGY_P2 = 2       # closure by the middle and distal joints ("grabbing")
+
+string id
+uint8 strategy
+uint32 thumb_patch
+uint32[] finger_patches     # finger_1's, finger_2's patch (equal for a 2-feature set)
+geometry_msgs/PoseStamped wrist_pose    # the palm frame: x thumb -> fingers, z out of the palm
+float64 aperture            # m, thumb tip to the fingertips' midpoint at the preshape
+float64 abduction           # rad
+float64 flexion             # rad, the preshape's flexion parameter theta0
+trajectory_msgs/JointTrajectory pre_grasp_posture   # one point: the preshape
+trajectory_msgs/JointTrajectory grasp_posture       # preshape to contact; last point = contact
+DigitContact[] contacts     # thumb, finger_1, finger_2
+float64 distance_variance   # m^2, of the projected preshape-to-contact distances
+float64 min_friction_coefficient
+float64 preshape_deviation  # rad, RMS closure angle
+float64 height_shift        # m, aperture-plane shift verification needed
+float64 quality             # ranking score in (0, 1]

@@ -1,0 +1,182 @@
+//! MCAP bags in the `ros2` profile as rosbag2 writes them: schema encoding `ros2msg` with the
+//! message definition text, message encoding `cdr`. Shell code: files.
+
+use crate::msgs::{encode, RosMessage};
+use std::collections::{BTreeMap, HashMap};
+use std::io::{Seek, Write};
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum BagError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a readable MCAP file: {why}")]
+    Open { path: String, why: String },
+    #[error(
+        "{path}: corrupt or truncated after message {index} (log time {log_time} ns): {source}"
+    )]
+    Corrupt {
+        path: String,
+        index: usize,
+        log_time: u64,
+        source: mcap::McapError,
+    },
+    #[error("writing bag: {0}")]
+    Write(#[from] mcap::McapError),
+}
+
+/// One message of a bag, with its channel's schema, as read.
+#[derive(Debug, Clone)]
+pub struct BagMessage {
+    pub topic: String,
+    pub schema_name: String,
+    pub schema_encoding: String,
+    pub schema_data: Vec<u8>,
+    pub message_encoding: String,
+    pub log_time: u64,
+    pub publish_time: u64,
+    pub data: Vec<u8>,
+}
+
+/// Reads every message of a bag, in file order.
+pub fn read(path: &Path) -> Result<Vec<BagMessage>, BagError> {
+    let p = path.display().to_string();
+    let buf = std::fs::read(path).map_err(|source| BagError::Io {
+        path: p.clone(),
+        source,
+    })?;
+    if !buf.starts_with(mcap::MAGIC) {
+        return Err(BagError::Open {
+            path: p,
+            why: "it does not start with the MCAP magic bytes".into(),
+        });
+    }
+    let stream = mcap::MessageStream::new(&buf).map_err(|e| BagError::Open {
+        path: p.clone(),
+        why: e.to_string(),
+    })?;
+    let mut out = Vec::new();
+    for m in stream {
+        let m = m.map_err(|source| BagError::Corrupt {
+            path: p.clone(),
+            index: out.len(),
+            log_time: out.last().map_or(0, |m: &BagMessage| m.log_time),
+            source,
+        })?;
+        let schema = m.channel.schema.as_ref();
+        out.push(BagMessage {
+            topic: m.channel.topic.clone(),
+            schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+            schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+            schema_data: schema.map(|s| s.data.to_vec()).unwrap_or_default(),
+            message_encoding: m.channel.message_encoding.clone(),
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+            data: m.data.to_vec(),
+        });
+    }
+    Ok(out)
+}
+
+pub struct BagWriter<W: Write + Seek> {
+    w: mcap::Writer<W>,
+    channels: HashMap<String, u16>,
+    sequence: HashMap<u16, u32>,
+}
+
+impl BagWriter<std::io::BufWriter<std::fs::File>> {
+    pub fn create(path: &Path) -> Result<Self, BagError> {
+        let f = std::fs::File::create(path).map_err(|source| BagError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        BagWriter::new(std::io::BufWriter::new(f))
+    }
+}
+
+impl<W: Write + Seek> BagWriter<W> {
+    pub fn new(w: W) -> Result<Self, BagError> {
+        let w = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library("preshape")
+            .create(w)?;
+        Ok(BagWriter {
+            w,
+            channels: HashMap::new(),
+            sequence: HashMap::new(),
+        })
+    }
+
+    fn channel(
+        &mut self,
+        topic: &str,
+        schema: (&str, &str, &[u8]),
+        message_encoding: &str,
+    ) -> Result<u16, BagError> {
+        if let Some(&c) = self.channels.get(topic) {
+            return Ok(c);
+        }
+        let sid = if schema.0.is_empty() {
+            0
+        } else {
+            self.w.add_schema(schema.0, schema.1, schema.2)?
+        };
+        let c = self
+            .w
+            .add_channel(sid, topic, message_encoding, &BTreeMap::new())?;
+        self.channels.insert(topic.to_string(), c);
+        Ok(c)
+    }
+
+    fn put(
+        &mut self,
+        channel: u16,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), BagError> {
+        let seq = self.sequence.entry(channel).or_insert(0);
+        *seq += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: *seq,
+            log_time,
+            publish_time,
+        };
+        self.w.write_to_known_channel(&header, data)?;
+        Ok(())
+    }
+
+    /// Writes a message, CDR-encoded, on `topic` (its channel and schema are made on first use).
+    pub fn write<T: RosMessage>(
+        &mut self,
+        topic: &str,
+        log_time: u64,
+        msg: &T,
+    ) -> Result<(), BagError> {
+        let c = self.channel(
+            topic,
+            (T::TYPE_NAME, "ros2msg", T::DEFINITION.as_bytes()),
+            "cdr",
+        )?;
+        self.put(c, log_time, log_time, &encode(msg))
+    }
+
+    /// Carries a message read from another bag through untouched.
+    pub fn write_raw(&mut self, m: &BagMessage) -> Result<(), BagError> {
+        let c = self.channel(
+            &m.topic,
+            (&m.schema_name, &m.schema_encoding, &m.schema_data),
+            &m.message_encoding,
+        )?;
+        self.put(c, m.log_time, m.publish_time, &m.data)
+    }
+
+    pub fn finish(mut self) -> Result<(), BagError> {
+        self.w.finish()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,236 @@
+//! Replaying a bag through the pipeline without DDS: transforms from `/tf_static` and `/tf`,
+//! clouds paired by stamp, each pair planned; every input message is carried to the output
+//! untouched, with the plans, markers and labelled clouds added.
+
+use crate::bag::{BagError, BagMessage, BagWriter};
+use crate::config::PlannerConfig;
+use crate::msgs::sensor_msgs::msg::PointCloud2;
+use crate::msgs::tf2_msgs::msg::TFMessage;
+use crate::msgs::{decode, RosMessage};
+use crate::pipeline::{plan_pair, PairOutput};
+use crate::segmentation::SegmentationParams;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use std::collections::{BTreeMap, HashMap};
+use std::io::{Seek, Write};
+
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    pub view_topics: Vec<String>,
+    pub planning_frame: String,
+    /// Largest stamp difference between the clouds of a pair, s.
+    pub pair_tolerance: f64,
+    pub max_points: u64,
+    /// Output topics are `<prefix>/grasp_plan`, `<prefix>/markers`, `<prefix>/labels/<view>`.
+    pub output_prefix: String,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        ReplayOptions {
+            view_topics: vec![
+                "/striper/view_a/points".into(),
+                "/striper/view_b/points".into(),
+            ],
+            planning_frame: "world".into(),
+            pair_tolerance: 0.05,
+            max_points: 1 << 20,
+            output_prefix: "/preshape".into(),
+        }
+    }
+}
+
+/// Transforms child → parent, latest wins.
+#[derive(Default)]
+pub struct TfBuffer {
+    parent: HashMap<String, (String, Isometry3<f64>)>,
+}
+
+impl TfBuffer {
+    pub fn add(&mut self, m: &TFMessage) {
+        for t in &m.transforms {
+            let (tr, q) = (&t.transform.translation, &t.transform.rotation);
+            let iso = Isometry3::from_parts(
+                Translation3::new(tr.x, tr.y, tr.z),
+                UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z)),
+            );
+            let strip = |s: &str| s.trim_start_matches('/').to_string();
+            self.parent
+                .insert(strip(&t.child_frame_id), (strip(&t.header.frame_id), iso));
+        }
+    }
+
+    /// The pose of `frame` in `target` (T_target_frame), following parents.
+    pub fn lookup(&self, frame: &str, target: &str) -> Option<Isometry3<f64>> {
+        let (mut f, mut acc) = (
+            frame.trim_start_matches('/').to_string(),
+            Isometry3::identity(),
+        );
+        for _ in 0..32 {
+            if f == target {
+                return Some(acc);
+            }
+            let (p, iso) = self.parent.get(&f)?;
+            acc = iso * acc;
+            f = p.clone();
+        }
+        None
+    }
+}
+
+#[derive(Debug, Default)]
+pub struct ReplayStats {
+    pub messages: usize,
+    pub pairs: usize,
+    /// Reason → count of clouds or pairs not planned.
+    pub rejected: BTreeMap<String, usize>,
+}
+
+fn view_name(topic: &str) -> String {
+    topic
+        .trim_matches('/')
+        .split('/')
+        .rev()
+        .find(|s| *s != "points")
+        .unwrap_or("view")
+        .to_string()
+}
+
+/// Replays `msgs`; calls `on_pair` for each planned pair (with the pair's log time, ns).
+pub fn replay<W: Write + Seek>(
+    msgs: &[BagMessage],
+    opts: &ReplayOptions,
+    cfg: &PlannerConfig,
+    seg: &SegmentationParams,
+    mut out: Option<&mut BagWriter<W>>,
+    mut on_pair: impl FnMut(&PairOutput, u64),
+    mut progress: impl FnMut(usize),
+) -> Result<ReplayStats, BagError> {
+    let mut stats = ReplayStats::default();
+    let mut tf = TfBuffer::default();
+    let mut latest: Vec<Option<(PointCloud2, u64)>> = vec![None; opts.view_topics.len()];
+    let mut last_planned: i64 = i64::MIN;
+    let reject =
+        |stats: &mut ReplayStats, why: String| *stats.rejected.entry(why).or_default() += 1;
+    for (i, m) in msgs.iter().enumerate() {
+        progress(i);
+        stats.messages += 1;
+        if let Some(o) = out.as_deref_mut() {
+            o.write_raw(m)?;
+        }
+        if m.topic == "/tf_static" || m.topic == "/tf" {
+            match decode::<TFMessage>(&m.data) {
+                Ok(t) => tf.add(&t),
+                Err(e) => reject(
+                    &mut stats,
+                    format!("{}: undecodable TFMessage ({e})", m.topic),
+                ),
+            }
+            continue;
+        }
+        let Some(v) = opts.view_topics.iter().position(|t| *t == m.topic) else {
+            continue;
+        };
+        if m.schema_name != <PointCloud2 as RosMessage>::TYPE_NAME {
+            reject(
+                &mut stats,
+                format!(
+                    "{}: not sensor_msgs/msg/PointCloud2 but {}",
+                    m.topic, m.schema_name
+                ),
+            );
+            continue;
+        }
+        let cloud: PointCloud2 = match decode(&m.data) {
+            Ok(c) => c,
+            Err(e) => {
+                reject(
+                    &mut stats,
+                    format!("{}: undecodable PointCloud2 ({e})", m.topic),
+                );
+                continue;
+            }
+        };
+        if let Err(e) = crate::pointcloud::validate(&cloud, opts.max_points) {
+            reject(
+                &mut stats,
+                format!("{}: malformed PointCloud2: {e}", m.topic),
+            );
+            continue;
+        }
+        if cloud.header.stamp.as_nanos() <= last_planned {
+            reject(
+                &mut stats,
+                format!(
+                    "{}: out of order (older than the last planned pair)",
+                    m.topic
+                ),
+            );
+            continue;
+        }
+        latest[v] = Some((cloud, m.log_time));
+        // A pair: every view present, stamps within the tolerance.
+        let stamps: Vec<i64> = latest
+            .iter()
+            .flatten()
+            .map(|(c, _)| c.header.stamp.as_nanos())
+            .collect();
+        if stamps.len() < latest.len() {
+            continue;
+        }
+        let spread = (stamps.iter().max().unwrap() - stamps.iter().min().unwrap()) as f64 * 1e-9;
+        if spread > opts.pair_tolerance {
+            continue; // wait for the lagging view's next cloud
+        }
+        let pair: Vec<(PointCloud2, u64)> = latest
+            .iter_mut()
+            .map(|c| c.take().expect("all views present"))
+            .collect();
+        last_planned = *stamps.iter().max().unwrap();
+        let mut with_pose = Vec::new();
+        for (c, _) in &pair {
+            match tf.lookup(&c.header.frame_id, &opts.planning_frame) {
+                Some(p) => with_pose.push((c, p)),
+                None => {
+                    reject(
+                        &mut stats,
+                        format!(
+                            "no transform from {} to {}",
+                            c.header.frame_id, opts.planning_frame
+                        ),
+                    );
+                }
+            }
+        }
+        if with_pose.len() < pair.len() {
+            continue;
+        }
+        let log_time = pair.iter().map(|(_, t)| *t).max().unwrap();
+        match plan_pair(&with_pose, &opts.planning_frame, cfg, seg, opts.max_points) {
+            Ok(res) => {
+                stats.pairs += 1;
+                if let Some(o) = out.as_deref_mut() {
+                    o.write(
+                        &format!("{}/grasp_plan", opts.output_prefix),
+                        log_time,
+                        &res.grasp_plan,
+                    )?;
+                    o.write(
+                        &format!("{}/markers", opts.output_prefix),
+                        log_time,
+                        &res.markers,
+                    )?;
+                    for (topic, l) in opts.view_topics.iter().zip(&res.labels) {
+                        o.write(
+                            &format!("{}/labels/{}", opts.output_prefix, view_name(topic)),
+                            log_time,
+                            l,
+                        )?;
+                    }
+                }
+                on_pair(&res, log_time);
+            }
+            Err(e) => reject(&mut stats, format!("pair not planned: {e}")),
+        }
+    }
+    Ok(stats)
+}

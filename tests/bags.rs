@@ -1,0 +1,153 @@
+//! Bags: the shipped recordings replay, bad input is reported with reasons, and topics the
+//! planner does not use pass through untouched.
+
+use preshape::bag::{self, BagWriter};
+use preshape::msgs::builtin_interfaces::msg::Time;
+use preshape::msgs::std_msgs::msg::{ColorRGBA, Header};
+use preshape::replay::{replay, ReplayOptions};
+use preshape::segmentation::SegmentationParams;
+use preshape::PlannerConfig;
+use std::path::{Path, PathBuf};
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("bags")
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    d.join(name)
+}
+
+#[test]
+fn shipped_bag_replays_and_carries_everything_through() {
+    let msgs = bag::read(&shipped("cuboid.mcap")).unwrap();
+    assert_eq!(msgs.len(), 7);
+    let out_path = tmp("cuboid-out.mcap");
+    let mut w = BagWriter::create(&out_path).unwrap();
+    let mut grasps = Vec::new();
+    let stats = replay(
+        &msgs,
+        &ReplayOptions::default(),
+        &PlannerConfig::default(),
+        &SegmentationParams::default(),
+        Some(&mut w),
+        |r, _| grasps.push(r.plan.grasps.len()),
+        |_| {},
+    )
+    .unwrap();
+    w.finish().unwrap();
+    assert_eq!(stats.pairs, 3, "{:?}", stats.rejected);
+    // The cuboid's four opposed face pairs (one face of each from each view), both strategies.
+    assert_eq!(grasps, vec![8, 8, 8]);
+    let out = bag::read(&out_path).unwrap();
+    // Inputs, then per pair: plan, markers and one labelled cloud per view.
+    assert_eq!(out.len(), 7 + 3 * 4);
+    for m in &msgs {
+        assert!(out
+            .iter()
+            .any(|o| o.topic == m.topic && o.data == m.data && o.log_time == m.log_time));
+    }
+}
+
+#[test]
+fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
+    // Corrupt and truncated files: errors that say what and where.
+    let bytes = std::fs::read(shipped("prism.mcap")).unwrap();
+    let cut = tmp("truncated.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let e = bag::read(&cut).unwrap_err().to_string();
+    assert!(e.contains("truncated.mcap"), "{e}");
+    let junk = tmp("junk.mcap");
+    std::fs::write(&junk, b"this is not an mcap file").unwrap();
+    let e = bag::read(&junk).unwrap_err().to_string();
+    assert!(
+        e.contains("junk.mcap") && e.contains("not a readable MCAP"),
+        "{e}"
+    );
+    assert!(bag::read(&tmp("does-not-exist.mcap")).is_err());
+
+    // A bag with: an unrelated topic, a cloud in a frame with no transform, a malformed cloud,
+    // then the shipped good data and an out-of-order cloud at the end.
+    let good = bag::read(&shipped("prism.mcap")).unwrap();
+    let path = tmp("mixed.mcap");
+    let mut w = BagWriter::create(&path).unwrap();
+    let chatter = ColorRGBA {
+        r: 0.5,
+        g: 0.25,
+        b: 1.0,
+        a: 1.0,
+    };
+    w.write("/unrelated/color", 1, &chatter).unwrap();
+    let pts = vec![[0.0f32, 0.0, 0.3]; 16];
+    let stray = preshape::pointcloud::build(
+        Header {
+            stamp: Time::from_secs(1.0),
+            frame_id: "nowhere".into(),
+        },
+        4,
+        4,
+        &pts,
+        &[0; 16],
+    );
+    w.write("/striper/view_a/points", 2, &stray).unwrap();
+    let mut stray_b = stray.clone();
+    stray_b.header.stamp = Time::from_secs(1.001);
+    w.write("/striper/view_b/points", 3, &stray_b).unwrap();
+    let mut broken = stray.clone();
+    broken.header.stamp = Time::from_secs(1.5);
+    broken.data.truncate(10);
+    w.write("/striper/view_a/points", 4, &broken).unwrap();
+    for m in &good {
+        w.write_raw(m).unwrap();
+    }
+    let last_cloud = good
+        .iter()
+        .rev()
+        .find(|m| m.topic == "/striper/view_a/points")
+        .unwrap()
+        .clone();
+    let mut old = last_cloud.clone();
+    old.log_time += 10;
+    w.write_raw(&old).unwrap();
+    w.finish().unwrap();
+
+    let msgs = bag::read(&path).unwrap();
+    let out_path = tmp("mixed-out.mcap");
+    let mut out = BagWriter::create(&out_path).unwrap();
+    let stats = replay(
+        &msgs,
+        &ReplayOptions::default(),
+        &PlannerConfig::default(),
+        &SegmentationParams::default(),
+        Some(&mut out),
+        |_, _| {},
+        |_| {},
+    )
+    .unwrap();
+    out.finish().unwrap();
+    let why: Vec<&String> = stats.rejected.keys().collect();
+    assert!(
+        why.iter()
+            .any(|w| w.contains("no transform from nowhere to world")),
+        "{why:?}"
+    );
+    assert!(
+        why.iter().any(|w| w.contains("data holds 10 bytes")),
+        "{why:?}"
+    );
+    assert!(why.iter().any(|w| w.contains("out of order")), "{why:?}");
+    // The malformed cloud is refused on arrival; the three good pairs still plan.
+    assert_eq!(stats.pairs, 3, "{:?}", stats.rejected);
+    let written = bag::read(&out_path).unwrap();
+    let carried = written
+        .iter()
+        .find(|m| m.topic == "/unrelated/color")
+        .unwrap();
+    assert_eq!(
+        preshape::msgs::decode::<ColorRGBA>(&carried.data).unwrap(),
+        chatter
+    );
+    assert_eq!(carried.schema_name, "std_msgs/msg/ColorRGBA");
+}

@@ -1,0 +1,152 @@
+"""Independent ROS 2 tooling reads Preshape's bags.
+
+rosbags (AnyReader) and mcap-ros2-support each decode every message of the shipped bags and of a
+replay output from the schemas embedded in the files; values are checked against geometry
+computed here and against the Rust side's own summary of what it published.
+"""
+
+import json
+import math
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.highlevel import AnyReader
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = ROOT / "target" / "release" / "preshape"
+BAGS = sorted((ROOT / "bags").glob("*.mcap"))
+
+# DESIGN.md section 2, written out again here: the hand model the published angles must satisfy.
+LINKS = (0.045, 0.028, 0.020)
+BASES = {"thumb": (-0.030, 0.0, 0.0), "finger_1": (0.030, 0.012, 0.0), "finger_2": (0.030, -0.012, 0.0)}
+TIP_RADIUS = 0.008
+JOINTS = [
+    "thumb_proximal", "thumb_middle", "thumb_distal",
+    "finger_1_abduction", "finger_1_proximal", "finger_1_middle", "finger_1_distal",
+    "finger_2_abduction", "finger_2_proximal", "finger_2_middle", "finger_2_distal",
+]
+
+
+def quat_matrix(x, y, z, w):
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def fingertip(digit, theta, phi, psi, alpha):
+    """Fingertip centre in the palm frame."""
+    if digit == "thumb":
+        o = np.array([-1.0, 0.0, 0.0])
+    elif digit == "finger_1":
+        o = np.array([math.cos(alpha), math.sin(alpha), 0.0])
+    else:
+        o = np.array([math.cos(alpha), -math.sin(alpha), 0.0])
+    z = np.array([0.0, 0.0, 1.0])
+    p = np.array(BASES[digit])
+    beta = 0.0
+    for length, angle in zip(LINKS, (theta, phi, psi)):
+        beta += angle
+        p = p + length * (math.cos(beta) * o + math.sin(beta) * z)
+    return p
+
+
+def read_rosbags(path):
+    out = []
+    with AnyReader([path]) as reader:
+        for conn, stamp, raw in reader.messages():
+            out.append((conn.topic, stamp, reader.deserialize(raw, conn.msgtype)))
+    return out
+
+
+def read_mcap_ros2(path):
+    out = []
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            out.append((channel.topic, message.log_time, decoded, schema.name))
+    return out
+
+
+@pytest.mark.parametrize("bag", BAGS, ids=[b.stem for b in BAGS])
+def test_shipped_bags_decode_and_table_points_lie_on_the_table(bag):
+    a = read_rosbags(bag)
+    b = read_mcap_ros2(bag)
+    assert len(a) == len(b) == 7  # /tf_static and 3 pairs of views
+    tf = {}
+    for topic, _, msg in a:
+        if topic == "/tf_static":
+            for t in msg.transforms:
+                tr, q = t.transform.translation, t.transform.rotation
+                tf[t.child_frame_id] = (quat_matrix(q.x, q.y, q.z, q.w), np.array([tr.x, tr.y, tr.z]))
+                assert t.header.frame_id == "world"
+    assert set(tf) == {"striper_view_a_optical", "striper_view_b_optical"}
+    for (topic, stamp, m1), (topic2, stamp2, m2, schema) in zip(a, b):
+        assert topic == topic2 and stamp == stamp2
+        if topic == "/tf_static":
+            continue
+        assert schema == "sensor_msgs/msg/PointCloud2"
+        assert (m1.width, m1.height, m1.point_step, m1.row_step) == (256, 256, 16, 4096)
+        assert [f.name for f in m1.fields] == ["x", "y", "z", "label"]
+        assert bytes(m1.data) == bytes(m2.data)
+        pts = np.frombuffer(bytes(m1.data), dtype=np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("l", "<u4")]))
+        r, t = tf[m1.header.frame_id]
+        table = pts[pts["l"] == 1]
+        xyz = np.stack([table["x"], table["y"], table["z"]], axis=1).astype(np.float64)
+        world = xyz @ r.T + t
+        # Depth noise 0.3 mm and 256 levels over 200 mm: 4σ plus half a level, times cos 45°.
+        assert len(world) > 20000
+        assert np.abs(world[:, 2]).max() < (4 * 0.0003 + 0.0004) * 0.7072 + 1e-4
+
+
+def test_replay_output_decodes_and_matches_the_planner():
+    if not BIN.exists():
+        pytest.fail(f"{BIN} is missing: build with cargo build --release first")
+    src = ROOT / "bags" / "polyhedron.mcap"
+    out = ROOT / "target" / "peer-replay.mcap"
+    summary = ROOT / "target" / "peer-replay.json"
+    subprocess.run([str(BIN), "replay", str(src), "--out", str(out), "--summary", str(summary)], check=True, capture_output=True)
+    expected = json.loads(summary.read_text())
+    a = read_rosbags(out)
+    b = read_mcap_ros2(out)
+    assert len(a) == len(b)
+    topics = {t for t, _, _ in a}
+    assert {"/preshape/grasp_plan", "/preshape/markers", "/preshape/labels/view_a", "/preshape/labels/view_b", "/tf_static"} <= topics
+    plans = [m for t, _, m in a if t == "/preshape/grasp_plan"]
+    plans_b = [m for t, _, m, _ in b if t == "/preshape/grasp_plan"]
+    assert len(plans) == len(expected) == 3
+    for plan, plan_b, want in zip(plans, plans_b, expected):
+        assert plan.header.frame_id == "world"
+        assert len(plan.patches) == want["patches"]
+        assert plan.two_feature_sets == want["two_feature_sets"] and plan.three_feature_sets == want["three_feature_sets"]
+        assert len(plan.attempts) == want["attempts"]
+        assert [g.id for g in plan.grasps] == [g["id"] for g in want["grasps"]] == [g.id for g in plan_b.grasps]
+        assert len(plan.grasps) > 0
+        for g, w in zip(plan.grasps, want["grasps"]):
+            assert g.strategy == w["strategy"] and g.aperture == w["aperture"] and g.abduction == w["abduction"]
+            assert g.min_friction_coefficient == w["min_friction_coefficient"]
+            p = g.wrist_pose.pose
+            assert [p.position.x, p.position.y, p.position.z] == w["position"]
+            assert [p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] == w["orientation_xyzw"]
+            assert list(g.grasp_posture.joint_names) == JOINTS
+            # The published contact posture through the published wrist pose, by the hand model
+            # written out above: its fingertip centres end the published paths, one fingertip
+            # radius (or more, for a contact on the distal pad) from the contact points.
+            rot = quat_matrix(p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)
+            pos = np.array([p.position.x, p.position.y, p.position.z])
+            q = list(g.grasp_posture.points[-1].positions)
+            angles = {"thumb": (q[0], q[1], q[2], 0.0), "finger_1": (q[4], q[5], q[6], q[3]), "finger_2": (q[8], q[9], q[10], q[7])}
+            for c, cw in zip(g.contacts, w["contacts"]):
+                tip = rot @ fingertip(c.digit, *angles[c.digit]) + pos
+                end = c.path[-1]
+                assert np.linalg.norm(tip - [end.x, end.y, end.z]) < 1e-9
+                gap = np.linalg.norm(tip - [c.point.x, c.point.y, c.point.z])
+                assert gap >= TIP_RADIUS - 5e-4
+                if c.kind == 1:  # a tip contact: the sphere touches
+                    assert abs(gap - TIP_RADIUS) < 5e-4
+                assert [c.point.x, c.point.y, c.point.z] == cw["point"] and c.digit == cw["digit"]
