@@ -290,6 +290,7 @@ fn main() {
                 }
             }
             writeln!(out, "}}").unwrap();
+            writeln!(out, "impl ros2_client::Message for {} {{}}", m.name).unwrap();
             writeln!(
                 out,
                 "impl crate::msgs::RosMessage for {} {{\n    const TYPE_NAME: &'static str = \"{}/msg/{}\";\n    const DEFINITION: &'static str = {definition:?};\n}}",

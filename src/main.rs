@@ -145,6 +145,35 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         frames: u32,
     },
+    /// The planner node: subscribes to the two striper clouds and /tf_static, /tf; publishes
+    /// ~/grasp_plan, ~/markers and ~/labels/<view>. Takes ROS 2 arguments after --ros-args
+    /// (-r from:=to, -r __node:=, -r __ns:=, -p name:=value, --params-file FILE).
+    Node {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        ros_args: Vec<String>,
+    },
+    /// Publish a bag's messages on DDS with their recorded timing (like `ros2 bag play`).
+    Play {
+        bag: PathBuf,
+        /// Seconds to wait for discovery before the first message.
+        #[arg(long, default_value_t = 1.0)]
+        delay: f64,
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+    },
+    /// Print a topic's messages as YAML (like `ros2 topic echo`).
+    Echo {
+        topic: String,
+        /// The message type; guessed from the topic name when left out.
+        #[arg(long = "type")]
+        ty: Option<String>,
+        /// Stop after this many messages (0: run until interrupted).
+        #[arg(long, default_value_t = 0)]
+        count: usize,
+        /// Fail when no message arrives within this many seconds.
+        #[arg(long, default_value_t = 3600.0)]
+        timeout: f64,
+    },
     /// Run the pipeline over a recorded MCAP bag without DDS; print a table per pair of views and
     /// write the input plus plans, markers and labelled clouds to --out.
     Replay {
@@ -246,6 +275,33 @@ fn run(cli: Cli) -> Result<()> {
             frames,
             ..
         } => simulate_bag(&scene, &bag, frames)?,
+        Command::Node { ros_args } => {
+            let ros = preshape::rosargs::parse(&ros_args).map_err(anyhow::Error::msg)?;
+            preshape::node::run(&ros).map_err(anyhow::Error::msg)?;
+        }
+        Command::Play { bag, delay, rate } => {
+            preshape::node::play(&bag, delay, rate).map_err(anyhow::Error::msg)?
+        }
+        Command::Echo {
+            topic,
+            ty,
+            count,
+            timeout,
+        } => {
+            let ty = ty.unwrap_or_else(|| {
+                if topic.ends_with("grasp_plan") {
+                    "preshape_msgs/msg/GraspPlan"
+                } else if topic.ends_with("markers") {
+                    "visualization_msgs/msg/MarkerArray"
+                } else if topic.starts_with("/tf") {
+                    "tf2_msgs/msg/TFMessage"
+                } else {
+                    "sensor_msgs/msg/PointCloud2"
+                }
+                .to_string()
+            });
+            preshape::node::echo(&topic, &ty, count, timeout).map_err(anyhow::Error::msg)?;
+        }
         Command::Replay {
             bag,
             out,

@@ -7,6 +7,7 @@ use crate::config::PlannerConfig;
 use crate::msgs::sensor_msgs::msg::PointCloud2;
 use crate::msgs::tf2_msgs::msg::TFMessage;
 use crate::msgs::{decode, RosMessage};
+use crate::pairing::{Pairer, Push};
 use crate::pipeline::{plan_pair, PairOutput};
 use crate::segmentation::SegmentationParams;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
@@ -107,8 +108,7 @@ pub fn replay<W: Write + Seek>(
 ) -> Result<ReplayStats, BagError> {
     let mut stats = ReplayStats::default();
     let mut tf = TfBuffer::default();
-    let mut latest: Vec<Option<(PointCloud2, u64)>> = vec![None; opts.view_topics.len()];
-    let mut last_planned: i64 = i64::MIN;
+    let mut pairer = Pairer::new(opts.view_topics.len(), opts.pair_tolerance, opts.max_points);
     let reject =
         |stats: &mut ReplayStats, why: String| *stats.rejected.entry(why).or_default() += 1;
     for (i, m) in msgs.iter().enumerate() {
@@ -150,42 +150,14 @@ pub fn replay<W: Write + Seek>(
                 continue;
             }
         };
-        if let Err(e) = crate::pointcloud::validate(&cloud, opts.max_points) {
-            reject(
-                &mut stats,
-                format!("{}: malformed PointCloud2: {e}", m.topic),
-            );
-            continue;
-        }
-        if cloud.header.stamp.as_nanos() <= last_planned {
-            reject(
-                &mut stats,
-                format!(
-                    "{}: out of order (older than the last planned pair)",
-                    m.topic
-                ),
-            );
-            continue;
-        }
-        latest[v] = Some((cloud, m.log_time));
-        // A pair: every view present, stamps within the tolerance.
-        let stamps: Vec<i64> = latest
-            .iter()
-            .flatten()
-            .map(|(c, _)| c.header.stamp.as_nanos())
-            .collect();
-        if stamps.len() < latest.len() {
-            continue;
-        }
-        let spread = (stamps.iter().max().unwrap() - stamps.iter().min().unwrap()) as f64 * 1e-9;
-        if spread > opts.pair_tolerance {
-            continue; // wait for the lagging view's next cloud
-        }
-        let pair: Vec<(PointCloud2, u64)> = latest
-            .iter_mut()
-            .map(|c| c.take().expect("all views present"))
-            .collect();
-        last_planned = *stamps.iter().max().unwrap();
+        let pair = match pairer.push(v, cloud, m.log_time) {
+            Push::Waiting => continue,
+            Push::Rejected(why) => {
+                reject(&mut stats, format!("{}: {why}", m.topic));
+                continue;
+            }
+            Push::Pair(p) => p,
+        };
         let mut with_pose = Vec::new();
         for (c, _) in &pair {
             match tf.lookup(&c.header.frame_id, &opts.planning_frame) {

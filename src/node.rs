@@ -1,0 +1,562 @@
+//! The ROS 2 node (shell): subscribes to the two striper clouds and to `/tf_static` and `/tf`,
+//! pairs the views, plans on a worker thread, and publishes `~/grasp_plan`, `~/markers` and
+//! `~/labels/<view>`. While the worker is busy a newer pair replaces the waiting one (counted),
+//! so memory stays bounded: one pair planning, at most one waiting.
+
+use crate::config::{PlannerConfig, PlannerParams};
+use crate::hand::HandModel;
+use crate::msgs::preshape_msgs::msg::GraspPlan;
+use crate::msgs::sensor_msgs::msg::PointCloud2;
+use crate::msgs::tf2_msgs::msg::TFMessage;
+use crate::msgs::visualization_msgs::msg::MarkerArray;
+use crate::pairing::{Pairer, Push};
+use crate::pipeline::{plan_pair, PairOutput};
+use crate::replay::TfBuffer;
+use crate::rosargs::{self, RosArgs};
+use crate::segmentation::SegmentationParams;
+use nalgebra::Isometry3;
+use ros2_client::{
+    ros2::{policy, QosPolicyBuilder},
+    Context, MessageTypeName, Name, NodeName, NodeOptions,
+};
+use serde::Deserialize;
+use std::sync::{Arc, Condvar, Mutex};
+
+/// The node's parameters (ROS 2 parameter names; nested maps are dotted names).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NodeParams {
+    pub planning_frame: String,
+    /// The striper views' cloud topics (remappable like any topic).
+    pub cloud_topics: Vec<String>,
+    /// Largest stamp difference within a pair, s.
+    pub pair_tolerance: f64,
+    pub max_points: u64,
+    pub hand: HandModel,
+    pub planner: PlannerParams,
+    pub segmentation: SegmentationParams,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        NodeParams {
+            planning_frame: "world".into(),
+            cloud_topics: vec![
+                "/striper/view_a/points".into(),
+                "/striper/view_b/points".into(),
+            ],
+            pair_tolerance: 0.05,
+            max_points: 1 << 20,
+            hand: HandModel::default(),
+            planner: PlannerParams::default(),
+            segmentation: SegmentationParams::default(),
+        }
+    }
+}
+
+/// Node name, namespace and parameters from `--ros-args` and parameter files.
+pub fn configure(
+    ros: &RosArgs,
+    default_name: &str,
+) -> Result<(String, String, NodeParams), String> {
+    let name = ros
+        .node_name
+        .clone()
+        .unwrap_or_else(|| default_name.to_string());
+    let ns = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
+    let mut map = serde_yaml_ng::Mapping::new();
+    for f in &ros.params_files {
+        let text = std::fs::read_to_string(f).map_err(|e| format!("{f}: {e}"))?;
+        let p = rosargs::node_parameters(&text, &ns, &name).map_err(|e| format!("{f}: {e}"))?;
+        for (k, v) in p {
+            map.insert(k, v);
+        }
+    }
+    for (k, v) in &ros.params {
+        rosargs::set_dotted(&mut map, k, v.clone());
+    }
+    let params: NodeParams = serde_yaml_ng::from_value(serde_yaml_ng::Value::Mapping(map))
+        .map_err(|e| format!("parameters: {e}"))?;
+    params.hand.validate().map_err(|e| e.to_string())?;
+    params.planner.validate().map_err(|e| e.to_string())?;
+    if params.cloud_topics.is_empty() {
+        return Err("parameter cloud_topics: at least one cloud topic".into());
+    }
+    Ok((name, ns, params))
+}
+
+/// ROS_DOMAIN_ID and whether discovery stays on this host (ROS_LOCALHOST_ONLY=1 or
+/// ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+pub fn dds_environment() -> Result<(u16, bool), String> {
+    let domain = match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => v
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or(format!("ROS_DOMAIN_ID={v} is not a domain id (0..=232)"))?,
+        _ => 0,
+    };
+    let local = std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v == "1")
+        || std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .is_ok_and(|v| v.eq_ignore_ascii_case("LOCALHOST"));
+    Ok((domain, local))
+}
+
+pub fn context() -> Result<Context, String> {
+    let (domain, local) = dds_environment()?;
+    let mut b = ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain);
+    if local {
+        b = b.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+    }
+    let dp = b.build().map_err(|e| format!("DDS participant: {e:?}"))?;
+    Context::from_domain_participant(dp).map_err(|e| format!("ROS 2 context: {e:?}"))
+}
+
+pub fn reliable(depth: i32) -> ros2_client::QosProfile {
+    let q = QosPolicyBuilder::new()
+        .reliability(policy::Reliability::Reliable {
+            max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
+        })
+        .history(policy::History::KeepLast { depth })
+        .durability(policy::Durability::Volatile)
+        .build();
+    (&q).into()
+}
+
+pub fn latched() -> ros2_client::QosProfile {
+    let q = QosPolicyBuilder::new()
+        .reliability(policy::Reliability::Reliable {
+            max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
+        })
+        .history(policy::History::KeepLast { depth: 100 })
+        .durability(policy::Durability::TransientLocal)
+        .build();
+    (&q).into()
+}
+
+/// One slot for the worker: the pair waiting to be planned; a newer pair replaces it.
+#[derive(Default)]
+struct Slot {
+    pending: Option<Vec<(PointCloud2, Isometry3<f64>)>>,
+    replaced: u64,
+    stop: bool,
+}
+
+pub fn type_name(full: &str) -> MessageTypeName {
+    let pkg = full.split('/').next().unwrap_or_default();
+    let name = full.rsplit('/').next().unwrap_or_default();
+    MessageTypeName::new(pkg, name)
+}
+
+fn topic_name(full: &str) -> Result<Name, String> {
+    Name::parse(full).map_err(|e| format!("topic name {full}: {e:?}"))
+}
+
+/// Runs the node until SIGINT or SIGTERM.
+pub fn run(ros: &RosArgs) -> Result<(), String> {
+    use crate::msgs::RosMessage;
+    let (name, ns, params) = configure(ros, "preshape")?;
+    let cfg = PlannerConfig {
+        hand: params.hand,
+        planner: params.planner,
+    };
+    let ctx = context()?;
+    let mut node = ctx
+        .new_node(
+            NodeName::new(&ns, &name).map_err(|e| format!("node name: {e:?}"))?,
+            NodeOptions::new().enable_rosout(true),
+        )
+        .map_err(|e| format!("node: {e:?}"))?;
+    let resolve = |t: &str| rosargs::resolve(t, &ns, &name, &ros.remaps);
+    let cloud_topics: Vec<String> = params.cloud_topics.iter().map(|t| resolve(t)).collect();
+    let out_plan = resolve("~/grasp_plan");
+    let out_markers = resolve("~/markers");
+    let mk = |node: &mut ros2_client::Node, t: &str, ty: &str, q: &ros2_client::QosProfile| {
+        node.create_topic(&topic_name(t)?, type_name(ty), q)
+            .map_err(|e| format!("topic {t}: {e:?}"))
+    };
+    let mut cloud_subs = Vec::new();
+    for t in &cloud_topics {
+        let topic = mk(
+            &mut node,
+            t,
+            <PointCloud2 as RosMessage>::TYPE_NAME,
+            &reliable(2),
+        )?;
+        cloud_subs.push(
+            node.create_subscription::<PointCloud2>(&topic, None)
+                .map_err(|e| format!("{e:?}"))?,
+        );
+    }
+    let tf_static_t = mk(
+        &mut node,
+        "/tf_static",
+        <TFMessage as RosMessage>::TYPE_NAME,
+        &latched(),
+    )?;
+    let tf_static = node
+        .create_subscription::<TFMessage>(&tf_static_t, None)
+        .map_err(|e| format!("{e:?}"))?;
+    let tf_t = mk(
+        &mut node,
+        "/tf",
+        <TFMessage as RosMessage>::TYPE_NAME,
+        &reliable(100),
+    )?;
+    let tf_sub = node
+        .create_subscription::<TFMessage>(&tf_t, None)
+        .map_err(|e| format!("{e:?}"))?;
+    let plan_t = mk(
+        &mut node,
+        &out_plan,
+        <GraspPlan as RosMessage>::TYPE_NAME,
+        &reliable(10),
+    )?;
+    let plan_pub = node
+        .create_publisher::<GraspPlan>(&plan_t, None)
+        .map_err(|e| format!("{e:?}"))?;
+    let markers_t = mk(
+        &mut node,
+        &out_markers,
+        <MarkerArray as RosMessage>::TYPE_NAME,
+        &reliable(10),
+    )?;
+    let markers_pub = node
+        .create_publisher::<MarkerArray>(&markers_t, None)
+        .map_err(|e| format!("{e:?}"))?;
+    let mut label_pubs = Vec::new();
+    for t in &params.cloud_topics {
+        let view = t
+            .trim_matches('/')
+            .split('/')
+            .rev()
+            .find(|s| *s != "points")
+            .unwrap_or("view")
+            .to_string();
+        let topic = mk(
+            &mut node,
+            &resolve(&format!("~/labels/{view}")),
+            <PointCloud2 as RosMessage>::TYPE_NAME,
+            &reliable(2),
+        )?;
+        label_pubs.push(
+            node.create_publisher::<PointCloud2>(&topic, None)
+                .map_err(|e| format!("{e:?}"))?,
+        );
+    }
+    eprintln!(
+        "[preshape] node {ns}{}{name} on DDS; clouds {cloud_topics:?} -> {out_plan}, {out_markers}",
+        if ns.ends_with('/') { "" } else { "/" }
+    );
+
+    // The worker: plans the waiting pair, hands results back to the event loop.
+    let slot = Arc::new((Mutex::new(Slot::default()), Condvar::new()));
+    let (tx, mut rx) = tokio::sync::mpsc::channel::<Result<PairOutput, String>>(4);
+    let worker = {
+        let slot = slot.clone();
+        let (frame, seg, maxp) = (
+            params.planning_frame.clone(),
+            params.segmentation,
+            params.max_points,
+        );
+        std::thread::spawn(move || loop {
+            let job = {
+                let (m, cv) = &*slot;
+                let mut s = m.lock().expect("slot lock");
+                while s.pending.is_none() && !s.stop {
+                    s = cv.wait(s).expect("slot lock");
+                }
+                if s.stop {
+                    return;
+                }
+                s.pending.take().expect("a pending pair")
+            };
+            let refs: Vec<(&PointCloud2, Isometry3<f64>)> =
+                job.iter().map(|(c, p)| (c, *p)).collect();
+            let res = plan_pair(&refs, &frame, &cfg, &seg, maxp).map_err(|e| e.to_string());
+            if tx.blocking_send(res).is_err() {
+                return;
+            }
+        })
+    };
+
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
+    let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
+    let result = rt.block_on(async {
+        let spin = tokio::spawn(spinner.spin());
+        let mut tf = TfBuffer::default();
+        let mut pairer = Pairer::new(cloud_subs.len(), params.pair_tolerance, params.max_points);
+        let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
+        let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|e| e.to_string())?;
+        let recv_cloud = |i: usize| cloud_subs[i].async_take();
+        loop {
+            let take_any = async {
+                // Whichever view's cloud arrives first.
+                let futs: Vec<_> = (0..cloud_subs.len()).map(|i| Box::pin(async move { (i, recv_cloud(i).await) })).collect();
+                futures_select_all(futs).await
+            };
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => break,
+                _ = sigterm.recv() => break,
+                m = tf_static.async_take() => if let Ok((m, _)) = m { tf.add(&m) },
+                m = tf_sub.async_take() => if let Ok((m, _)) = m { tf.add(&m) },
+                (view, m) = take_any => {
+                    let Ok((cloud, _)) = m else { continue };
+                    let frame = cloud.header.frame_id.clone();
+                    match pairer.push(view, cloud, 0) {
+                        Push::Waiting => {}
+                        Push::Rejected(why) => {
+                            rejected += 1;
+                            eprintln!("[preshape] {} ({frame}): {why} [{rejected} rejected]", cloud_topics[view]);
+                        }
+                        Push::Pair(pair) => {
+                            let mut with_pose = Vec::new();
+                            for (c, _) in pair {
+                                match tf.lookup(&c.header.frame_id, &params.planning_frame) {
+                                    Some(p) => with_pose.push((c, p)),
+                                    None => {
+                                        rejected += 1;
+                                        eprintln!("[preshape] no transform from {} to {} yet [{rejected} rejected]", c.header.frame_id, params.planning_frame);
+                                    }
+                                }
+                            }
+                            if with_pose.len() == cloud_subs.len() {
+                                pairs += 1;
+                                let (m, cv) = &*slot;
+                                let mut s = m.lock().expect("slot lock");
+                                if s.pending.replace(with_pose).is_some() {
+                                    s.replaced += 1;
+                                    eprintln!("[preshape] worker busy: a newer pair replaced the waiting one [{} replaced]", s.replaced);
+                                }
+                                cv.notify_one();
+                            }
+                        }
+                    }
+                }
+                r = rx.recv() => match r {
+                    Some(Ok(out)) => {
+                        published += 1;
+                        let n = out.grasp_plan.grasps.len();
+                        let _ = plan_pub.publish(out.grasp_plan);
+                        let _ = markers_pub.publish(out.markers);
+                        for (p, l) in label_pubs.iter().zip(out.labels) {
+                            let _ = p.publish(l);
+                        }
+                        eprintln!("[preshape] plan {published} of {pairs} pairs: {n} grasps");
+                    }
+                    Some(Err(e)) => { rejected += 1; eprintln!("[preshape] pair not planned: {e}"); }
+                    None => break,
+                },
+            }
+        }
+        node.stop_spinner();
+        let _ = spin.await;
+        Ok::<(), String>(())
+    });
+    {
+        let (m, cv) = &*slot;
+        m.lock().expect("slot lock").stop = true;
+        cv.notify_all();
+    }
+    let _ = worker.join();
+    eprintln!("[preshape] shut down");
+    result
+}
+
+/// The first of several futures to finish (a small select_all, to avoid another dependency).
+async fn futures_select_all<F: std::future::Future + Unpin>(mut futs: Vec<F>) -> F::Output {
+    std::future::poll_fn(move |cx| {
+        for f in futs.iter_mut() {
+            if let std::task::Poll::Ready(v) = std::pin::Pin::new(f).poll(cx) {
+                return std::task::Poll::Ready(v);
+            }
+        }
+        std::task::Poll::Pending
+    })
+    .await
+}
+
+/// The message types `play` and `echo` know, by ROS 2 type name.
+macro_rules! with_known_type {
+    ($name:expr, $T:ident => $body:expr, $otherwise:expr) => {{
+        use crate::msgs::*;
+        match $name {
+            "sensor_msgs/msg/PointCloud2" => {
+                type $T = sensor_msgs::msg::PointCloud2;
+                $body
+            }
+            "tf2_msgs/msg/TFMessage" => {
+                type $T = tf2_msgs::msg::TFMessage;
+                $body
+            }
+            "preshape_msgs/msg/GraspPlan" => {
+                type $T = preshape_msgs::msg::GraspPlan;
+                $body
+            }
+            "visualization_msgs/msg/MarkerArray" => {
+                type $T = visualization_msgs::msg::MarkerArray;
+                $body
+            }
+            "std_msgs/msg/ColorRGBA" => {
+                type $T = std_msgs::msg::ColorRGBA;
+                $body
+            }
+            _ => $otherwise,
+        }
+    }};
+}
+
+type Sender = Box<dyn Fn(&[u8]) -> Result<(), String>>;
+
+/// Publishes a bag's messages on DDS with their recorded timing (like `ros2 bag play`), after
+/// `delay` seconds for discovery. Topics of unknown types are skipped with a warning.
+pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), String> {
+    let msgs = crate::bag::read(path).map_err(|e| e.to_string())?;
+    let ctx = context()?;
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", "preshape_play").map_err(|e| format!("{e:?}"))?,
+            NodeOptions::new(),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    let mut senders: std::collections::HashMap<String, Sender> = std::collections::HashMap::new();
+    for m in &msgs {
+        if senders.contains_key(&m.topic) {
+            continue;
+        }
+        let qos = if m.topic == "/tf_static" {
+            latched()
+        } else {
+            reliable(10)
+        };
+        let topic = node
+            .create_topic(&topic_name(&m.topic)?, type_name(&m.schema_name), &qos)
+            .map_err(|e| format!("{e:?}"))?;
+        let sender: Option<Sender> = with_known_type!(m.schema_name.as_str(), T => {
+            let p = node.create_publisher::<T>(&topic, None).map_err(|e| format!("{e:?}"))?;
+            Some(Box::new(move |data: &[u8]| {
+                let msg: T = crate::msgs::decode(data).map_err(|e| e.to_string())?;
+                p.publish(msg).map_err(|e| format!("{e:?}"))
+            }) as Sender)
+        }, {
+            eprintln!("[play] skipping {} ({}): type not known to preshape", m.topic, m.schema_name);
+            None
+        });
+        if let Some(s) = sender {
+            senders.insert(m.topic.clone(), s);
+        }
+    }
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
+    let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
+    rt.block_on(async {
+        let spin = tokio::spawn(spinner.spin());
+        tokio::time::sleep(std::time::Duration::from_secs_f64(delay.max(0.0))).await;
+        let start = tokio::time::Instant::now();
+        let t0 = msgs.first().map_or(0, |m| m.log_time);
+        for m in &msgs {
+            let due = start
+                + std::time::Duration::from_nanos(
+                    ((m.log_time.saturating_sub(t0)) as f64 / rate.max(1e-3)) as u64,
+                );
+            tokio::time::sleep_until(due).await;
+            if let Some(s) = senders.get(&m.topic) {
+                if let Err(e) = s(&m.data) {
+                    eprintln!("[play] {}: {e}", m.topic);
+                }
+            }
+        }
+        // Give reliable writers time to deliver before the participant goes away.
+        tokio::time::sleep(std::time::Duration::from_secs(1)).await;
+        node.stop_spinner();
+        let _ = spin.await;
+    });
+    eprintln!(
+        "[play] published {} messages from {}",
+        msgs.len(),
+        path.display()
+    );
+    Ok(())
+}
+
+/// YAML of a message, with any array longer than 32 elements shown by its length (as
+/// `ros2 topic echo` does with --no-arr for long data).
+pub fn to_yaml<T: serde::Serialize>(msg: &T) -> String {
+    fn elide(v: serde_yaml_ng::Value) -> serde_yaml_ng::Value {
+        use serde_yaml_ng::Value;
+        match v {
+            Value::Sequence(s) if s.len() > 32 => {
+                Value::String(format!("<sequence of {} elements>", s.len()))
+            }
+            Value::Sequence(s) => Value::Sequence(s.into_iter().map(elide).collect()),
+            Value::Mapping(m) => {
+                Value::Mapping(m.into_iter().map(|(k, v)| (k, elide(v))).collect())
+            }
+            other => other,
+        }
+    }
+    let v = serde_yaml_ng::to_value(msg).unwrap_or(serde_yaml_ng::Value::Null);
+    serde_yaml_ng::to_string(&elide(v)).unwrap_or_default()
+}
+
+/// Prints a topic's messages as YAML (like `ros2 topic echo`), `count` of them (0: until
+/// interrupted), or fails after `timeout` seconds without one.
+pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), String> {
+    let ctx = context()?;
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", &format!("preshape_echo_{}", std::process::id()))
+                .map_err(|e| format!("{e:?}"))?,
+            NodeOptions::new(),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    let qos = if topic == "/tf_static" {
+        latched()
+    } else {
+        reliable(10)
+    };
+    let t = node
+        .create_topic(&topic_name(topic)?, type_name(ty), &qos)
+        .map_err(|e| format!("{e:?}"))?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
+    with_known_type!(ty, T => {
+        let sub = node.create_subscription::<T>(&t, None).map_err(|e| format!("{e:?}"))?;
+        let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
+        rt.block_on(async {
+            let spin = tokio::spawn(spinner.spin());
+            let mut seen = 0usize;
+            let res = loop {
+                let next = tokio::time::timeout(std::time::Duration::from_secs_f64(timeout), sub.async_take());
+                tokio::select! {
+                    _ = tokio::signal::ctrl_c() => break Ok(()),
+                    r = next => match r {
+                        Err(_) => break Err(format!("no message on {topic} within {timeout} s")),
+                        Ok(Err(e)) => eprintln!("[echo] {e:?}"),
+                        Ok(Ok((m, _))) => {
+                            println!("{}---", to_yaml(&m));
+                            seen += 1;
+                            if count > 0 && seen >= count {
+                                break Ok(());
+                            }
+                        }
+                    },
+                }
+            };
+            node.stop_spinner();
+            let _ = spin.await;
+            res
+        })
+    }, Err(format!("echo: unknown type {ty}")))
+}

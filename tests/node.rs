@@ -1,0 +1,164 @@
+//! The node over real DDS, inside a private network namespace (`unshare -n`, loopback only with
+//! multicast): `preshape play` publishes a shipped bag, the node plans, `preshape echo` receives
+//! the GraspPlan, and the test checks its content. No packet can leave the machine.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_preshape")
+}
+
+/// Runs a shell script in a fresh network namespace; returns (success, stdout + stderr).
+fn in_netns(script: &str) -> (bool, String) {
+    let full = format!("ip link set lo up && ip link set lo multicast on && {script}");
+    let out = Command::new("unshare")
+        .args(["-n", "sh", "-c", &full])
+        .env(
+            "RUST_LOG",
+            "warn,rustdds::network::udp_sender=error,rustdds::network::udp_listener=error",
+        )
+        .env("ROS_DISTRO", "jazzy")
+        .env_remove("ROS_DOMAIN_ID")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("unshare runs (root, util-linux)");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), text)
+}
+
+fn yaml_docs(text: &str) -> Vec<serde_yaml_ng::Value> {
+    text.split("\n---")
+        .filter(|d| d.contains("header"))
+        .filter_map(|d| serde_yaml_ng::from_str(d).ok())
+        .collect()
+}
+
+#[test]
+fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let echo_out = dir.join("node-echo.yaml");
+    let node_log = dir.join("node.log");
+    // Remapped input topic, renamed node in a namespace, a parameter on the command line.
+    let script = format!(
+        "B={b}; \
+         $B node --ros-args -r __node:=planner -r __ns:=/arm -r /striper/view_a/points:=/cam_a/points -p pair_tolerance:=0.05 > {log} 2>&1 & N=$!; \
+         $B echo /arm/planner/grasp_plan --count 2 --timeout 60 > {echo} & E=$!; \
+         sleep 2; \
+         $B play {bag} --delay 1 >/dev/null 2>&1; \
+         wait $E; R=$?; kill -INT $N; wait $N; NR=$?; echo \"echo=$R node=$NR\"",
+        b = bin(),
+        log = node_log.display(),
+        echo = echo_out.display(),
+        bag = dir.join("remapped.mcap").display(),
+    );
+    // The shipped cuboid bag with view a on the remapped topic.
+    let msgs = preshape::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap"))
+        .unwrap();
+    let mut w = preshape::bag::BagWriter::create(&dir.join("remapped.mcap")).unwrap();
+    for mut m in msgs {
+        if m.topic == "/striper/view_a/points" {
+            m.topic = "/cam_a/points".into();
+        }
+        w.write_raw(&m).unwrap();
+    }
+    w.finish().unwrap();
+    let (ok, text) = in_netns(&script);
+    let log = std::fs::read_to_string(&node_log).unwrap_or_default();
+    assert!(
+        ok && text.contains("echo=0 node=0"),
+        "{text}\nnode log:\n{log}"
+    );
+    assert!(log.contains("node /arm/planner"), "{log}");
+    let docs = yaml_docs(&std::fs::read_to_string(&echo_out).unwrap());
+    assert_eq!(docs.len(), 2, "{log}");
+    for d in docs {
+        assert_eq!(d["header"]["frame_id"], "world");
+        // The cuboid: its four side faces, seen two per view, give 4 opposed pairs and no
+        // 3-feature set; each pair grasps with P1 and P2.
+        assert_eq!(d["two_feature_sets"], 4);
+        assert_eq!(d["three_feature_sets"], 0);
+        let grasps = d["grasps"].as_sequence().unwrap();
+        assert_eq!(grasps.len(), 8);
+        for g in grasps {
+            assert!(g["min_friction_coefficient"].as_f64().unwrap() < 1e-3);
+            let a = g["aperture"].as_f64().unwrap();
+            assert!(
+                (a - 0.066).abs() < 0.002 || (a - 0.086).abs() < 0.002,
+                "aperture {a}"
+            );
+            assert_eq!(
+                g["grasp_posture"]["joint_names"]
+                    .as_sequence()
+                    .unwrap()
+                    .len(),
+                11
+            );
+        }
+    }
+}
+
+#[test]
+fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
+    // Bad ROS arguments and parameters: a clear error, exit code 1.
+    let out = Command::new(bin())
+        .args(["node", "--ros-args", "-p", "pair_tolerence:=1"])
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("pair_tolerence"),
+        "{err}"
+    );
+    let out = Command::new(bin())
+        .args(["node"])
+        .env("ROS_DOMAIN_ID", "999")
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ROS_DOMAIN_ID=999"));
+
+    // A malformed cloud first, then the good bag: the node logs the reason and still plans.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let bad_bag = dir.join("bad-first.mcap");
+    let good = preshape::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/prism.mcap"))
+        .unwrap();
+    let mut w = preshape::bag::BagWriter::create(&bad_bag).unwrap();
+    let first_cloud = good
+        .iter()
+        .find(|m| m.topic == "/striper/view_a/points")
+        .unwrap();
+    let mut c: preshape::msgs::sensor_msgs::msg::PointCloud2 =
+        preshape::msgs::decode(&first_cloud.data).unwrap();
+    c.is_bigendian = true;
+    c.header.stamp.sec -= 1;
+    w.write(
+        "/striper/view_a/points",
+        first_cloud.log_time - 300_000_000,
+        &c,
+    )
+    .unwrap();
+    for m in &good {
+        w.write_raw(m).unwrap();
+    }
+    w.finish().unwrap();
+    let log = dir.join("node-bad.log");
+    let echo = dir.join("node-bad.yaml");
+    let script = format!(
+        "B={b}; $B node > {log} 2>&1 & N=$!; $B echo /preshape/grasp_plan --count 1 --timeout 60 > {echo} & E=$!; sleep 2; \
+         $B play {bag} --delay 1 >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
+        b = bin(),
+        log = log.display(),
+        echo = echo.display(),
+        bag = bad_bag.display()
+    );
+    let (ok, text) = in_netns(&script);
+    let log = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
+    assert!(log.contains("big-endian clouds are not supported"), "{log}");
+    assert_eq!(yaml_docs(&std::fs::read_to_string(&echo).unwrap()).len(), 1);
+}
