@@ -1,0 +1,59 @@
+"""A Cyclone DDS peer for the Preshape node: publishes /tf_static and the two striper clouds of a
+bag, then waits for one preshape_msgs/GraspPlan and prints a JSON summary of it. Run it where the
+node runs, inside a private network namespace."""
+
+import json
+import sys
+import time
+
+from mcap.reader import make_reader
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+import rosidl
+
+bag, plan_topic = sys.argv[1], sys.argv[2]
+XCDR1 = Policy.DataRepresentation(use_cdrv0_representation=True)
+reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10), XCDR1)
+latched = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal, Policy.History.KeepLast(10), XCDR1)
+
+dp = DomainParticipant(0)
+types = {"sensor_msgs/msg/PointCloud2": rosidl.get("sensor_msgs/PointCloud2"), "tf2_msgs/msg/TFMessage": rosidl.get("tf2_msgs/TFMessage")}
+GraspPlan = rosidl.get("preshape_msgs/GraspPlan")
+reader = DataReader(dp, Topic(dp, "rt" + plan_topic, GraspPlan, qos=reliable), qos=reliable)
+
+writers, messages = {}, []
+with open(bag, "rb") as f:
+    for schema, channel, message in make_reader(f).iter_messages():
+        cls = types[schema.name]
+        if channel.topic not in writers:
+            q = latched if channel.topic == "/tf_static" else reliable
+            writers[channel.topic] = DataWriter(dp, Topic(dp, "rt" + channel.topic, cls, qos=q), qos=q)
+        messages.append((channel.topic, cls.deserialize(message.data)))
+
+time.sleep(2.0)  # discovery
+for topic, msg in messages:
+    writers[topic].write(msg)
+    time.sleep(0.3)
+
+deadline = time.time() + 60
+while time.time() < deadline:
+    got = reader.take(N=1)
+    if got:
+        p = got[0]
+        print(json.dumps({
+            "frame": p.header.frame_id,
+            "patches": len(p.patches),
+            "two": p.two_feature_sets,
+            "three": p.three_feature_sets,
+            "grasps": [{"id": g.id, "strategy": g.strategy, "aperture": g.aperture, "mu": g.min_friction_coefficient,
+                        "joints": list(g.grasp_posture.joint_names), "contacts": [c.digit for c in g.contacts]} for g in p.grasps],
+        }))
+        sys.exit(0)
+    time.sleep(0.1)
+print("no GraspPlan received", file=sys.stderr)
+sys.exit(1)
