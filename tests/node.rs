@@ -162,3 +162,21 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
     assert!(log.contains("big-endian clouds are not supported"), "{log}");
     assert_eq!(yaml_docs(&std::fs::read_to_string(&echo).unwrap()).len(), 1);
 }
+
+#[test]
+fn shipped_node_parameter_file_is_valid_and_applies() {
+    let ros = preshape::rosargs::parse(&[
+        "--ros-args".into(),
+        "--params-file".into(),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/config/node.yaml").into(),
+        "-p".into(),
+        "hand.leeway:=0.004".into(),
+    ])
+    .unwrap();
+    let (name, ns, p) = preshape::node::configure(&ros, "preshape").unwrap();
+    assert_eq!((name.as_str(), ns.as_str()), ("preshape", "/"));
+    assert_eq!(p.planning_frame, "world");
+    assert_eq!(p.hand.leeway, 0.004);
+    assert_eq!(p.hand.fingertip_radius, 0.008);
+    assert_eq!(p.segmentation.window, 7);
+}

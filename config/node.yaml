@@ -1,0 +1,22 @@
+# Parameters of `preshape node` (ROS 2 parameter file). Every one may be left out; these are
+# the defaults. SI units. Use: preshape node --ros-args --params-file config/node.yaml
+/**:
+  ros__parameters:
+    planning_frame: world
+    cloud_topics: [/striper/view_a/points, /striper/view_b/points]
+    pair_tolerance: 0.05          # s, largest stamp difference within a pair of views
+    max_points: 1048576           # clouds with more points are refused
+    hand:
+      link_lengths: [0.045, 0.028, 0.020]
+      thumb_base: [-0.030, 0.0, 0.0]
+      finger_1_base: [0.030, 0.012, 0.0]
+      finger_2_base: [0.030, -0.012, 0.0]
+      fingertip_radius: 0.008
+      leeway: 0.005
+    planner:
+      sampling_resolution: 0.001
+      useful_decrease: 1.0e-6
+      max_friction_coefficient: 1.0
+    segmentation:
+      window: 7
+      residual_sigmas: 3.0
