@@ -5,6 +5,7 @@
     planning_frame: world
     cloud_topics: [/striper/view_a/points, /striper/view_b/points]
     pair_tolerance: 0.05          # s, largest stamp difference within a pair of views
+    plan_single_view: false       # plan a view alone when its partner comes too late
     max_points: 1048576           # clouds with more points are refused
     hand:
       link_lengths: [0.045, 0.028, 0.020]

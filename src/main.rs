@@ -161,6 +161,15 @@ enum Command {
         #[arg(long, default_value_t = 1.0)]
         rate: f64,
     },
+    /// Record topics into an MCAP bag (like `ros2 bag record`) until SIGINT/SIGTERM or --duration.
+    Record {
+        out: PathBuf,
+        /// Topics, each optionally with its type: /topic or /topic:=pkg/msg/Type.
+        #[arg(long, num_args = 1.., required = true)]
+        topics: Vec<String>,
+        #[arg(long)]
+        duration: Option<f64>,
+    },
     /// Print a topic's messages as YAML (like `ros2 topic echo`).
     Echo {
         topic: String,
@@ -279,6 +288,20 @@ fn run(cli: Cli) -> Result<()> {
             let ros = preshape::rosargs::parse(&ros_args).map_err(anyhow::Error::msg)?;
             preshape::node::run(&ros).map_err(anyhow::Error::msg)?;
         }
+        Command::Record {
+            out,
+            topics,
+            duration,
+        } => {
+            let topics: Vec<(String, String)> = topics
+                .iter()
+                .map(|t| match t.split_once(":=") {
+                    Some((topic, ty)) => (topic.to_string(), ty.to_string()),
+                    None => (t.clone(), preshape::node::guess_type(t).to_string()),
+                })
+                .collect();
+            preshape::node::record(&out, &topics, duration).map_err(anyhow::Error::msg)?;
+        }
         Command::Play { bag, delay, rate } => {
             preshape::node::play(&bag, delay, rate).map_err(anyhow::Error::msg)?
         }
@@ -288,18 +311,7 @@ fn run(cli: Cli) -> Result<()> {
             count,
             timeout,
         } => {
-            let ty = ty.unwrap_or_else(|| {
-                if topic.ends_with("grasp_plan") {
-                    "preshape_msgs/msg/GraspPlan"
-                } else if topic.ends_with("markers") {
-                    "visualization_msgs/msg/MarkerArray"
-                } else if topic.starts_with("/tf") {
-                    "tf2_msgs/msg/TFMessage"
-                } else {
-                    "sensor_msgs/msg/PointCloud2"
-                }
-                .to_string()
-            });
+            let ty = ty.unwrap_or_else(|| preshape::node::guess_type(&topic).to_string());
             preshape::node::echo(&topic, &ty, count, timeout).map_err(anyhow::Error::msg)?;
         }
         Command::Replay {

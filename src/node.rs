@@ -31,6 +31,8 @@ pub struct NodeParams {
     pub cloud_topics: Vec<String>,
     /// Largest stamp difference within a pair, s.
     pub pair_tolerance: f64,
+    /// Plan from one view when the other view's cloud comes too late to pair with it.
+    pub plan_single_view: bool,
     pub max_points: u64,
     pub hand: HandModel,
     pub planner: PlannerParams,
@@ -46,6 +48,7 @@ impl Default for NodeParams {
                 "/striper/view_b/points".into(),
             ],
             pair_tolerance: 0.05,
+            plan_single_view: false,
             max_points: 1 << 20,
             hand: HandModel::default(),
             planner: PlannerParams::default(),
@@ -287,10 +290,19 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
         .build()
         .map_err(|e| e.to_string())?;
     let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
+    // Logs go to the terminal and to /rosout.
+    macro_rules! say {
+        ($lvl:ident, $($arg:tt)+) => {{
+            let text = format!($($arg)+);
+            eprintln!("[preshape] {text}");
+            ros2_client::rosout!(node, ros2_client::ros2::LogLevel::$lvl, "{}", text);
+        }};
+    }
     let result = rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
         let mut tf = TfBuffer::default();
         let mut pairer = Pairer::new(cloud_subs.len(), params.pair_tolerance, params.max_points);
+        pairer.single_view = params.plan_single_view;
         let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
         let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|e| e.to_string())?;
         let recv_cloud = |i: usize| cloud_subs[i].async_take();
@@ -312,26 +324,27 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
                         Push::Waiting => {}
                         Push::Rejected(why) => {
                             rejected += 1;
-                            eprintln!("[preshape] {} ({frame}): {why} [{rejected} rejected]", cloud_topics[view]);
+                            say!(Warn, "{} ({frame}): {why} [{rejected} rejected]", cloud_topics[view]);
                         }
                         Push::Pair(pair) => {
                             let mut with_pose = Vec::new();
+                            let wanted = pair.len();
                             for (c, _) in pair {
                                 match tf.lookup(&c.header.frame_id, &params.planning_frame) {
                                     Some(p) => with_pose.push((c, p)),
                                     None => {
                                         rejected += 1;
-                                        eprintln!("[preshape] no transform from {} to {} yet [{rejected} rejected]", c.header.frame_id, params.planning_frame);
+                                        say!(Warn, "no transform from {} to {} yet [{rejected} rejected]", c.header.frame_id, params.planning_frame);
                                     }
                                 }
                             }
-                            if with_pose.len() == cloud_subs.len() {
+                            if with_pose.len() == wanted {
                                 pairs += 1;
                                 let (m, cv) = &*slot;
                                 let mut s = m.lock().expect("slot lock");
                                 if s.pending.replace(with_pose).is_some() {
                                     s.replaced += 1;
-                                    eprintln!("[preshape] worker busy: a newer pair replaced the waiting one [{} replaced]", s.replaced);
+                                    say!(Info, "worker busy: a newer pair replaced the waiting one [{} replaced]", s.replaced);
                                 }
                                 cv.notify_one();
                             }
@@ -347,9 +360,9 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
                         for (p, l) in label_pubs.iter().zip(out.labels) {
                             let _ = p.publish(l);
                         }
-                        eprintln!("[preshape] plan {published} of {pairs} pairs: {n} grasps");
+                        say!(Info, "plan {published} of {pairs} pairs: {n} grasps");
                     }
-                    Some(Err(e)) => { rejected += 1; eprintln!("[preshape] pair not planned: {e}"); }
+                    Some(Err(e)) => { rejected += 1; say!(Warn, "pair not planned: {e}"); }
                     None => break,
                 },
             }
@@ -559,4 +572,102 @@ pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), Str
             res
         })
     }, Err(format!("echo: unknown type {ty}")))
+}
+
+/// Records topics into an MCAP bag (like `ros2 bag record`) until SIGINT, SIGTERM or `duration`
+/// seconds. `topics` pairs each topic with its type (`pkg/msg/Type`, one preshape knows).
+pub fn record(
+    out: &std::path::Path,
+    topics: &[(String, String)],
+    duration: Option<f64>,
+) -> Result<(), String> {
+    use crate::bag::{BagMessage, BagWriter};
+    let ctx = context()?;
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", &format!("preshape_record_{}", std::process::id()))
+                .map_err(|e| format!("{e:?}"))?,
+            NodeOptions::new(),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
+    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<BagMessage>();
+    let _guard = rt.enter();
+    for (topic, ty) in topics {
+        let qos = if topic == "/tf_static" {
+            latched()
+        } else {
+            reliable(10)
+        };
+        let t = node
+            .create_topic(&topic_name(topic)?, type_name(ty), &qos)
+            .map_err(|e| format!("{e:?}"))?;
+        with_known_type!(ty.as_str(), T => {
+            let sub = node.create_subscription::<T>(&t, None).map_err(|e| format!("{e:?}"))?;
+            let (tx, topic) = (tx.clone(), topic.clone());
+            tokio::spawn(async move {
+                while let Ok((m, _)) = sub.async_take().await {
+                    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64);
+                    let msg = BagMessage {
+                        topic: topic.clone(),
+                        schema_name: <T as RosMessage>::TYPE_NAME.into(),
+                        schema_encoding: "ros2msg".into(),
+                        schema_data: <T as RosMessage>::DEFINITION.as_bytes().to_vec(),
+                        message_encoding: "cdr".into(),
+                        log_time: now,
+                        publish_time: now,
+                        data: crate::msgs::encode(&m),
+                    };
+                    if tx.send(msg).is_err() {
+                        break;
+                    }
+                }
+            });
+        }, return Err(format!("record: type {ty} of {topic} is not one preshape knows")));
+    }
+    drop(tx);
+    let mut w = BagWriter::create(out).map_err(|e| e.to_string())?;
+    let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
+    let n = rt.block_on(async {
+        let spin = tokio::spawn(spinner.spin());
+        let mut sigterm = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+            .map_err(|e| e.to_string())?;
+        let stop = tokio::time::sleep(std::time::Duration::from_secs_f64(duration.unwrap_or(1e9)));
+        tokio::pin!(stop);
+        let mut n = 0usize;
+        loop {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => break,
+                _ = sigterm.recv() => break,
+                _ = &mut stop => break,
+                m = rx.recv() => match m {
+                    Some(m) => { w.write_raw(&m).map_err(|e| e.to_string())?; n += 1; }
+                    None => break,
+                },
+            }
+        }
+        node.stop_spinner();
+        let _ = spin.await;
+        Ok::<usize, String>(n)
+    })?;
+    w.finish().map_err(|e| e.to_string())?;
+    eprintln!("[record] {n} messages to {}", out.display());
+    Ok(())
+}
+
+/// The type of a topic by its usual name (what `echo` and `record` assume when not told).
+pub fn guess_type(topic: &str) -> &'static str {
+    if topic.ends_with("grasp_plan") {
+        "preshape_msgs/msg/GraspPlan"
+    } else if topic.ends_with("markers") {
+        "visualization_msgs/msg/MarkerArray"
+    } else if topic.starts_with("/tf") {
+        "tf2_msgs/msg/TFMessage"
+    } else {
+        "sensor_msgs/msg/PointCloud2"
+    }
 }

@@ -173,7 +173,7 @@ pub fn replay<W: Write + Seek>(
                 }
             }
         }
-        if with_pose.len() < pair.len() {
+        if with_pose.len() < pair.len() || with_pose.is_empty() {
             continue;
         }
         let log_time = pair.iter().map(|(_, t)| *t).max().unwrap();

@@ -180,3 +180,31 @@ fn shipped_node_parameter_file_is_valid_and_applies() {
     assert_eq!(p.hand.fingertip_radius, 0.008);
     assert_eq!(p.segmentation.window, 7);
 }
+
+#[test]
+fn record_captures_what_play_publishes() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let rec = dir.join("recorded.mcap");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap");
+    let script = format!(
+        "B={b}; $B record {rec} --topics /tf_static /striper/view_a/points /striper/view_b/points --duration 12 & R=$!; \
+         sleep 2; $B play {src} --delay 1 >/dev/null 2>&1; kill -INT $R; wait $R; echo \"record=$?\"",
+        b = bin(),
+        rec = rec.display(),
+        src = src.display()
+    );
+    let (ok, text) = in_netns(&script);
+    assert!(ok && text.contains("record=0"), "{text}");
+    let original = preshape::bag::read(&src).unwrap();
+    let recorded = preshape::bag::read(&rec).unwrap();
+    assert_eq!(recorded.len(), original.len(), "{text}");
+    // Every message arrives with the same content, and the schemas are the ones rosbag2 writes.
+    for m in &original {
+        let r = recorded
+            .iter()
+            .find(|r| r.topic == m.topic && r.data == m.data);
+        let r = r.unwrap_or_else(|| panic!("{} message not recorded identically", m.topic));
+        assert_eq!(r.schema_name, m.schema_name);
+        assert_eq!(r.schema_encoding, "ros2msg");
+    }
+}
