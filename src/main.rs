@@ -170,6 +170,13 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
+    /// List a node's parameters, or print the values of NAMES (like `ros2 param list/get`).
+    Param {
+        node: String,
+        names: Vec<String>,
+        #[arg(long, default_value_t = 20.0)]
+        timeout: f64,
+    },
     /// Print a topic's messages as YAML (like `ros2 topic echo`).
     Echo {
         topic: String,
@@ -301,6 +308,15 @@ fn run(cli: Cli) -> Result<()> {
                 })
                 .collect();
             preshape::node::record(&out, &topics, duration).map_err(anyhow::Error::msg)?;
+        }
+        Command::Param {
+            node,
+            names,
+            timeout,
+        } => {
+            for line in preshape::node::param(&node, &names, timeout).map_err(anyhow::Error::msg)? {
+                println!("{line}");
+            }
         }
         Command::Play { bag, delay, rate } => {
             preshape::node::play(&bag, delay, rate).map_err(anyhow::Error::msg)?

@@ -23,7 +23,7 @@ use serde::Deserialize;
 use std::sync::{Arc, Condvar, Mutex};
 
 /// The node's parameters (ROS 2 parameter names; nested maps are dotted names).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NodeParams {
     pub planning_frame: String,
@@ -86,6 +86,50 @@ pub fn configure(
         return Err("parameter cloud_topics: at least one cloud topic".into());
     }
     Ok((name, ns, params))
+}
+
+/// The parameters as ROS 2 parameters: nested maps become dotted names.
+pub fn declared_parameters(params: &NodeParams) -> Vec<(String, ros2_client::ParameterValue)> {
+    use ros2_client::ParameterValue as P;
+    use serde_yaml_ng::Value;
+    fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, P)>) {
+        let value = match v {
+            Value::Mapping(m) => {
+                for (k, v) in m {
+                    let key = k.as_str().unwrap_or_default();
+                    let name = if prefix.is_empty() {
+                        key.to_string()
+                    } else {
+                        format!("{prefix}.{key}")
+                    };
+                    walk(&name, v, out);
+                }
+                return;
+            }
+            Value::Bool(b) => P::Boolean(*b),
+            Value::Number(n) if n.is_i64() || n.is_u64() => {
+                P::Integer(n.as_i64().unwrap_or(i64::MAX))
+            }
+            Value::Number(n) => P::Double(n.as_f64().unwrap_or(f64::NAN)),
+            Value::String(s) => P::String(s.clone()),
+            Value::Sequence(items) if items.iter().all(|i| i.is_string()) => P::StringArray(
+                items
+                    .iter()
+                    .filter_map(|i| i.as_str().map(str::to_string))
+                    .collect(),
+            ),
+            Value::Sequence(items) => {
+                P::DoubleArray(items.iter().filter_map(|i| i.as_f64()).collect())
+            }
+            _ => return,
+        };
+        out.push((prefix.to_string(), value));
+    }
+    let mut out = Vec::new();
+    if let Ok(v) = serde_yaml_ng::to_value(params) {
+        walk("", &v, &mut out);
+    }
+    out
 }
 
 /// ROS_DOMAIN_ID and whether discovery stays on this host (ROS_LOCALHOST_ONLY=1 or
@@ -165,10 +209,29 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
         planner: params.planner,
     };
     let ctx = context()?;
+    // Parameters are visible through the parameter services; they are fixed while the node
+    // runs (the validator accepts only the values the node started with).
+    let declared = declared_parameters(&params);
+    let fixed = declared.clone();
+    let mut options = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(true)
+        .parameter_validator(Box::new(move |n: &str, v: &ros2_client::ParameterValue| {
+            if fixed.iter().any(|(fname, fv)| fname == n && fv == v) {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{n} is fixed while the node runs: restart it with -p {n}:=VALUE"
+                ))
+            }
+        }));
+    for (n, v) in declared {
+        options = options.declare_parameter(&n, v);
+    }
     let mut node = ctx
         .new_node(
             NodeName::new(&ns, &name).map_err(|e| format!("node name: {e:?}"))?,
-            NodeOptions::new().enable_rosout(true),
+            options,
         )
         .map_err(|e| format!("node: {e:?}"))?;
     let resolve = |t: &str| rosargs::resolve(t, &ns, &name, &ros.remaps);
@@ -669,5 +732,131 @@ pub fn guess_type(topic: &str) -> &'static str {
         "tf2_msgs/msg/TFMessage"
     } else {
         "sensor_msgs/msg/PointCloud2"
+    }
+}
+
+/// Lists a node's parameters, or prints the values of `names` (like `ros2 param list/get`),
+/// through its parameter services.
+pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>, String> {
+    use ros2_client::rcl_interfaces::{
+        GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
+    };
+    use ros2_client::{ServiceMapping, ServiceTypeName};
+    let ctx = context()?;
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", &format!("preshape_param_{}", std::process::id()))
+                .map_err(|e| format!("{e:?}"))?,
+            NodeOptions::new(),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    let qos = reliable(10);
+    let (ns, base) = target
+        .rsplit_once('/')
+        .map(|(a, b)| (if a.is_empty() { "/" } else { a }, b))
+        .unwrap_or(("/", target));
+    let svc = |s: &str| {
+        Name::new(&format!("{}/{base}", ns.trim_end_matches('/')), s).map_err(|e| format!("{e:?}"))
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
+    let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
+    let list = node
+        .create_client::<ListParametersRequest, ListParametersResponse>(
+            ServiceMapping::Enhanced,
+            &svc("list_parameters")?,
+            &ServiceTypeName::new("rcl_interfaces", "ListParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    let get = node
+        .create_client::<GetParametersRequest, GetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &svc("get_parameters")?,
+            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    rt.block_on(async {
+        let spin = tokio::spawn(spinner.spin());
+        let deadline = std::time::Duration::from_secs_f64(timeout);
+        let res = tokio::time::timeout(deadline, async {
+            // Retry until the service is discovered.
+            loop {
+                if names.is_empty() {
+                    if let Ok(id) = list
+                        .async_send_request(ListParametersRequest {
+                            prefixes: vec![],
+                            depth: 0,
+                        })
+                        .await
+                    {
+                        if let Ok(Ok(r)) = tokio::time::timeout(
+                            std::time::Duration::from_secs(2),
+                            list.async_receive_response(id),
+                        )
+                        .await
+                        {
+                            return r.result.names;
+                        }
+                    }
+                } else if let Ok(id) = get
+                    .async_send_request(GetParametersRequest {
+                        names: names.to_vec(),
+                    })
+                    .await
+                {
+                    if let Ok(Ok(r)) = tokio::time::timeout(
+                        std::time::Duration::from_secs(2),
+                        get.async_receive_response(id),
+                    )
+                    .await
+                    {
+                        return names
+                            .iter()
+                            .zip(r.values)
+                            .map(|(n, v)| {
+                                format!("{n}: {:?}", ros2_client::ParameterValue::from(v))
+                            })
+                            .collect();
+                    }
+                }
+                tokio::time::sleep(std::time::Duration::from_millis(200)).await;
+            }
+        })
+        .await
+        .map_err(|_| format!("no answer from {target}'s parameter services within {timeout} s"));
+        node.stop_spinner();
+        let _ = spin.await;
+        res
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_parameter_is_declared_with_a_dotted_name() {
+        let d = declared_parameters(&NodeParams::default());
+        let names: Vec<&str> = d.iter().map(|(n, _)| n.as_str()).collect();
+        for want in [
+            "planning_frame",
+            "pair_tolerance",
+            "hand.leeway",
+            "hand.link_lengths",
+            "hand.joint_limits.abduction",
+            "planner.sampling_resolution",
+            "segmentation.window",
+        ] {
+            assert!(names.contains(&want), "{want} missing from {names:?}");
+        }
+        let leeway = d.iter().find(|(n, _)| n == "hand.leeway").unwrap();
+        assert_eq!(leeway.1, ros2_client::ParameterValue::Double(0.005));
     }
 }

@@ -208,3 +208,30 @@ fn record_captures_what_play_publishes() {
         assert_eq!(r.schema_encoding, "ros2msg");
     }
 }
+
+#[test]
+fn parameters_are_visible_through_the_parameter_services() {
+    let script = format!(
+        "B={b}; $B node --ros-args -r __ns:=/arm -p hand.leeway:=0.004 >/dev/null 2>&1 & N=$!; sleep 1; \
+         $B param /arm/preshape --timeout 20; $B param /arm/preshape hand.leeway planning_frame segmentation.window --timeout 20; \
+         kill -INT $N; wait $N",
+        b = bin()
+    );
+    let (ok, text) = in_netns(&script);
+    assert!(ok, "{text}");
+    for name in [
+        "planning_frame",
+        "pair_tolerance",
+        "hand.link_lengths",
+        "planner.max_friction_coefficient",
+        "segmentation.window",
+    ] {
+        assert!(
+            text.lines().any(|l| l == name),
+            "{name} not listed:\n{text}"
+        );
+    }
+    assert!(text.contains("hand.leeway: Double(0.004)"), "{text}");
+    assert!(text.contains("planning_frame: String(\"world\")"), "{text}");
+    assert!(text.contains("segmentation.window: Integer(7)"), "{text}");
+}
