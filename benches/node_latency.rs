@@ -1,0 +1,171 @@
+//! End-to-end latency of the node over DDS: a pair of 256 × 256 clouds published → its GraspPlan
+//! received, at 10 Hz, p50 and p99; and the node's own share (latency less the pipeline's stage
+//! timings it reports). Runs itself inside a private network namespace (`unshare -n`, as root),
+//! so no DDS packet leaves the machine.
+
+use preshape::msgs::builtin_interfaces::msg::Time;
+use preshape::msgs::preshape_msgs::msg::GraspPlan;
+use preshape::msgs::sensor_msgs::msg::PointCloud2;
+use preshape::msgs::tf2_msgs::msg::TFMessage;
+use preshape::msgs::{decode, RosMessage};
+use ros2_client::{NodeName, NodeOptions};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+const PAIRS: usize = 60;
+
+fn now() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64()
+}
+
+fn main() {
+    if std::env::args().any(|a| a == "--list") {
+        return; // cargo bench's discovery probe
+    }
+    if std::env::var("PRESHAPE_BENCH_NETNS").is_err() {
+        let me = std::env::current_exe().unwrap();
+        let status = std::process::Command::new("unshare")
+            .args([
+                "-n",
+                "sh",
+                "-c",
+                &format!(
+                    "ip link set lo up && ip link set lo multicast on && PRESHAPE_BENCH_NETNS=1 {}",
+                    me.display()
+                ),
+            ])
+            .env("RUST_LOG", "error")
+            .status()
+            .expect("unshare (root) runs the benchmark in a private network namespace");
+        std::process::exit(status.code().unwrap_or(1));
+    }
+    let bag = preshape::bag::read(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/bags/cuboid.mcap"
+    )))
+    .unwrap();
+    let tf: TFMessage =
+        decode(&bag.iter().find(|m| m.topic == "/tf_static").unwrap().data).unwrap();
+    let cloud = |t: &str| -> PointCloud2 {
+        decode(&bag.iter().find(|m| m.topic == t).unwrap().data).unwrap()
+    };
+    let (a, b) = (
+        cloud("/striper/view_a/points"),
+        cloud("/striper/view_b/points"),
+    );
+
+    let mut node_proc = std::process::Command::new(env!("CARGO_BIN_EXE_preshape"))
+        .arg("node")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let ctx = preshape::node::context().unwrap();
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", "latency_bench").unwrap(),
+            NodeOptions::new(),
+        )
+        .unwrap();
+    let topic =
+        |node: &mut ros2_client::Node, name: &str, ty: &str, q: &ros2_client::QosProfile| {
+            node.create_topic(
+                &ros2_client::Name::parse(name).unwrap(),
+                preshape::node::type_name(ty),
+                q,
+            )
+            .unwrap()
+        };
+    let qos = preshape::node::reliable(10);
+    let latched = preshape::node::latched();
+    let t_tf = topic(&mut node, "/tf_static", TFMessage::TYPE_NAME, &latched);
+    let tf_pub = node.create_publisher::<TFMessage>(&t_tf, None).unwrap();
+    let t_a = topic(
+        &mut node,
+        "/striper/view_a/points",
+        PointCloud2::TYPE_NAME,
+        &qos,
+    );
+    let t_b = topic(
+        &mut node,
+        "/striper/view_b/points",
+        PointCloud2::TYPE_NAME,
+        &qos,
+    );
+    let (pa, pb) = (
+        node.create_publisher::<PointCloud2>(&t_a, None).unwrap(),
+        node.create_publisher::<PointCloud2>(&t_b, None).unwrap(),
+    );
+    let t_plan = topic(
+        &mut node,
+        "/preshape/grasp_plan",
+        GraspPlan::TYPE_NAME,
+        &qos,
+    );
+    let sub = node
+        .create_subscription::<GraspPlan>(&t_plan, None)
+        .unwrap();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let spinner = node.spinner().unwrap();
+    let (lat, own) = rt.block_on(async {
+        let spin = tokio::spawn(spinner.spin());
+        tokio::time::sleep(Duration::from_secs(3)).await; // discovery
+        tf_pub.publish(tf).unwrap();
+        let receiver = async {
+            let (mut lat, mut own) = (Vec::new(), Vec::new());
+            while lat.len() < PAIRS {
+                match tokio::time::timeout(Duration::from_secs(10), sub.async_take()).await {
+                    Ok(Ok((p, _))) => {
+                        let l = now() - p.header.stamp.as_secs();
+                        let stages: f64 = p.timings.iter().map(|t| t.seconds).sum();
+                        if lat.is_empty() && l > 1.0 {
+                            continue; // a plan from before the measurement
+                        }
+                        lat.push(l);
+                        own.push(l - stages);
+                    }
+                    _ => break,
+                }
+            }
+            (lat, own)
+        };
+        let sender = async {
+            let mut tick = tokio::time::interval(Duration::from_millis(100));
+            for _ in 0..PAIRS + 5 {
+                tick.tick().await;
+                let stamp = Time::from_secs(now());
+                let (mut ca, mut cb) = (a.clone(), b.clone());
+                ca.header.stamp = stamp.clone();
+                cb.header.stamp = stamp;
+                pa.publish(ca).unwrap();
+                pb.publish(cb).unwrap();
+            }
+        };
+        let (r, _) = tokio::join!(receiver, sender);
+        node.stop_spinner();
+        let _ = spin.await;
+        r
+    });
+    let _ = node_proc.kill();
+    let pct = |v: &[f64], p: f64| {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        s[((s.len() - 1) as f64 * p).round() as usize]
+    };
+    if lat.is_empty() {
+        eprintln!("no GraspPlan received");
+        std::process::exit(1);
+    }
+    println!("node end-to-end latency at 10 Hz over {} pairs (2 × 1 MiB clouds, loopback, private namespace):", lat.len());
+    println!(
+        "  pair published -> GraspPlan received: p50 {:.1} ms, p99 {:.1} ms",
+        pct(&lat, 0.5) * 1e3,
+        pct(&lat, 0.99) * 1e3
+    );
+    println!("  of which outside the pipeline's stages (DDS, pairing, queueing): p50 {:.1} ms, p99 {:.1} ms", pct(&own, 0.5) * 1e3, pct(&own, 0.99) * 1e3);
+}
