@@ -152,6 +152,7 @@ fn main() {
         r
     });
     let _ = node_proc.kill();
+    let _ = node_proc.wait();
     let pct = |v: &[f64], p: f64| {
         let mut s = v.to_vec();
         s.sort_by(f64::total_cmp);
