@@ -587,13 +587,32 @@ pub fn to_yaml<T: serde::Serialize>(msg: &T) -> String {
 /// interrupted), or fails after `timeout` seconds without one.
 pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), String> {
     let ctx = context()?;
-    let mut node = ctx
+    let node = ctx
         .new_node(
             NodeName::new("/", &format!("preshape_echo_{}", std::process::id()))
                 .map_err(|e| format!("{e:?}"))?,
             NodeOptions::new(),
         )
         .map_err(|e| format!("{e:?}"))?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .map_err(|e| e.to_string())?;
+    if ty == "rcl_interfaces/msg/Log" {
+        return echo_as::<ros2_client::Log>(node, ty, rt, topic, count, timeout);
+    }
+    with_known_type!(ty, T => echo_as::<T>(node, ty, rt, topic, count, timeout), Err(format!("echo: unknown type {ty}")))
+}
+
+fn echo_as<T: serde::de::DeserializeOwned + serde::Serialize + 'static>(
+    mut node: ros2_client::Node,
+    ty: &str,
+    rt: tokio::runtime::Runtime,
+    topic: &str,
+    count: usize,
+    timeout: f64,
+) -> Result<(), String> {
     let qos = if topic == "/tf_static" {
         latched()
     } else {
@@ -602,39 +621,37 @@ pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), Str
     let t = node
         .create_topic(&topic_name(topic)?, type_name(ty), &qos)
         .map_err(|e| format!("{e:?}"))?;
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
-    with_known_type!(ty, T => {
-        let sub = node.create_subscription::<T>(&t, None).map_err(|e| format!("{e:?}"))?;
-        let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
-        rt.block_on(async {
-            let spin = tokio::spawn(spinner.spin());
-            let mut seen = 0usize;
-            let res = loop {
-                let next = tokio::time::timeout(std::time::Duration::from_secs_f64(timeout), sub.async_take());
-                tokio::select! {
-                    _ = tokio::signal::ctrl_c() => break Ok(()),
-                    r = next => match r {
-                        Err(_) => break Err(format!("no message on {topic} within {timeout} s")),
-                        Ok(Err(e)) => eprintln!("[echo] {e:?}"),
-                        Ok(Ok((m, _))) => {
-                            println!("{}---", to_yaml(&m));
-                            seen += 1;
-                            if count > 0 && seen >= count {
-                                break Ok(());
-                            }
+    let sub = node
+        .create_subscription::<T>(&t, None)
+        .map_err(|e| format!("{e:?}"))?;
+    let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
+    rt.block_on(async {
+        let spin = tokio::spawn(spinner.spin());
+        let mut seen = 0usize;
+        let res = loop {
+            let next = tokio::time::timeout(
+                std::time::Duration::from_secs_f64(timeout),
+                sub.async_take(),
+            );
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => break Ok(()),
+                r = next => match r {
+                    Err(_) => break Err(format!("no message on {topic} within {timeout} s")),
+                    Ok(Err(e)) => eprintln!("[echo] {e:?}"),
+                    Ok(Ok((m, _))) => {
+                        println!("{}---", to_yaml(&m));
+                        seen += 1;
+                        if count > 0 && seen >= count {
+                            break Ok(());
                         }
-                    },
-                }
-            };
-            node.stop_spinner();
-            let _ = spin.await;
-            res
-        })
-    }, Err(format!("echo: unknown type {ty}")))
+                    }
+                },
+            }
+        };
+        node.stop_spinner();
+        let _ = spin.await;
+        res
+    })
 }
 
 /// Records topics into an MCAP bag (like `ros2 bag record`) until SIGINT, SIGTERM or `duration`

@@ -48,12 +48,14 @@ fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
         "B={b}; \
          $B node --ros-args -r __node:=planner -r __ns:=/arm -r /striper/view_a/points:=/cam_a/points -p pair_tolerance:=0.05 > {log} 2>&1 & N=$!; \
          $B echo /arm/planner/grasp_plan --count 2 --timeout 60 > {echo} & E=$!; \
+         $B echo /rosout --type rcl_interfaces/msg/Log --count 3 --timeout 60 > {rosout} & L=$!; \
          sleep 2; \
          $B play {bag} --delay 1 >/dev/null 2>&1; \
-         wait $E; R=$?; kill -INT $N; wait $N; NR=$?; echo \"echo=$R node=$NR\"",
+         wait $E; R=$?; wait $L; kill -INT $N; wait $N; NR=$?; echo \"echo=$R node=$NR\"",
         b = bin(),
         log = node_log.display(),
         echo = echo_out.display(),
+        rosout = dir.join("rosout.yaml").display(),
         bag = dir.join("remapped.mcap").display(),
     );
     // The shipped cuboid bag with view a on the remapped topic.
@@ -76,6 +78,12 @@ fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
     assert!(log.contains("node /arm/planner"), "{log}");
     let docs = yaml_docs(&std::fs::read_to_string(&echo_out).unwrap());
     assert_eq!(docs.len(), 2, "{log}");
+    // The node's log lines reach /rosout too, under its name.
+    let rosout = std::fs::read_to_string(dir.join("rosout.yaml")).unwrap();
+    assert!(
+        rosout.contains("name: planner") && rosout.contains("plan 1 of 1 pairs"),
+        "{rosout}"
+    );
     for d in docs {
         assert_eq!(d["header"]["frame_id"], "world");
         // The cuboid: its four side faces, seen two per view, give 4 opposed pairs and no
