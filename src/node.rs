@@ -200,9 +200,34 @@ fn topic_name(full: &str) -> Result<Name, String> {
     Name::parse(full).map_err(|e| format!("topic name {full}: {e:?}"))
 }
 
+/// A subscription on `topic` for messages of type `T` (its DDS type name from the .msg).
+fn subscribe<T: crate::msgs::RosMessage + 'static>(
+    node: &mut ros2_client::Node,
+    topic: &str,
+    qos: ros2_client::QosProfile,
+) -> Result<ros2_client::Subscription<T>, String> {
+    let t = node
+        .create_topic(&topic_name(topic)?, type_name(T::TYPE_NAME), &qos)
+        .map_err(|e| format!("topic {topic}: {e:?}"))?;
+    node.create_subscription::<T>(&t, None)
+        .map_err(|e| format!("subscribing to {topic}: {e:?}"))
+}
+
+/// A publisher on `topic` for messages of type `T`.
+fn publish<T: crate::msgs::RosMessage>(
+    node: &mut ros2_client::Node,
+    topic: &str,
+    qos: ros2_client::QosProfile,
+) -> Result<ros2_client::Publisher<T>, String> {
+    let t = node
+        .create_topic(&topic_name(topic)?, type_name(T::TYPE_NAME), &qos)
+        .map_err(|e| format!("topic {topic}: {e:?}"))?;
+    node.create_publisher::<T>(&t, None)
+        .map_err(|e| format!("publishing on {topic}: {e:?}"))
+}
+
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(ros: &RosArgs) -> Result<(), String> {
-    use crate::msgs::RosMessage;
     let (name, ns, params) = configure(ros, "preshape")?;
     let cfg = PlannerConfig {
         hand: params.hand,
@@ -238,59 +263,14 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
     let cloud_topics: Vec<String> = params.cloud_topics.iter().map(|t| resolve(t)).collect();
     let out_plan = resolve("~/grasp_plan");
     let out_markers = resolve("~/markers");
-    let mk = |node: &mut ros2_client::Node, t: &str, ty: &str, q: &ros2_client::QosProfile| {
-        node.create_topic(&topic_name(t)?, type_name(ty), q)
-            .map_err(|e| format!("topic {t}: {e:?}"))
-    };
     let mut cloud_subs = Vec::new();
     for t in &cloud_topics {
-        let topic = mk(
-            &mut node,
-            t,
-            <PointCloud2 as RosMessage>::TYPE_NAME,
-            &reliable(2),
-        )?;
-        cloud_subs.push(
-            node.create_subscription::<PointCloud2>(&topic, None)
-                .map_err(|e| format!("{e:?}"))?,
-        );
+        cloud_subs.push(subscribe::<PointCloud2>(&mut node, t, reliable(2))?);
     }
-    let tf_static_t = mk(
-        &mut node,
-        "/tf_static",
-        <TFMessage as RosMessage>::TYPE_NAME,
-        &latched(),
-    )?;
-    let tf_static = node
-        .create_subscription::<TFMessage>(&tf_static_t, None)
-        .map_err(|e| format!("{e:?}"))?;
-    let tf_t = mk(
-        &mut node,
-        "/tf",
-        <TFMessage as RosMessage>::TYPE_NAME,
-        &reliable(100),
-    )?;
-    let tf_sub = node
-        .create_subscription::<TFMessage>(&tf_t, None)
-        .map_err(|e| format!("{e:?}"))?;
-    let plan_t = mk(
-        &mut node,
-        &out_plan,
-        <GraspPlan as RosMessage>::TYPE_NAME,
-        &reliable(10),
-    )?;
-    let plan_pub = node
-        .create_publisher::<GraspPlan>(&plan_t, None)
-        .map_err(|e| format!("{e:?}"))?;
-    let markers_t = mk(
-        &mut node,
-        &out_markers,
-        <MarkerArray as RosMessage>::TYPE_NAME,
-        &reliable(10),
-    )?;
-    let markers_pub = node
-        .create_publisher::<MarkerArray>(&markers_t, None)
-        .map_err(|e| format!("{e:?}"))?;
+    let tf_static = subscribe::<TFMessage>(&mut node, "/tf_static", latched())?;
+    let tf_sub = subscribe::<TFMessage>(&mut node, "/tf", reliable(100))?;
+    let plan_pub = publish::<GraspPlan>(&mut node, &out_plan, reliable(10))?;
+    let markers_pub = publish::<MarkerArray>(&mut node, &out_markers, reliable(10))?;
     let mut label_pubs = Vec::new();
     for t in &params.cloud_topics {
         let view = t
@@ -300,16 +280,11 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
             .find(|s| *s != "points")
             .unwrap_or("view")
             .to_string();
-        let topic = mk(
+        label_pubs.push(publish::<PointCloud2>(
             &mut node,
             &resolve(&format!("~/labels/{view}")),
-            <PointCloud2 as RosMessage>::TYPE_NAME,
-            &reliable(2),
-        )?;
-        label_pubs.push(
-            node.create_publisher::<PointCloud2>(&topic, None)
-                .map_err(|e| format!("{e:?}"))?,
-        );
+            reliable(2),
+        )?);
     }
     eprintln!(
         "[preshape] node {ns}{}{name} on DDS; clouds {cloud_topics:?} -> {out_plan}, {out_markers}",
