@@ -336,19 +336,7 @@ fn seeds(
             continue;
         }
         let t = types[start];
-        let mut comp = vec![start];
-        seen[start] = true;
-        let mut i = 0;
-        while i < comp.len() {
-            let k = comp[i];
-            i += 1;
-            for q in neighbours4(k, w, h) {
-                if interior[q] && !seen[q] && types[q] == t {
-                    seen[q] = true;
-                    comp.push(q);
-                }
-            }
-        }
+        let comp = flood(start, w, h, &mut seen, |q| interior[q] && types[q] == t);
         if comp.len() >= params.min_seed {
             out.push(comp);
         }
@@ -403,6 +391,31 @@ fn uniform_boxes(types: &[Option<SurfaceType>], w: usize, h: usize, e: usize) ->
                 0
             };
             out[y * w + x] = same(y) && up[y] >= e && down >= e;
+        }
+    }
+    out
+}
+
+/// The 4-connected pixels reachable from `start` through pixels `accept` admits, each marked
+/// in `seen` (which also keeps them from being visited twice).
+fn flood(
+    start: usize,
+    w: usize,
+    h: usize,
+    seen: &mut [bool],
+    accept: impl Fn(usize) -> bool,
+) -> Vec<usize> {
+    let mut out = vec![start];
+    seen[start] = true;
+    let mut i = 0;
+    while i < out.len() {
+        let k = out[i];
+        i += 1;
+        for q in neighbours4(k, w, h) {
+            if !seen[q] && accept(q) {
+                seen[q] = true;
+                out.push(q);
+            }
         }
     }
     out
@@ -724,24 +737,13 @@ fn leftover_planes(
     use rand::{rngs::StdRng, Rng, SeedableRng};
     let (w, h) = (g.width, g.height);
     let mut seen = vec![false; w * h];
+    let mut taken = vec![false; w * h];
     let mut rng = StdRng::seed_from_u64(7);
     for start in 0..w * h {
         if seen[start] || region[start] != 0 || !g.valid(start) {
             continue;
         }
-        let mut comp = vec![start];
-        seen[start] = true;
-        let mut i = 0;
-        while i < comp.len() {
-            let k = comp[i];
-            i += 1;
-            for q in neighbours4(k, w, h) {
-                if !seen[q] && region[q] == 0 && g.valid(q) {
-                    seen[q] = true;
-                    comp.push(q);
-                }
-            }
-        }
+        let comp = flood(start, w, h, &mut seen, |q| region[q] == 0 && g.valid(q));
         if comp.len() < params.min_region {
             continue;
         }
@@ -769,29 +771,15 @@ fn leftover_planes(
         };
         // The largest connected set of inliers.
         let is_in = |k: usize| m.depth_residual(&g.point(k)).abs() <= tau;
-        let mut taken = vec![false; comp.len()];
-        let index: std::collections::HashMap<usize, usize> =
-            comp.iter().enumerate().map(|(i, &k)| (k, i)).collect();
+        // Within this piece (its pixels are exactly the unclaimed valid ones connected to it).
         let mut best_set: Vec<usize> = Vec::new();
-        for (ci, &k0) in comp.iter().enumerate() {
-            if taken[ci] || !is_in(k0) {
+        for &k0 in &comp {
+            if taken[k0] || !is_in(k0) {
                 continue;
             }
-            let mut set = vec![k0];
-            taken[ci] = true;
-            let mut j = 0;
-            while j < set.len() {
-                let k = set[j];
-                j += 1;
-                for q in neighbours4(k, w, h) {
-                    if let Some(&qi) = index.get(&q) {
-                        if !taken[qi] && is_in(q) {
-                            taken[qi] = true;
-                            set.push(q);
-                        }
-                    }
-                }
-            }
+            let set = flood(k0, w, h, &mut taken, |q| {
+                region[q] == 0 && g.valid(q) && is_in(q)
+            });
             if set.len() > best_set.len() {
                 best_set = set;
             }
