@@ -6,7 +6,7 @@ use nalgebra::Isometry3;
 use preshape::objects::Solid;
 use preshape::scene::Scene;
 use preshape::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
-use preshape::striper::{default_views, scan, StriperConfig};
+use preshape::striper::{default_views, scan, RangeScan, StriperConfig};
 
 fn bench(c: &mut Criterion) {
     let params = SegmentationParams::default();
@@ -29,16 +29,7 @@ fn bench(c: &mut Criterion) {
             .enumerate()
             .map(|(v, p)| scan(&scene, p, v as u32, &cfg))
             .collect();
-        let inputs: Vec<ViewInput> = scans
-            .iter()
-            .map(|s| ViewInput {
-                view: s.view,
-                width: s.width,
-                height: s.height,
-                points: &s.points,
-                sensor_pose: s.sensor_pose,
-            })
-            .collect();
+        let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
         c.bench_function(&format!("segment_view/256x256/{name}"), |b| {
             b.iter(|| segment_view(black_box(&inputs[0]), 1, &params).unwrap())
         });

@@ -239,16 +239,7 @@ fn run(cli: Cli) -> Result<()> {
             let (name, patches) = if simulate {
                 let (sc, scans) = scene.scans()?;
                 let t = Instant::now();
-                let inputs: Vec<ViewInput> = scans
-                    .iter()
-                    .map(|s| ViewInput {
-                        view: s.view,
-                        width: s.width,
-                        height: s.height,
-                        points: &s.points,
-                        sensor_pose: s.sensor_pose,
-                    })
-                    .collect();
+                let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
                 let segs = segment_views(&inputs, &SegmentationParams::default())?;
                 println!(
                     "segmented {} views in {:.1} ms",

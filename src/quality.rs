@@ -74,20 +74,7 @@ pub fn min_friction(contacts: &[PlanarContact]) -> Option<f64> {
         }
         c.iter_mut().for_each(|v| *v /= sum);
         s.iter_mut().for_each(|v| *v /= sum);
-        let mut mu: f64 = 0.0;
-        for (ci, si) in c.iter().zip(&s) {
-            if *ci < -1e-9 {
-                return None;
-            }
-            if *ci <= 1e-12 {
-                if si.abs() > 1e-9 {
-                    return None;
-                }
-            } else {
-                mu = mu.max(si.abs() / ci);
-            }
-        }
-        Some(mu)
+        max_ratio(c.iter().copied().zip(s.iter().copied()))
     };
     let mut best: Option<f64> = None;
     let mut consider = |m: Option<f64>| {
@@ -134,21 +121,7 @@ fn min_friction_3(null: &DMatrix<f64>) -> Option<f64> {
         if sum.abs() < 1e-12 {
             return None;
         }
-        let mut mu: f64 = 0.0;
-        for i in 0..3 {
-            let (ci, si) = (c[i] / sum, a[i].dot(y) / sum);
-            if ci < -1e-9 {
-                return None;
-            }
-            if ci <= 1e-12 {
-                if si.abs() > 1e-9 {
-                    return None;
-                }
-            } else {
-                mu = mu.max(si.abs() / ci);
-            }
-        }
-        Some(mu)
+        max_ratio((0..3).map(|i| (c[i] / sum, a[i].dot(y) / sum)))
     };
     let mut best: Option<f64> = None;
     for i in 0..9 {
@@ -179,6 +152,25 @@ fn min_friction_3(null: &DMatrix<f64>) -> Option<f64> {
         }
     }
     best
+}
+
+/// μ of a normalised equilibrium (Σc = 1): max |s_i|/c_i, or `None` when a contact would pull
+/// (c_i < 0) or carry a tangential force with no normal one.
+fn max_ratio(forces: impl Iterator<Item = (f64, f64)>) -> Option<f64> {
+    let mut mu: f64 = 0.0;
+    for (ci, si) in forces {
+        if ci < -1e-9 {
+            return None;
+        }
+        if ci <= 1e-12 {
+            if si.abs() > 1e-9 {
+                return None;
+            }
+        } else {
+            mu = mu.max(si.abs() / ci);
+        }
+    }
+    Some(mu)
 }
 
 /// Orthonormal basis of the null space of `e` (columns).

@@ -72,6 +72,17 @@ pub struct RangeScan {
 }
 
 impl RangeScan {
+    /// The scan as segmentation input.
+    pub fn view_input(&self) -> crate::segmentation::ViewInput<'_> {
+        crate::segmentation::ViewInput {
+            view: self.view,
+            width: self.width,
+            height: self.height,
+            points: &self.points,
+            sensor_pose: self.sensor_pose,
+        }
+    }
+
     pub fn valid_count(&self) -> usize {
         self.points.iter().filter(|p| p[2].is_finite()).count()
     }

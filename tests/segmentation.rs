@@ -44,13 +44,7 @@ fn scenes() -> Vec<Scene> {
 }
 
 fn input(s: &RangeScan) -> ViewInput<'_> {
-    ViewInput {
-        view: s.view,
-        width: s.width,
-        height: s.height,
-        points: &s.points,
-        sensor_pose: s.sensor_pose,
-    }
+    s.view_input()
 }
 
 #[test]
