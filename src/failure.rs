@@ -1,7 +1,7 @@
 //! Why a candidate set failed with a strategy: reasons a user can act on.
 
 use crate::hand::{Digit, HandError};
-use crate::strategy::ApertureOutOfRange;
+use crate::strategy::{ApertureOutOfRange, IncompatibleClosure};
 use serde::{Deserialize, Serialize};
 
 /// How one digit's trajectory failed to reach its feature.
@@ -47,6 +47,10 @@ pub enum Failure {
     NoEquilibrium,
     #[error("the grasp needs friction μ = {needed:.3}, above max_friction_coefficient = {max}")]
     InsufficientFriction { needed: f64, max: f64 },
+    #[error("{0}")]
+    Closure(#[from] IncompatibleClosure),
+    #[error("patch {patch} is not among the patches given")]
+    MissingPatch { patch: u32 },
     #[error("hand posture: {0}")]
     Posture(#[from] HandError),
 }

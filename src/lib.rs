@@ -24,6 +24,7 @@ pub mod pairing;
 pub mod pcd;
 pub mod pipeline;
 pub mod planner;
+pub mod plot;
 pub mod pointcloud;
 pub mod preshape;
 pub mod quality;

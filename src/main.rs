@@ -114,6 +114,21 @@ fn solid(o: Object) -> Solid {
     }
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum StrategyArg {
+    P1,
+    P2,
+}
+
+impl From<StrategyArg> for preshape::Strategy {
+    fn from(s: StrategyArg) -> Self {
+        match s {
+            StrategyArg::P1 => preshape::Strategy::P1,
+            StrategyArg::P2 => preshape::Strategy::P2,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Plan grasps and print every candidate set, strategy and result. By default on the
@@ -129,6 +144,39 @@ enum Command {
         /// defaults, the same as config/planner.yaml).
         #[arg(long)]
         config: Option<PathBuf>,
+    },
+    /// Draw a planned grasp the way the paper's figures do: a 3-D view and a top view with patch
+    /// boundaries, the hand at its preshape (links as lines, joints and fingertips as circles)
+    /// and the fingertip trajectories to the contacts. SVG or PNG, by --out's extension.
+    Plot {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Plan on simulated range data of the scene (as `plan --simulate`).
+        #[arg(long)]
+        simulate: bool,
+        /// Plan on a pair of views from a recorded bag instead of a scene.
+        #[arg(long)]
+        bag: Option<PathBuf>,
+        /// Which pair of the bag (1 = the first).
+        #[arg(long, default_value_t = 1)]
+        pair: usize,
+        /// The grasp's id (e.g. P1-t6-f4+5); default: the best grasp.
+        #[arg(long)]
+        grasp: Option<String>,
+        /// The best grasp of this strategy.
+        #[arg(long, value_enum)]
+        strategy: Option<StrategyArg>,
+        /// Close the grasp's preshape along this strategy's trajectories instead, from the same
+        /// wrist pose (the paper's Figure 4(d): `--strategy p1 --reclose p2`).
+        #[arg(long, value_enum)]
+        reclose: Option<StrategyArg>,
+        #[arg(long)]
+        config: Option<PathBuf>,
+        #[arg(long, default_value = "grasp.svg")]
+        out: PathBuf,
+        /// Image width, pixels.
+        #[arg(long, default_value_t = 1000)]
+        width: u32,
     },
     /// Scan a scene from the two striper views and write view_0.pcd, view_1.pcd (x y z label,
     /// sensor pose as VIEWPOINT) and scene.yaml (poses, ground-truth faces) to a directory, or,
@@ -236,45 +284,87 @@ fn run(cli: Cli) -> Result<()> {
                 )?,
                 None => PlannerConfig::default(),
             };
-            let (name, patches) = if simulate {
-                let (sc, scans) = scene.scans()?;
-                let t = Instant::now();
-                let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
-                let segs = segment_views(&inputs, &SegmentationParams::default())?;
-                println!(
-                    "segmented {} views in {:.1} ms",
-                    segs.len(),
-                    t.elapsed().as_secs_f64() * 1e3
-                );
-                for s in &segs {
-                    println!(
-                        "  view {}: {} patches, noise σ ≈ {:.2} mm",
-                        s.view,
-                        s.patches.len(),
-                        s.noise * 1e3
-                    );
-                }
-                (
-                    format!("{} (simulated range data)", sc.name),
-                    segs.into_iter().flat_map(|s| s.patches).collect(),
-                )
-            } else {
-                if scene.mesh.is_some() || matches!(scene.object, Object::Cylinder | Object::Sphere)
-                {
-                    bail!("exact faces exist for the planar objects only; use --simulate for curved objects and meshes");
-                }
-                let s = solid(scene.object).transformed(&Isometry3::from_parts(
-                    Translation3::identity(),
-                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), scene.yaw.to_radians()),
-                ));
-                let mut p = s.patches(1)?;
-                p.push(table_patch(100, 0.3));
-                (s.name.clone(), p)
-            };
+            let (name, patches) = scene_patches(&scene, simulate)?;
             let t = Instant::now();
             let plan = preshape::plan(&patches, &cfg.hand, &cfg.planner)?;
             print_plan(&name, &plan);
             println!("\nplanned in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        }
+        Command::Plot {
+            scene,
+            simulate,
+            bag,
+            pair,
+            grasp,
+            strategy,
+            reclose,
+            config,
+            out,
+            width,
+        } => {
+            let cfg = load_config(config)?;
+            let (name, plan, patches) = match bag {
+                Some(bag) => {
+                    let (plan, patches) = bag_pair(&bag, pair, &cfg)?;
+                    (format!("{} pair {pair}", bag.display()), plan, patches)
+                }
+                None => {
+                    let (name, patches) = scene_patches(&scene, simulate)?;
+                    (
+                        name,
+                        preshape::plan(&patches, &cfg.hand, &cfg.planner)?,
+                        patches,
+                    )
+                }
+            };
+            let ids = || {
+                plan.grasps
+                    .iter()
+                    .map(|g| g.id.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let chosen = plan.grasps.iter().find(|g| {
+                grasp.as_ref().is_none_or(|id| &g.id == id)
+                    && strategy.is_none_or(|s| g.strategy == s.into())
+            });
+            let Some(g) = chosen else {
+                bail!(
+                    "{name}: no such grasp; planned: {}",
+                    if plan.grasps.is_empty() {
+                        "none".into()
+                    } else {
+                        ids()
+                    }
+                );
+            };
+            let figure = match reclose {
+                Some(by) => {
+                    let outcome =
+                        preshape::planner::reclose(g, by.into(), &patches, &cfg.hand, &cfg.planner);
+                    match &outcome {
+                        Ok(_) => println!(
+                            "{}: {} trajectories from its preshape reach",
+                            g.id,
+                            preshape::Strategy::from(by)
+                        ),
+                        Err(e) => println!(
+                            "{}: {} trajectories from its preshape fail: {e}",
+                            g.id,
+                            preshape::Strategy::from(by)
+                        ),
+                    }
+                    preshape::plot::Figure::reclosed(&patches, g, &cfg.hand, by.into(), &outcome)
+                }
+                None => preshape::plot::Figure::grasp(&patches, g, &cfg.hand),
+            };
+            let bytes = match out.extension().and_then(|e| e.to_str()) {
+                Some("svg") => figure.svg(width).into_bytes(),
+                Some("png") => figure.png(width)?,
+                _ => bail!("--out must end in .svg or .png: {}", out.display()),
+            };
+            std::fs::write(&out, bytes).with_context(|| format!("writing {}", out.display()))?;
+            println!("{name}: drew {} to {}", g.id, out.display());
         }
         Command::Simulate {
             scene,
@@ -457,6 +547,80 @@ fn pair_summary(res: &preshape::pipeline::PairOutput, log_time: u64) -> serde_js
             "orientation_xyzw": [p.wrist_pose.pose.orientation.x, p.wrist_pose.pose.orientation.y, p.wrist_pose.pose.orientation.z, p.wrist_pose.pose.orientation.w],
             "contacts": p.contacts.iter().map(|c| serde_json::json!({"digit": c.digit, "point": [c.point.x, c.point.y, c.point.z], "kind": c.kind})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
+    })
+}
+
+/// The patches to plan on: the object's exact faces plus the table, or (with `simulate`) the
+/// segmentation of both simulated striper views.
+fn scene_patches(
+    scene: &SceneArgs,
+    simulate: bool,
+) -> Result<(String, Vec<preshape::surface::SurfacePatch>)> {
+    Ok(if simulate {
+        let (sc, scans) = scene.scans()?;
+        let t = Instant::now();
+        let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
+        let segs = segment_views(&inputs, &SegmentationParams::default())?;
+        println!(
+            "segmented {} views in {:.1} ms",
+            segs.len(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        for s in &segs {
+            println!(
+                "  view {}: {} patches, noise σ ≈ {:.2} mm",
+                s.view,
+                s.patches.len(),
+                s.noise * 1e3
+            );
+        }
+        (
+            format!("{} (simulated range data)", sc.name),
+            segs.into_iter().flat_map(|s| s.patches).collect(),
+        )
+    } else {
+        if scene.mesh.is_some() || matches!(scene.object, Object::Cylinder | Object::Sphere) {
+            bail!("exact faces exist for the planar objects only; use --simulate for curved objects and meshes");
+        }
+        let s = solid(scene.object).transformed(&Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), scene.yaw.to_radians()),
+        ));
+        let mut p = s.patches(1)?;
+        p.push(table_patch(100, 0.3));
+        (s.name.clone(), p)
+    })
+}
+
+/// The plan and patches of the `n`th pair of views in a bag (default topics and frames).
+fn bag_pair(
+    bag: &std::path::Path,
+    n: usize,
+    cfg: &PlannerConfig,
+) -> Result<(Plan, Vec<preshape::surface::SurfacePatch>)> {
+    let msgs = preshape::bag::read(bag)?;
+    let mut k = 0;
+    let mut found = None;
+    let stats = preshape::replay::replay(
+        &msgs,
+        &preshape::replay::ReplayOptions::default(),
+        cfg,
+        &SegmentationParams::default(),
+        None::<&mut preshape::bag::BagWriter<std::io::BufWriter<std::fs::File>>>,
+        |res, _| {
+            k += 1;
+            if k == n {
+                found = Some((res.plan.clone(), res.patches.clone()));
+            }
+        },
+        |_| {},
+    )?;
+    found.with_context(|| {
+        format!(
+            "{} has {} planned pairs, not {n}",
+            bag.display(),
+            stats.pairs
+        )
     })
 }
 

@@ -104,21 +104,22 @@ impl Solid {
         Solid::vertical_prism(name, &base, height)
     }
 
-    /// The six-plane polyhedron standing in for the paper's Figure 4 object (whose drawing is lost
-    /// in our copy): a parallelogram slab with one corner cut off, 60 mm tall. Six planes are
-    /// visible: the top, four sides with outward normals at 35°, 145°, 215° and 325°, and a narrow
-    /// 5 mm strip at 90° where the 35° and 145° faces would meet.
+    /// The six-plane polyhedron standing in for the paper's Figure 4 object, whose drawing is lost
+    /// in our copy. The paper's text fixes what matters: six visible planes giving 8 two-feature
+    /// and 4 three-feature sets, a preshape fits only one two-feature set, three of the four
+    /// three-feature sets are graspable, and on one of them P2's trajectories from P1's preshape
+    /// miss the object (Fig. 4(d)). This pentagonal prism, 60 mm tall, was chosen to have all of
+    /// that with the default hand, and no opposition angle within 5° of the 75° limit.
     ///
-    /// Face lengths (horizontal): 35° face 17.9 mm, 145° face 45.6 mm (both shortened by the cut),
-    /// 215° face 22.3 mm, 325° face 50.0 mm; across the 35°/215° pair 47 mm, across the 145°/325°
-    /// pair 21 mm.
+    /// Six planes are visible: the top and five sides with outward normals at 35°, 95°, 150°,
+    /// 205° and 315°, at 15.5, 22, 14, 14 and 10 mm from the z axis. The 95° side is a 6.9 mm
+    /// strip (too narrow for a fingertip); the others are 23.9, 24.3, 23.0 and 32.5 mm wide.
     pub fn six_plane_polyhedron() -> Solid {
-        let deg = [35.0f64, 90.0, 145.0, 215.0, 325.0].map(f64::to_radians);
-        let (h1, h2) = (0.0235, 0.0105);
+        let deg = [35.0f64, 95.0, 150.0, 205.0, 315.0].map(f64::to_radians);
         Solid::from_edge_normals(
             "six_plane_polyhedron",
             &deg,
-            &[h1, 0.026, h2, h1, h2],
+            &[0.0155, 0.022, 0.014, 0.014, 0.010],
             0.060,
         )
     }

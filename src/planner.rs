@@ -10,10 +10,10 @@ use crate::geometry::{horizontal_direction, Plane, P2, V2};
 use crate::hand::{HandError, HandModel, HandPosture};
 use crate::preshape::{self, PreshapeChoice};
 use crate::quality::{self, PlanarContact};
-use crate::strategy::{Preshape, Strategy};
+use crate::strategy::{Closure, Preshape, Strategy};
 use crate::surface::SurfacePatch;
 use crate::verification::{self, DigitContact};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Translation3};
 use std::collections::HashMap;
 
 /// One point of a closure trajectory: every digit moves from its preshape value to its contact
@@ -139,6 +139,37 @@ pub fn plan(
         attempts,
         grasps,
     })
+}
+
+/// The paper's Figure 4(d): a planned grasp's preshape, at its wrist pose, closed along `by`'s
+/// finger trajectories instead of its own. Verification only (the same height shifts), no refit:
+/// it shows whether those trajectories would still reach the features.
+pub fn reclose(
+    grasp: &PlannedGrasp,
+    by: Strategy,
+    patches: &[SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<verification::Verified, Failure> {
+    let closure = Closure::new(grasp.preshape, by)?;
+    let find = |id: u32| {
+        patches
+            .iter()
+            .find(|p| p.id == id)
+            .ok_or(Failure::MissingPatch { patch: id })
+    };
+    let targets = [
+        find(grasp.set.thumb)?,
+        find(grasp.finger_patches[0])?,
+        find(grasp.finger_patches[1])?,
+    ];
+    let support = patches
+        .iter()
+        .find(|p| features::classify(p, hand, params) == FeatureVerdict::Support)
+        .and_then(|p| p.plane());
+    // The grasp's wrist already carries its own height shift; start from the fitted pose.
+    let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
+    verification::verify_closure(hand, &closure, &fitted, targets, support.as_ref(), params)
 }
 
 /// Plans one candidate set with one strategy. `patches` must hold the set's patches.

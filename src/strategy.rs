@@ -153,6 +153,69 @@ impl Preshape {
     }
 }
 
+/// A preshape closed along one strategy's finger trajectories: normally its own, but the paper's
+/// Figure 4(d) closes P1's preshape along P2's (middle and distal joints actuated) to show that
+/// the trajectories, not the preshape alone, decide whether a grasp reaches the object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Closure {
+    pub preshape: Preshape,
+    /// The strategy whose closure rule moves the digits.
+    pub by: Strategy,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{by} trajectories cannot start from a {from} preshape: its joints are not on them")]
+pub struct IncompatibleClosure {
+    pub from: Strategy,
+    pub by: Strategy,
+}
+
+impl Closure {
+    /// `by`'s trajectories from `preshape`. They must pass through the preshape's joints: P1's
+    /// keep φ = π/4, ψ = π/6; P2's keep θ and ψ = 2φ/3 (which P1's preshape satisfies too).
+    pub fn new(preshape: Preshape, by: Strategy) -> Result<Self, IncompatibleClosure> {
+        let j = preshape.strategy.preshape_joints(preshape.theta0);
+        let on = match by {
+            Strategy::P1 => (j.phi - FRAC_PI_4).abs() < 1e-12 && (j.psi - FRAC_PI_6).abs() < 1e-12,
+            Strategy::P2 => (j.psi - 2.0 * j.phi / 3.0).abs() < 1e-12,
+        };
+        if on {
+            Ok(Closure { preshape, by })
+        } else {
+            Err(IncompatibleClosure {
+                from: preshape.strategy,
+                by,
+            })
+        }
+    }
+
+    pub fn own(preshape: Preshape) -> Self {
+        Closure {
+            preshape,
+            by: preshape.strategy,
+        }
+    }
+
+    pub fn abduction(&self) -> f64 {
+        self.preshape.abduction
+    }
+
+    /// The closure variable's range (θ for P1's rule, φ for P2's), preshape to end of
+    /// trajectory, where β3 would pass π or the variable reaches π/2.
+    pub fn closure_range(&self) -> (f64, f64) {
+        let t0 = self.preshape.theta0;
+        let j = self.preshape.strategy.preshape_joints(t0);
+        match self.by {
+            Strategy::P1 => (j.theta, FRAC_PI_2),
+            Strategy::P2 => (j.phi, FRAC_PI_2.min(3.0 * (PI - t0) / 5.0)),
+        }
+    }
+
+    pub fn joints_at(&self, q: f64) -> DigitJoints {
+        self.by.joints_at(self.preshape.theta0, q)
+    }
+}
+
 /// The preshape aperture: thumb-tip centre to the midpoint of the two fingertip centres.
 pub fn aperture(hand: &HandModel, strategy: Strategy, theta0: f64, abduction: f64) -> f64 {
     let j = strategy.preshape_joints(theta0);

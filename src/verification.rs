@@ -7,7 +7,7 @@ use crate::config::PlannerParams;
 use crate::failure::{Failure, MissKind};
 use crate::geometry::{Plane, P3, V3};
 use crate::hand::{Digit, HandModel};
-use crate::strategy::Preshape;
+use crate::strategy::{Closure, Preshape};
 use crate::surface::{PatchRegion, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
@@ -79,18 +79,18 @@ fn clearance(plane: &Plane, joint: &P3, tip: &P3, r: f64) -> (f64, P3, bool) {
 
 fn digit_world(
     hand: &HandModel,
-    preshape: &Preshape,
+    preshape: &Closure,
     wrist: &Isometry3<f64>,
     d: Digit,
     q: f64,
 ) -> [P3; 4] {
-    hand.digit_points(d, &preshape.joints_at(q), preshape.abduction)
+    hand.digit_points(d, &preshape.joints_at(q), preshape.abduction())
         .map(|p| wrist * p)
 }
 
 fn sweep(
     hand: &HandModel,
-    preshape: &Preshape,
+    preshape: &Closure,
     wrist: &Isometry3<f64>,
     d: Digit,
     target: &Target,
@@ -210,6 +210,25 @@ pub fn shifts(params: &PlannerParams) -> Vec<f64> {
 pub fn verify(
     hand: &HandModel,
     preshape: &Preshape,
+    wrist: &Isometry3<f64>,
+    targets: [&SurfacePatch; 3],
+    support: Option<&Plane>,
+    params: &PlannerParams,
+) -> Result<Verified, Failure> {
+    verify_closure(
+        hand,
+        &Closure::own(*preshape),
+        wrist,
+        targets,
+        support,
+        params,
+    )
+}
+
+/// [`verify`] for a preshape closed along any compatible strategy's trajectories.
+pub fn verify_closure(
+    hand: &HandModel,
+    preshape: &Closure,
     wrist: &Isometry3<f64>,
     targets: [&SurfacePatch; 3],
     support: Option<&Plane>,

@@ -1,7 +1,9 @@
 //! The exact least-friction computation against analytic cases and an independent LP peer
 //! (bisection on μ with a feasibility LP from microlp).
 
-use microlp::{ComparisonOp, OptimizationDirection, Problem};
+mod common;
+
+use common::lp_min_friction;
 use preshape::geometry::{P2, V2};
 use preshape::quality::{min_friction, PlanarContact};
 
@@ -10,69 +12,6 @@ fn c(x: f64, y: f64, nx: f64, ny: f64) -> PlanarContact {
         point: P2::new(x, y),
         push: V2::new(nx, ny).normalize(),
     }
-}
-
-/// Feasibility of frictional equilibrium at μ, as a linear programme.
-fn feasible(contacts: &[PlanarContact], mu: f64) -> bool {
-    let mut p = Problem::new(OptimizationDirection::Minimize);
-    let cs: Vec<_> = contacts
-        .iter()
-        .map(|_| p.add_var(0.0, (0.0, f64::INFINITY)))
-        .collect();
-    let ss: Vec<_> = contacts
-        .iter()
-        .map(|_| p.add_var(0.0, (f64::NEG_INFINITY, f64::INFINITY)))
-        .collect();
-    let mut fx = vec![];
-    let mut fy = vec![];
-    let mut m = vec![];
-    // Moments about the first contact, in units of the grasp's size, so that the solver's
-    // tolerances are relative.
-    let o = contacts[0].point;
-    let size = contacts
-        .iter()
-        .map(|k| (k.point - o).norm())
-        .fold(1e-9, f64::max);
-    for (i, k) in contacts.iter().enumerate() {
-        let r = (k.point - o) / size;
-        let t = V2::new(-k.push.y, k.push.x);
-        fx.push((cs[i], k.push.x));
-        fx.push((ss[i], t.x));
-        fy.push((cs[i], k.push.y));
-        fy.push((ss[i], t.y));
-        m.push((cs[i], r.x * k.push.y - r.y * k.push.x));
-        m.push((ss[i], r.x * t.y - r.y * t.x));
-        p.add_constraint([(ss[i], 1.0), (cs[i], -mu)], ComparisonOp::Le, 0.0);
-        p.add_constraint([(ss[i], -1.0), (cs[i], -mu)], ComparisonOp::Le, 0.0);
-    }
-    p.add_constraint(fx, ComparisonOp::Eq, 0.0);
-    p.add_constraint(fy, ComparisonOp::Eq, 0.0);
-    p.add_constraint(m, ComparisonOp::Eq, 0.0);
-    p.add_constraint(
-        cs.iter().map(|v| (*v, 1.0)).collect::<Vec<_>>(),
-        ComparisonOp::Eq,
-        1.0,
-    );
-    p.solve().is_ok()
-}
-
-fn lp_min_friction(contacts: &[PlanarContact], max: f64) -> Option<f64> {
-    if !feasible(contacts, max) {
-        return None;
-    }
-    if feasible(contacts, 0.0) {
-        return Some(0.0);
-    }
-    let (mut lo, mut hi) = (0.0, max);
-    for _ in 0..60 {
-        let m = 0.5 * (lo + hi);
-        if feasible(contacts, m) {
-            hi = m;
-        } else {
-            lo = m;
-        }
-    }
-    Some(hi)
 }
 
 #[test]

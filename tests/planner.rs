@@ -221,11 +221,12 @@ fn unreachable_and_unopposed_sets_fail_for_the_right_reason() {
 
 #[test]
 fn six_plane_polyhedron_sets_and_strategies() {
-    // Patches: 1 top (not a feature), 2 (normal 35°), 3 (90°, a 5 mm strip: too narrow), 4 (145°),
-    // 5 (215°), 6 (325°). Opposition (≤ 75° between a finger normal and the reversed thumb
-    // normal): 35°–215° and 145°–325° are antipodal, 35°–145° and 215°–325° are 70° apart,
-    // 35°–325° and 145°–215° are 110° apart. So each of the four features opposes two others:
-    // 8 two-feature sets and 4 three-feature sets (one per thumb feature).
+    // Patches: 1 top (not a feature), 2 (normal 35°, 23.9 mm wide), 3 (95°, a 6.9 mm strip: too
+    // narrow), 4 (150°, 24.3 mm), 5 (205°, 23.0 mm), 6 (315°, 32.5 mm). Opposition (≤ 75°
+    // between a finger normal and the reversed thumb normal): 2–5 are 10° off antipodal, 4–6
+    // 15°, 2–4 65°, 5–6 70°; 2–6 (100°) and 4–5 (125°) do not oppose. So each of the four
+    // features opposes two others: 8 two-feature sets and 4 three-feature sets (one per thumb
+    // feature), the paper's counts.
     let solid = Solid::six_plane_polyhedron();
     let patches = scene(&solid);
     let plan = plan_default(&patches);
@@ -263,46 +264,56 @@ fn six_plane_polyhedron_sets_and_strategies() {
             .clone()
             .unwrap_err()
     };
-    // Across the 21 mm 145°/325° pair the aperture is 21 + 26 = 47 mm: P1 closes that far, P2
-    // cannot (its aperture at α = 0 is at least 60 mm, at θ0 → π/2).
-    for (t, f) in [(4, 6), (6, 4)] {
-        assert!(ok(t, &[f], Strategy::P1));
+    // Every set is closer than 60 − 26 = 34 mm across, so every aperture is under P2's minimum
+    // of 60 mm (at θ0 → π/2; a little more when abducted): P2 fails on the aperture everywhere.
+    for a in plan.attempts.iter().filter(|a| a.strategy == Strategy::P2) {
         assert!(
-            matches!(reason(t, &[f], Strategy::P2), Failure::Aperture(ref e) if (e.min - 0.060).abs() < 1e-5)
+            matches!(a.result, Err(Failure::Aperture(ref e)) if e.aperture < 0.060 && e.min >= 0.060 - 1e-6),
+            "{}: {:?}",
+            a.set,
+            a.result
         );
     }
-    // The 35° and 215° faces are 17.9 and 22.3 mm long: two fingertips 24 mm apart do not fit.
-    for (t, f) in [(2, 5), (5, 2)] {
-        for s in Strategy::ALL {
-            assert!(
-                matches!(reason(t, &[f], s), Failure::NoFeasibleFit { .. }),
-                "{t}/{f} {s}"
-            );
-        }
+    // Two-feature sets put both fingers on one face at α = 0, their contacts 24 mm apart across
+    // the palm axis, i.e. 24 / cos(δ) along a face δ off antipodal. Only 4 → 6 fits: face 6 is
+    // 32.5 mm wide (24 / cos 15° = 24.8 mm needed). 6 → 4 (24.3 mm) and 5 → 2 (23.9 mm, needs
+    // 24.4) are too narrow, 2 → 5 (23.0 mm) too; across the 65° and 70° pairs the two fingers'
+    // distances differ by 24·tan 65° ≈ 51 mm or more, far beyond any travel. So one two-feature
+    // set is graspable, as in the paper.
+    assert!(ok(4, &[6], Strategy::P1));
+    for (t, f) in [(6, 4), (5, 2), (2, 5), (2, 4), (4, 2), (5, 6), (6, 5)] {
+        assert!(
+            matches!(reason(t, &[f], Strategy::P1), Failure::NoFeasibleFit { .. }),
+            "{t}/{f}"
+        );
     }
-    // Both fingers on a face 70° off the thumb's direction (α stays 0 for a shared feature).
-    for (t, f) in [(2, 4), (4, 2), (5, 6), (6, 5)] {
-        for s in Strategy::ALL {
-            assert!(!ok(t, &[f], s), "{t}/{f} {s}");
-        }
+    // Three-feature sets: three of four graspable, as in the paper. The fingers abduct
+    // symmetrically by half the angle between their two faces' normals: 55°/2 for faces 4 and 5
+    // (150°, 205°), 80°/2 for faces 2 and 6 (35°, 315°).
+    for (t, f, alpha) in [(2, [4, 5], 27.5), (5, [2, 6], 40.0), (6, [4, 5], 27.5)] {
+        assert!(ok(t, &f, Strategy::P1), "{t}/{f:?}");
+        let g = grasp(&plan, Strategy::P1, t, &f);
+        assert!(
+            (g.abduction - f64::to_radians(alpha)).abs() < 1e-9,
+            "{t}/{f:?}"
+        );
     }
-    // Three-feature sets: thumb on a long-diagonal face (35° or 215°) with fingers on the faces at
-    // 0° and 70° from it (α = 35°) succeed with both strategies; thumb on the 145°/325° faces
-    // (the slab's thin direction) leaves no room: P1 runs out of travel, P2 cannot close to 47 mm.
-    for (t, f) in [(2, [4, 5]), (5, [2, 6])] {
-        for s in Strategy::ALL {
-            assert!(ok(t, &f, s), "{t}/{f:?} {s}");
-            let g = grasp(&plan, s, t, &f);
-            assert!((g.abduction - 35f64.to_radians()).abs() < 1e-9);
-        }
-    }
-    for (t, f) in [(4, [2, 6]), (6, [4, 5])] {
-        for s in Strategy::ALL {
-            assert!(!ok(t, &f, s), "{t}/{f:?} {s}");
-        }
-        assert!(matches!(reason(t, &f, Strategy::P2), Failure::Aperture(_)));
-    }
-    assert_eq!(plan.grasps.len(), 6);
+    assert!(matches!(
+        reason(4, &[2, 6], Strategy::P1),
+        Failure::NoFeasibleFit { .. }
+    ));
+    let graspable = |k: usize| {
+        let mut sets: Vec<String> = plan
+            .attempts
+            .iter()
+            .filter(|a| a.set.fingers.len() == k && a.result.is_ok())
+            .map(|a| a.set.to_string())
+            .collect();
+        sets.dedup();
+        sets.len()
+    };
+    assert_eq!((graspable(1), graspable(2)), (1, 3));
+    assert_eq!(plan.grasps.len(), 4);
     // Ranked best first.
     assert!(plan.grasps.windows(2).all(|w| w[0].quality >= w[1].quality));
 }
