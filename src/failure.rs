@@ -55,6 +55,13 @@ pub enum Failure {
     Posture(#[from] HandError),
 }
 
+impl MissKind {
+    /// "it never reaches the surface", …
+    pub fn describe(self) -> &'static str {
+        miss_text(self)
+    }
+}
+
 fn miss_text(k: MissKind) -> &'static str {
     match k {
         MissKind::NeverReaches => "it never reaches the surface",

@@ -354,7 +354,21 @@ fn run(cli: Cli) -> Result<()> {
                             preshape::Strategy::from(by)
                         ),
                     }
-                    preshape::plot::Figure::reclosed(&patches, g, &cfg.hand, by.into(), &outcome)
+                    let each = preshape::planner::reclose_each(
+                        g,
+                        by.into(),
+                        &patches,
+                        &cfg.hand,
+                        &cfg.planner,
+                    )?;
+                    preshape::plot::Figure::reclosed(
+                        &patches,
+                        g,
+                        &cfg.hand,
+                        by.into(),
+                        &each,
+                        &outcome,
+                    )
                 }
                 None => preshape::plot::Figure::grasp(&patches, g, &cfg.hand),
             };
@@ -722,6 +736,23 @@ fn print_plan(name: &str, plan: &Plan) {
             Err(e) => println!("{:<26} {:<3} fails: {e}", a.set.to_string(), a.strategy),
         }
     }
+    let graspable = |k: usize| {
+        let mut sets: Vec<String> = plan
+            .attempts
+            .iter()
+            .filter(|a| a.set.fingers.len() == k && a.result.is_ok())
+            .map(|a| a.set.to_string())
+            .collect();
+        sets.dedup();
+        sets.len()
+    };
+    println!(
+        "graspable (by P1 or P2): {} of {} two-feature sets, {} of {} three-feature sets",
+        graspable(1),
+        plan.counts.two_feature,
+        graspable(2),
+        plan.counts.three_feature
+    );
     println!(
         "\n{:<14} {:>8} {:>8} {:>24} {:>10} {:>6} {:>7}  contacts",
         "grasp", "aperture", "abduct", "travel thumb/f1/f2 (mm)", "var (mm²)", "μ", "quality"

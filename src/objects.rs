@@ -107,20 +107,21 @@ impl Solid {
     /// The six-plane polyhedron standing in for the paper's Figure 4 object, whose drawing is lost
     /// in our copy. The paper's text fixes what matters: six visible planes giving 8 two-feature
     /// and 4 three-feature sets, a preshape fits only one two-feature set, three of the four
-    /// three-feature sets are graspable, and on one of them P2's trajectories from P1's preshape
-    /// miss the object (Fig. 4(d)). This pentagonal prism, 60 mm tall, was chosen to have all of
-    /// that with the default hand, and no opposition angle within 5° of the 75° limit.
+    /// three-feature sets are graspable, and P2's trajectories from a P1 preshape can miss the
+    /// object (Fig. 4(d)). This pentagonal prism, 50 mm tall, was found by a search over prisms
+    /// to show all of that with the default hand, from simulated range data as well as from its
+    /// exact faces, with every opposition angle at least 5° from the 75° limit.
     ///
-    /// Six planes are visible: the top and five sides with outward normals at 35°, 95°, 150°,
-    /// 205° and 315°, at 15.5, 22, 14, 14 and 10 mm from the z axis. The 95° side is a 6.9 mm
-    /// strip (too narrow for a fingertip); the others are 23.9, 24.3, 23.0 and 32.5 mm wide.
+    /// Six planes are visible: the top and five sides with outward normals at 30°, 90°, 155°,
+    /// 195° and 305°, at 15.5, 21, 15.5, 18 and 10 mm from the z axis. The 90° side is a 13.1 mm
+    /// strip (too narrow for a fingertip); the others are 24.0, 25.5, 19.9 and 37.5 mm wide.
     pub fn six_plane_polyhedron() -> Solid {
-        let deg = [35.0f64, 95.0, 150.0, 205.0, 315.0].map(f64::to_radians);
+        let deg = [30.0f64, 90.0, 155.0, 195.0, 305.0].map(f64::to_radians);
         Solid::from_edge_normals(
             "six_plane_polyhedron",
             &deg,
-            &[0.0155, 0.022, 0.014, 0.014, 0.010],
-            0.060,
+            &[0.0155, 0.021, 0.0155, 0.018, 0.010],
+            0.050,
         )
     }
 

@@ -81,21 +81,14 @@ pub fn plan_pair(
         .collect();
     let t2 = Instant::now();
     let plan = if patches.is_empty() {
-        Plan {
-            features: vec![],
-            counts: Default::default(),
-            attempts: vec![],
-            grasps: vec![],
-        }
+        Plan::default()
     } else {
         planner::plan(&patches, &cfg.hand, &cfg.planner)?
     };
     let t_plan = t2.elapsed().as_secs_f64();
-    let timings = vec![
-        ("decode", t_decode),
-        ("segmentation", t_seg),
-        ("planning", t_plan),
-    ];
+    let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];
+    timings.extend(plan.timings.named());
+    timings.push(("planning", t_plan));
     let stamps = clouds
         .iter()
         .map(|(c, _)| c.header.stamp.clone())

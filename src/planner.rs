@@ -3,7 +3,7 @@
 
 use crate::candidates::{self, CandidateSet, SetCounts};
 use crate::config::{ParamError, PlannerParams};
-use crate::failure::Failure;
+use crate::failure::{Failure, MissKind};
 use crate::features::{self, FeatureVerdict};
 use crate::fitting;
 use crate::geometry::{horizontal_direction, Plane, P2, V2};
@@ -15,6 +15,7 @@ use crate::surface::SurfacePatch;
 use crate::verification::{self, DigitContact};
 use nalgebra::{Isometry3, Translation3};
 use std::collections::HashMap;
+use std::time::Instant;
 
 /// One point of a closure trajectory: every digit moves from its preshape value to its contact
 /// value, linearly in its closure variable, over `fraction` ∈ [0, 1].
@@ -62,13 +63,48 @@ pub struct PlanAttempt {
     pub result: Result<String, Failure>,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Plan {
     pub features: Vec<(u32, FeatureVerdict)>,
     pub counts: SetCounts,
     pub attempts: Vec<PlanAttempt>,
     /// Best first.
     pub grasps: Vec<PlannedGrasp>,
+    /// Wall time of each stage, summed over every set and strategy.
+    pub timings: StageTimes,
+}
+
+/// Seconds spent in each planning stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    pub features: f64,
+    pub candidate_sets: f64,
+    pub preshape: f64,
+    pub fitting: f64,
+    pub verification: f64,
+    pub quality: f64,
+}
+
+impl StageTimes {
+    /// (stage name, seconds) in pipeline order.
+    pub fn named(&self) -> [(&'static str, f64); 6] {
+        [
+            ("features", self.features),
+            ("candidate_sets", self.candidate_sets),
+            ("preshape", self.preshape),
+            ("fitting", self.fitting),
+            ("verification", self.verification),
+            ("quality", self.quality),
+        ]
+    }
+}
+
+/// Runs `f`, adding its wall time to `slot`.
+fn timed<T>(slot: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let r = f();
+    *slot += t.elapsed().as_secs_f64();
+    r
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -100,10 +136,13 @@ pub fn plan(
             return Err(PlanError::DuplicateId(p.id));
         }
     }
-    let verdicts: Vec<(u32, FeatureVerdict)> = patches
-        .iter()
-        .map(|p| (p.id, features::classify(p, hand, params)))
-        .collect();
+    let mut times = StageTimes::default();
+    let verdicts: Vec<(u32, FeatureVerdict)> = timed(&mut times.features, || {
+        patches
+            .iter()
+            .map(|p| (p.id, features::classify(p, hand, params)))
+            .collect()
+    });
     let graspable: Vec<&SurfacePatch> = patches
         .iter()
         .zip(&verdicts)
@@ -116,12 +155,22 @@ pub fn plan(
         .zip(&verdicts)
         .find(|(_, (_, v))| *v == FeatureVerdict::Support)
         .and_then(|(p, _)| p.plane());
-    let sets = candidates::candidate_sets(&graspable, params.max_opposition_angle);
+    let sets = timed(&mut times.candidate_sets, || {
+        candidates::candidate_sets(&graspable, params.max_opposition_angle)
+    });
     let mut attempts = Vec::new();
     let mut grasps = Vec::new();
     for set in &sets {
         for strategy in Strategy::ALL {
-            let result = plan_set(set, strategy, &by_id, support.as_ref(), hand, params);
+            let result = plan_set_timed(
+                set,
+                strategy,
+                &by_id,
+                support.as_ref(),
+                hand,
+                params,
+                &mut times,
+            );
             attempts.push(PlanAttempt {
                 set: set.clone(),
                 strategy,
@@ -138,6 +187,7 @@ pub fn plan(
         counts: candidates::count(&sets),
         attempts,
         grasps,
+        timings: times,
     })
 }
 
@@ -151,6 +201,37 @@ pub fn reclose(
     hand: &HandModel,
     params: &PlannerParams,
 ) -> Result<verification::Verified, Failure> {
+    let (closure, fitted, targets, support) = reclose_inputs(grasp, by, patches, hand, params)?;
+    verification::verify_closure(hand, &closure, &fitted, targets, support.as_ref(), params)
+}
+
+/// [`reclose`] digit by digit at the fitted wrist pose (no height shifts): each digit's contact
+/// or how its trajectory misses. What a drawing of Figure 4(d) shows.
+pub fn reclose_each(
+    grasp: &PlannedGrasp,
+    by: Strategy,
+    patches: &[SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<[Result<DigitContact, MissKind>; 3], Failure> {
+    let (closure, fitted, targets, support) = reclose_inputs(grasp, by, patches, hand, params)?;
+    verification::sweep_each(hand, &closure, &fitted, targets, support.as_ref(), params)
+}
+
+type RecloseInputs<'a> = (
+    Closure,
+    Isometry3<f64>,
+    [&'a SurfacePatch; 3],
+    Option<Plane>,
+);
+
+fn reclose_inputs<'a>(
+    grasp: &PlannedGrasp,
+    by: Strategy,
+    patches: &'a [SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<RecloseInputs<'a>, Failure> {
     let closure = Closure::new(grasp.preshape, by)?;
     let find = |id: u32| {
         patches
@@ -169,7 +250,7 @@ pub fn reclose(
         .and_then(|p| p.plane());
     // The grasp's wrist already carries its own height shift; start from the fitted pose.
     let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
-    verification::verify_closure(hand, &closure, &fitted, targets, support.as_ref(), params)
+    Ok((closure, fitted, targets, support))
 }
 
 /// Plans one candidate set with one strategy. `patches` must hold the set's patches.
@@ -181,29 +262,61 @@ pub fn plan_set(
     hand: &HandModel,
     params: &PlannerParams,
 ) -> Result<PlannedGrasp, Failure> {
-    let thumb = patches[&set.thumb];
-    let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
-    let choice = preshape::choose(set, thumb, &fingers, hand)?;
-    plan_choice(set, strategy, &choice, patches, support, hand, params)
+    plan_set_timed(
+        set,
+        strategy,
+        patches,
+        support,
+        hand,
+        params,
+        &mut StageTimes::default(),
+    )
 }
 
-fn plan_choice(
+fn plan_set_timed(
     set: &CandidateSet,
     strategy: Strategy,
-    choice: &PreshapeChoice,
     patches: &HashMap<u32, &SurfacePatch>,
     support: Option<&Plane>,
     hand: &HandModel,
     params: &PlannerParams,
+    times: &mut StageTimes,
 ) -> Result<PlannedGrasp, Failure> {
-    let pre = preshape::for_strategy(choice, strategy, hand)?;
+    let thumb = patches[&set.thumb];
+    let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
+    let (choice, pre) = timed(&mut times.preshape, || {
+        let choice = preshape::choose(set, thumb, &fingers, hand)?;
+        let pre = preshape::for_strategy(&choice, strategy, hand)?;
+        Ok::<_, Failure>((choice, pre))
+    })?;
     let targets = [
         patches[&set.thumb],
         patches[&choice.finger_features[0]],
         patches[&choice.finger_features[1]],
     ];
-    let fit = fitting::fit(hand, &pre, choice, targets, params)?;
-    let ver = verification::verify(hand, &pre, &fit.wrist, targets, support, params)?;
+    let fit = timed(&mut times.fitting, || {
+        fitting::fit(hand, &pre, &choice, targets, params)
+    })?;
+    let ver = timed(&mut times.verification, || {
+        verification::verify(hand, &pre, &fit.wrist, targets, support, params)
+    })?;
+    timed(&mut times.quality, || {
+        finish(set, strategy, &choice, pre, fit, ver, hand, params)
+    })
+}
+
+/// Contact posture check, friction, ranking and the published trajectories.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    set: &CandidateSet,
+    strategy: Strategy,
+    choice: &PreshapeChoice,
+    pre: Preshape,
+    fit: fitting::Fit,
+    ver: verification::Verified,
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<PlannedGrasp, Failure> {
     let q_contact = ver.contacts.clone().map(|c| c.closure_contact);
     let q0 = pre.closure_range().0;
     let contact_posture = pre.posture_at(q_contact);

@@ -4,12 +4,13 @@
 //! Part of the shell: [`Figure`] is built from planner data, written as SVG, and rasterised to
 //! PNG by resvg.
 
-use crate::failure::Failure;
+use crate::failure::{Failure, MissKind};
 use crate::geometry::{P3, V3};
 use crate::hand::{Digit, HandModel};
 use crate::planner::PlannedGrasp;
 use crate::strategy::{Closure, Strategy};
 use crate::surface::SurfacePatch;
+use crate::verification::DigitContact;
 use nalgebra::{Isometry3, Translation3};
 use std::fmt::Write;
 
@@ -157,13 +158,15 @@ impl Figure {
     }
 
     /// The paper's Figure 4(d): `grasp`'s preshape and wrist pose, closed along `by`'s
-    /// trajectories instead. Reached contacts end the curves; on a miss every digit's whole
-    /// trajectory is drawn, the missing one in red.
+    /// trajectories instead. `each` is every digit's sweep at the fitted wrist pose
+    /// ([`crate::planner::reclose_each`]): a reached contact ends its curve; a digit that misses
+    /// has its whole trajectory drawn, in red. `outcome` is the verdict with height shifts.
     pub fn reclosed(
         patches: &[SurfacePatch],
         grasp: &PlannedGrasp,
         hand: &HandModel,
         by: Strategy,
+        each: &[Result<DigitContact, MissKind>; 3],
         outcome: &Result<crate::verification::Verified, Failure>,
     ) -> Figure {
         let mut f = Figure::patches(patches, grasp);
@@ -174,60 +177,67 @@ impl Figure {
             |d| *pre.digit(d),
             grasp.abduction,
         ));
-        let closure = Closure::new(grasp.preshape, by);
-        let missed = match outcome {
-            Err(Failure::Miss { digit, .. }) => Some(*digit),
-            _ => None,
-        };
-        match (outcome, closure) {
-            (Ok(v), _) => {
-                for c in &v.contacts {
+        let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
+        let mut digits = Vec::new();
+        for (d, r) in Digit::ALL.into_iter().zip(each) {
+            match r {
+                Ok(c) => {
                     f.shapes.push(Shape::Line {
                         points: c.path.clone(),
                         stroke: REACHED,
                         width: 2.0,
                         dashed: true,
                     });
-                }
-            }
-            (Err(_), Ok(closure)) => {
-                let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
-                let (q0, q1) = closure.closure_range();
-                for d in Digit::ALL {
-                    let path: Vec<P3> = (0..=48)
-                        .map(|k| {
-                            let q = q0 + (q1 - q0) * k as f64 / 48.0;
-                            fitted * hand.fingertip(d, &closure.joints_at(q), grasp.abduction)
-                        })
-                        .collect();
-                    f.shapes.push(Shape::Line {
-                        points: path,
-                        stroke: if Some(d) == missed { MISSED } else { REACHED },
-                        width: 2.0,
-                        dashed: true,
+                    f.shapes.push(Shape::Circle {
+                        centre: c.point,
+                        radius: 0.0015,
+                        stroke: REACHED,
+                        fill: REACHED,
                     });
+                    digits.push(format!("{d} reaches"));
+                }
+                Err(kind) => {
+                    if let Ok(closure) = Closure::new(grasp.preshape, by) {
+                        let (q0, q1) = closure.closure_range();
+                        let path: Vec<P3> = (0..=48)
+                            .map(|k| {
+                                let q = q0 + (q1 - q0) * k as f64 / 48.0;
+                                fitted * hand.fingertip(d, &closure.joints_at(q), grasp.abduction)
+                            })
+                            .collect();
+                        f.shapes.push(Shape::Line {
+                            points: path,
+                            stroke: MISSED,
+                            width: 2.0,
+                            dashed: true,
+                        });
+                    }
+                    digits.push(format!("{d} {}", kind.describe().trim_start_matches("it ")));
                 }
             }
-            (Err(_), Err(_)) => {}
         }
         f.title = format!(
-            "{}'s preshape closed along {} trajectories (middle and distal joints)",
+            "{}'s preshape closed along {} trajectories ({})",
             grasp.id,
-            by.name()
+            by.name(),
+            match by {
+                Strategy::P1 => "the proximal joint",
+                Strategy::P2 => "the middle and distal joints",
+            }
         );
-        if by == Strategy::P1 {
-            f.title = format!(
-                "{}'s preshape closed along P1 trajectories (proximal joint)",
-                grasp.id
-            );
-        }
         f.notes.push(
-            "dashed: the fingertip trajectories, to contact or to the end of closure (red: misses)"
+            "dashed: fingertip trajectories to contact (blue) or to the end of closure (red: misses)"
                 .into(),
         );
+        f.notes
+            .push(format!("at the fitted wrist pose: {}", digits.join("; ")));
         f.notes.push(match outcome {
-            Ok(_) => format!("{} trajectories reach every feature", by.name()),
-            Err(e) => format!("fails: {e}"),
+            Ok(v) => format!(
+                "{} trajectories reach every feature (height shift {:.0} mm)",
+                by.name(),
+                v.height_shift * 1e3
+            ),
+            Err(e) => format!("verdict: {e}"),
         });
         f
     }
@@ -530,15 +540,15 @@ mod tests {
         let (p, g) = cuboid_grasp();
         let f = Figure::grasp(&p, &g, &HandModel::default());
         let svg = f.svg(1000);
-        // Per view: 5 object faces (the table is left out); the palm, 3 digits and 3
-        // trajectories; 3 joints per digit, 3 fingertips and 3 contact dots.
-        assert_eq!(svg.matches("<polygon").count(), 2 * 5);
+        // Per view: the table square and 5 object faces; the palm, 3 digits and 3 trajectories;
+        // 3 joints per digit, 3 fingertips at the preshape and at contact, 3 contact dots.
+        assert_eq!(svg.matches("<polygon").count(), 2 * 6);
         assert_eq!(svg.matches("<polyline").count(), 2 * (1 + 3 + 3));
-        assert_eq!(svg.matches("<circle").count(), 2 * (9 + 3 + 3));
+        assert_eq!(svg.matches("<circle").count(), 2 * (9 + 3 + 3 + 3));
         // In the top view the cuboid's 60 × 40 mm top keeps its 3:2 aspect ratio.
         let (w, h) = svg
             .lines()
-            .filter(|l| l.starts_with("<polygon"))
+            .filter(|l| l.starts_with("<polygon") && !l.contains(TABLE_FILL))
             .skip(5)
             .map(bbox)
             .max_by(|a, b| (a.0 * a.1).total_cmp(&(b.0 * b.1)))

@@ -225,6 +225,46 @@ pub fn verify(
     )
 }
 
+fn planar_targets(targets: [&SurfacePatch; 3]) -> Result<Vec<Target<'_>>, Failure> {
+    targets
+        .into_iter()
+        .map(|p| {
+            Ok(Target {
+                patch: p,
+                plane: p.plane().ok_or(Failure::Unsupported {
+                    patch: p.id,
+                    what: "quadric",
+                })?,
+                region: PatchRegion::of(p),
+            })
+        })
+        .collect()
+}
+
+/// Every digit's sweep at one wrist pose, with no height shifts: its contact, or how it misses.
+/// For drawing and diagnosis; [`verify`] stops at the first miss.
+pub fn sweep_each(
+    hand: &HandModel,
+    preshape: &Closure,
+    wrist: &Isometry3<f64>,
+    targets: [&SurfacePatch; 3],
+    support: Option<&Plane>,
+    params: &PlannerParams,
+) -> Result<[Result<DigitContact, MissKind>; 3], Failure> {
+    let tg = planar_targets(targets)?;
+    Ok([0, 1, 2].map(|k| {
+        sweep(
+            hand,
+            preshape,
+            wrist,
+            Digit::ALL[k],
+            &tg[k],
+            support,
+            params,
+        )
+    }))
+}
+
 /// [`verify`] for a preshape closed along any compatible strategy's trajectories.
 pub fn verify_closure(
     hand: &HandModel,
@@ -234,17 +274,7 @@ pub fn verify_closure(
     support: Option<&Plane>,
     params: &PlannerParams,
 ) -> Result<Verified, Failure> {
-    let mut tg = Vec::with_capacity(3);
-    for p in targets {
-        tg.push(Target {
-            patch: p,
-            plane: p.plane().ok_or(Failure::Unsupported {
-                patch: p.id,
-                what: "quadric",
-            })?,
-            region: PatchRegion::of(p),
-        });
-    }
+    let tg = planar_targets(targets)?;
     let mut first_miss: Option<(Digit, u32, MissKind)> = None;
     for dz in shifts(params) {
         let w = Translation3::new(0.0, 0.0, dz) * wrist;

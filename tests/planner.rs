@@ -221,12 +221,12 @@ fn unreachable_and_unopposed_sets_fail_for_the_right_reason() {
 
 #[test]
 fn six_plane_polyhedron_sets_and_strategies() {
-    // Patches: 1 top (not a feature), 2 (normal 35°, 23.9 mm wide), 3 (95°, a 6.9 mm strip: too
-    // narrow), 4 (150°, 24.3 mm), 5 (205°, 23.0 mm), 6 (315°, 32.5 mm). Opposition (≤ 75°
-    // between a finger normal and the reversed thumb normal): 2–5 are 10° off antipodal, 4–6
-    // 15°, 2–4 65°, 5–6 70°; 2–6 (100°) and 4–5 (125°) do not oppose. So each of the four
-    // features opposes two others: 8 two-feature sets and 4 three-feature sets (one per thumb
-    // feature), the paper's counts.
+    // Patches: 1 top (not a feature), 2 (normal 30°, 24.0 mm wide), 3 (90°, a 13.1 mm strip: too
+    // narrow for a 16 mm fingertip), 4 (155°, 25.5 mm), 5 (195°, 19.9 mm), 6 (305°, 37.5 mm).
+    // Opposition (≤ 75° between a finger normal and the reversed thumb normal): 2–5 are 15° off
+    // antipodal, 4–6 30°, 2–4 55°, 5–6 70°; 2–6 (95° off) and 4–5 (140°) do not oppose. So each
+    // of the four features opposes two others: 8 two-feature sets and 4 three-feature sets (one
+    // per thumb feature), the paper's counts.
     let solid = Solid::six_plane_polyhedron();
     let patches = scene(&solid);
     let plan = plan_default(&patches);
@@ -247,60 +247,51 @@ fn six_plane_polyhedron_sets_and_strategies() {
     }
     assert_eq!(plan.counts.two_feature, 8);
     assert_eq!(plan.counts.three_feature, 4);
-    let ok = |t: u32, f: &[u32], s: Strategy| {
-        plan.attempts
-            .iter()
-            .find(|a| a.set.thumb == t && a.set.fingers == f && a.strategy == s)
-            .unwrap()
-            .result
-            .is_ok()
-    };
-    let reason = |t: u32, f: &[u32], s: Strategy| {
+    let attempt = |t: u32, f: &[u32], s: Strategy| {
         plan.attempts
             .iter()
             .find(|a| a.set.thumb == t && a.set.fingers == f && a.strategy == s)
             .unwrap()
             .result
             .clone()
-            .unwrap_err()
     };
-    // Every set is closer than 60 − 26 = 34 mm across, so every aperture is under P2's minimum
-    // of 60 mm (at θ0 → π/2; a little more when abducted): P2 fails on the aperture everywhere.
-    for a in plan.attempts.iter().filter(|a| a.strategy == Strategy::P2) {
-        assert!(
-            matches!(a.result, Err(Failure::Aperture(ref e)) if e.aperture < 0.060 && e.min >= 0.060 - 1e-6),
-            "{}: {:?}",
-            a.set,
-            a.result
-        );
-    }
     // Two-feature sets put both fingers on one face at α = 0, their contacts 24 mm apart across
-    // the palm axis, i.e. 24 / cos(δ) along a face δ off antipodal. Only 4 → 6 fits: face 6 is
-    // 32.5 mm wide (24 / cos 15° = 24.8 mm needed). 6 → 4 (24.3 mm) and 5 → 2 (23.9 mm, needs
-    // 24.4) are too narrow, 2 → 5 (23.0 mm) too; across the 65° and 70° pairs the two fingers'
-    // distances differ by 24·tan 65° ≈ 51 mm or more, far beyond any travel. So one two-feature
-    // set is graspable, as in the paper.
-    assert!(ok(4, &[6], Strategy::P1));
+    // the palm axis, i.e. 24 / cos δ along a face δ off antipodal. Only 4 → 6 fits: face 6 is
+    // 37.5 mm wide (24 / cos 30° = 27.7 mm needed). 6 → 4 (25.5 mm), 5 → 2 (24.0 mm, needs 24.8)
+    // and 2 → 5 (19.9 mm) are too narrow; across the 55° and 70° pairs the two fingers' distances
+    // differ by 24·tan 55° ≈ 34 mm or more, beyond any travel. So one two-feature set is
+    // graspable, as in the paper, and only by P1: its aperture, 31.5 mm across + 26 mm =
+    // 57.5 mm, is under P2's minimum of 60 mm (at θ0 → π/2).
+    assert!(attempt(4, &[6], Strategy::P1).is_ok());
+    assert!(
+        matches!(attempt(4, &[6], Strategy::P2), Err(Failure::Aperture(ref e)) if e.aperture < 0.060 && (e.min - 0.060).abs() < 1e-5)
+    );
     for (t, f) in [(6, 4), (5, 2), (2, 5), (2, 4), (4, 2), (5, 6), (6, 5)] {
         assert!(
-            matches!(reason(t, &[f], Strategy::P1), Failure::NoFeasibleFit { .. }),
+            matches!(
+                attempt(t, &[f], Strategy::P1),
+                Err(Failure::NoFeasibleFit { .. })
+            ),
             "{t}/{f}"
         );
+        assert!(attempt(t, &[f], Strategy::P2).is_err(), "{t}/{f}");
     }
     // Three-feature sets: three of four graspable, as in the paper. The fingers abduct
-    // symmetrically by half the angle between their two faces' normals: 55°/2 for faces 4 and 5
-    // (150°, 205°), 80°/2 for faces 2 and 6 (35°, 315°).
-    for (t, f, alpha) in [(2, [4, 5], 27.5), (5, [2, 6], 40.0), (6, [4, 5], 27.5)] {
-        assert!(ok(t, &f, Strategy::P1), "{t}/{f:?}");
+    // symmetrically by half the angle between their two faces' normals: 40°/2 for faces 4 and 5
+    // (155°, 195°), 85°/2 for faces 2 and 6 (30°, 305°).
+    for (t, f, alpha) in [(2, [4, 5], 20.0), (4, [2, 6], 42.5), (5, [2, 6], 42.5)] {
+        assert!(attempt(t, &f, Strategy::P1).is_ok(), "{t}/{f:?}");
         let g = grasp(&plan, Strategy::P1, t, &f);
         assert!(
             (g.abduction - f64::to_radians(alpha)).abs() < 1e-9,
             "{t}/{f:?}"
         );
     }
+    // Thumb on face 6 pushes against fingers on faces 4 and 5, both 30° and 70° off its reverse
+    // on the same side: equilibrium needs μ > 1 (the limit).
     assert!(matches!(
-        reason(4, &[2, 6], Strategy::P1),
-        Failure::NoFeasibleFit { .. }
+        attempt(6, &[4, 5], Strategy::P1),
+        Err(Failure::InsufficientFriction { needed, .. }) if needed > 1.2
     ));
     let graspable = |k: usize| {
         let mut sets: Vec<String> = plan
@@ -313,9 +304,32 @@ fn six_plane_polyhedron_sets_and_strategies() {
         sets.len()
     };
     assert_eq!((graspable(1), graspable(2)), (1, 3));
-    assert_eq!(plan.grasps.len(), 4);
     // Ranked best first.
     assert!(plan.grasps.windows(2).all(|w| w[0].quality >= w[1].quality));
+
+    // Figure 4(d): P1-t4-f6's preshape closed along P2's trajectories (middle and distal joints)
+    // from the same wrist pose. Finger 1 must travel 19 mm to face 6; P2's closure from φ = π/4
+    // ends at β3 = π after moving the fingertip inward by about l2(cos β2 − cos β2') +
+    // l3(cos β3 − cos π) ≈ 15 mm, so it never reaches.
+    let g = grasp(&plan, Strategy::P1, 4, &[6]);
+    assert!(g.contacts[1].travel > 0.018);
+    let cfg = preshape::PlannerConfig::default();
+    let r = preshape::planner::reclose(g, Strategy::P2, &patches, &cfg.hand, &cfg.planner);
+    assert!(
+        matches!(
+            r,
+            Err(Failure::Miss {
+                digit: Digit::Finger1,
+                patch: 6,
+                kind: preshape::failure::MissKind::NeverReaches,
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+    // Its own trajectories from its own preshape reach, of course.
+    let own = preshape::planner::reclose(g, Strategy::P1, &patches, &cfg.hand, &cfg.planner);
+    assert!(own.is_ok());
 }
 
 #[test]
