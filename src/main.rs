@@ -736,21 +736,11 @@ fn print_plan(name: &str, plan: &Plan) {
             Err(e) => println!("{:<26} {:<3} fails: {e}", a.set.to_string(), a.strategy),
         }
     }
-    let graspable = |k: usize| {
-        let mut sets: Vec<String> = plan
-            .attempts
-            .iter()
-            .filter(|a| a.set.fingers.len() == k && a.result.is_ok())
-            .map(|a| a.set.to_string())
-            .collect();
-        sets.dedup();
-        sets.len()
-    };
     println!(
         "graspable (by P1 or P2): {} of {} two-feature sets, {} of {} three-feature sets",
-        graspable(1),
+        plan.graspable_sets(1),
         plan.counts.two_feature,
-        graspable(2),
+        plan.graspable_sets(2),
         plan.counts.three_feature
     );
     println!(

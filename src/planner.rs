@@ -74,6 +74,21 @@ pub struct Plan {
     pub timings: StageTimes,
 }
 
+impl Plan {
+    /// How many candidate sets of `features` features (1: two-feature sets, 2: three-feature
+    /// sets, counted by their finger features) succeeded with P1 or P2.
+    pub fn graspable_sets(&self, finger_features: usize) -> usize {
+        let mut sets: Vec<&CandidateSet> = self
+            .attempts
+            .iter()
+            .filter(|a| a.set.fingers.len() == finger_features && a.result.is_ok())
+            .map(|a| &a.set)
+            .collect();
+        sets.dedup();
+        sets.len()
+    }
+}
+
 /// Seconds spent in each planning stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {

@@ -99,14 +99,7 @@ fn hand_shapes(
 impl Figure {
     /// `grasp` on `patches` at its preshape, with its own trajectories to the contacts.
     pub fn grasp(patches: &[SurfacePatch], grasp: &PlannedGrasp, hand: &HandModel) -> Figure {
-        let mut f = Figure::patches(patches, grasp);
-        let pre = grasp.preshape.posture();
-        f.shapes.extend(hand_shapes(
-            hand,
-            &grasp.wrist_pose,
-            |d| *pre.digit(d),
-            grasp.abduction,
-        ));
+        let mut f = Figure::at_preshape(patches, grasp, hand);
         for c in &grasp.contacts {
             f.shapes.push(Shape::Line {
                 points: c.path.clone(),
@@ -169,14 +162,7 @@ impl Figure {
         each: &[Result<DigitContact, MissKind>; 3],
         outcome: &Result<crate::verification::Verified, Failure>,
     ) -> Figure {
-        let mut f = Figure::patches(patches, grasp);
-        let pre = grasp.preshape.posture();
-        f.shapes.extend(hand_shapes(
-            hand,
-            &grasp.wrist_pose,
-            |d| *pre.digit(d),
-            grasp.abduction,
-        ));
+        let mut f = Figure::at_preshape(patches, grasp, hand);
         let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
         let mut digits = Vec::new();
         for (d, r) in Digit::ALL.into_iter().zip(each) {
@@ -239,6 +225,19 @@ impl Figure {
             ),
             Err(e) => format!("verdict: {e}"),
         });
+        f
+    }
+
+    /// The patches and the hand at `grasp`'s preshape and wrist pose.
+    fn at_preshape(patches: &[SurfacePatch], grasp: &PlannedGrasp, hand: &HandModel) -> Figure {
+        let mut f = Figure::patches(patches, grasp);
+        let pre = grasp.preshape.posture();
+        f.shapes.extend(hand_shapes(
+            hand,
+            &grasp.wrist_pose,
+            |d| *pre.digit(d),
+            grasp.abduction,
+        ));
         f
     }
 
