@@ -94,21 +94,23 @@ fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
         .copied()
         .find(|v| v.is_finite())
         .unwrap_or(0.0);
-    let zc: Vec<f64> = g
-        .depth
-        .iter()
-        .map(|v| if v.is_finite() { v - zref } else { 0.0 })
-        .collect();
     let ku = k as usize;
-    // Row passes: Σ z, Σ t z, Σ P2(t) z, Σ z² over the horizontal window.
-    let mut r0 = vec![0.0; w * h];
-    let mut r1 = vec![0.0; w * h];
-    let mut r2 = vec![0.0; w * h];
-    let mut r3 = vec![0.0; w * h];
-    for y in 0..h {
-        for x in ku..w.saturating_sub(ku) {
-            let i = y * w + x;
-            let win: &[f64; N] = zc[i - ku..i + ku + 1].try_into().expect("N taps");
+    let nan = || vec![f64::NAN; w * h];
+    let (mut zx, mut zy, mut zxx, mut zxy, mut zyy) = (nan(), nan(), nan(), nan(), nan());
+    let mut fit_rms = nan();
+    // Row passes (Σ z, Σ t z, Σ P2(t) z, Σ z² over the horizontal window) go into a ring of the
+    // last N rows, and each output row's column pass reads them from there: the working set
+    // stays in cache instead of four full-size images.
+    let mut ring = vec![[0.0f64; 4]; N * w];
+    let mut zc = vec![0.0; w];
+    for yy in 0..h {
+        for (c, v) in zc.iter_mut().zip(&g.depth[yy * w..(yy + 1) * w]) {
+            *c = if v.is_finite() { v - zref } else { 0.0 };
+        }
+        let slot = (yy % N) * w;
+        let ring_row = &mut ring[slot..slot + w];
+        for (x0, win) in zc.windows(N).enumerate() {
+            let win: &[f64; N] = win.try_into().expect("N taps");
             let (mut a, mut b, mut c, mut e) = (0.0, 0.0, 0.0, 0.0);
             for j in 0..N {
                 let v = win[j];
@@ -117,22 +119,28 @@ fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
                 c += p2[j] * v;
                 e += v * v;
             }
-            r0[i] = a;
-            r1[i] = b;
-            r2[i] = c;
-            r3[i] = e;
+            ring_row[x0 + ku] = [a, b, c, e];
         }
-    }
-    let nan = vec![f64::NAN; w * h];
-    let (mut zx, mut zy, mut zxx, mut zxy, mut zyy) = (
-        nan.clone(),
-        nan.clone(),
-        nan.clone(),
-        nan.clone(),
-        nan.clone(),
-    );
-    let mut fit_rms = nan;
-    for y in ku..h.saturating_sub(ku) {
+        // Output row y needs rows y − k ..= y + k, all in the ring once yy = y + k.
+        if yy < 2 * ku {
+            continue;
+        }
+        let y = yy - ku;
+        let rows: [&[[f64; 4]]; N] = std::array::from_fn(|j| {
+            let r = ((y + j - ku) % N) * w;
+            &ring[r..r + w]
+        });
+        let out = y * w..(y + 1) * w;
+        let (zx, zy, zxx) = (
+            &mut zx[out.clone()],
+            &mut zy[out.clone()],
+            &mut zxx[out.clone()],
+        );
+        let (zxy, zyy, fit_rms) = (
+            &mut zxy[out.clone()],
+            &mut zyy[out.clone()],
+            &mut fit_rms[out],
+        );
         for x in ku..w.saturating_sub(ku) {
             if !full(x, y) {
                 continue;
@@ -140,17 +148,16 @@ fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
             let (mut s1, mut sy0, mut s2, mut sp0, mut sy1) = (0.0, 0.0, 0.0, 0.0, 0.0);
             let (mut s0, mut szz) = (0.0, 0.0);
             for j in 0..N {
-                let i = (y + j - ku) * w + x;
-                let (q0, q1) = (r0[i], r1[i]);
+                let [q0, q1, q2, q3] = rows[j][x];
                 s1 += q1;
                 sy0 += t[j] * q0;
-                s2 += r2[i];
+                s2 += q2;
                 sp0 += p2[j] * q0;
                 sy1 += t[j] * q1;
                 s0 += q0;
-                szz += r3[i];
+                szz += q3;
             }
-            let i = y * w + x;
+            let i = x;
             zx[i] = s1 / (n * st2);
             zy[i] = sy0 / (n * st2);
             zxx[i] = 2.0 * s2 / (n * sp2);

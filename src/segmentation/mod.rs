@@ -422,7 +422,8 @@ fn flood(
 }
 
 fn neighbours4(k: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
-    let (x, y) = (k % w, k / w);
+    // One division (for x); the row tests need none.
+    let x = k % w;
     let mut v = [usize::MAX; 4];
     if x > 0 {
         v[0] = k - 1;
@@ -430,10 +431,10 @@ fn neighbours4(k: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
     if x + 1 < w {
         v[1] = k + 1;
     }
-    if y > 0 {
+    if k >= w {
         v[2] = k - w;
     }
-    if y + 1 < h {
+    if k + w < w * h {
         v[3] = k + w;
     }
     v.into_iter().filter(|&q| q != usize::MAX)
