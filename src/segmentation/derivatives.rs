@@ -66,6 +66,8 @@ pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
 }
 
 /// The window as a const parameter: fixed-size taps let the compiler unroll the inner loops.
+// x indexes N ring rows and six output rows at once: an index loop says that most plainly.
+#[allow(clippy::needless_range_loop)]
 fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
     let (w, h) = (g.width, g.height);
     let k = (N / 2) as isize;
