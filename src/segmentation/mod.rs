@@ -369,28 +369,28 @@ fn uniform_boxes(types: &[Option<SurfaceType>], w: usize, h: usize, e: usize) ->
             row_ok[y * w + x] = row[x].is_some() && left[x] >= e && right >= e;
         }
     }
-    let mut out = vec![false; w * h];
-    let mut up = vec![0usize; h];
-    for x in 0..w {
-        let same = |y: usize| row_ok[y * w + x];
-        up.iter_mut().for_each(|v| *v = 0);
-        for y in 1..h {
-            if same(y) && same(y - 1) && types[y * w + x] == types[(y - 1) * w + x] {
-                up[y] = up[y - 1] + 1;
+    // The column pass row by row (contiguous), with the upward run lengths kept per pixel.
+    let same = |k: usize, q: usize| row_ok[k] && row_ok[q] && types[k] == types[q];
+    let mut up = vec![0u32; w * h];
+    for y in 1..h {
+        for x in 0..w {
+            let k = y * w + x;
+            if same(k, k - w) {
+                up[k] = up[k - w] + 1;
             }
         }
-        let mut down = 0usize;
-        for y in (0..h).rev() {
-            down = if y + 1 < h
-                && same(y)
-                && same(y + 1)
-                && types[y * w + x] == types[(y + 1) * w + x]
-            {
-                down + 1
+    }
+    let mut out = vec![false; w * h];
+    let mut down = vec![0u32; w];
+    for y in (0..h).rev() {
+        for (x, dn) in down.iter_mut().enumerate() {
+            let k = y * w + x;
+            *dn = if y + 1 < h && same(k, k + w) {
+                *dn + 1
             } else {
                 0
             };
-            out[y * w + x] = same(y) && up[y] >= e && down >= e;
+            out[k] = row_ok[k] && up[k] as usize >= e && *dn as usize >= e;
         }
     }
     out
@@ -666,11 +666,11 @@ pub fn segment_view(
     }
     // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
     // is still unclaimed gets a RANSAC plane per connected piece.
-    fill_margins(&g, &mut gr.region, &models, 1.5 * tau);
+    fill_margins(&g, &mut gr.region, &models, 1.5 * tau, 1);
     let before = models.len();
     leftover_planes(&g, &mut gr.region, &mut models, tau, params);
     if models.len() > before {
-        fill_margins(&g, &mut gr.region, &models, 1.5 * tau);
+        fill_margins(&g, &mut gr.region, &models, 1.5 * tau, before as u32);
     }
 
     // Patches, in the planning frame.
@@ -819,7 +819,10 @@ fn local_normal(g: &DepthGrid, k: usize) -> Option<Vector3<f64>> {
     Some(Vector3::new((r - l) / s, (d - u) / s, -1.0).normalize())
 }
 
-fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64) {
+/// Grows the regions numbered `first` and up into unclaimed neighbours by residual, best first.
+/// Regions below `first` have already been filled against the same unclaimed pixels, and their
+/// tests are deterministic, so they would claim nothing more.
+fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64, first: u32) {
     let (w, h) = (g.width, g.height);
     let mut heap = BinaryHeap::new();
     let push =
@@ -840,7 +843,7 @@ fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64) {
             }
         };
     for k in 0..w * h {
-        if region[k] != 0 {
+        if region[k] >= first.max(1) {
             push(&mut heap, region, k);
         }
     }
