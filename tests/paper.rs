@@ -248,6 +248,9 @@ fn figure_3_prism_fingers_abduct_to_meet_the_faces_normally() {
             );
         }
         assert!(g.min_friction_coefficient < 0.03, "{}", g.id);
+        // P1 at the fingertips, P2 on the inside of the distal segments, as on the cuboid.
+        let kind = if g.strategy == 1 { 1 } else { 2 };
+        assert!(g.contacts.iter().all(|c| c.kind == kind), "{}", g.id);
     }
     assert_grasps_valid(plan, &scene, 1.5 * MM);
 }
