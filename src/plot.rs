@@ -99,7 +99,7 @@ fn hand_shapes(
 impl Figure {
     /// `grasp` on `patches` at its preshape, with its own trajectories to the contacts.
     pub fn grasp(patches: &[SurfacePatch], grasp: &PlannedGrasp, hand: &HandModel) -> Figure {
-        let mut f = Figure::at_preshape(patches, grasp, hand);
+        let mut f = Figure::at_preshape(patches, grasp, hand, &grasp.wrist_pose);
         for c in &grasp.contacts {
             f.shapes.push(Shape::Line {
                 points: c.path.clone(),
@@ -162,8 +162,9 @@ impl Figure {
         each: &[Result<DigitContact, MissKind>; 3],
         outcome: &Result<crate::verification::Verified, Failure>,
     ) -> Figure {
-        let mut f = Figure::at_preshape(patches, grasp, hand);
+        // The sweep starts from the fitted wrist pose, before the grasp's own height shift.
         let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
+        let mut f = Figure::at_preshape(patches, grasp, hand, &fitted);
         let mut digits = Vec::new();
         for (d, r) in Digit::ALL.into_iter().zip(each) {
             match r {
@@ -228,16 +229,17 @@ impl Figure {
         f
     }
 
-    /// The patches and the hand at `grasp`'s preshape and wrist pose.
-    fn at_preshape(patches: &[SurfacePatch], grasp: &PlannedGrasp, hand: &HandModel) -> Figure {
+    /// The patches and the hand at `grasp`'s preshape, palm at `wrist`.
+    fn at_preshape(
+        patches: &[SurfacePatch],
+        grasp: &PlannedGrasp,
+        hand: &HandModel,
+        wrist: &Isometry3<f64>,
+    ) -> Figure {
         let mut f = Figure::patches(patches, grasp);
         let pre = grasp.preshape.posture();
-        f.shapes.extend(hand_shapes(
-            hand,
-            &grasp.wrist_pose,
-            |d| *pre.digit(d),
-            grasp.abduction,
-        ));
+        f.shapes
+            .extend(hand_shapes(hand, wrist, |d| *pre.digit(d), grasp.abduction));
         f
     }
 
