@@ -75,17 +75,15 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// How many candidate sets of `features` features (1: two-feature sets, 2: three-feature
-    /// sets, counted by their finger features) succeeded with P1 or P2.
+    /// How many candidate sets with `finger_features` finger features (1: the two-feature sets,
+    /// 2: the three-feature sets) succeeded with P1 or P2.
     pub fn graspable_sets(&self, finger_features: usize) -> usize {
-        let mut sets: Vec<&CandidateSet> = self
-            .attempts
+        self.attempts
             .iter()
             .filter(|a| a.set.fingers.len() == finger_features && a.result.is_ok())
             .map(|a| &a.set)
-            .collect();
-        sets.dedup();
-        sets.len()
+            .collect::<std::collections::BTreeSet<_>>()
+            .len()
     }
 }
 
