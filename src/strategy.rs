@@ -205,10 +205,11 @@ impl Closure {
     pub fn closure_range(&self) -> (f64, f64) {
         let t0 = self.preshape.theta0;
         let j = self.preshape.strategy.preshape_joints(t0);
-        match self.by {
-            Strategy::P1 => (j.theta, FRAC_PI_2),
-            Strategy::P2 => (j.phi, FRAC_PI_2.min(3.0 * (PI - t0) / 5.0)),
-        }
+        let start = match self.by {
+            Strategy::P1 => j.theta,
+            Strategy::P2 => j.phi,
+        };
+        (start, self.by.closure_end(t0))
     }
 
     pub fn joints_at(&self, q: f64) -> DigitJoints {
