@@ -1,10 +1,15 @@
+//! Segments one simulated 256 × 256 view 20 times, for profilers (`valgrind --tool=callgrind`).
+//! `cargo run --release --example hot_seg [cuboid|cylinder]`.
 use nalgebra::Isometry3;
 use preshape::objects::Solid;
 use preshape::scene::Scene;
 use preshape::segmentation::{segment_view, SegmentationParams, ViewInput};
 use preshape::striper::{default_views, scan, StriperConfig};
 fn main() {
-    let scene = Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity());
+    let scene = match std::env::args().nth(1).as_deref() {
+        Some("cylinder") => Scene::cylinder(0.035, 0.08, 128, nalgebra::Vector3::zeros()),
+        _ => Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity()),
+    };
     let s = scan(
         &scene,
         &default_views()[0],

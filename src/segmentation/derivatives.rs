@@ -20,6 +20,32 @@ pub enum SurfaceType {
     SaddleValley,
 }
 
+/// The least-squares quadratic of one complete window: depth z(x, y)'s derivatives at the
+/// window's centre (sensor frame, z away from the sensor) and the fit's RMS residual.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalFit {
+    pub zx: f64,
+    pub zy: f64,
+    pub zxx: f64,
+    pub zxy: f64,
+    pub zyy: f64,
+    /// Large where the window spans a crease or a step.
+    pub rms: f64,
+}
+
+impl LocalFit {
+    /// Mean and Gaussian curvature in Besl & Jain's convention (height h = −z towards the
+    /// viewer, so a surface bulging towards the sensor has H < 0).
+    pub fn hk(&self) -> (f64, f64) {
+        let (hx, hy, hxx, hxy, hyy) = (-self.zx, -self.zy, -self.zxx, -self.zxy, -self.zyy);
+        let g = 1.0 + hx * hx + hy * hy;
+        let kk = (hxx * hyy - hxy * hxy) / (g * g);
+        let hh = ((1.0 + hx * hx) * hyy - 2.0 * hx * hy * hxy + (1.0 + hy * hy) * hxx)
+            / (2.0 * g * g.sqrt());
+        (hh, kk)
+    }
+}
+
 /// Per-pixel first and second derivatives of depth z(x, y) (sensor frame, z away from the
 /// sensor); NaN where the window is incomplete.
 #[derive(Debug, Clone)]
@@ -42,33 +68,100 @@ impl Derivatives {
 
     /// Unit normal towards the sensor (negative z), from the first derivatives.
     pub fn normal(&self, k: usize) -> Option<[f64; 3]> {
-        let (a, b) = (self.zx[k], self.zy[k]);
-        if !a.is_finite() {
-            return None;
-        }
-        let n = (a * a + b * b + 1.0).sqrt();
-        Some([a / n, b / n, -1.0 / n])
+        slope_normal(self.zx[k], self.zy[k])
     }
 }
 
+/// The first derivatives alone, per pixel: all that region growing needs of the local fits
+/// (the surface normal). NaN where there is none.
+#[derive(Debug, Clone)]
+pub struct Slopes {
+    pub zx: Vec<f64>,
+    pub zy: Vec<f64>,
+}
+
+impl Slopes {
+    /// NaN everywhere, for `len` pixels.
+    pub fn none(len: usize) -> Slopes {
+        Slopes {
+            zx: vec![f64::NAN; len],
+            zy: vec![f64::NAN; len],
+        }
+    }
+
+    pub fn is_valid(&self, k: usize) -> bool {
+        self.zx[k].is_finite()
+    }
+
+    /// Unit normal towards the sensor (negative z).
+    pub fn normal(&self, k: usize) -> Option<[f64; 3]> {
+        slope_normal(self.zx[k], self.zy[k])
+    }
+}
+
+fn slope_normal(a: f64, b: f64) -> Option<[f64; 3]> {
+    if !a.is_finite() {
+        return None;
+    }
+    let n = (a * a + b * b + 1.0).sqrt();
+    Some([a / n, b / n, -1.0 / n])
+}
+
+/// Standard deviation of a second-derivative estimate from depth noise σ, per unit σ, for an
+/// odd `window` on a grid of `spacing`.
+pub fn second_noise_gain(window: usize, spacing: f64) -> f64 {
+    let k = (window / 2) as isize;
+    let n = window as f64;
+    let t: Vec<f64> = (-k..=k).map(|i| i as f64 * spacing).collect();
+    let mean_t2 = t.iter().map(|v| v * v).sum::<f64>() / n;
+    let sp2: f64 = t.iter().map(|v| (v * v - mean_t2).powi(2)).sum();
+    2.0 / (n * sp2).sqrt()
+}
+
 /// Derivatives with an odd window of 3 to 15 pixels (other sizes are refused by the
-/// parameters' validation; they fall back to 7).
+/// parameters' validation; they fall back to 7), as full images.
 pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
+    let len = g.width * g.height;
+    let nan = || vec![f64::NAN; len];
+    let (mut zx, mut zy, mut zxx, mut zxy, mut zyy) = (nan(), nan(), nan(), nan(), nan());
+    let mut fit_rms = nan();
+    local_fits(g, window, |k, f| {
+        zx[k] = f.zx;
+        zy[k] = f.zy;
+        zxx[k] = f.zxx;
+        zxy[k] = f.zxy;
+        zyy[k] = f.zyy;
+        fit_rms[k] = f.rms;
+    });
+    Derivatives {
+        zx,
+        zy,
+        zxx,
+        zxy,
+        zyy,
+        fit_rms,
+        second_noise_gain: second_noise_gain(window, g.spacing),
+    }
+}
+
+/// Calls `visit(k, fit)` for every pixel k whose window is complete, in row-major order: the
+/// caller keeps what it needs, so segmentation stores two images rather than six.
+pub fn local_fits(g: &DepthGrid, window: usize, visit: impl FnMut(usize, &LocalFit)) {
     match window {
-        3 => derivatives_n::<3>(g),
-        5 => derivatives_n::<5>(g),
-        9 => derivatives_n::<9>(g),
-        11 => derivatives_n::<11>(g),
-        13 => derivatives_n::<13>(g),
-        15 => derivatives_n::<15>(g),
-        _ => derivatives_n::<7>(g),
+        3 => local_fits_n::<3>(g, visit),
+        5 => local_fits_n::<5>(g, visit),
+        9 => local_fits_n::<9>(g, visit),
+        11 => local_fits_n::<11>(g, visit),
+        13 => local_fits_n::<13>(g, visit),
+        15 => local_fits_n::<15>(g, visit),
+        _ => local_fits_n::<7>(g, visit),
     }
 }
 
 /// The window as a const parameter: fixed-size taps let the compiler unroll the inner loops.
-// x indexes N ring rows and six output rows at once: an index loop says that most plainly.
+// x indexes N ring rows at once: an index loop says that most plainly.
 #[allow(clippy::needless_range_loop)]
-fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
+fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &LocalFit)) {
     let (w, h) = (g.width, g.height);
     let k = (N / 2) as isize;
     let n = N as f64;
@@ -97,9 +190,6 @@ fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
         .find(|v| v.is_finite())
         .unwrap_or(0.0);
     let ku = k as usize;
-    let nan = || vec![f64::NAN; w * h];
-    let (mut zx, mut zy, mut zxx, mut zxy, mut zyy) = (nan(), nan(), nan(), nan(), nan());
-    let mut fit_rms = nan();
     // Row passes (Σ z, Σ t z, Σ P2(t) z, Σ z² over the horizontal window) go into a ring of the
     // last N rows, and each output row's column pass reads them from there: the working set
     // stays in cache instead of four full-size images.
@@ -132,17 +222,6 @@ fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
             let r = ((y + j - ku) % N) * w;
             &ring[r..r + w]
         });
-        let out = y * w..(y + 1) * w;
-        let (zx, zy, zxx) = (
-            &mut zx[out.clone()],
-            &mut zy[out.clone()],
-            &mut zxx[out.clone()],
-        );
-        let (zxy, zyy, fit_rms) = (
-            &mut zxy[out.clone()],
-            &mut zyy[out.clone()],
-            &mut fit_rms[out],
-        );
         for x in ku..w.saturating_sub(ku) {
             if !full(x, y) {
                 continue;
@@ -159,43 +238,40 @@ fn derivatives_n<const N: usize>(g: &DepthGrid) -> Derivatives {
                 s0 += q0;
                 szz += q3;
             }
-            let i = x;
-            zx[i] = s1 / (n * st2);
-            zy[i] = sy0 / (n * st2);
-            zxx[i] = 2.0 * s2 / (n * sp2);
-            zyy[i] = 2.0 * sp0 / (n * sp2);
-            zxy[i] = sy1 / (st2 * st2);
             // Residual sum of squares: Σz² less the energy in the six orthogonal basis functions.
             let explained = s0 * s0 / (n * n)
                 + (s1 * s1 + sy0 * sy0) / (n * st2)
                 + (s2 * s2 + sp0 * sp0) / (n * sp2)
                 + sy1 * sy1 / (st2 * st2);
-            fit_rms[i] = ((szz - explained).max(0.0) / (n * n - 6.0)).sqrt();
+            visit(
+                y * w + x,
+                &LocalFit {
+                    zx: s1 / (n * st2),
+                    zy: sy0 / (n * st2),
+                    zxx: 2.0 * s2 / (n * sp2),
+                    zyy: 2.0 * sp0 / (n * sp2),
+                    zxy: sy1 / (st2 * st2),
+                    rms: ((szz - explained).max(0.0) / (n * n - 6.0)).sqrt(),
+                },
+            );
         }
-    }
-    Derivatives {
-        zx,
-        zy,
-        zxx,
-        zxy,
-        zyy,
-        fit_rms,
-        second_noise_gain: 2.0 / (n * sp2).sqrt(),
     }
 }
 
-/// Mean and Gaussian curvature in Besl & Jain's convention (height h = −z towards the viewer,
-/// so a surface bulging towards the sensor has H < 0).
+/// Mean and Gaussian curvature at pixel k (see [`LocalFit::hk`]); None without derivatives.
 pub fn hk(d: &Derivatives, k: usize) -> Option<(f64, f64)> {
     if !d.is_valid(k) {
         return None;
     }
-    let (hx, hy, hxx, hxy, hyy) = (-d.zx[k], -d.zy[k], -d.zxx[k], -d.zxy[k], -d.zyy[k]);
-    let g = 1.0 + hx * hx + hy * hy;
-    let kk = (hxx * hyy - hxy * hxy) / (g * g);
-    let hh = ((1.0 + hx * hx) * hyy - 2.0 * hx * hy * hxy + (1.0 + hy * hy) * hxx)
-        / (2.0 * g * g.sqrt());
-    Some((hh, kk))
+    let f = LocalFit {
+        zx: d.zx[k],
+        zy: d.zy[k],
+        zxx: d.zxx[k],
+        zxy: d.zxy[k],
+        zyy: d.zyy[k],
+        rms: d.fit_rms[k],
+    };
+    Some(f.hk())
 }
 
 /// The HK surface type with zero thresholds `eps_h` for H and `eps_k` for K.

@@ -17,7 +17,7 @@ pub mod grid;
 
 use crate::geometry::{P3, V3};
 use crate::surface::{QuadricClass, Surface, SurfacePatch};
-use derivatives::{classify, derivatives, hk, Derivatives, SurfaceType};
+use derivatives::{classify, local_fits, second_noise_gain, Slopes, SurfaceType};
 use fit::{fit_cylinder, fit_graph, fit_plane, fit_sphere, rms, Model, P};
 use grid::DepthGrid;
 use nalgebra::{Isometry3, Matrix4, Vector3};
@@ -442,7 +442,7 @@ fn neighbours4(k: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
 
 struct Grower<'a> {
     g: &'a DepthGrid,
-    d: &'a Derivatives,
+    d: &'a Slopes,
     region: Vec<u32>,
     stamp: Vec<u32>,
     tau: f64,
@@ -572,25 +572,26 @@ pub fn segment_view(
     params.validate()?;
     let (g, cells) = to_grid(input, params)?;
     let (w, h) = (g.width, g.height);
-    let mut d = derivatives(&g, params.window);
     let sigma = estimate_noise(&g);
-    // Windows a quadratic does not fit span a crease or a step: no curvature, no normal there
-    // (the competitive fill assigns those pixels by residual alone).
-    for k in 0..w * h {
-        if d.fit_rms[k] > 2.5 * sigma {
-            d.zx[k] = f64::NAN;
-        }
-    }
-    let sigma_c = d.second_noise_gain * sigma;
+    let sigma_c = second_noise_gain(params.window, g.spacing) * sigma;
     let (eps_h, k_sig) = (
         params.curvature_sigmas * sigma_c / 2f64.sqrt(),
         params.curvature_sigmas * sigma_c,
     );
-    let types: Vec<Option<SurfaceType>> = (0..w * h)
-        .map(|k| {
-            hk(&d, k).map(|(hh, kk)| classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)))
-        })
-        .collect();
+    // One pass over the local fits keeps the normal and the HK type of each pixel.
+    let mut d = Slopes::none(w * h);
+    let mut types: Vec<Option<SurfaceType>> = vec![None; w * h];
+    local_fits(&g, params.window, |k, f| {
+        // Windows a quadratic does not fit span a crease or a step: no curvature, no normal
+        // there (the competitive fill assigns those pixels by residual alone).
+        if f.rms > 2.5 * sigma {
+            return;
+        }
+        d.zx[k] = f.zx;
+        d.zy[k] = f.zy;
+        let (hh, kk) = f.hk();
+        types[k] = Some(classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)));
+    });
     let seeds = seeds(&types, w, h, params);
     let tau = params.residual_sigmas * sigma;
     let mut gr = Grower {
@@ -859,7 +860,7 @@ fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64, f
 #[allow(clippy::too_many_arguments)]
 fn make_patch(
     g: &DepthGrid,
-    d: &Derivatives,
+    d: &Slopes,
     region: &[u32],
     r: u32,
     pix: &[usize],
