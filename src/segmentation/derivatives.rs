@@ -172,15 +172,10 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
     let p2: [f64; N] = t.map(|v| v * v - mean_t2);
     let sp2: f64 = p2.iter().map(|v| v * v).sum();
 
-    // Windows with a missing pixel: a summed-area table of invalid pixels.
-    let invalid = g.invalid_sat();
-    let full = |x: usize, y: usize| -> bool {
-        let (xi, yi) = (x as isize, y as isize);
-        if xi < k || yi < k || xi + k >= w as isize || yi + k >= h as isize {
-            return false;
-        }
-        invalid.sum(xi - k, yi - k, xi + k, yi + k) == 0
-    };
+    // Windows with a missing pixel give nothing: the valid pixels in each column of the last N
+    // rows, summed over N columns, must number N².
+    let mut col_valid = vec![0u32; w];
+    let mut full = vec![false; w];
     // Depth about a reference, so that Σ z² keeps its precision; missing pixels read 0 (windows
     // through them are never used).
     let zref = g
@@ -198,6 +193,12 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
     for yy in 0..h {
         for (c, v) in zc.iter_mut().zip(&g.depth[yy * w..(yy + 1) * w]) {
             *c = if v.is_finite() { v - zref } else { 0.0 };
+        }
+        for (x, count) in col_valid.iter_mut().enumerate() {
+            *count += g.depth[yy * w + x].is_finite() as u32;
+            if yy >= N {
+                *count -= g.depth[(yy - N) * w + x].is_finite() as u32;
+            }
         }
         let slot = (yy % N) * w;
         let ring_row = &mut ring[slot..slot + w];
@@ -222,8 +223,16 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
             let r = ((y + j - ku) % N) * w;
             &ring[r..r + w]
         });
+        let mut in_window: u32 = col_valid.iter().take(N.min(w)).sum();
         for x in ku..w.saturating_sub(ku) {
-            if !full(x, y) {
+            if x > ku {
+                in_window += col_valid[x + ku];
+                in_window -= col_valid[x - ku - 1];
+            }
+            full[x] = in_window == (N * N) as u32;
+        }
+        for x in ku..w.saturating_sub(ku) {
+            if !full[x] {
                 continue;
             }
             let (mut s1, mut sy0, mut s2, mut sp0, mut sy1) = (0.0, 0.0, 0.0, 0.0, 0.0);

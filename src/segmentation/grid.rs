@@ -30,35 +30,4 @@ impl DepthGrid {
     pub fn valid(&self, k: usize) -> bool {
         self.depth[k].is_finite()
     }
-
-    pub fn invalid_sat(&self) -> Sat {
-        Sat::new(self.width, self.height, |k| !self.valid(k))
-    }
-}
-
-/// A summed-area table of a boolean image.
-pub struct Sat {
-    w: usize,
-    s: Vec<u32>,
-}
-
-impl Sat {
-    pub fn new(w: usize, h: usize, f: impl Fn(usize) -> bool) -> Sat {
-        let mut s = vec![0u32; (w + 1) * (h + 1)];
-        for y in 0..h {
-            let mut row = 0u32;
-            for x in 0..w {
-                row += f(y * w + x) as u32;
-                s[(y + 1) * (w + 1) + x + 1] = s[y * (w + 1) + x + 1] + row;
-            }
-        }
-        Sat { w, s }
-    }
-
-    /// Count over the inclusive box [x0, x1] × [y0, y1] (coordinates must be in range).
-    pub fn sum(&self, x0: isize, y0: isize, x1: isize, y1: isize) -> u32 {
-        let w = self.w + 1;
-        let at = |x: isize, y: isize| self.s[y as usize * w + x as usize];
-        at(x1 + 1, y1 + 1) + at(x0, y0) - at(x0, y1 + 1) - at(x1 + 1, y0)
-    }
 }
