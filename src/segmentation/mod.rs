@@ -266,9 +266,13 @@ fn organized_grid(input: &ViewInput) -> Option<DepthGrid> {
     let m = x0.len() / 2;
     let x0 = *x0.select_nth_unstable_by(m, f64::total_cmp).1;
     let y0 = *y0.select_nth_unstable_by(m, f64::total_cmp).1;
-    let on_grid = (0..w * h).filter(|&k| ok(k)).all(|k| {
-        (pts[k][0] as f64 - x0 - (k % w) as f64 * s).abs() < 0.25 * s
-            && (pts[k][1] as f64 - y0 - (k / w) as f64 * s).abs() < 0.25 * s
+    let on_grid = (0..h).all(|y| {
+        (0..w).all(|x| {
+            let p = &pts[y * w + x];
+            !ok_point(p)
+                || ((p[0] as f64 - x0 - x as f64 * s).abs() < 0.25 * s
+                    && (p[1] as f64 - y0 - y as f64 * s).abs() < 0.25 * s)
+        })
     });
     on_grid.then(|| DepthGrid {
         width: w,
@@ -292,7 +296,7 @@ fn ok_point(p: &[f32; 3]) -> bool {
 fn estimate_noise(g: &DepthGrid) -> f64 {
     let (w, h) = (g.width, g.height);
     // Every second row and column is plenty for one number.
-    let mut r2: Vec<f64> = Vec::with_capacity(w * h / 2);
+    let mut r2: Vec<f64> = Vec::with_capacity(w * h);
     for y in (0..h).step_by(2) {
         for x in 1..w.saturating_sub(1) {
             let k = y * w + x;
