@@ -679,20 +679,33 @@ pub fn segment_view(
     }
 
     // Patches, in the planning frame.
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); models.len()];
+    // Each region's pixels in ascending order, all in one buffer (a counting sort).
+    let mut start = vec![0usize; models.len() + 1];
+    for &r in &gr.region {
+        start[r as usize + 1] += 1;
+    }
+    for r in 1..start.len() {
+        start[r] += start[r - 1];
+    }
+    let mut next = start.clone();
+    let mut members = vec![0usize; w * h];
     for (k, &r) in gr.region.iter().enumerate() {
-        if r > 0 {
-            members[r as usize].push(k);
-        }
+        members[next[r as usize]] = k;
+        next[r as usize] += 1;
     }
     let mut patches = Vec::new();
     let mut relabel = vec![0u32; models.len()];
-    for (r, pix) in members.iter().enumerate().skip(1) {
+    let mut pts = Vec::new();
+    for r in 1..models.len() {
+        let pix = &members[start[r]..start[r + 1]];
         if pix.len() < params.min_region {
             continue;
         }
         let id = first_id + patches.len() as u32;
-        if let Some(p) = make_patch(&g, &d, &gr.region, r as u32, pix, id, input, params, sigma) {
+        let made = make_patch(
+            &g, &d, &gr.region, r as u32, pix, &mut pts, id, input, params, sigma,
+        );
+        if let Some(p) = made {
             relabel[r] = id;
             patches.push(p);
         }
@@ -868,15 +881,19 @@ fn make_patch(
     region: &[u32],
     r: u32,
     pix: &[usize],
+    pts: &mut Vec<P>,
     id: u32,
     input: &ViewInput,
     params: &SegmentationParams,
     sigma: f64,
 ) -> Option<SurfacePatch> {
     let pose = &input.sensor_pose;
-    let pts: Vec<P> = pix.iter().map(|&k| g.point(k)).collect();
-    let plane = fit_plane(&pts)?;
-    let plane_rms = rms(&plane, &pts);
+    // The caller's buffer, reused from patch to patch.
+    pts.clear();
+    pts.extend(pix.iter().map(|&k| g.point(k)));
+    let pts = &pts[..];
+    let plane = fit_plane(pts)?;
+    let plane_rms = rms(&plane, pts);
     // Boundary pixels, traced from the top-most, left-most one.
     let (w, h) = (g.width as isize, g.height as isize);
     let inside = |x: isize, y: isize| {
@@ -895,17 +912,13 @@ fn make_patch(
     }
     let xy = |(x, y): (isize, isize)| (g.x0 + x as f64 * g.spacing, g.y0 + y as f64 * g.spacing);
     let to_world = |p: P| pose * P3::new(p[0], p[1], p[2]);
-    let normals: Vec<Vector3<f64>> = pix
-        .iter()
-        .filter_map(|&k| d.normal(k))
-        .map(Vector3::from)
-        .collect();
+    let with_normal = pix.iter().filter(|&&k| d.is_valid(k)).count();
     // Plane or quadric is decided on a sample (a large table need not be fitted twice in full).
     let stride = pts.len().div_ceil(5000).max(1);
     let sample: Vec<P> = pts.iter().copied().step_by(stride).collect();
     let sample_plane = fit_plane(&sample)?;
     let graph = fit_graph(&sample);
-    let flat = normals.len() < 10
+    let flat = with_normal < 10
         || graph
             .as_ref()
             .is_none_or(|q| !prefers_quadric(rms(&sample_plane, &sample), rms(q, &sample)));
@@ -927,11 +940,16 @@ fn make_patch(
         return Some(p);
     }
     // A quadric patch: cylinder, sphere or a general graph quadric.
-    let centroid_s = fit::centroid(&pts);
-    let graph = fit_graph(&pts)?;
-    let graph_rms = rms(&graph, &pts);
-    let cyl = fit_cylinder(&pts, &normals);
-    let sph = fit_sphere(&pts);
+    let normals: Vec<Vector3<f64>> = pix
+        .iter()
+        .filter_map(|&k| d.normal(k))
+        .map(Vector3::from)
+        .collect();
+    let centroid_s = fit::centroid(pts);
+    let graph = fit_graph(pts)?;
+    let graph_rms = rms(&graph, pts);
+    let cyl = fit_cylinder(pts, &normals);
+    let sph = fit_sphere(pts);
     let tau = params.residual_sigmas * sigma;
     let n_c = graph.normal(&[centroid_s.x, centroid_s.y, centroid_s.z]);
     let (class, q4, radius, convex, fit_rms) = match (cyl, sph) {
