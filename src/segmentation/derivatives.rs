@@ -29,8 +29,9 @@ pub struct LocalFit {
     pub zxx: f64,
     pub zxy: f64,
     pub zyy: f64,
-    /// Large where the window spans a crease or a step.
-    pub rms: f64,
+    /// Mean square residual per degree of freedom, m² (large where the window spans a crease
+    /// or a step).
+    pub mean_square: f64,
 }
 
 impl LocalFit {
@@ -38,10 +39,10 @@ impl LocalFit {
     /// viewer, so a surface bulging towards the sensor has H < 0).
     pub fn hk(&self) -> (f64, f64) {
         let (hx, hy, hxx, hxy, hyy) = (-self.zx, -self.zy, -self.zxx, -self.zxy, -self.zyy);
-        let g = 1.0 + hx * hx + hy * hy;
-        let kk = (hxx * hyy - hxy * hxy) / (g * g);
+        let inv_g = 1.0 / (1.0 + hx * hx + hy * hy);
+        let kk = (hxx * hyy - hxy * hxy) * inv_g * inv_g;
         let hh = ((1.0 + hx * hx) * hyy - 2.0 * hx * hy * hxy + (1.0 + hy * hy) * hxx)
-            / (2.0 * g * g.sqrt());
+            * (0.5 * inv_g * inv_g.sqrt());
         (hh, kk)
     }
 }
@@ -131,7 +132,7 @@ pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
         zxx[k] = f.zxx;
         zxy[k] = f.zxy;
         zyy[k] = f.zyy;
-        fit_rms[k] = f.rms;
+        fit_rms[k] = f.mean_square.sqrt();
     });
     Derivatives {
         zx,
@@ -171,6 +172,10 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
     let mean_t2 = st2 / n;
     let p2: [f64; N] = t.map(|v| v * v - mean_t2);
     let sp2: f64 = p2.iter().map(|v| v * v).sum();
+    // The projections' normalisations, as factors: a division per pixel and coefficient would
+    // cost more than the sums.
+    let (inv_n2, inv_nst2, inv_nsp2) = (1.0 / (n * n), 1.0 / (n * st2), 1.0 / (n * sp2));
+    let (inv_st2st2, inv_dof) = (1.0 / (st2 * st2), 1.0 / (n * n - 6.0));
 
     // Windows with a missing pixel give nothing: the valid pixels in each column of the last N
     // rows, summed over N columns, must number N².
@@ -248,19 +253,19 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
                 szz += q3;
             }
             // Residual sum of squares: Σz² less the energy in the six orthogonal basis functions.
-            let explained = s0 * s0 / (n * n)
-                + (s1 * s1 + sy0 * sy0) / (n * st2)
-                + (s2 * s2 + sp0 * sp0) / (n * sp2)
-                + sy1 * sy1 / (st2 * st2);
+            let explained = s0 * s0 * inv_n2
+                + (s1 * s1 + sy0 * sy0) * inv_nst2
+                + (s2 * s2 + sp0 * sp0) * inv_nsp2
+                + sy1 * sy1 * inv_st2st2;
             visit(
                 y * w + x,
                 &LocalFit {
-                    zx: s1 / (n * st2),
-                    zy: sy0 / (n * st2),
-                    zxx: 2.0 * s2 / (n * sp2),
-                    zyy: 2.0 * sp0 / (n * sp2),
-                    zxy: sy1 / (st2 * st2),
-                    rms: ((szz - explained).max(0.0) / (n * n - 6.0)).sqrt(),
+                    zx: s1 * inv_nst2,
+                    zy: sy0 * inv_nst2,
+                    zxx: 2.0 * s2 * inv_nsp2,
+                    zyy: 2.0 * sp0 * inv_nsp2,
+                    zxy: sy1 * inv_st2st2,
+                    mean_square: (szz - explained).max(0.0) * inv_dof,
                 },
             );
         }
@@ -278,7 +283,7 @@ pub fn hk(d: &Derivatives, k: usize) -> Option<(f64, f64)> {
         zxx: d.zxx[k],
         zxy: d.zxy[k],
         zyy: d.zyy[k],
-        rms: d.fit_rms[k],
+        mean_square: d.fit_rms[k] * d.fit_rms[k],
     };
     Some(f.hk())
 }

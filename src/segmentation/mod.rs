@@ -585,10 +585,11 @@ pub fn segment_view(
     // One pass over the local fits keeps the normal and the HK type of each pixel.
     let mut d = Slopes::none(w * h);
     let mut types: Vec<Option<SurfaceType>> = vec![None; w * h];
+    let crease_ms = (2.5 * sigma).powi(2);
     local_fits(&g, params.window, |k, f| {
         // Windows a quadratic does not fit span a crease or a step: no curvature, no normal
         // there (the competitive fill assigns those pixels by residual alone).
-        if f.rms > 2.5 * sigma {
+        if f.mean_square > crease_ms {
             return;
         }
         d.zx[k] = f.zx;
