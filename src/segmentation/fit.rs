@@ -54,6 +54,60 @@ impl Model {
         }
     }
 
+    /// Region growing's test of one point: its depth residual (as [`Model::depth_residual`])
+    /// within `tau`, and the normal of the point's local fit, from its depth slopes
+    /// (∂z/∂x, ∂z/∂y), within acos(`cos_tol`) of the surface's (as [`Model::normal`]). The same
+    /// test, with the divisions and square roots the two would repeat left out; NaN slopes
+    /// fail.
+    pub fn admits(&self, p: &P, tau: f64, slopes: [f64; 2], cos_tol: f64) -> bool {
+        // The residual and the surface normal (unit, except a graph quadric's: (fx, fy, −1)).
+        let (r, m, m2) = match self {
+            Model::Plane { n, d } => (n.x * p[0] + n.y * p[1] + n.z * p[2] - d, *n, 1.0),
+            Model::Graph { c, origin } => {
+                let (x, y) = (p[0] - origin[0], p[1] - origin[1]);
+                let fx = c[1] + 2.0 * c[3] * x + c[4] * y;
+                let fy = c[2] + c[4] * x + 2.0 * c[5] * y;
+                let z = c[0] + c[1] * x + c[2] * y + c[3] * x * x + c[4] * x * y + c[5] * y * y;
+                (
+                    p[2] - z,
+                    Vector3::new(fx, fy, -1.0),
+                    fx * fx + fy * fy + 1.0,
+                )
+            }
+            Model::Cylinder {
+                axis,
+                point,
+                r,
+                sense,
+            } => {
+                let d = Vector3::from(*p) - point;
+                let radial = d - axis * d.dot(axis);
+                let len = radial.norm();
+                (len - r, radial * (sense / len), 1.0)
+            }
+            Model::Sphere { centre, r, sense } => {
+                let d = Vector3::from(*p) - centre;
+                let len = d.norm();
+                (len - r, d * (sense / len), 1.0)
+            }
+        };
+        let limit = match self {
+            Model::Graph { .. } => tau,
+            _ => tau * m.z.abs().max(0.1),
+        };
+        if r.abs() > limit {
+            return false;
+        }
+        let [a, b] = slopes;
+        let dot = a * m.x + b * m.y - m.z;
+        let norms2 = (1.0 + a * a + b * b) * m2;
+        if cos_tol >= 0.0 {
+            dot >= 0.0 && dot * dot >= cos_tol * cos_tol * norms2
+        } else {
+            dot >= cos_tol * norms2.sqrt()
+        }
+    }
+
     /// Unit normal towards the sensor at (the projection of) p.
     pub fn normal(&self, p: &P) -> Vector3<f64> {
         match self {

@@ -527,17 +527,14 @@ impl Grower<'_> {
         .cos();
         let (w, h) = (self.g.width, self.g.height);
         let accepts = |k: usize| -> bool {
-            if !self.g.valid(k) || self.region[k] != 0 {
-                return false;
-            }
-            let p = self.g.point(k);
-            if model.depth_residual(&p).abs() > self.tau {
-                return false;
-            }
-            match self.d.normal(k) {
-                Some(n) => Vector3::from(n).dot(&model.normal(&p)) >= tol,
-                None => false,
-            }
+            self.region[k] == 0
+                && self.g.valid(k)
+                && model.admits(
+                    &self.g.point(k),
+                    self.tau,
+                    [self.d.zx[k], self.d.zy[k]],
+                    tol,
+                )
         };
         let mut out = Vec::new();
         for &k in seed {
