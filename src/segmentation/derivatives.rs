@@ -328,14 +328,7 @@ mod tests {
         let depth = (0..w * h)
             .map(|i| f((i % w) as f64 * s - 0.015, (i / w) as f64 * s - 0.015))
             .collect();
-        DepthGrid {
-            width: w,
-            height: h,
-            spacing: s,
-            x0: -0.015,
-            y0: -0.015,
-            depth,
-        }
+        DepthGrid::new(w, h, s, -0.015, -0.015, depth)
     }
 
     #[test]

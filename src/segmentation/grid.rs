@@ -1,11 +1,62 @@
 //! The regular depth grid segmentation works on: organized clouds map onto it directly,
 //! unorganized ones are projected onto it along the sensor's optical axis.
 
+use strength_reduce::StrengthReducedUsize;
+
+/// A w × h pixel lattice in row-major order: pixel index ↔ column and row, and 4-neighbours.
+/// Division by the width is strength-reduced (a multiplication): it sits on every hot path of
+/// growing, filling and flooding.
+#[derive(Debug, Clone, Copy)]
+pub struct Lattice {
+    pub width: usize,
+    pub height: usize,
+    div: StrengthReducedUsize,
+}
+
+impl Lattice {
+    /// A lattice of `width` (at least 1) × `height` pixels.
+    pub fn new(width: usize, height: usize) -> Lattice {
+        Lattice {
+            width,
+            height,
+            div: StrengthReducedUsize::new(width.max(1)),
+        }
+    }
+
+    /// Column and row of pixel k.
+    pub fn xy(&self, k: usize) -> (usize, usize) {
+        let (y, x) = StrengthReducedUsize::div_rem(k, self.div);
+        (x, y)
+    }
+
+    /// The 4-connected neighbours of pixel k inside the lattice.
+    pub fn neighbours4(&self, k: usize) -> impl Iterator<Item = usize> {
+        let (x, _) = self.xy(k);
+        let (w, n) = (self.width, self.width * self.height);
+        let mut v = [usize::MAX; 4];
+        if x > 0 {
+            v[0] = k - 1;
+        }
+        if x + 1 < w {
+            v[1] = k + 1;
+        }
+        if k >= w {
+            v[2] = k - w;
+        }
+        if k + w < n {
+            v[3] = k + w;
+        }
+        v.into_iter().filter(|&q| q != usize::MAX)
+    }
+}
+
 /// Depth (sensor z) on a regular x/y grid in the sensor frame; NaN for no return.
 #[derive(Debug, Clone)]
 pub struct DepthGrid {
     pub width: usize,
     pub height: usize,
+    /// The same width × height, for index arithmetic.
+    pub lattice: Lattice,
     /// Grid spacing in x and y, m.
     pub spacing: f64,
     /// Sensor-frame x, y of pixel (0, 0).
@@ -15,10 +66,33 @@ pub struct DepthGrid {
 }
 
 impl DepthGrid {
+    /// A grid of `width` × `height` depths (row-major, `depth.len()` = width × height) with
+    /// pixel (0, 0) at sensor-frame (`x0`, `y0`).
+    pub fn new(
+        width: usize,
+        height: usize,
+        spacing: f64,
+        x0: f64,
+        y0: f64,
+        depth: Vec<f64>,
+    ) -> Self {
+        debug_assert_eq!(depth.len(), width * height);
+        DepthGrid {
+            width,
+            height,
+            lattice: Lattice::new(width, height),
+            spacing,
+            x0,
+            y0,
+            depth,
+        }
+    }
+
     pub fn xy(&self, k: usize) -> (f64, f64) {
+        let (x, y) = self.lattice.xy(k);
         (
-            self.x0 + (k % self.width) as f64 * self.spacing,
-            self.y0 + (k / self.width) as f64 * self.spacing,
+            self.x0 + x as f64 * self.spacing,
+            self.y0 + y as f64 * self.spacing,
         )
     }
 

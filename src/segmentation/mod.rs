@@ -19,7 +19,7 @@ use crate::geometry::{P3, V3};
 use crate::surface::{QuadricClass, Surface, SurfacePatch};
 use derivatives::{classify, local_fits, second_noise_gain, Slopes, SurfaceType};
 use fit::{fit_cylinder, fit_graph, fit_plane, fit_sphere, rms, Model, P};
-use grid::DepthGrid;
+use grid::{DepthGrid, Lattice};
 use nalgebra::{Isometry3, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BinaryHeap;
@@ -221,14 +221,7 @@ fn to_grid(
         cell[i] = Some(k);
     }
     Ok((
-        DepthGrid {
-            width: w,
-            height: h,
-            spacing: s,
-            x0: lo[0],
-            y0: lo[1],
-            depth,
-        },
+        DepthGrid::new(w, h, s, lo[0], lo[1], depth),
         Cells::Projected(cell),
     ))
 }
@@ -274,16 +267,12 @@ fn organized_grid(input: &ViewInput) -> Option<DepthGrid> {
                     && (p[1] as f64 - y0 - y as f64 * s).abs() < 0.25 * s)
         })
     });
-    on_grid.then(|| DepthGrid {
-        width: w,
-        height: h,
-        spacing: s,
-        x0,
-        y0,
-        depth: pts
+    on_grid.then(|| {
+        let depth = pts
             .iter()
             .map(|p| if ok_point(p) { p[2] as f64 } else { f64::NAN })
-            .collect(),
+            .collect();
+        DepthGrid::new(w, h, s, x0, y0, depth)
     })
 }
 
@@ -328,10 +317,10 @@ fn estimate_noise(g: &DepthGrid) -> f64 {
 /// The pixels of each seed: connected interiors of large same-type regions, largest first.
 fn seeds(
     types: &[Option<SurfaceType>],
-    w: usize,
-    h: usize,
+    lat: Lattice,
     params: &SegmentationParams,
 ) -> Vec<Vec<usize>> {
+    let (w, h) = (lat.width, lat.height);
     let interior = uniform_boxes(types, w, h, params.seed_erosion);
     let mut seen = vec![false; w * h];
     let mut out = Vec::new();
@@ -340,7 +329,7 @@ fn seeds(
             continue;
         }
         let t = types[start];
-        let comp = flood(start, w, h, &mut seen, |q| interior[q] && types[q] == t);
+        let comp = flood(start, lat, &mut seen, |q| interior[q] && types[q] == t);
         if comp.len() >= params.min_seed {
             out.push(comp);
         }
@@ -404,8 +393,7 @@ fn uniform_boxes(types: &[Option<SurfaceType>], w: usize, h: usize, e: usize) ->
 /// in `seen` (which also keeps them from being visited twice).
 fn flood(
     start: usize,
-    w: usize,
-    h: usize,
+    lat: Lattice,
     seen: &mut [bool],
     accept: impl Fn(usize) -> bool,
 ) -> Vec<usize> {
@@ -415,7 +403,7 @@ fn flood(
     while i < out.len() {
         let k = out[i];
         i += 1;
-        for q in neighbours4(k, w, h) {
+        for q in lat.neighbours4(k) {
             if !seen[q] && accept(q) {
                 seen[q] = true;
                 out.push(q);
@@ -423,25 +411,6 @@ fn flood(
         }
     }
     out
-}
-
-fn neighbours4(k: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
-    // One division (for x); the row tests need none.
-    let x = k % w;
-    let mut v = [usize::MAX; 4];
-    if x > 0 {
-        v[0] = k - 1;
-    }
-    if x + 1 < w {
-        v[1] = k + 1;
-    }
-    if k >= w {
-        v[2] = k - w;
-    }
-    if k + w < w * h {
-        v[3] = k + w;
-    }
-    v.into_iter().filter(|&q| q != usize::MAX)
 }
 
 struct Grower<'a> {
@@ -525,7 +494,7 @@ impl Grower<'_> {
             _ => self.params.quadric_normal_tolerance,
         }
         .cos();
-        let (w, h) = (self.g.width, self.g.height);
+        let lat = self.g.lattice;
         let accepts = |k: usize| -> bool {
             self.region[k] == 0
                 && self.g.valid(k)
@@ -547,7 +516,7 @@ impl Grower<'_> {
         while i < out.len() {
             let k = out[i];
             i += 1;
-            for q in neighbours4(k, w, h) {
+            for q in lat.neighbours4(k) {
                 if self.stamp[q] != mark && accepts(q) {
                     self.stamp[q] = mark;
                     out.push(q);
@@ -594,7 +563,7 @@ pub fn segment_view(
         let (hh, kk) = f.hk();
         types[k] = Some(classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)));
     });
-    let seeds = seeds(&types, w, h, params);
+    let seeds = seeds(&types, g.lattice, params);
     let tau = params.residual_sigmas * sigma;
     let mut gr = Grower {
         g: &g,
@@ -664,7 +633,7 @@ pub fn segment_view(
         .map(|k| (gr.region[k] == 0 && d.is_valid(k)).then_some(SurfaceType::Flat))
         .collect();
     if leftover.iter().filter(|t| t.is_some()).count() >= params.min_seed {
-        let more = self::seeds(&leftover, w, h, params);
+        let more = self::seeds(&leftover, g.lattice, params);
         grow_all(&mut gr, &mut models, &more);
     }
     // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
@@ -752,7 +721,7 @@ fn leftover_planes(
     params: &SegmentationParams,
 ) {
     use rand::{rngs::StdRng, Rng, SeedableRng};
-    let (w, h) = (g.width, g.height);
+    let (w, h, lat) = (g.width, g.height, g.lattice);
     let mut seen = vec![false; w * h];
     let mut taken = vec![false; w * h];
     let mut rng = StdRng::seed_from_u64(7);
@@ -760,7 +729,7 @@ fn leftover_planes(
         if seen[start] || region[start] != 0 || !g.valid(start) {
             continue;
         }
-        let comp = flood(start, w, h, &mut seen, |q| region[q] == 0 && g.valid(q));
+        let comp = flood(start, lat, &mut seen, |q| region[q] == 0 && g.valid(q));
         if comp.len() < params.min_region {
             continue;
         }
@@ -794,7 +763,7 @@ fn leftover_planes(
             if taken[k0] || !is_in(k0) {
                 continue;
             }
-            let set = flood(k0, w, h, &mut taken, |q| {
+            let set = flood(k0, lat, &mut taken, |q| {
                 region[q] == 0 && g.valid(q) && is_in(q)
             });
             if set.len() > best_set.len() {
@@ -818,7 +787,7 @@ const FILL_NORMAL_COS: f64 = 0.819_152;
 /// The normal from central differences over a pixel's 3 × 3 neighbourhood (towards the sensor).
 fn local_normal(g: &DepthGrid, k: usize) -> Option<Vector3<f64>> {
     let (w, h) = (g.width, g.height);
-    let (x, y) = (k % w, k / w);
+    let (x, y) = g.lattice.xy(k);
     if x == 0 || y == 0 || x + 1 >= w || y + 1 >= h {
         return None;
     }
@@ -839,11 +808,11 @@ fn local_normal(g: &DepthGrid, k: usize) -> Option<Vector3<f64>> {
 /// Regions below `first` have already been filled against the same unclaimed pixels, and their
 /// tests are deterministic, so they would claim nothing more.
 fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64, first: u32) {
-    let (w, h) = (g.width, g.height);
+    let (w, h, lat) = (g.width, g.height, g.lattice);
     let mut heap = BinaryHeap::new();
     let push =
         |heap: &mut BinaryHeap<(std::cmp::Reverse<u64>, usize, u32)>, region: &[u32], k: usize| {
-            for q in neighbours4(k, w, h) {
+            for q in lat.neighbours4(k) {
                 if region[q] == 0 && g.valid(q) {
                     let model = &models[region[k] as usize];
                     let p = g.point(q);
