@@ -54,6 +54,35 @@ impl Model {
         }
     }
 
+    /// [`Model::depth_residual`] and [`Model::normal`] at p together, sharing their work.
+    pub fn depth_residual_and_normal(&self, p: &P) -> (f64, Vector3<f64>) {
+        match self {
+            Model::Graph { .. } => (self.residual(p), self.normal(p)),
+            Model::Plane { n, d } => {
+                let r = n.x * p[0] + n.y * p[1] + n.z * p[2] - d;
+                (r / n.z.abs().max(0.1), *n)
+            }
+            Model::Cylinder {
+                axis,
+                point,
+                r,
+                sense,
+            } => {
+                let d = Vector3::from(*p) - point;
+                let radial = d - axis * d.dot(axis);
+                let len = radial.norm();
+                let n = radial * (sense / len);
+                ((len - r) / n.z.abs().max(0.1), n)
+            }
+            Model::Sphere { centre, r, sense } => {
+                let d = Vector3::from(*p) - centre;
+                let len = d.norm();
+                let n = d * (sense / len);
+                ((len - r) / n.z.abs().max(0.1), n)
+            }
+        }
+    }
+
     /// Region growing's test of one point: its depth residual (as [`Model::depth_residual`])
     /// within `tau`, and the normal of the point's local fit, from its depth slopes
     /// (∂z/∂x, ∂z/∂y), within acos(`cos_tol`) of the surface's (as [`Model::normal`]). The same

@@ -784,8 +784,8 @@ fn leftover_planes(
 /// cos 35°: 3 × 3 central-difference normals on quantised depth scatter by about 10°.
 const FILL_NORMAL_COS: f64 = 0.819_152;
 
-/// The normal from central differences over a pixel's 3 × 3 neighbourhood (towards the sensor).
-fn local_normal(g: &DepthGrid, k: usize) -> Option<Vector3<f64>> {
+/// Depth slopes (∂z/∂x, ∂z/∂y) from central differences over a pixel's 3 × 3 neighbourhood.
+fn local_slopes(g: &DepthGrid, k: usize) -> Option<[f64; 2]> {
     let (w, h) = (g.width, g.height);
     let (x, y) = g.lattice.xy(k);
     if x == 0 || y == 0 || x + 1 >= w || y + 1 >= h {
@@ -801,7 +801,7 @@ fn local_normal(g: &DepthGrid, k: usize) -> Option<Vector3<f64>> {
         return None;
     }
     let s = 2.0 * g.spacing;
-    Some(Vector3::new((r - l) / s, (d - u) / s, -1.0).normalize())
+    Some([(r - l) / s, (d - u) / s])
 }
 
 /// Grows the regions numbered `first` and up into unclaimed neighbours by residual, best first.
@@ -810,20 +810,29 @@ fn local_normal(g: &DepthGrid, k: usize) -> Option<Vector3<f64>> {
 fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64, first: u32) {
     let (w, h, lat) = (g.width, g.height, g.lattice);
     let mut heap = BinaryHeap::new();
-    let push =
+    // The region that last offered each pixel: the same offer again would be the same entry.
+    let mut offered = vec![0u32; w * h];
+    let mut push =
         |heap: &mut BinaryHeap<(std::cmp::Reverse<u64>, usize, u32)>, region: &[u32], k: usize| {
+            let r = region[k];
             for q in lat.neighbours4(k) {
-                if region[q] == 0 && g.valid(q) {
-                    let model = &models[region[k] as usize];
-                    let p = g.point(q);
-                    let res = model.depth_residual(&p).abs();
-                    // Where the pixel's own small-scale normal exists, it must roughly agree:
-                    // this stops the fill at sharp creases.
-                    let agrees = local_normal(g, q)
-                        .is_none_or(|n| n.dot(&model.normal(&p)) >= FILL_NORMAL_COS);
-                    if res <= tau && agrees {
-                        heap.push((std::cmp::Reverse(res.to_bits()), q, region[k]));
-                    }
+                if region[q] != 0 || offered[q] == r || !g.valid(q) {
+                    continue;
+                }
+                offered[q] = r;
+                let p = g.point(q);
+                let (res, n) = models[r as usize].depth_residual_and_normal(&p);
+                let res = res.abs();
+                // Where the pixel's own small-scale normal exists, it must roughly agree: this
+                // stops the fill at sharp creases (the angle test without the square root).
+                let agrees = || {
+                    local_slopes(g, q).is_none_or(|[a, b]| {
+                        let dot = a * n.x + b * n.y - n.z;
+                        dot >= 0.0 && dot * dot >= FILL_NORMAL_COS.powi(2) * (1.0 + a * a + b * b)
+                    })
+                };
+                if res <= tau && agrees() {
+                    heap.push((std::cmp::Reverse(res.to_bits()), q, r));
                 }
             }
         };
