@@ -271,4 +271,28 @@ fn unorganized_clouds_match_organized_ones() {
     let both = segment_views(&[input(&s), input(&s1)], &SegmentationParams::default()).unwrap();
     let n0 = both[0].patches.len() as u32;
     assert_eq!(both[1].patches[0].id, n0 + 1);
+    // The views run on their own threads; the result is what one view after another gives.
+    let params = SegmentationParams::default();
+    let alone = [
+        segment_view(&input(&s), 1, &params).unwrap(),
+        segment_view(&input(&s1), n0 + 1, &params).unwrap(),
+    ];
+    for (a, b) in alone.iter().zip(&both) {
+        assert_eq!(a.labels, b.labels);
+        assert_eq!(format!("{:?}", a.patches), format!("{:?}", b.patches));
+    }
+    // A bad view fails the call with its own error, whichever thread it ran on.
+    let nan = vec![[f32::NAN; 3]; 64];
+    let bad = ViewInput {
+        view: 7,
+        width: 8,
+        height: 8,
+        points: &nan,
+        sensor_pose: s.sensor_pose,
+    };
+    let err = segment_views(&[input(&s), bad], &params).unwrap_err();
+    assert!(
+        matches!(err, SegmentationError::TooFewPoints { view: 7, .. }),
+        "{err}"
+    );
 }

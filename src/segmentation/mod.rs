@@ -1100,17 +1100,48 @@ fn mark_support(patches: &mut [SurfacePatch], tilt: f64) {
     }
 }
 
-/// Segments several views; patch ids run on across views from 1.
+/// Segments several views; patch ids run on across views from 1. The views are independent, so
+/// with more than one core each gets its own thread (a pair then takes about one view's time);
+/// the result is the same as segmenting them one after another.
 pub fn segment_views(
     views: &[ViewInput],
     params: &SegmentationParams,
 ) -> Result<Vec<ViewSegmentation>, SegmentationError> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let each: Vec<Result<ViewSegmentation, SegmentationError>> = if views.len() > 1 && cores > 1 {
+        std::thread::scope(|scope| {
+            let running: Vec<_> = views
+                .iter()
+                .map(|v| scope.spawn(move || segment_view(v, 1, params)))
+                .collect();
+            running
+                .into_iter()
+                .map(|t| t.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        })
+    } else {
+        views.iter().map(|v| segment_view(v, 1, params)).collect()
+    };
     let mut next = 1;
     let mut out = Vec::with_capacity(views.len());
-    for v in views {
-        let s = segment_view(v, next, params)?;
+    for s in each {
+        let mut s = s?;
+        renumber(&mut s, next - 1);
         next += s.patches.len() as u32;
         out.push(s);
     }
     Ok(out)
+}
+
+/// Shifts a view's patch ids (and its labels with them) by `offset`.
+fn renumber(s: &mut ViewSegmentation, offset: u32) {
+    if offset == 0 {
+        return;
+    }
+    for p in &mut s.patches {
+        p.id += offset;
+    }
+    for l in s.labels.iter_mut().filter(|l| **l != 0) {
+        *l += offset;
+    }
 }
