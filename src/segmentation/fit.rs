@@ -179,9 +179,8 @@ pub fn fit_plane(pts: &[P]) -> Option<Model> {
 /// [`fit_plane`] over points that `pts` yields afresh on each call (two passes), so that a
 /// large region's points need not be gathered first.
 pub fn fit_plane_by<I: Iterator<Item = P>>(pts: impl Fn() -> I) -> Option<Model> {
-    if pts().nth(2).is_none() {
-        return None;
-    }
+    // At least three points.
+    pts().nth(2)?;
     let c = centroid_of(pts());
     let mut m = Matrix3::zeros();
     for p in pts() {
