@@ -9,6 +9,7 @@ use crate::msgs::preshape_msgs::msg::GraspPlan;
 use crate::msgs::sensor_msgs::msg::PointCloud2;
 use crate::msgs::tf2_msgs::msg::TFMessage;
 use crate::msgs::visualization_msgs::msg::MarkerArray;
+use crate::msgs::RosMessage;
 use crate::pairing::{Pairer, Push};
 use crate::pipeline::{plan_pair, PairOutput};
 use crate::replay::TfBuffer;
@@ -432,35 +433,9 @@ async fn futures_select_all<F: std::future::Future + Unpin>(mut futs: Vec<F>) ->
     .await
 }
 
-/// The message types `play` and `echo` know, by ROS 2 type name.
-macro_rules! with_known_type {
-    ($name:expr, $T:ident => $body:expr, $otherwise:expr) => {{
-        use crate::msgs::*;
-        match $name {
-            "sensor_msgs/msg/PointCloud2" => {
-                type $T = sensor_msgs::msg::PointCloud2;
-                $body
-            }
-            "tf2_msgs/msg/TFMessage" => {
-                type $T = tf2_msgs::msg::TFMessage;
-                $body
-            }
-            "preshape_msgs/msg/GraspPlan" => {
-                type $T = preshape_msgs::msg::GraspPlan;
-                $body
-            }
-            "visualization_msgs/msg/MarkerArray" => {
-                type $T = visualization_msgs::msg::MarkerArray;
-                $body
-            }
-            "std_msgs/msg/ColorRGBA" => {
-                type $T = std_msgs::msg::ColorRGBA;
-                $body
-            }
-            _ => $otherwise,
-        }
-    }};
-}
+// `with_known_type!(name, T => body, otherwise)`: the message types `play`, `echo` and `record`
+// know, by ROS 2 type name; build.rs writes one arm per type under msg/.
+include!(concat!(env!("OUT_DIR"), "/known_types.rs"));
 
 type Sender = Box<dyn Fn(&[u8]) -> Result<(), String>>;
 
@@ -850,5 +825,38 @@ mod tests {
         }
         let leeway = d.iter().find(|(n, _)| n == "hand.leeway").unwrap();
         assert_eq!(leeway.1, ros2_client::ParameterValue::Double(0.005));
+    }
+
+    #[test]
+    fn every_message_file_names_a_type_play_echo_and_record_know() {
+        // Type names from the .msg files themselves, not from the generated code.
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("msg");
+        let mut names = Vec::new();
+        let mut add = |dir: std::path::PathBuf, pkg: &str| {
+            for e in std::fs::read_dir(dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "msg") {
+                    let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
+                    names.push(format!("{pkg}/msg/{stem}"));
+                }
+            }
+        };
+        add(root.join("msg"), "preshape_msgs");
+        for e in std::fs::read_dir(root.join("standard")).unwrap() {
+            let p = e.unwrap().path();
+            if !p.is_dir() {
+                continue;
+            }
+            let pkg = p.file_name().unwrap().to_string_lossy().into_owned();
+            add(p, &pkg);
+        }
+        assert!(names.len() >= 27, "{names:?}");
+        for name in &names {
+            let resolved: Option<&str> =
+                with_known_type!(name.as_str(), T => Some(<T as RosMessage>::TYPE_NAME), None);
+            assert_eq!(resolved, Some(name.as_str()));
+        }
+        let unknown: Option<&str> = with_known_type!("nav_msgs/msg/Odometry", T => Some(<T as RosMessage>::TYPE_NAME), None);
+        assert_eq!(unknown, None);
     }
 }

@@ -193,9 +193,39 @@ fn shipped_node_parameter_file_is_valid_and_applies() {
 fn record_captures_what_play_publishes() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
     let rec = dir.join("recorded.mcap");
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap");
+    // The shipped cuboid bag plus a message of a type the node itself never uses: play and
+    // record know every type under msg/.
+    let src = dir.join("cuboid-and-pose.mcap");
+    {
+        use preshape::msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion};
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap");
+        let mut w = preshape::bag::BagWriter::create(&src).unwrap();
+        let msgs = preshape::bag::read(&shipped).unwrap();
+        for m in &msgs {
+            w.write_raw(m).unwrap();
+        }
+        let mut pose = PoseStamped::default();
+        pose.header.frame_id = "world".into();
+        pose.pose = Pose {
+            position: Point {
+                x: 0.1,
+                y: -0.2,
+                z: 0.3,
+            },
+            orientation: Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            },
+        };
+        let t = msgs.last().unwrap().log_time + 1;
+        w.write("/target_pose", t, &pose).unwrap();
+        w.finish().unwrap();
+    }
     let script = format!(
-        "B={b}; $B record {rec} --topics /tf_static /striper/view_a/points /striper/view_b/points --duration 12 & R=$!; \
+        "B={b}; $B record {rec} --topics /tf_static /striper/view_a/points /striper/view_b/points \
+         /target_pose:=geometry_msgs/msg/PoseStamped --duration 12 & R=$!; \
          sleep 2; $B play {src} --delay 1 >/dev/null 2>&1; kill -INT $R; wait $R; echo \"record=$?\"",
         b = bin(),
         rec = rec.display(),
