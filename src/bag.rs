@@ -41,44 +41,90 @@ pub struct BagMessage {
     pub data: Vec<u8>,
 }
 
-/// Reads every message of a bag, in file order.
+/// Reads every message of a bag, in file order, into memory.
 pub fn read(path: &Path) -> Result<Vec<BagMessage>, BagError> {
-    let p = path.display().to_string();
-    let buf = std::fs::read(path).map_err(|source| BagError::Io {
-        path: p.clone(),
-        source,
-    })?;
-    if !buf.starts_with(mcap::MAGIC) {
-        return Err(BagError::Open {
-            path: p,
-            why: "it does not start with the MCAP magic bytes".into(),
-        });
-    }
-    let stream = mcap::MessageStream::new(&buf).map_err(|e| BagError::Open {
-        path: p.clone(),
-        why: e.to_string(),
-    })?;
-    let mut out = Vec::new();
-    for m in stream {
-        let m = m.map_err(|source| BagError::Corrupt {
+    BagReader::open(path)?.messages().collect()
+}
+
+/// A bag opened for reading. The file is memory-mapped and its messages are decoded one at a
+/// time as they are asked for, so a bag of any size replays in about one message's memory.
+pub struct BagReader {
+    path: String,
+    map: memmap2::Mmap,
+}
+
+impl BagReader {
+    pub fn open(path: &Path) -> Result<Self, BagError> {
+        let p = path.display().to_string();
+        let io = |source| BagError::Io {
             path: p.clone(),
-            index: out.len(),
-            log_time: out.last().map_or(0, |m: &BagMessage| m.log_time),
             source,
-        })?;
-        let schema = m.channel.schema.as_ref();
-        out.push(BagMessage {
-            topic: m.channel.topic.clone(),
-            schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
-            schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
-            schema_data: schema.map(|s| s.data.to_vec()).unwrap_or_default(),
-            message_encoding: m.channel.message_encoding.clone(),
-            log_time: m.log_time,
-            publish_time: m.publish_time,
-            data: m.data.to_vec(),
-        });
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        // SAFETY: the map is only ever read. Another process rewriting the bag while it is read
+        // would show as corruption, or as SIGBUS if it truncated the file: the same terms as any
+        // memory-mapped reader (ripgrep, the MCAP tools).
+        let map = unsafe { memmap2::Mmap::map(&file) }.map_err(io)?;
+        if !map.starts_with(mcap::MAGIC) {
+            return Err(BagError::Open {
+                path: p,
+                why: "it does not start with the MCAP magic bytes".into(),
+            });
+        }
+        Ok(BagReader { path: p, map })
     }
-    Ok(out)
+
+    /// How many messages the bag holds, from its summary statistics (None when it has none,
+    /// as a truncated bag has not).
+    pub fn message_count(&self) -> Option<u64> {
+        mcap::Summary::read(&self.map)
+            .ok()
+            .flatten()
+            .and_then(|s| s.stats)
+            .map(|s| s.message_count)
+    }
+
+    /// The messages in file order. The first error ends the sequence.
+    pub fn messages(&self) -> impl Iterator<Item = Result<BagMessage, BagError>> + '_ {
+        let p = &self.path;
+        let mut stream = Some(
+            mcap::MessageStream::new(&self.map).map_err(|e| BagError::Open {
+                path: p.clone(),
+                why: e.to_string(),
+            }),
+        );
+        let (mut index, mut log_time) = (0usize, 0u64);
+        std::iter::from_fn(move || match stream.take()? {
+            Err(e) => Some(Err(e)),
+            Ok(mut s) => {
+                let m = match s.next()? {
+                    Ok(m) => m,
+                    Err(source) => {
+                        return Some(Err(BagError::Corrupt {
+                            path: p.clone(),
+                            index,
+                            log_time,
+                            source,
+                        }))
+                    }
+                };
+                let schema = m.channel.schema.as_ref();
+                let out = BagMessage {
+                    topic: m.channel.topic.clone(),
+                    schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+                    schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+                    schema_data: schema.map(|s| s.data.to_vec()).unwrap_or_default(),
+                    message_encoding: m.channel.message_encoding.clone(),
+                    log_time: m.log_time,
+                    publish_time: m.publish_time,
+                    data: m.data.into_owned(),
+                };
+                (index, log_time) = (index + 1, out.log_time);
+                stream = Some(Ok(s));
+                Some(Ok(out))
+            }
+        })
+    }
 }
 
 pub struct BagWriter<W: Write + Seek> {

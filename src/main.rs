@@ -436,7 +436,8 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let mut pairs_json = Vec::new();
             let cfg = load_config(config)?;
-            let msgs = preshape::bag::read(&bag)?;
+            // Messages are read one at a time: a bag of any size replays in constant memory.
+            let reader = preshape::bag::BagReader::open(&bag)?;
             let opts = preshape::replay::ReplayOptions {
                 view_topics: topics,
                 planning_frame,
@@ -447,13 +448,17 @@ fn run(cli: Cli) -> Result<()> {
                 Some(p) => Some(preshape::bag::BagWriter::create(p)?),
                 None => None,
             };
-            let bar = indicatif::ProgressBar::new(msgs.len() as u64);
-            if msgs.len() < 50 {
+            let count = reader.message_count();
+            let bar = match count {
+                Some(n) => indicatif::ProgressBar::new(n),
+                None => indicatif::ProgressBar::new_spinner(),
+            };
+            if count.is_some_and(|n| n < 50) {
                 bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
             }
             let mut pair = 0;
-            let stats = preshape::replay::replay(
-                &msgs,
+            let stats = preshape::replay::replay_stream(
+                reader.messages(),
                 &opts,
                 &cfg,
                 &SegmentationParams::default(),
@@ -493,6 +498,12 @@ fn run(cli: Cli) -> Result<()> {
             if let Some(p) = summary {
                 std::fs::write(&p, serde_json::to_string_pretty(&pairs_json)?)
                     .with_context(|| format!("writing {}", p.display()))?;
+            }
+            if let Some(why) = stats.stopped {
+                anyhow::bail!(
+                    "reading stopped after {} messages: {why} (what came before was replayed)",
+                    stats.messages
+                );
             }
         }
         Command::Simulate { scene, out, .. } => {

@@ -84,6 +84,9 @@ pub struct ReplayStats {
     pub pairs: usize,
     /// Reason → count of clouds or pairs not planned.
     pub rejected: BTreeMap<String, usize>,
+    /// Why reading stopped before the end of the bag (a truncated or corrupt file); what came
+    /// before was replayed.
+    pub stopped: Option<String>,
 }
 
 fn view_name(topic: &str) -> String {
@@ -102,6 +105,21 @@ pub fn replay<W: Write + Seek>(
     opts: &ReplayOptions,
     cfg: &PlannerConfig,
     seg: &SegmentationParams,
+    out: Option<&mut BagWriter<W>>,
+    on_pair: impl FnMut(&PairOutput, u64),
+    progress: impl FnMut(usize),
+) -> Result<ReplayStats, BagError> {
+    replay_stream(msgs.iter().map(Ok), opts, cfg, seg, out, on_pair, progress)
+}
+
+/// [`replay`] over messages as a bag reader yields them ([`crate::bag::BagReader::messages`]),
+/// one at a time. A read error ends the replay with what came before it replayed, and the error
+/// in [`ReplayStats::stopped`]; errors writing `out` are returned.
+pub fn replay_stream<W: Write + Seek, M: std::borrow::Borrow<BagMessage>>(
+    msgs: impl IntoIterator<Item = Result<M, BagError>>,
+    opts: &ReplayOptions,
+    cfg: &PlannerConfig,
+    seg: &SegmentationParams,
     mut out: Option<&mut BagWriter<W>>,
     mut on_pair: impl FnMut(&PairOutput, u64),
     mut progress: impl FnMut(usize),
@@ -111,7 +129,15 @@ pub fn replay<W: Write + Seek>(
     let mut pairer = Pairer::new(opts.view_topics.len(), opts.pair_tolerance, opts.max_points);
     let reject =
         |stats: &mut ReplayStats, why: String| *stats.rejected.entry(why).or_default() += 1;
-    for (i, m) in msgs.iter().enumerate() {
+    for (i, m) in msgs.into_iter().enumerate() {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                stats.stopped = Some(e.to_string());
+                break;
+            }
+        };
+        let m: &BagMessage = m.borrow();
         progress(i);
         stats.messages += 1;
         if let Some(o) = out.as_deref_mut() {

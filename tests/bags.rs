@@ -151,3 +151,56 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     );
     assert_eq!(carried.schema_name, "std_msgs/msg/ColorRGBA");
 }
+
+#[test]
+fn a_truncated_bag_replays_up_to_the_break() {
+    // The shipped prism bag: /tf_static, then views a and b of three pairs.
+    let full = bag::BagReader::open(&shipped("prism.mcap")).unwrap();
+    assert_eq!(full.message_count(), Some(7));
+    let bytes = std::fs::read(shipped("prism.mcap")).unwrap();
+    let cut = tmp("prism-cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let reader = bag::BagReader::open(&cut).unwrap();
+    // A cut file has no summary to count from.
+    assert_eq!(reader.message_count(), None);
+    let out_path = tmp("prism-cut-out.mcap");
+    let mut out = BagWriter::create(&out_path).unwrap();
+    let mut grasps = Vec::new();
+    let stats = preshape::replay::replay_stream(
+        reader.messages(),
+        &ReplayOptions::default(),
+        &PlannerConfig::default(),
+        &SegmentationParams::default(),
+        Some(&mut out),
+        |r, _| grasps.push(r.plan.grasps.len()),
+        |_| {},
+    )
+    .unwrap();
+    out.finish().unwrap();
+    let why = stats.stopped.as_deref().expect("reading stops at the cut");
+    assert!(
+        why.contains("prism-cut.mcap") && why.contains("truncated"),
+        "{why}"
+    );
+    assert!((1..7).contains(&stats.messages), "{stats:?}");
+    // Every complete pair before the cut is planned, as in the whole bag.
+    assert_eq!(stats.pairs, (stats.messages - 1) / 2, "{stats:?}");
+    assert!(stats.pairs >= 1, "{stats:?}");
+    let mut whole = Vec::new();
+    let all = bag::read(&shipped("prism.mcap")).unwrap();
+    replay::<std::io::BufWriter<std::fs::File>>(
+        &all,
+        &ReplayOptions::default(),
+        &PlannerConfig::default(),
+        &SegmentationParams::default(),
+        None,
+        |r, _| whole.push(r.plan.grasps.len()),
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(grasps[..], whole[..grasps.len()]);
+    // The output is a whole bag: the inputs read, then plan, markers and two labelled clouds
+    // per pair.
+    let written = bag::read(&out_path).unwrap();
+    assert_eq!(written.len(), stats.messages + 4 * stats.pairs);
+}
