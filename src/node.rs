@@ -442,7 +442,22 @@ type Sender = Box<dyn Fn(&[u8]) -> Result<(), String>>;
 /// Publishes a bag's messages on DDS with their recorded timing (like `ros2 bag play`), after
 /// `delay` seconds for discovery. Topics of unknown types are skipped with a warning.
 pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), String> {
-    let msgs = crate::bag::read(path).map_err(|e| e.to_string())?;
+    // Two passes over the memory-mapped bag, one message at a time: the topics first (their
+    // publishers must exist before the discovery delay), then the publishing.
+    let reader = crate::bag::BagReader::open(path).map_err(|e| e.to_string())?;
+    let mut channels: Vec<(String, String)> = Vec::new();
+    let (mut t0, mut stopped) = (None, None);
+    for m in reader.messages() {
+        match m {
+            Ok(m) => {
+                t0.get_or_insert(m.log_time);
+                if !channels.iter().any(|(t, _)| *t == m.topic) {
+                    channels.push((m.topic, m.schema_name));
+                }
+            }
+            Err(e) => stopped = Some(e.to_string()),
+        }
+    }
     let ctx = context()?;
     let mut node = ctx
         .new_node(
@@ -451,30 +466,27 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), String>
         )
         .map_err(|e| format!("{e:?}"))?;
     let mut senders: std::collections::HashMap<String, Sender> = std::collections::HashMap::new();
-    for m in &msgs {
-        if senders.contains_key(&m.topic) {
-            continue;
-        }
-        let qos = if m.topic == "/tf_static" {
+    for (name, schema_name) in &channels {
+        let qos = if name == "/tf_static" {
             latched()
         } else {
             reliable(10)
         };
         let topic = node
-            .create_topic(&topic_name(&m.topic)?, type_name(&m.schema_name), &qos)
+            .create_topic(&topic_name(name)?, type_name(schema_name), &qos)
             .map_err(|e| format!("{e:?}"))?;
-        let sender: Option<Sender> = with_known_type!(m.schema_name.as_str(), T => {
+        let sender: Option<Sender> = with_known_type!(schema_name.as_str(), T => {
             let p = node.create_publisher::<T>(&topic, None).map_err(|e| format!("{e:?}"))?;
             Some(Box::new(move |data: &[u8]| {
                 let msg: T = crate::msgs::decode(data).map_err(|e| e.to_string())?;
                 p.publish(msg).map_err(|e| format!("{e:?}"))
             }) as Sender)
         }, {
-            eprintln!("[play] skipping {} ({}): type not known to preshape", m.topic, m.schema_name);
+            eprintln!("[play] skipping {name} ({schema_name}): type not known to preshape");
             None
         });
         if let Some(s) = sender {
-            senders.insert(m.topic.clone(), s);
+            senders.insert(name.clone(), s);
         }
     }
     let rt = tokio::runtime::Builder::new_multi_thread()
@@ -483,12 +495,16 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), String>
         .build()
         .map_err(|e| e.to_string())?;
     let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
+    let mut published = 0usize;
     rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
         tokio::time::sleep(std::time::Duration::from_secs_f64(delay.max(0.0))).await;
         let start = tokio::time::Instant::now();
-        let t0 = msgs.first().map_or(0, |m| m.log_time);
-        for m in &msgs {
+        let t0 = t0.unwrap_or(0);
+        for m in reader.messages() {
+            // A read error ends the bag (the first pass has kept it for the report).
+            let Ok(m) = m else { break };
+            published += 1;
             let due = start
                 + std::time::Duration::from_nanos(
                     ((m.log_time.saturating_sub(t0)) as f64 / rate.max(1e-3)) as u64,
@@ -506,11 +522,13 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), String>
         let _ = spin.await;
     });
     eprintln!(
-        "[play] published {} messages from {}",
-        msgs.len(),
+        "[play] published {published} messages from {}",
         path.display()
     );
-    Ok(())
+    match stopped {
+        Some(why) => Err(format!("reading stopped after {published} messages: {why}")),
+        None => Ok(()),
+    }
 }
 
 /// YAML of a message, with any array longer than 32 elements shown by its length (as
