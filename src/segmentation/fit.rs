@@ -54,43 +54,10 @@ impl Model {
         }
     }
 
-    /// [`Model::depth_residual`] and [`Model::normal`] at p together, sharing their work.
-    pub fn depth_residual_and_normal(&self, p: &P) -> (f64, Vector3<f64>) {
+    /// The geometric residual at p and the surface normal there, towards the sensor: unit,
+    /// except a graph quadric's, which is (fx, fy, −1); with the normal's squared length.
+    fn residual_and_raw_normal(&self, p: &P) -> (f64, Vector3<f64>, f64) {
         match self {
-            Model::Graph { .. } => (self.residual(p), self.normal(p)),
-            Model::Plane { n, d } => {
-                let r = n.x * p[0] + n.y * p[1] + n.z * p[2] - d;
-                (r / n.z.abs().max(0.1), *n)
-            }
-            Model::Cylinder {
-                axis,
-                point,
-                r,
-                sense,
-            } => {
-                let d = Vector3::from(*p) - point;
-                let radial = d - axis * d.dot(axis);
-                let len = radial.norm();
-                let n = radial * (sense / len);
-                ((len - r) / n.z.abs().max(0.1), n)
-            }
-            Model::Sphere { centre, r, sense } => {
-                let d = Vector3::from(*p) - centre;
-                let len = d.norm();
-                let n = d * (sense / len);
-                ((len - r) / n.z.abs().max(0.1), n)
-            }
-        }
-    }
-
-    /// Region growing's test of one point: its depth residual (as [`Model::depth_residual`])
-    /// within `tau`, and the normal of the point's local fit, from its depth slopes
-    /// (∂z/∂x, ∂z/∂y), within acos(`cos_tol`) of the surface's (as [`Model::normal`]). The same
-    /// test, with the divisions and square roots the two would repeat left out; NaN slopes
-    /// fail.
-    pub fn admits(&self, p: &P, tau: f64, slopes: [f64; 2], cos_tol: f64) -> bool {
-        // The residual and the surface normal (unit, except a graph quadric's: (fx, fy, −1)).
-        let (r, m, m2) = match self {
             Model::Plane { n, d } => (n.x * p[0] + n.y * p[1] + n.z * p[2] - d, *n, 1.0),
             Model::Graph { c, origin } => {
                 let (x, y) = (p[0] - origin[0], p[1] - origin[1]);
@@ -119,7 +86,25 @@ impl Model {
                 let len = d.norm();
                 (len - r, d * (sense / len), 1.0)
             }
-        };
+        }
+    }
+
+    /// [`Model::depth_residual`] and [`Model::normal`] at p together, sharing their work.
+    pub fn depth_residual_and_normal(&self, p: &P) -> (f64, Vector3<f64>) {
+        let (r, m, m2) = self.residual_and_raw_normal(p);
+        match self {
+            Model::Graph { .. } => (r, m / m2.sqrt()),
+            _ => (r / m.z.abs().max(0.1), m),
+        }
+    }
+
+    /// Region growing's test of one point: its depth residual (as [`Model::depth_residual`])
+    /// within `tau`, and the normal of the point's local fit, from its depth slopes
+    /// (∂z/∂x, ∂z/∂y), within acos(`cos_tol`) of the surface's (as [`Model::normal`]). The same
+    /// test, with the divisions and square roots the two would repeat left out; NaN slopes
+    /// fail.
+    pub fn admits(&self, p: &P, tau: f64, slopes: [f64; 2], cos_tol: f64) -> bool {
+        let (r, m, m2) = self.residual_and_raw_normal(p);
         let limit = match self {
             Model::Graph { .. } => tau,
             _ => tau * m.z.abs().max(0.1),
@@ -406,5 +391,71 @@ mod tests {
                 .collect::<Vec<_>>(),
         );
         let _ = s; // a non-sphere: any answer, no panic
+    }
+
+    #[test]
+    fn admits_is_the_residual_test_and_the_angle_test() {
+        use rand::{rngs::StdRng, Rng, SeedableRng};
+        let models = [
+            Model::Plane {
+                n: Vector3::new(0.3, -0.2, -0.9).normalize(),
+                d: -0.25,
+            },
+            Model::Graph {
+                c: [0.3, 0.1, -0.2, 4.0, 1.0, -3.0],
+                origin: [0.01, -0.02],
+            },
+            Model::Cylinder {
+                axis: Vector3::new(0.0, 1.0, 0.1).normalize(),
+                point: Vector3::new(0.0, 0.0, 0.35),
+                r: 0.03,
+                sense: 1.0,
+            },
+            Model::Sphere {
+                centre: Vector3::new(0.01, 0.0, 0.33),
+                r: 0.04,
+                sense: -1.0,
+            },
+        ];
+        let mut rng = StdRng::seed_from_u64(1);
+        let (mut seen_yes, mut seen_no) = (0, 0);
+        for m in &models {
+            for _ in 0..4000 {
+                let p = [
+                    rng.random_range(-0.03..0.03),
+                    rng.random_range(-0.03..0.03),
+                    rng.random_range(0.27..0.33),
+                ];
+                // Pixel normals near the model's, so that both verdicts occur.
+                let n = m.normal(&p);
+                let slopes = [
+                    -n.x / n.z + rng.random_range(-0.4..0.4),
+                    -n.y / n.z + rng.random_range(-0.4..0.4),
+                ];
+                let (tau, cos_tol) = (0.02, 15f64.to_radians().cos());
+                // The plain definition: depth residual, and the angle between unit normals.
+                let pixel = Vector3::new(slopes[0], slopes[1], -1.0).normalize();
+                let res = m.depth_residual(&p).abs();
+                let cos = pixel.dot(&n);
+                if (res - tau).abs() < 1e-9 || (cos - cos_tol).abs() < 1e-9 {
+                    continue; // a knife edge: rounding may fall either way
+                }
+                let want = res <= tau && cos >= cos_tol;
+                assert_eq!(m.admits(&p, tau, slopes, cos_tol), want, "{m:?} at {p:?}");
+                // An obtuse tolerance takes the other branch.
+                let wide = (100f64).to_radians().cos();
+                assert_eq!(m.admits(&p, tau, slopes, wide), res <= tau && cos >= wide);
+                let (r2, n2) = m.depth_residual_and_normal(&p);
+                assert!((r2.abs() - res).abs() < 1e-12 && (n2 - n).norm() < 1e-12);
+                if want {
+                    seen_yes += 1;
+                } else {
+                    seen_no += 1;
+                }
+            }
+        }
+        assert!(seen_yes > 500 && seen_no > 500, "{seen_yes} / {seen_no}");
+        // No slopes (a pixel without a local fit) never pass.
+        assert!(!models[0].admits(&[0.0, 0.0, 0.27], 1.0, [f64::NAN; 2], 0.5));
     }
 }
