@@ -146,30 +146,20 @@ impl Model {
 }
 
 pub fn centroid(pts: &[P]) -> Vector3<f64> {
-    centroid_of(pts.iter().copied())
-}
-
-fn centroid_of(pts: impl Iterator<Item = P>) -> Vector3<f64> {
-    let (sum, n) = pts.fold((Vector3::zeros(), 0usize), |(s, n), p| {
-        (s + Vector3::from(p), n + 1)
-    });
-    sum / n.max(1) as f64
+    pts.iter()
+        .fold(Vector3::zeros(), |s, p| s + Vector3::from(*p))
+        / pts.len().max(1) as f64
 }
 
 /// Total-least-squares plane, normal towards the sensor.
 pub fn fit_plane(pts: &[P]) -> Option<Model> {
-    fit_plane_by(|| pts.iter().copied())
-}
-
-/// [`fit_plane`] over points that `pts` yields afresh on each call (two passes), so that a
-/// large region's points need not be gathered first.
-pub fn fit_plane_by<I: Iterator<Item = P>>(pts: impl Fn() -> I) -> Option<Model> {
-    // At least three points.
-    pts().nth(2)?;
-    let c = centroid_of(pts());
+    if pts.len() < 3 {
+        return None;
+    }
+    let c = centroid(pts);
     let mut m = Matrix3::zeros();
-    for p in pts() {
-        let d = Vector3::from(p) - c;
+    for p in pts {
+        let d = Vector3::from(*p) - c;
         m += d * d.transpose();
     }
     let e = SymmetricEigen::new(m);
@@ -207,15 +197,7 @@ pub fn fit_graph(pts: &[P]) -> Option<Model> {
 }
 
 pub fn rms(model: &Model, pts: &[P]) -> f64 {
-    rms_of(model, pts.iter().copied())
-}
-
-/// [`rms`] over the points an iterator yields.
-pub fn rms_of(model: &Model, pts: impl Iterator<Item = P>) -> f64 {
-    let (sum, n) = pts.fold((0.0, 0usize), |(s, n), p| {
-        (s + model.residual(&p).powi(2), n + 1)
-    });
-    (sum / n.max(1) as f64).sqrt()
+    (pts.iter().map(|p| model.residual(p).powi(2)).sum::<f64>() / pts.len().max(1) as f64).sqrt()
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

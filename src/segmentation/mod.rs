@@ -18,7 +18,7 @@ pub mod grid;
 use crate::geometry::{P3, V3};
 use crate::surface::{QuadricClass, Surface, SurfacePatch};
 use derivatives::{classify, local_fits, second_noise_gain, Slopes, SurfaceType};
-use fit::{fit_cylinder, fit_graph, fit_plane, fit_plane_by, fit_sphere, rms, rms_of, Model, P};
+use fit::{fit_cylinder, fit_graph, fit_plane, fit_sphere, rms, Model, P};
 use grid::{DepthGrid, Lattice};
 use nalgebra::{Isometry3, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
@@ -660,13 +660,16 @@ pub fn segment_view(
     }
     let mut patches = Vec::new();
     let mut relabel = vec![0u32; models.len()];
+    let mut pts = Vec::new();
     for r in 1..models.len() {
         let pix = &members[start[r]..start[r + 1]];
         if pix.len() < params.min_region {
             continue;
         }
         let id = first_id + patches.len() as u32;
-        let made = make_patch(&g, &d, &gr.region, r as u32, pix, id, input, params, sigma);
+        let made = make_patch(
+            &g, &d, &gr.region, r as u32, pix, &mut pts, id, input, params, sigma,
+        );
         if let Some(p) = made {
             relabel[r] = id;
             patches.push(p);
@@ -852,16 +855,19 @@ fn make_patch(
     region: &[u32],
     r: u32,
     pix: &[usize],
+    pts: &mut Vec<P>,
     id: u32,
     input: &ViewInput,
     params: &SegmentationParams,
     sigma: f64,
 ) -> Option<SurfacePatch> {
     let pose = &input.sensor_pose;
-    // A planar patch (the table above all) is fitted straight from its pixels.
-    let points = || pix.iter().map(|&k| g.point(k));
-    let plane = fit_plane_by(points)?;
-    let plane_rms = rms_of(&plane, points());
+    // The caller's buffer, reused from patch to patch.
+    pts.clear();
+    pts.extend(pix.iter().map(|&k| g.point(k)));
+    let pts = &pts[..];
+    let plane = fit_plane(pts)?;
+    let plane_rms = rms(&plane, pts);
     // Boundary pixels, traced from the top-most, left-most one.
     let (w, h) = (g.width as isize, g.height as isize);
     let inside = |x: isize, y: isize| {
@@ -882,8 +888,8 @@ fn make_patch(
     let to_world = |p: P| pose * P3::new(p[0], p[1], p[2]);
     let with_normal = pix.iter().filter(|&&k| d.is_valid(k)).count();
     // Plane or quadric is decided on a sample (a large table need not be fitted twice in full).
-    let stride = pix.len().div_ceil(5000).max(1);
-    let sample: Vec<P> = points().step_by(stride).collect();
+    let stride = pts.len().div_ceil(5000).max(1);
+    let sample: Vec<P> = pts.iter().copied().step_by(stride).collect();
     let sample_plane = fit_plane(&sample)?;
     let graph = fit_graph(&sample);
     let flat = with_normal < 10
@@ -913,8 +919,6 @@ fn make_patch(
         .filter_map(|&k| d.normal(k))
         .map(Vector3::from)
         .collect();
-    let pts: Vec<P> = points().collect();
-    let pts = &pts[..];
     let centroid_s = fit::centroid(pts);
     let graph = fit_graph(pts)?;
     let graph_rms = rms(&graph, pts);
