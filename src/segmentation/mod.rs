@@ -487,8 +487,8 @@ impl Grower<'_> {
         Some(quad)
     }
 
-    /// Grows from `seed` under `model` over unclaimed pixels; the region goes into `out`.
-    fn grow(&mut self, seed: &[usize], model: &Model, mark: u32, out: &mut Vec<usize>) {
+    /// Grows from `seed` under `model` over unclaimed pixels; returns the region.
+    fn grow(&mut self, seed: &[usize], model: &Model, mark: u32) -> Vec<usize> {
         let tol = match model {
             Model::Plane { .. } => self.params.plane_normal_tolerance,
             _ => self.params.quadric_normal_tolerance,
@@ -505,7 +505,7 @@ impl Grower<'_> {
                     tol,
                 )
         };
-        out.clear();
+        let mut out = Vec::new();
         for &k in seed {
             if self.stamp[k] != mark && accepts(k) {
                 self.stamp[k] = mark;
@@ -523,6 +523,7 @@ impl Grower<'_> {
                 }
             }
         }
+        out
     }
 }
 
@@ -577,27 +578,28 @@ pub fn segment_view(
         d: 0.0,
     }]; // index 0 unused
     let mut mark = 0u32;
-    // Region buffers, reused from seed to seed.
-    let (mut free, mut reg, mut next) = (Vec::new(), Vec::new(), Vec::new());
     let mut grow_all = |gr: &mut Grower, models: &mut Vec<Model>, seeds: &[Vec<usize>]| {
         for seed in seeds {
-            free.clear();
-            free.extend(seed.iter().copied().filter(|&k| gr.region[k] == 0));
+            let free: Vec<usize> = seed
+                .iter()
+                .copied()
+                .filter(|&k| gr.region[k] == 0)
+                .collect();
             if free.len() * 2 < seed.len() || free.len() < params.min_seed {
                 continue;
             }
             let Some(mut model) = gr.fit(&free) else {
                 continue;
             };
-            reg.clear();
+            let mut reg = Vec::new();
             for _ in 0..5 {
                 mark += 1;
-                gr.grow(&free, &model, mark, &mut next);
+                let next = gr.grow(&free, &model, mark);
                 if next.len() < params.min_seed {
                     break;
                 }
                 let changed = next.len().abs_diff(reg.len()) * 50 > next.len();
-                std::mem::swap(&mut reg, &mut next);
+                reg = next;
                 let Some(m) = gr.fit(&reg) else {
                     break;
                 };
