@@ -56,6 +56,7 @@ impl Model {
 
     /// The geometric residual at p and the surface normal there, towards the sensor: unit,
     /// except a graph quadric's, which is (fx, fy, −1); with the normal's squared length.
+    #[inline(always)]
     fn residual_and_raw_normal(&self, p: &P) -> (f64, Vector3<f64>, f64) {
         match self {
             Model::Plane { n, d } => (n.x * p[0] + n.y * p[1] + n.z * p[2] - d, *n, 1.0),
