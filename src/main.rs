@@ -623,11 +623,13 @@ fn bag_pair(
     n: usize,
     cfg: &PlannerConfig,
 ) -> Result<(Plan, Vec<preshape::surface::SurfacePatch>)> {
-    let msgs = preshape::bag::read(bag)?;
+    let reader = preshape::bag::BagReader::open(bag)?;
     let mut k = 0;
     let mut found = None;
-    let stats = preshape::replay::replay(
-        &msgs,
+    // Reading stops at the nth pair: a plot of the first pair of a long bag reads one pair.
+    let done = std::cell::Cell::new(false);
+    let stats = preshape::replay::replay_stream(
+        reader.messages().take_while(|_| !done.get()),
         &preshape::replay::ReplayOptions::default(),
         cfg,
         &SegmentationParams::default(),
@@ -636,16 +638,22 @@ fn bag_pair(
             k += 1;
             if k == n {
                 found = Some((res.plan.clone(), res.patches.clone()));
+                done.set(true);
             }
         },
         |_| {},
     )?;
-    found.with_context(|| {
-        format!(
+    found.with_context(|| match &stats.stopped {
+        Some(why) => format!(
+            "{} has {} planned pairs before reading stopped ({why}), not {n}",
+            bag.display(),
+            stats.pairs
+        ),
+        None => format!(
             "{} has {} planned pairs, not {n}",
             bag.display(),
             stats.pairs
-        )
+        ),
     })
 }
 

@@ -405,6 +405,22 @@ fn plot_draws_grasps_and_the_figure_4d_miss_as_svg_and_png() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    // The shipped bag holds three pairs of views; a fourth is refused with the count.
+    let out = run(&[
+        "plot",
+        "--bag",
+        bag.to_str().unwrap(),
+        "--pair",
+        "4",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("has 3 planned pairs, not 4"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // Figure 4(d) on the exact faces: P1-t4-f6 closed along P2's trajectories; finger_1's is
     // drawn whole, in red, and the verdict names the miss.
     let svg = dir.join("fig4d.svg");

@@ -122,7 +122,7 @@ pub fn second_noise_gain(window: usize, spacing: f64) -> f64 {
 /// Derivatives with an odd window of 3 to 15 pixels (other sizes are refused by the
 /// parameters' validation; they fall back to 7), as full images.
 pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
-    let len = g.width * g.height;
+    let len = g.lattice().len();
     let nan = || vec![f64::NAN; len];
     let (mut zx, mut zy, mut zxx, mut zxy, mut zyy) = (nan(), nan(), nan(), nan(), nan());
     let mut fit_rms = nan();
@@ -163,7 +163,7 @@ pub fn local_fits(g: &DepthGrid, window: usize, visit: impl FnMut(usize, &LocalF
 // x indexes N ring rows at once: an index loop says that most plainly.
 #[allow(clippy::needless_range_loop)]
 fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &LocalFit)) {
-    let (w, h) = (g.width, g.height);
+    let (w, h) = (g.width(), g.height());
     let k = (N / 2) as isize;
     let n = N as f64;
     let dx = g.spacing;
@@ -184,7 +184,7 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
     // Depth about a reference, so that Σ z² keeps its precision; missing pixels read 0 (windows
     // through them are never used).
     let zref = g
-        .depth
+        .depth()
         .iter()
         .copied()
         .find(|v| v.is_finite())
@@ -196,13 +196,13 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
     let mut ring = vec![[0.0f64; 4]; N * w];
     let mut zc = vec![0.0; w];
     for yy in 0..h {
-        for (c, v) in zc.iter_mut().zip(&g.depth[yy * w..(yy + 1) * w]) {
+        for (c, v) in zc.iter_mut().zip(&g.depth()[yy * w..(yy + 1) * w]) {
             *c = if v.is_finite() { v - zref } else { 0.0 };
         }
         for (x, count) in col_valid.iter_mut().enumerate() {
-            *count += g.depth[yy * w + x].is_finite() as u32;
+            *count += g.depth()[yy * w + x].is_finite() as u32;
             if yy >= N {
-                *count -= g.depth[(yy - N) * w + x].is_finite() as u32;
+                *count -= g.depth()[(yy - N) * w + x].is_finite() as u32;
             }
         }
         let slot = (yy % N) * w;

@@ -8,8 +8,8 @@ use strength_reduce::StrengthReducedUsize;
 /// growing, filling and flooding.
 #[derive(Debug, Clone, Copy)]
 pub struct Lattice {
-    pub width: usize,
-    pub height: usize,
+    width: usize,
+    height: usize,
     div: StrengthReducedUsize,
 }
 
@@ -21,6 +21,23 @@ impl Lattice {
             height,
             div: StrengthReducedUsize::new(width.max(1)),
         }
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The number of pixels, width × height.
+    pub fn len(&self) -> usize {
+        self.width * self.height
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// Column and row of pixel k.
@@ -50,24 +67,23 @@ impl Lattice {
     }
 }
 
-/// Depth (sensor z) on a regular x/y grid in the sensor frame; NaN for no return.
+/// Depth (sensor z) on a regular x/y grid in the sensor frame; NaN for no return. The lattice
+/// and the depths are private so that their sizes always agree.
 #[derive(Debug, Clone)]
 pub struct DepthGrid {
-    pub width: usize,
-    pub height: usize,
-    /// The same width × height, for index arithmetic.
-    pub lattice: Lattice,
+    lattice: Lattice,
+    depth: Vec<f64>,
     /// Grid spacing in x and y, m.
     pub spacing: f64,
     /// Sensor-frame x, y of pixel (0, 0).
     pub x0: f64,
     pub y0: f64,
-    pub depth: Vec<f64>,
 }
 
 impl DepthGrid {
     /// A grid of `width` × `height` depths (row-major, `depth.len()` = width × height) with
-    /// pixel (0, 0) at sensor-frame (`x0`, `y0`).
+    /// pixel (0, 0) at sensor-frame (`x0`, `y0`). Panics if `depth.len()` ≠ width × height: a
+    /// caller's bug, never input (the segmentation entry points check sizes first).
     pub fn new(
         width: usize,
         height: usize,
@@ -76,10 +92,8 @@ impl DepthGrid {
         y0: f64,
         depth: Vec<f64>,
     ) -> Self {
-        debug_assert_eq!(depth.len(), width * height);
+        assert_eq!(depth.len(), width * height, "depth grid size");
         DepthGrid {
-            width,
-            height,
             lattice: Lattice::new(width, height),
             spacing,
             x0,
@@ -88,6 +102,24 @@ impl DepthGrid {
         }
     }
 
+    pub fn width(&self) -> usize {
+        self.lattice.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.lattice.height
+    }
+
+    pub fn lattice(&self) -> Lattice {
+        self.lattice
+    }
+
+    /// The depths, row-major.
+    pub fn depth(&self) -> &[f64] {
+        &self.depth
+    }
+
+    /// Sensor-frame x, y of pixel k.
     pub fn xy(&self, k: usize) -> (f64, f64) {
         let (x, y) = self.lattice.xy(k);
         (

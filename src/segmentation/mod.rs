@@ -283,13 +283,13 @@ fn ok_point(p: &[f32; 3]) -> bool {
 /// Depth noise σ from second differences along rows and columns, where all three depths exist
 /// (trimmed of the largest 10%, which straddle edges).
 fn estimate_noise(g: &DepthGrid) -> f64 {
-    let (w, h) = (g.width, g.height);
+    let (w, h) = (g.width(), g.height());
     // Every second row and column is plenty for one number.
     let mut r2: Vec<f64> = Vec::with_capacity(w * h);
     for y in (0..h).step_by(2) {
         for x in 1..w.saturating_sub(1) {
             let k = y * w + x;
-            let (a, b, c) = (g.depth[k - 1], g.depth[k], g.depth[k + 1]);
+            let (a, b, c) = (g.depth()[k - 1], g.depth()[k], g.depth()[k + 1]);
             if a.is_finite() && b.is_finite() && c.is_finite() {
                 r2.push((a - 2.0 * b + c).powi(2));
             }
@@ -298,7 +298,7 @@ fn estimate_noise(g: &DepthGrid) -> f64 {
     for y in 1..h.saturating_sub(1) {
         for x in (0..w).step_by(2) {
             let k = y * w + x;
-            let (a, b, c) = (g.depth[k - w], g.depth[k], g.depth[k + w]);
+            let (a, b, c) = (g.depth()[k - w], g.depth()[k], g.depth()[k + w]);
             if a.is_finite() && b.is_finite() && c.is_finite() {
                 r2.push((a - 2.0 * b + c).powi(2));
             }
@@ -320,7 +320,7 @@ fn seeds(
     lat: Lattice,
     params: &SegmentationParams,
 ) -> Vec<Vec<usize>> {
-    let (w, h) = (lat.width, lat.height);
+    let (w, h) = (lat.width(), lat.height());
     let interior = uniform_boxes(types, w, h, params.seed_erosion);
     let mut seen = vec![false; w * h];
     let mut out = Vec::new();
@@ -494,7 +494,7 @@ impl Grower<'_> {
             _ => self.params.quadric_normal_tolerance,
         }
         .cos();
-        let lat = self.g.lattice;
+        let lat = self.g.lattice();
         let accepts = |k: usize| -> bool {
             self.region[k] == 0
                 && self.g.valid(k)
@@ -541,7 +541,7 @@ pub fn segment_view(
 ) -> Result<ViewSegmentation, SegmentationError> {
     params.validate()?;
     let (g, cells) = to_grid(input, params)?;
-    let (w, h) = (g.width, g.height);
+    let (w, h) = (g.width(), g.height());
     let sigma = estimate_noise(&g);
     let sigma_c = second_noise_gain(params.window, g.spacing) * sigma;
     let (eps_h, k_sig) = (
@@ -563,7 +563,7 @@ pub fn segment_view(
         let (hh, kk) = f.hk();
         types[k] = Some(classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)));
     });
-    let seeds = seeds(&types, g.lattice, params);
+    let seeds = seeds(&types, g.lattice(), params);
     let tau = params.residual_sigmas * sigma;
     let mut gr = Grower {
         g: &g,
@@ -633,7 +633,7 @@ pub fn segment_view(
         .map(|k| (gr.region[k] == 0 && d.is_valid(k)).then_some(SurfaceType::Flat))
         .collect();
     if leftover.iter().filter(|t| t.is_some()).count() >= params.min_seed {
-        let more = self::seeds(&leftover, g.lattice, params);
+        let more = self::seeds(&leftover, g.lattice(), params);
         grow_all(&mut gr, &mut models, &more);
     }
     // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
@@ -687,8 +687,8 @@ pub fn segment_view(
                 // An unorganized point shares its cell's label if it lies on that surface.
                 Some(k) => {
                     let r = relabel[gr.region[*k] as usize];
-                    let near =
-                        (input.points[i][2] as f64 - g.depth[*k]).abs() <= 2.0 * tau.max(g.spacing);
+                    let near = (input.points[i][2] as f64 - g.depth()[*k]).abs()
+                        <= 2.0 * tau.max(g.spacing);
                     if r != 0 && near {
                         r
                     } else {
@@ -721,7 +721,7 @@ fn leftover_planes(
     params: &SegmentationParams,
 ) {
     use rand::{rngs::StdRng, Rng, SeedableRng};
-    let (w, h, lat) = (g.width, g.height, g.lattice);
+    let (w, h, lat) = (g.width(), g.height(), g.lattice());
     let mut seen = vec![false; w * h];
     let mut taken = vec![false; w * h];
     let mut rng = StdRng::seed_from_u64(7);
@@ -786,16 +786,16 @@ const FILL_NORMAL_COS: f64 = 0.819_152;
 
 /// Depth slopes (∂z/∂x, ∂z/∂y) from central differences over a pixel's 3 × 3 neighbourhood.
 fn local_slopes(g: &DepthGrid, k: usize) -> Option<[f64; 2]> {
-    let (w, h) = (g.width, g.height);
-    let (x, y) = g.lattice.xy(k);
+    let (w, h) = (g.width(), g.height());
+    let (x, y) = g.lattice().xy(k);
     if x == 0 || y == 0 || x + 1 >= w || y + 1 >= h {
         return None;
     }
     let (l, r, u, d) = (
-        g.depth[k - 1],
-        g.depth[k + 1],
-        g.depth[k - w],
-        g.depth[k + w],
+        g.depth()[k - 1],
+        g.depth()[k + 1],
+        g.depth()[k - w],
+        g.depth()[k + w],
     );
     if !(l.is_finite() && r.is_finite() && u.is_finite() && d.is_finite()) {
         return None;
@@ -808,7 +808,7 @@ fn local_slopes(g: &DepthGrid, k: usize) -> Option<[f64; 2]> {
 /// Regions below `first` have already been filled against the same unclaimed pixels, and their
 /// tests are deterministic, so they would claim nothing more.
 fn fill_margins(g: &DepthGrid, region: &mut [u32], models: &[Model], tau: f64, first: u32) {
-    let (w, h, lat) = (g.width, g.height, g.lattice);
+    let (w, h, lat) = (g.width(), g.height(), g.lattice());
     let mut heap = BinaryHeap::new();
     // The region that last offered each pixel: the same offer again would be the same entry.
     let mut offered = vec![0u32; w * h];
@@ -871,7 +871,7 @@ fn make_patch(
     let plane = fit_plane(pts)?;
     let plane_rms = rms(&plane, pts);
     // Boundary pixels, traced from the top-most, left-most one.
-    let (w, h) = (g.width as isize, g.height as isize);
+    let (w, h) = (g.width() as isize, g.height() as isize);
     let inside = |x: isize, y: isize| {
         x >= 0 && y >= 0 && x < w && y < h && region[(y * w + x) as usize] == r
     };
