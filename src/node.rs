@@ -183,6 +183,34 @@ pub fn latched() -> ros2_client::QosProfile {
     (&q).into()
 }
 
+/// The QoS the command-line tools (play, echo, record) use on a topic: latched for /tf_static,
+/// as tf2's static broadcaster publishes it, reliable with a short history elsewhere.
+fn tool_qos(topic: &str) -> ros2_client::QosProfile {
+    if topic == "/tf_static" {
+        latched()
+    } else {
+        reliable(10)
+    }
+}
+
+/// A plain node named `/name` for a command-line tool, on its own DDS participant.
+fn tool_node(name: &str) -> Result<ros2_client::Node, String> {
+    context()?
+        .new_node(
+            NodeName::new("/", name).map_err(|e| format!("node name {name}: {e:?}"))?,
+            NodeOptions::new(),
+        )
+        .map_err(|e| format!("node {name}: {e:?}"))
+}
+
+fn runtime(workers: usize) -> Result<tokio::runtime::Runtime, String> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(workers)
+        .enable_all()
+        .build()
+        .map_err(|e| format!("tokio runtime: {e}"))
+}
+
 /// One slot for the worker: the pair waiting to be planned; a newer pair replaces it.
 #[derive(Default)]
 struct Slot {
@@ -323,11 +351,7 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
         })
     };
 
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
+    let rt = runtime(2)?;
     let spinner = node.spinner().map_err(|e| format!("spinner: {e:?}"))?;
     // Logs go to the terminal and to /rosout.
     macro_rules! say {
@@ -458,22 +482,11 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), String>
             Err(e) => stopped = Some(e.to_string()),
         }
     }
-    let ctx = context()?;
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", "preshape_play").map_err(|e| format!("{e:?}"))?,
-            NodeOptions::new(),
-        )
-        .map_err(|e| format!("{e:?}"))?;
+    let mut node = tool_node("preshape_play")?;
     let mut senders: std::collections::HashMap<String, Sender> = std::collections::HashMap::new();
     for (name, schema_name) in &channels {
-        let qos = if name == "/tf_static" {
-            latched()
-        } else {
-            reliable(10)
-        };
         let topic = node
-            .create_topic(&topic_name(name)?, type_name(schema_name), &qos)
+            .create_topic(&topic_name(name)?, type_name(schema_name), &tool_qos(name))
             .map_err(|e| format!("{e:?}"))?;
         let sender: Option<Sender> = with_known_type!(schema_name.as_str(), T => {
             let p = node.create_publisher::<T>(&topic, None).map_err(|e| format!("{e:?}"))?;
@@ -489,11 +502,7 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), String>
             senders.insert(name.clone(), s);
         }
     }
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
+    let rt = runtime(1)?;
     let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
     let mut published = 0usize;
     rt.block_on(async {
@@ -554,19 +563,8 @@ pub fn to_yaml<T: serde::Serialize>(msg: &T) -> String {
 /// Prints a topic's messages as YAML (like `ros2 topic echo`), `count` of them (0: until
 /// interrupted), or fails after `timeout` seconds without one.
 pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), String> {
-    let ctx = context()?;
-    let node = ctx
-        .new_node(
-            NodeName::new("/", &format!("preshape_echo_{}", std::process::id()))
-                .map_err(|e| format!("{e:?}"))?,
-            NodeOptions::new(),
-        )
-        .map_err(|e| format!("{e:?}"))?;
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
+    let node = tool_node(&format!("preshape_echo_{}", std::process::id()))?;
+    let rt = runtime(1)?;
     if ty == "rcl_interfaces/msg/Log" {
         return echo_as::<ros2_client::Log>(node, ty, rt, topic, count, timeout);
     }
@@ -581,13 +579,8 @@ fn echo_as<T: serde::de::DeserializeOwned + serde::Serialize + 'static>(
     count: usize,
     timeout: f64,
 ) -> Result<(), String> {
-    let qos = if topic == "/tf_static" {
-        latched()
-    } else {
-        reliable(10)
-    };
     let t = node
-        .create_topic(&topic_name(topic)?, type_name(ty), &qos)
+        .create_topic(&topic_name(topic)?, type_name(ty), &tool_qos(topic))
         .map_err(|e| format!("{e:?}"))?;
     let sub = node
         .create_subscription::<T>(&t, None)
@@ -630,29 +623,13 @@ pub fn record(
     duration: Option<f64>,
 ) -> Result<(), String> {
     use crate::bag::{BagMessage, BagWriter};
-    let ctx = context()?;
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", &format!("preshape_record_{}", std::process::id()))
-                .map_err(|e| format!("{e:?}"))?,
-            NodeOptions::new(),
-        )
-        .map_err(|e| format!("{e:?}"))?;
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
+    let mut node = tool_node(&format!("preshape_record_{}", std::process::id()))?;
+    let rt = runtime(2)?;
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<BagMessage>();
     let _guard = rt.enter();
     for (topic, ty) in topics {
-        let qos = if topic == "/tf_static" {
-            latched()
-        } else {
-            reliable(10)
-        };
         let t = node
-            .create_topic(&topic_name(topic)?, type_name(ty), &qos)
+            .create_topic(&topic_name(topic)?, type_name(ty), &tool_qos(topic))
             .map_err(|e| format!("{e:?}"))?;
         with_known_type!(ty.as_str(), T => {
             let sub = node.create_subscription::<T>(&t, None).map_err(|e| format!("{e:?}"))?;
@@ -727,14 +704,7 @@ pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>
         GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
     };
     use ros2_client::{ServiceMapping, ServiceTypeName};
-    let ctx = context()?;
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", &format!("preshape_param_{}", std::process::id()))
-                .map_err(|e| format!("{e:?}"))?,
-            NodeOptions::new(),
-        )
-        .map_err(|e| format!("{e:?}"))?;
+    let mut node = tool_node(&format!("preshape_param_{}", std::process::id()))?;
     let qos = reliable(10);
     let (ns, base) = target
         .rsplit_once('/')
@@ -743,11 +713,7 @@ pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>
     let svc = |s: &str| {
         Name::new(&format!("{}/{base}", ns.trim_end_matches('/')), s).map_err(|e| format!("{e:?}"))
     };
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
+    let rt = runtime(1)?;
     let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
     let list = node
         .create_client::<ListParametersRequest, ListParametersResponse>(
