@@ -51,8 +51,8 @@ impl LocalFit {
 /// sensor); NaN where the window is incomplete.
 #[derive(Debug, Clone)]
 pub struct Derivatives {
-    pub zx: Vec<f64>,
-    pub zy: Vec<f64>,
+    /// zx and zy, and the normals.
+    pub slopes: Slopes,
     pub zxx: Vec<f64>,
     pub zxy: Vec<f64>,
     pub zyy: Vec<f64>,
@@ -60,17 +60,6 @@ pub struct Derivatives {
     pub fit_rms: Vec<f64>,
     /// Standard deviation of a second-derivative estimate from depth noise σ, per unit σ.
     pub second_noise_gain: f64,
-}
-
-impl Derivatives {
-    pub fn is_valid(&self, k: usize) -> bool {
-        self.zx[k].is_finite()
-    }
-
-    /// Unit normal towards the sensor (negative z), from the first derivatives.
-    pub fn normal(&self, k: usize) -> Option<[f64; 3]> {
-        slope_normal(self.zx[k], self.zy[k])
-    }
 }
 
 /// The first derivatives alone, per pixel: all that region growing needs of the local fits
@@ -124,19 +113,18 @@ pub fn second_noise_gain(window: usize, spacing: f64) -> f64 {
 pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
     let len = g.lattice().len();
     let nan = || vec![f64::NAN; len];
-    let (mut zx, mut zy, mut zxx, mut zxy, mut zyy) = (nan(), nan(), nan(), nan(), nan());
-    let mut fit_rms = nan();
+    let mut slopes = Slopes::none(len);
+    let (mut zxx, mut zxy, mut zyy, mut fit_rms) = (nan(), nan(), nan(), nan());
     local_fits(g, window, |k, f| {
-        zx[k] = f.zx;
-        zy[k] = f.zy;
+        slopes.zx[k] = f.zx;
+        slopes.zy[k] = f.zy;
         zxx[k] = f.zxx;
         zxy[k] = f.zxy;
         zyy[k] = f.zyy;
         fit_rms[k] = f.mean_square.sqrt();
     });
     Derivatives {
-        zx,
-        zy,
+        slopes,
         zxx,
         zxy,
         zyy,
@@ -274,12 +262,12 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
 
 /// Mean and Gaussian curvature at pixel k (see [`LocalFit::hk`]); None without derivatives.
 pub fn hk(d: &Derivatives, k: usize) -> Option<(f64, f64)> {
-    if !d.is_valid(k) {
+    if !d.slopes.is_valid(k) {
         return None;
     }
     let f = LocalFit {
-        zx: d.zx[k],
-        zy: d.zy[k],
+        zx: d.slopes.zx[k],
+        zy: d.slopes.zy[k],
         zxx: d.zxx[k],
         zxy: d.zxy[k],
         zyy: d.zyy[k],
@@ -337,7 +325,7 @@ mod tests {
         let g = grid(|x, y| 0.3 + 0.2 * x - 0.1 * y + 4.0 * x * x + 3.0 * x * y - 2.0 * y * y);
         let d = derivatives(&g, 7);
         let c = 15 * 31 + 15; // the origin
-        assert!((d.zx[c] - 0.2).abs() < 1e-9 && (d.zy[c] + 0.1).abs() < 1e-9);
+        assert!((d.slopes.zx[c] - 0.2).abs() < 1e-9 && (d.slopes.zy[c] + 0.1).abs() < 1e-9);
         assert!(
             (d.zxx[c] - 8.0).abs() < 1e-6
                 && (d.zyy[c] + 4.0).abs() < 1e-6
