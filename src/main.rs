@@ -261,11 +261,28 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
+    keep_freed_memory();
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// Every pair of views allocates the same few megabytes of working images and frees them again.
+/// glibc would hand them back to the kernel each time (mapping blocks over 128 KiB, trimming the
+/// heap top) and the next pair would fault them in afresh: 2000 page faults a pair. Fixed
+/// thresholds keep them in the heap. Replaying 60 pairs: 110 k → 6 k faults, 0.90 → 0.65 s, peak
+/// memory 44 → 46 MB. A user's own GLIBC_TUNABLES for malloc win.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    if !std::env::var("GLIBC_TUNABLES").is_ok_and(|t| t.contains("malloc")) {
+        // SAFETY: mallopt only sets allocator parameters, before any thread is started.
+        unsafe {
+            libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+            libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
         }
     }
 }
