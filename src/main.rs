@@ -272,10 +272,10 @@ fn main() -> std::process::ExitCode {
 }
 
 /// Every pair of views allocates the same few megabytes of working images and frees them again.
-/// glibc would hand them back to the kernel each time (mapping blocks over 128 KiB, trimming the
-/// heap top) and the next pair would fault them in afresh: 2000 page faults a pair. Fixed
-/// thresholds keep them in the heap. Replaying 60 pairs: 110 k → 6 k faults, 0.90 → 0.65 s, peak
-/// memory 44 → 46 MB. A user's own GLIBC_TUNABLES for malloc win.
+/// glibc would hand them back to the kernel each time (unmapping large blocks, trimming the heap
+/// top) and the next pair would fault them in afresh: 2000 page faults a pair. Fixed thresholds
+/// keep them in the heap: a quarter off a replay's time for 1 MB more memory (README, Speed).
+/// A user's own GLIBC_TUNABLES for malloc win.
 fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     if !std::env::var("GLIBC_TUNABLES").is_ok_and(|t| t.contains("malloc")) {
