@@ -233,6 +233,27 @@ fn bad_clouds_give_errors_or_empty_results() {
         &p
     )
     .is_ok());
+    // One stray point 1e30 m off, organized or not: the extent is refused with the reason. (The
+    // cell count used to overflow to an empty grid, and indexing it panicked.)
+    pts[1000] = [1e30, 0.0, 0.3];
+    for (w, h) in [(s.width, s.height), (s.width * s.height, 1)] {
+        let err = segment_view(
+            &ViewInput {
+                width: w,
+                height: h,
+                points: &pts,
+                ..input(&s)
+            },
+            1,
+            &p,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(err, SegmentationError::TooLarge { extent, .. } if extent[0] > 1e29),
+            "{err}"
+        );
+        assert!(err.to_string().contains("a stray point far off?"), "{err}");
+    }
 }
 
 #[test]

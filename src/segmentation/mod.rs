@@ -97,10 +97,17 @@ pub enum SegmentationError {
         valid: usize,
         window: usize,
     },
-    #[error("view {view}: the cloud spans {cells} grid cells at {resolution} m, more than {max}")]
+    #[error(
+        "view {view}: the cloud spans {:.3e} × {:.3e} m, {cells:.3e} grid cells at {resolution} m, \
+         more than {max} (a stray point far off?)",
+        extent[0],
+        extent[1]
+    )]
     TooLarge {
         view: u32,
-        cells: usize,
+        /// x and y extent of the finite points, m.
+        extent: [f64; 2],
+        cells: f64,
         resolution: f64,
         max: usize,
     },
@@ -195,16 +202,20 @@ fn to_grid(
             hi[a] = hi[a].max(p[a] as f64);
         }
     }
-    let w = ((hi[0] - lo[0]) / s).floor() as usize + 1;
-    let h = ((hi[1] - lo[1]) / s).floor() as usize + 1;
-    if w.saturating_mul(h) > MAX_CELLS {
+    // Sized in floating point first: a stray coordinate of 1e30 would overflow a cell count.
+    let extent = [hi[0] - lo[0], hi[1] - lo[1]];
+    let (wf, hf) = ((extent[0] / s).floor() + 1.0, (extent[1] / s).floor() + 1.0);
+    let cells = wf * hf;
+    if cells.is_nan() || cells > MAX_CELLS as f64 {
         return Err(SegmentationError::TooLarge {
             view,
-            cells: w.saturating_mul(h),
+            extent,
+            cells,
             resolution: s,
             max: MAX_CELLS,
         });
     }
+    let (w, h) = (wf as usize, hf as usize);
     let mut depth = vec![f64::NAN; w * h];
     let mut cell = vec![None; n];
     for (i, p) in input.points.iter().enumerate() {
