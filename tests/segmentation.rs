@@ -317,3 +317,136 @@ fn unorganized_clouds_match_organized_ones() {
         "{err}"
     );
 }
+
+/// A fixed-seed generator for the mutations below (a test needs the same cases every run).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.0 >> 33
+    }
+
+    fn unit(&mut self) -> f32 {
+        (self.next() % 1_000_000) as f32 / 1e6
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        self.next() as usize % n
+    }
+}
+
+#[test]
+fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
+    use preshape::msgs::sensor_msgs::msg::PointCloud2;
+    let scene = Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity());
+    let cfg = StriperConfig {
+        noise: 0.0003,
+        ..Default::default()
+    };
+    let scans: Vec<RangeScan> = (0..2)
+        .map(|v| scan(&scene, &default_views()[v], v as u32, &cfg))
+        .collect();
+    let (p, hand, planner) = (
+        SegmentationParams::default(),
+        preshape::HandModel::default(),
+        preshape::PlannerParams::default(),
+    );
+    let mut rng = Lcg(12345);
+    // Point-level damage a driver or a bad transform could do. Before the fix in cf9b0d2 a
+    // single 1e30 coordinate panicked the projection.
+    for case in 0..30 {
+        let s = &scans[case % 2];
+        let mut pts = s.points.clone();
+        let (mut w, mut h) = (s.width, s.height);
+        let kind = case % 10;
+        eprintln!("point case {case}, kind {kind}");
+        for q in pts.iter_mut() {
+            let u = rng.unit();
+            match kind {
+                0 if u < 0.5 => q[2] = f32::NAN,
+                1 if u < 0.01 => q[2] = f32::INFINITY,
+                2 if u < 0.01 => q[rng.below(3)] = 1e30,
+                3 => q[2] = -q[2],
+                4 => q.iter_mut().for_each(|c| *c *= 1e4),
+                5 => q.iter_mut().for_each(|c| *c *= 1e-4),
+                6 => q[2] = 0.3,
+                7 if u < 0.3 => q[0] = f32::NAN,
+                8 => q[2] += u * 0.002,
+                _ => {}
+            }
+        }
+        if kind == 9 {
+            // Unorganized, shuffled, and cut to fewer points than a window.
+            for i in (1..pts.len()).rev() {
+                pts.swap(i, rng.below(i + 1));
+            }
+            pts.truncate(if case < 20 { pts.len() } else { 40 });
+            (w, h) = (pts.len(), 1);
+        }
+        let input = ViewInput {
+            width: w,
+            height: h,
+            points: &pts,
+            ..input(s)
+        };
+        if let Ok(seg) = segment_view(&input, 1, &p) {
+            let _ = preshape::plan(&seg.patches, &hand, &planner);
+        }
+    }
+    // Byte-level damage to the CDR of a cloud, through decoding and the whole pair pipeline, as
+    // the node meets it.
+    let bytes: Vec<Vec<u8>> = scans
+        .iter()
+        .map(|s| {
+            preshape::msgs::encode(&preshape::pointcloud::build(
+                Default::default(),
+                s.width,
+                s.height,
+                &s.points,
+                &s.labels,
+            ))
+        })
+        .collect();
+    let good: PointCloud2 = preshape::msgs::decode(&bytes[1]).unwrap();
+    let mut outcomes = [0usize; 3];
+    for case in 0..60 {
+        let mut b = bytes[0].clone();
+        for _ in 0..1 + rng.below(8) {
+            // The header and field descriptions sit in the first 200 bytes.
+            let k = if rng.unit() < 0.8 {
+                rng.below(200)
+            } else {
+                rng.below(b.len())
+            };
+            b[k] = rng.next() as u8;
+        }
+        if case % 10 == 9 {
+            b.truncate(rng.below(b.len()));
+        }
+        eprintln!("message case {case}");
+        let outcome = match preshape::msgs::decode::<PointCloud2>(&b) {
+            Err(_) => 0,
+            Ok(c) => {
+                let pair = [(&c, scans[0].sensor_pose), (&good, scans[1].sensor_pose)];
+                match preshape::pipeline::plan_pair(
+                    &pair,
+                    "world",
+                    &Default::default(),
+                    &p,
+                    1 << 22,
+                ) {
+                    Err(_) => 1,
+                    Ok(_) => 2,
+                }
+            }
+        };
+        outcomes[outcome] += 1;
+    }
+    println!("60 damaged messages: {outcomes:?} undecodable / refused / planned");
+    // The mutations reach every outcome, so each path was exercised.
+    assert!(outcomes.iter().all(|&n| n > 0), "{outcomes:?}");
+}
