@@ -378,8 +378,12 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
             tokio::select! {
                 _ = tokio::signal::ctrl_c() => break,
                 _ = sigterm.recv() => break,
-                m = tf_static.async_take() => if let Ok((m, _)) = m { tf.add(&m) },
-                m = tf_sub.async_take() => if let Ok((m, _)) = m { tf.add(&m) },
+                m = tf_static.async_take() => if let Ok((m, _)) = m {
+                    for why in tf.add(&m) { say!(Warn, "/tf_static: {why}"); }
+                },
+                m = tf_sub.async_take() => if let Ok((m, _)) = m {
+                    for why in tf.add(&m) { say!(Warn, "/tf: {why}"); }
+                },
                 (view, m) = take_any => {
                     let Ok((cloud, _)) = m else { continue };
                     let frame = cloud.header.frame_id.clone();

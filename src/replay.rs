@@ -47,17 +47,36 @@ pub struct TfBuffer {
 }
 
 impl TfBuffer {
-    pub fn add(&mut self, m: &TFMessage) {
+    /// Takes the message's transforms. Those that are not a pose (a non-finite number, or a
+    /// rotation quaternion that is not unit) are left out, and a reason for each is returned:
+    /// planning with them would give NaN patches and no grasp. tf2 ignores the same ones.
+    pub fn add(&mut self, m: &TFMessage) -> Vec<String> {
+        let mut refused = Vec::new();
         for t in &m.transforms {
             let (tr, q) = (&t.transform.translation, &t.transform.rotation);
+            let strip = |s: &str| s.trim_start_matches('/').to_string();
+            let (parent, child) = (strip(&t.header.frame_id), strip(&t.child_frame_id));
+            let quat = Quaternion::new(q.w, q.x, q.y, q.z);
+            let finite = [tr.x, tr.y, tr.z, q.w, q.x, q.y, q.z]
+                .iter()
+                .all(|v| v.is_finite());
+            // tf2's BufferCore::setTransform tolerance: |q·q − 1| < 0.01 (TF_NAN_INPUT and
+            // TF_DENORMALIZED_QUATERNION there).
+            if !finite || (quat.norm_squared() - 1.0).abs() >= 0.01 {
+                refused.push(format!(
+                    "transform {parent} -> {child} refused: translation ({}, {}, {}), rotation \
+                     (x y z w) ({}, {}, {}, {}) is not a pose",
+                    tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w
+                ));
+                continue;
+            }
             let iso = Isometry3::from_parts(
                 Translation3::new(tr.x, tr.y, tr.z),
-                UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z)),
+                UnitQuaternion::from_quaternion(quat),
             );
-            let strip = |s: &str| s.trim_start_matches('/').to_string();
-            self.parent
-                .insert(strip(&t.child_frame_id), (strip(&t.header.frame_id), iso));
+            self.parent.insert(child, (parent, iso));
         }
+        refused
     }
 
     /// The pose of `frame` in `target` (T_target_frame), following parents.
@@ -145,7 +164,11 @@ pub fn replay_stream<W: Write + Seek, M: std::borrow::Borrow<BagMessage>>(
         }
         if m.topic == "/tf_static" || m.topic == "/tf" {
             match decode::<TFMessage>(&m.data) {
-                Ok(t) => tf.add(&t),
+                Ok(t) => {
+                    for why in tf.add(&t) {
+                        reject(&mut stats, format!("{}: {why}", m.topic));
+                    }
+                }
                 Err(e) => reject(
                     &mut stats,
                     format!("{}: undecodable TFMessage ({e})", m.topic),
@@ -231,4 +254,65 @@ pub fn replay_stream<W: Write + Seek, M: std::borrow::Borrow<BagMessage>>(
         }
     }
     Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msgs::geometry_msgs::msg::{Quaternion as Q, Transform, TransformStamped, Vector3};
+    use crate::msgs::std_msgs::msg::Header;
+
+    fn tf(parent: &str, child: &str, t: [f64; 3], q_xyzw: [f64; 4]) -> TransformStamped {
+        TransformStamped {
+            header: Header {
+                frame_id: parent.into(),
+                ..Default::default()
+            },
+            child_frame_id: child.into(),
+            transform: Transform {
+                translation: Vector3 {
+                    x: t[0],
+                    y: t[1],
+                    z: t[2],
+                },
+                rotation: Q {
+                    x: q_xyzw[0],
+                    y: q_xyzw[1],
+                    z: q_xyzw[2],
+                    w: q_xyzw[3],
+                },
+            },
+        }
+    }
+
+    #[test]
+    fn transforms_that_are_not_poses_are_refused_with_reasons_and_chains_compose() {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let mut b = TfBuffer::default();
+        let refused = b.add(&TFMessage {
+            transforms: vec![
+                // base in world: 90° about z, then up 1 m.
+                tf("world", "/base", [0.0, 0.0, 1.0], [0.0, 0.0, h, h]),
+                // sensor in base: 0.5 m along base x; |q|² = 1.008, inside tf2's tolerance.
+                tf("base", "sensor", [0.5, 0.0, 0.0], [0.0, 0.0, 0.0, 1.004]),
+                tf("world", "zero", [0.0; 3], [0.0; 4]),
+                tf("world", "nan", [f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]),
+                tf("world", "long", [0.0; 3], [0.0, 0.0, 0.0, 1.02]),
+            ],
+        });
+        assert_eq!(refused.len(), 3, "{refused:?}");
+        for (why, frame) in refused.iter().zip(["zero", "nan", "long"]) {
+            assert!(why.contains(&format!("world -> {frame} refused")), "{why}");
+            assert!(b.lookup(frame, "world").is_none());
+        }
+        // The sensor origin: base x is world y, so (0, 0.5, 1) in the world, by hand.
+        let p = b.lookup("sensor", "world").unwrap() * nalgebra::Point3::origin();
+        assert!(
+            (p - nalgebra::Point3::new(0.0, 0.5, 1.0)).norm() < 1e-12,
+            "{p}"
+        );
+        // The near-unit quaternion was normalised: sensor x is world y.
+        let x = b.lookup("sensor", "world").unwrap() * nalgebra::Vector3::x();
+        assert!((x - nalgebra::Vector3::y()).norm() < 1e-12, "{x}");
+    }
 }

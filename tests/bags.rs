@@ -80,6 +80,27 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
         a: 1.0,
     };
     w.write("/unrelated/color", 1, &chatter).unwrap();
+    // A transform for "nowhere" that is not a pose (a zero quaternion): refused with the reason,
+    // so the clouds in that frame still have none.
+    let zero = preshape::msgs::tf2_msgs::msg::TFMessage {
+        transforms: vec![preshape::msgs::geometry_msgs::msg::TransformStamped {
+            header: Header {
+                stamp: Time::from_secs(0.5),
+                frame_id: "world".into(),
+            },
+            child_frame_id: "nowhere".into(),
+            transform: preshape::msgs::geometry_msgs::msg::Transform {
+                rotation: preshape::msgs::geometry_msgs::msg::Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                    w: 0.0,
+                },
+                ..Default::default()
+            },
+        }],
+    };
+    w.write("/tf", 1, &zero).unwrap();
     let pts = vec![[0.0f32, 0.0, 0.3]; 16];
     let stray = preshape::pointcloud::build(
         Header {
@@ -131,6 +152,11 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     assert!(
         why.iter()
             .any(|w| w.contains("no transform from nowhere to world")),
+        "{why:?}"
+    );
+    assert!(
+        why.iter()
+            .any(|w| w.starts_with("/tf: transform world -> nowhere refused")),
         "{why:?}"
     );
     assert!(
