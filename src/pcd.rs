@@ -25,6 +25,7 @@ pub fn write(scan: &RangeScan, out: &mut impl Write) -> std::io::Result<()> {
 }
 
 /// What `read` returns: organized points, labels and the sensor pose.
+#[derive(Debug, Clone)]
 pub struct PcdScan {
     pub width: usize,
     pub height: usize,
@@ -56,12 +57,20 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, String> {
             Some("HEIGHT") => h = it.next().and_then(|v| v.parse().ok()).ok_or("bad HEIGHT")?,
             Some("VIEWPOINT") => {
                 let v: Vec<f64> = it.filter_map(|s| s.parse().ok()).collect();
-                if v.len() != 7 {
-                    return Err("VIEWPOINT needs 7 numbers".into());
+                if v.len() != 7 || v.iter().any(|c| !c.is_finite()) {
+                    return Err("VIEWPOINT needs 7 finite numbers".into());
+                }
+                // Any non-zero quaternion is normalised; a zero one is no rotation at all.
+                let q = Quaternion::new(v[3], v[4], v[5], v[6]);
+                if q.norm() < 1e-6 {
+                    return Err(format!(
+                        "VIEWPOINT rotation (w x y z) is zero: {}",
+                        line.trim()
+                    ));
                 }
                 pose = Isometry3::from_parts(
                     Translation3::new(v[0], v[1], v[2]),
-                    UnitQuaternion::from_quaternion(Quaternion::new(v[3], v[4], v[5], v[6])),
+                    UnitQuaternion::from_quaternion(q),
                 );
             }
             Some("DATA") => {

@@ -67,6 +67,22 @@ fn scans_survive_pcd_and_pointcloud2_round_trips() {
     assert!(back.sensor_pose.rotation.angle_to(&s.sensor_pose.rotation) < 1e-9);
     // Truncated data is an error, not a panic.
     assert!(preshape::pcd::read(&mut std::io::Cursor::new(&buf[..buf.len() - 5])).is_err());
+    // A VIEWPOINT that is no pose is refused, not read as a NaN sensor pose.
+    let header_end = buf.windows(12).position(|w| w == b"DATA binary\n").unwrap();
+    let text = String::from_utf8(buf[..header_end].to_vec()).unwrap();
+    let vp = text.lines().find(|l| l.starts_with("VIEWPOINT")).unwrap();
+    for bad in ["VIEWPOINT 0 0 0.5 0 0 0 0", "VIEWPOINT 0 0 nan 1 0 0 0"] {
+        let edited = [
+            &buf[..text.find(vp).unwrap()],
+            bad.as_bytes(),
+            &buf[text.find(vp).unwrap() + vp.len()..],
+        ]
+        .concat();
+        let Err(e) = preshape::pcd::read(&mut std::io::Cursor::new(&edited)) else {
+            panic!("{bad} was read as a pose");
+        };
+        assert!(e.contains("VIEWPOINT"), "{e}");
+    }
     let cloud = pointcloud::build(Default::default(), s.width, s.height, &s.points, &s.labels);
     let read = pointcloud::read(&cloud, 1 << 20).unwrap();
     assert_eq!(read.labels.unwrap(), s.labels);
