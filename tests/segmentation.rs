@@ -233,6 +233,13 @@ fn bad_clouds_give_errors_or_empty_results() {
         &p
     )
     .is_ok());
+    // A sensor pose that is not one: refused, not planned into NaN patches.
+    let mut bad_pose = input(&s);
+    bad_pose.sensor_pose.translation.x = f64::NAN;
+    assert!(matches!(
+        segment_view(&bad_pose, 1, &p),
+        Err(SegmentationError::SensorPose { view: 0 })
+    ));
     // One stray point 1e30 m off, organized or not: the extent is refused with the reason. (The
     // cell count used to overflow to an empty grid, and indexing it panicked.)
     pts[1000] = [1e30, 0.0, 0.3];

@@ -111,6 +111,8 @@ pub enum SegmentationError {
         resolution: f64,
         max: usize,
     },
+    #[error("view {view}: the sensor pose is not finite")]
+    SensorPose { view: u32 },
     #[error("segmentation parameter {0}")]
     Param(String),
 }
@@ -170,6 +172,10 @@ fn to_grid(
     let n = input.points.len();
     if n == 0 {
         return Err(SegmentationError::Empty { view });
+    }
+    let pose = input.sensor_pose.to_homogeneous();
+    if pose.iter().any(|c| !c.is_finite()) {
+        return Err(SegmentationError::SensorPose { view });
     }
     if input.width.checked_mul(input.height) != Some(n) {
         return Err(SegmentationError::Dimensions {
