@@ -71,8 +71,10 @@ impl PlannerParams {
         check(
             "sampling_resolution",
             p.sampling_resolution,
-            p.sampling_resolution >= 1e-5,
-            "must be at least 1e-5 m",
+            // A tenth of the striper's 1 mm grid: finer only costs time and memory (1e-5 m took
+            // 7 s and 1.4 GB to plan the cuboid; a large feature would exhaust memory).
+            p.sampling_resolution >= 1e-4,
+            "must be at least 1e-4 m",
         )?;
         check(
             "useful_decrease",
@@ -113,8 +115,15 @@ impl PlannerParams {
         check(
             "height_shift_step",
             p.height_shift_step,
-            p.height_shift_step >= 0.0,
-            "must be ≥ 0",
+            p.height_shift_step == 0.0 || p.height_shift_step >= 1e-5,
+            "must be 0 (the sampling resolution) or at least 1e-5 m",
+        )?;
+        // Verification sweeps every shift: bound their number (41 by default).
+        check(
+            "max_height_shift",
+            p.max_height_shift,
+            p.max_height_shift <= 1000.0 * p.shift_step(),
+            "must be at most 1000 height-shift steps (height_shift_step, or sampling_resolution when that is 0)",
         )?;
         check(
             "sweep_step",
@@ -193,5 +202,27 @@ mod tests {
         assert!(e.to_string().contains("samplng_resolution"), "{e}");
         let e = PlannerConfig::from_yaml("hand:\n  fingertip_radius: 0\n").unwrap_err();
         assert!(e.to_string().contains("fingertip_radius"), "{e}");
+    }
+
+    #[test]
+    fn parameters_that_would_exhaust_time_or_memory_are_refused() {
+        // Each of these used to run out of memory (the first two panicked allocating 1e12 height
+        // shifts) or take seconds per candidate set.
+        for (yaml, name) in [
+            ("planner: {max_height_shift: 1.0e9}", "max_height_shift"),
+            ("planner: {height_shift_step: 1.0e-12}", "height_shift_step"),
+            (
+                "planner: {sampling_resolution: 1.0e-5}",
+                "sampling_resolution",
+            ),
+            // 0.02 m of shifts in 1e-5 m steps: 2000 steps each way.
+            ("planner: {height_shift_step: 1.0e-5}", "max_height_shift"),
+        ] {
+            let e = PlannerConfig::from_yaml(yaml).unwrap_err().to_string();
+            assert!(e.contains(&format!("parameter {name} =")), "{yaml}: {e}");
+        }
+        // The bound is the count of steps, not the shift: 0.1 m in 1 mm steps is 100 steps.
+        PlannerConfig::from_yaml("planner: {max_height_shift: 0.1, height_shift_step: 0.001}")
+            .unwrap();
     }
 }

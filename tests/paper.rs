@@ -458,4 +458,22 @@ fn plot_draws_grasps_and_the_figure_4d_miss_as_svg_and_png() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no such grasp; planned: P1-"));
     let out = run(&["plot", "--object", "cuboid", "--out", "x.jpg"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("must end in .svg or .png"));
+    // A bad configuration is named once: the library's error already carries its cause.
+    let cfg = dir.join("bad-shift.yaml");
+    std::fs::write(&cfg, "planner: {max_height_shift: 1.0e9}\n").unwrap();
+    let out = run(&[
+        "plan",
+        "--object",
+        "cuboid",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert_eq!(
+        err.matches("planner parameter max_height_shift = 1000000000 must be at most")
+            .count(),
+        1,
+        "{err}"
+    );
 }
