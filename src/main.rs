@@ -42,7 +42,7 @@ struct SceneArgs {
     #[arg(long)]
     mesh: Option<PathBuf>,
     /// Rotation about the vertical axis, degrees.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = finite_angle)]
     yaw: f64,
     /// Gaussian depth noise of the striper, m.
     #[arg(long, default_value_t = 0.0)]
@@ -52,6 +52,14 @@ struct SceneArgs {
     /// Azimuths of the two striper views, degrees from +x towards +y (45° above the table).
     #[arg(long, value_delimiter = ',', default_values_t = [225.0, 45.0])]
     azimuths: Vec<f64>,
+}
+
+/// An angle in degrees that is a number (clap would take NaN and infinities as f64).
+fn finite_angle(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("{s} is not a finite angle in degrees")),
+    }
 }
 
 impl SceneArgs {

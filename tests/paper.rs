@@ -458,6 +458,9 @@ fn plot_draws_grasps_and_the_figure_4d_miss_as_svg_and_png() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no such grasp; planned: P1-"));
     let out = run(&["plot", "--object", "cuboid", "--out", "x.jpg"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("must end in .svg or .png"));
+    let out = run(&["plan", "--object", "cuboid", "--yaw", "nan"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nan is not a finite angle"));
     // A bad configuration is named once: the library's error already carries its cause.
     let cfg = dir.join("bad-shift.yaml");
     std::fs::write(&cfg, "planner: {max_height_shift: 1.0e9}\n").unwrap();
