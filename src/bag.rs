@@ -85,47 +85,52 @@ impl BagReader {
     }
 
     /// The messages in file order. The first error ends the sequence.
+    ///
+    /// Damaged files end in an error, never an abort: every record, inside a chunk or not, may
+    /// be at most [`MAX_RECORD`] long (a corrupt length would otherwise be allocated as given),
+    /// and each chunk's CRC is checked before any of its messages is handed out, so a damaged
+    /// chunk yields no garbage clouds.
     pub fn messages(&self) -> impl Iterator<Item = Result<BagMessage, BagError>> + '_ {
         let p = &self.path;
-        let mut stream = Some(
-            mcap::MessageStream::new(&self.map).map_err(|e| BagError::Open {
-                path: p.clone(),
-                why: e.to_string(),
-            }),
+        let mut reader = mcap::io::MessageReader::new_with_options(
+            std::io::Cursor::new(&self.map[..]),
+            mcap::sans_io::LinearReaderOptions::default()
+                .with_record_length_limit(MAX_RECORD)
+                .with_prevalidate_chunk_crcs(true),
         );
         let (mut index, mut log_time) = (0usize, 0u64);
-        std::iter::from_fn(move || match stream.take()? {
-            Err(e) => Some(Err(e)),
-            Ok(mut s) => {
-                let m = match s.next()? {
-                    Ok(m) => m,
-                    Err(source) => {
-                        return Some(Err(BagError::Corrupt {
-                            path: p.clone(),
-                            index,
-                            log_time,
-                            source,
-                        }))
-                    }
-                };
-                let schema = m.channel.schema.as_ref();
-                let out = BagMessage {
-                    topic: m.channel.topic.clone(),
-                    schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
-                    schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
-                    schema_data: schema.map(|s| s.data.to_vec()).unwrap_or_default(),
-                    message_encoding: m.channel.message_encoding.clone(),
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                    data: m.data.into_owned(),
-                };
-                (index, log_time) = (index + 1, out.log_time);
-                stream = Some(Ok(s));
-                Some(Ok(out))
-            }
+        std::iter::from_fn(move || {
+            let m = match reader.next()? {
+                Ok(m) => m,
+                Err(source) => {
+                    return Some(Err(BagError::Corrupt {
+                        path: p.clone(),
+                        index,
+                        log_time,
+                        source,
+                    }))
+                }
+            };
+            let schema = m.channel.schema.as_ref();
+            let out = BagMessage {
+                topic: m.channel.topic.clone(),
+                schema_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+                schema_encoding: schema.map(|s| s.encoding.clone()).unwrap_or_default(),
+                schema_data: schema.map(|s| s.data.to_vec()).unwrap_or_default(),
+                message_encoding: m.channel.message_encoding.clone(),
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+                data: m.data.into_owned(),
+            };
+            (index, log_time) = (index + 1, out.log_time);
+            Some(Ok(out))
         })
     }
 }
+
+/// The longest record (and chunk) a bag may hold: 256 MiB, sixteen times a cloud of
+/// `max_points` (2²⁰) points of 16 bytes.
+pub const MAX_RECORD: usize = 256 << 20;
 
 pub struct BagWriter<W: Write + Seek> {
     w: mcap::Writer<W>,

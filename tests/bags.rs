@@ -230,3 +230,55 @@ fn a_truncated_bag_replays_up_to_the_break() {
     let written = bag::read(&out_path).unwrap();
     assert_eq!(written.len(), stats.messages + 4 * stats.pairs);
 }
+
+/// The file offsets of a bag's chunk records, by walking the records (opcode, u64 length).
+fn chunk_offsets(bytes: &[u8]) -> Vec<usize> {
+    let (mut pos, mut chunks) = (8, Vec::new());
+    while pos + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap()) as usize;
+        match bytes[pos] {
+            0x06 => chunks.push(pos),
+            0x0f => break, // data end
+            _ => {}
+        }
+        pos += 9 + len;
+    }
+    chunks
+}
+
+#[test]
+fn a_damaged_chunk_ends_the_replay_with_an_error_not_an_abort() {
+    // The cuboid bag's six chunks: /tf_static with view a of pair 1, then one cloud each.
+    let bytes = std::fs::read(shipped("cuboid.mcap")).unwrap();
+    let chunks = chunk_offsets(&bytes);
+    assert_eq!(chunks.len(), 6);
+    // Byte 275, inside the first chunk's zstd data, set to 0x1f: the decompressed records then
+    // claim a length of 7.8e18 bytes, which the reader used to allocate as given (the process
+    // aborted). One found by flipping random bytes; the fourth chunk is damaged the same way.
+    for (chunk, at, messages) in [(0, 275, 0), (3, chunks[3] + 240, 4)] {
+        let mut b = bytes.clone();
+        assert!(at > chunks[chunk] + 60 && at < chunks[chunk + 1], "{at}");
+        b[at] = if b[at] == 0x1f { 0x20 } else { 0x1f };
+        let path = tmp(&format!("cuboid-damaged-{chunk}.mcap"));
+        std::fs::write(&path, &b).unwrap();
+        let reader = bag::BagReader::open(&path).unwrap();
+        let stats = preshape::replay::replay_stream::<std::io::BufWriter<std::fs::File>, _>(
+            reader.messages(),
+            &ReplayOptions::default(),
+            &PlannerConfig::default(),
+            &SegmentationParams::default(),
+            None,
+            |_, _| {},
+            |_| {},
+        )
+        .unwrap();
+        let why = stats
+            .stopped
+            .as_deref()
+            .expect("reading stops at the damage");
+        assert!(why.contains("corrupt"), "{why}");
+        // Nothing of the damaged chunk is replayed; everything before it is.
+        assert_eq!(stats.messages, messages, "{why}");
+        assert_eq!(stats.pairs, messages.saturating_sub(1) / 2);
+    }
+}
