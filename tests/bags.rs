@@ -281,4 +281,45 @@ fn a_damaged_chunk_ends_the_replay_with_an_error_not_an_abort() {
         assert_eq!(stats.messages, messages, "{why}");
         assert_eq!(stats.pairs, messages.saturating_sub(1) / 2);
     }
+    // Random damage anywhere (fixed seed): every replay ends, with or without an error, and
+    // whatever it plans came from undamaged chunks.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let (mut stopped, mut whole) = (0, 0);
+    for case in 0..40 {
+        let mut b = bytes.clone();
+        for _ in 0..1 + next() % 3 {
+            let at = (next() % b.len() as u64) as usize;
+            b[at] ^= 1 << (next() % 8);
+        }
+        let path = tmp("cuboid-flipped.mcap");
+        std::fs::write(&path, &b).unwrap();
+        let Ok(reader) = bag::BagReader::open(&path) else {
+            continue; // the magic itself was hit
+        };
+        let _ = reader.message_count();
+        let stats = preshape::replay::replay_stream::<std::io::BufWriter<std::fs::File>, _>(
+            reader.messages(),
+            &ReplayOptions::default(),
+            &PlannerConfig::default(),
+            &SegmentationParams::default(),
+            None,
+            |_, _| {},
+            |_| {},
+        )
+        .unwrap_or_else(|e| panic!("case {case}: {e}"));
+        assert!(stats.pairs <= 3, "case {case}: {stats:?}");
+        if stats.stopped.is_some() {
+            stopped += 1;
+        } else {
+            whole += 1;
+        }
+    }
+    println!("40 bags with flipped bits: {stopped} stopped with an error, {whole} read to the end");
+    assert!(stopped > 0);
 }
