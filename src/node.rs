@@ -364,6 +364,7 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
     let result = rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
         let mut tf = TfBuffer::default();
+        let mut tf_warned = std::collections::HashSet::new();
         let mut pairer = Pairer::new(cloud_subs.len(), params.pair_tolerance, params.max_points);
         pairer.single_view = params.plan_single_view;
         let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
@@ -379,10 +380,19 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
                 _ = tokio::signal::ctrl_c() => break,
                 _ = sigterm.recv() => break,
                 m = tf_static.async_take() => if let Ok((m, _)) = m {
-                    for why in tf.add(&m) { say!(Warn, "/tf_static: {why}"); }
+                    for why in tf.add(&m) {
+                        if tf_warned.insert((why.parent.clone(), why.child.clone())) {
+                            say!(Warn, "/tf_static: {why} (logged once per transform)");
+                        }
+                    }
                 },
                 m = tf_sub.async_take() => if let Ok((m, _)) = m {
-                    for why in tf.add(&m) { say!(Warn, "/tf: {why}"); }
+                    // /tf may repeat a bad transform at 100 Hz: warn once for each.
+                    for why in tf.add(&m) {
+                        if tf_warned.insert((why.parent.clone(), why.child.clone())) {
+                            say!(Warn, "/tf: {why} (logged once per transform)");
+                        }
+                    }
                 },
                 (view, m) = take_any => {
                     let Ok((cloud, _)) = m else { continue };

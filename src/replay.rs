@@ -40,6 +40,28 @@ impl Default for ReplayOptions {
     }
 }
 
+/// A transform [`TfBuffer::add`] left out, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefusedTransform {
+    pub parent: String,
+    pub child: String,
+    pub translation: [f64; 3],
+    /// x, y, z, w as in the message.
+    pub rotation: [f64; 4],
+}
+
+impl std::fmt::Display for RefusedTransform {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let ([x, y, z], [qx, qy, qz, qw]) = (self.translation, self.rotation);
+        write!(
+            f,
+            "transform {} -> {} refused: translation ({x}, {y}, {z}), rotation (x y z w) \
+             ({qx}, {qy}, {qz}, {qw}) is not a pose",
+            self.parent, self.child
+        )
+    }
+}
+
 /// Transforms child → parent, latest wins.
 #[derive(Default)]
 pub struct TfBuffer {
@@ -50,7 +72,7 @@ impl TfBuffer {
     /// Takes the message's transforms. Those that are not a pose (a non-finite number, or a
     /// rotation quaternion that is not unit) are left out, and a reason for each is returned:
     /// planning with them would give NaN patches and no grasp. tf2 ignores the same ones.
-    pub fn add(&mut self, m: &TFMessage) -> Vec<String> {
+    pub fn add(&mut self, m: &TFMessage) -> Vec<RefusedTransform> {
         let mut refused = Vec::new();
         for t in &m.transforms {
             let (tr, q) = (&t.transform.translation, &t.transform.rotation);
@@ -63,11 +85,12 @@ impl TfBuffer {
             // tf2's BufferCore::setTransform tolerance: |q·q − 1| < 0.01 (TF_NAN_INPUT and
             // TF_DENORMALIZED_QUATERNION there).
             if !finite || (quat.norm_squared() - 1.0).abs() >= 0.01 {
-                refused.push(format!(
-                    "transform {parent} -> {child} refused: translation ({}, {}, {}), rotation \
-                     (x y z w) ({}, {}, {}, {}) is not a pose",
-                    tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w
-                ));
+                refused.push(RefusedTransform {
+                    parent,
+                    child,
+                    translation: [tr.x, tr.y, tr.z],
+                    rotation: [q.x, q.y, q.z, q.w],
+                });
                 continue;
             }
             let iso = Isometry3::from_parts(
@@ -302,7 +325,12 @@ mod tests {
         });
         assert_eq!(refused.len(), 3, "{refused:?}");
         for (why, frame) in refused.iter().zip(["zero", "nan", "long"]) {
-            assert!(why.contains(&format!("world -> {frame} refused")), "{why}");
+            assert_eq!((why.parent.as_str(), why.child.as_str()), ("world", frame));
+            assert!(
+                why.to_string()
+                    .starts_with(&format!("transform world -> {frame} refused")),
+                "{why}"
+            );
             assert!(b.lookup(frame, "world").is_none());
         }
         // The sensor origin: base x is world y, so (0, 0.5, 1) in the world, by hand.

@@ -150,6 +150,29 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
         &c,
     )
     .unwrap();
+    // The same bad transform twice on /tf (a zero quaternion): refused, and logged once.
+    let bogus = preshape::msgs::tf2_msgs::msg::TFMessage {
+        transforms: vec![preshape::msgs::geometry_msgs::msg::TransformStamped {
+            header: preshape::msgs::std_msgs::msg::Header {
+                stamp: c.header.stamp.clone(),
+                frame_id: "world".into(),
+            },
+            child_frame_id: "bogus".into(),
+            transform: preshape::msgs::geometry_msgs::msg::Transform {
+                rotation: preshape::msgs::geometry_msgs::msg::Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                    w: 0.0,
+                },
+                ..Default::default()
+            },
+        }],
+    };
+    for k in 0..2 {
+        w.write("/tf", first_cloud.log_time - 200_000_000 + k, &bogus)
+            .unwrap();
+    }
     for m in &good {
         w.write_raw(m).unwrap();
     }
@@ -168,6 +191,11 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
     let log = std::fs::read_to_string(&log).unwrap_or_default();
     assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
     assert!(log.contains("big-endian clouds are not supported"), "{log}");
+    assert_eq!(
+        log.matches("/tf: transform world -> bogus refused").count(),
+        1,
+        "{log}"
+    );
     assert_eq!(yaml_docs(&std::fs::read_to_string(&echo).unwrap()).len(), 1);
 }
 
