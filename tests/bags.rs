@@ -1,6 +1,8 @@
 //! Bags: the shipped recordings replay, bad input is reported with reasons, and topics the
 //! planner does not use pass through untouched.
 
+mod common;
+
 use preshape::bag::{self, BagWriter};
 use preshape::msgs::builtin_interfaces::msg::Time;
 use preshape::msgs::std_msgs::msg::{ColorRGBA, Header};
@@ -82,24 +84,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     w.write("/unrelated/color", 1, &chatter).unwrap();
     // A transform for "nowhere" that is not a pose (a zero quaternion): refused with the reason,
     // so the clouds in that frame still have none.
-    let zero = preshape::msgs::tf2_msgs::msg::TFMessage {
-        transforms: vec![preshape::msgs::geometry_msgs::msg::TransformStamped {
-            header: Header {
-                stamp: Time::from_secs(0.5),
-                frame_id: "world".into(),
-            },
-            child_frame_id: "nowhere".into(),
-            transform: preshape::msgs::geometry_msgs::msg::Transform {
-                rotation: preshape::msgs::geometry_msgs::msg::Quaternion {
-                    x: 0.0,
-                    y: 0.0,
-                    z: 0.0,
-                    w: 0.0,
-                },
-                ..Default::default()
-            },
-        }],
-    };
+    let zero = common::zero_rotation_tf("world", "nowhere", Time::from_secs(0.5));
     w.write("/tf", 1, &zero).unwrap();
     let pts = vec![[0.0f32, 0.0, 0.3]; 16];
     let stray = preshape::pointcloud::build(

@@ -2,6 +2,8 @@
 //! multicast): `preshape play` publishes a shipped bag, the node plans, `preshape echo` receives
 //! the GraspPlan, and the test checks its content. No packet can leave the machine.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -151,24 +153,7 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
     )
     .unwrap();
     // The same bad transform twice on /tf (a zero quaternion): refused, and logged once.
-    let bogus = preshape::msgs::tf2_msgs::msg::TFMessage {
-        transforms: vec![preshape::msgs::geometry_msgs::msg::TransformStamped {
-            header: preshape::msgs::std_msgs::msg::Header {
-                stamp: c.header.stamp.clone(),
-                frame_id: "world".into(),
-            },
-            child_frame_id: "bogus".into(),
-            transform: preshape::msgs::geometry_msgs::msg::Transform {
-                rotation: preshape::msgs::geometry_msgs::msg::Quaternion {
-                    x: 0.0,
-                    y: 0.0,
-                    z: 0.0,
-                    w: 0.0,
-                },
-                ..Default::default()
-            },
-        }],
-    };
+    let bogus = common::zero_rotation_tf("world", "bogus", c.header.stamp.clone());
     for k in 0..2 {
         w.write("/tf", first_cloud.log_time - 200_000_000 + k, &bogus)
             .unwrap();

@@ -126,3 +126,31 @@ pub fn planar(point: &P3, outward: &V3) -> PlanarContact {
         push,
     }
 }
+
+/// A /tf message giving `child` in `parent` a zero rotation quaternion: no pose, which tf2 and
+/// preshape both refuse.
+pub fn zero_rotation_tf(
+    parent: &str,
+    child: &str,
+    stamp: preshape::msgs::builtin_interfaces::msg::Time,
+) -> preshape::msgs::tf2_msgs::msg::TFMessage {
+    use preshape::msgs::geometry_msgs::msg::{Quaternion, Transform, TransformStamped};
+    preshape::msgs::tf2_msgs::msg::TFMessage {
+        transforms: vec![TransformStamped {
+            header: preshape::msgs::std_msgs::msg::Header {
+                stamp,
+                frame_id: parent.into(),
+            },
+            child_frame_id: child.into(),
+            transform: Transform {
+                rotation: Quaternion {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                    w: 0.0,
+                },
+                ..Default::default()
+            },
+        }],
+    }
+}
