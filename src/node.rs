@@ -211,6 +211,18 @@ fn runtime(workers: usize) -> Result<tokio::runtime::Runtime, String> {
         .map_err(|e| format!("tokio runtime: {e}"))
 }
 
+/// The refusals whose transform (parent, child) has not been refused before: /tf may repeat a
+/// bad transform at 100 Hz, and the log should say so once.
+fn first_refusals(
+    warned: &mut std::collections::HashSet<(String, String)>,
+    refused: Vec<crate::replay::RefusedTransform>,
+) -> Vec<crate::replay::RefusedTransform> {
+    refused
+        .into_iter()
+        .filter(|r| warned.insert((r.parent.clone(), r.child.clone())))
+        .collect()
+}
+
 /// One slot for the worker: the pair waiting to be planned; a newer pair replaces it.
 #[derive(Default)]
 struct Slot {
@@ -380,18 +392,13 @@ pub fn run(ros: &RosArgs) -> Result<(), String> {
                 _ = tokio::signal::ctrl_c() => break,
                 _ = sigterm.recv() => break,
                 m = tf_static.async_take() => if let Ok((m, _)) = m {
-                    for why in tf.add(&m) {
-                        if tf_warned.insert((why.parent.clone(), why.child.clone())) {
-                            say!(Warn, "/tf_static: {why} (logged once per transform)");
-                        }
+                    for why in first_refusals(&mut tf_warned, tf.add(&m)) {
+                        say!(Warn, "/tf_static: {why} (logged once per transform)");
                     }
                 },
                 m = tf_sub.async_take() => if let Ok((m, _)) = m {
-                    // /tf may repeat a bad transform at 100 Hz: warn once for each.
-                    for why in tf.add(&m) {
-                        if tf_warned.insert((why.parent.clone(), why.child.clone())) {
-                            say!(Warn, "/tf: {why} (logged once per transform)");
-                        }
+                    for why in first_refusals(&mut tf_warned, tf.add(&m)) {
+                        say!(Warn, "/tf: {why} (logged once per transform)");
                     }
                 },
                 (view, m) = take_any => {
