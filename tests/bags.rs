@@ -3,10 +3,11 @@
 
 mod common;
 
+use preshape::bag::BagMessage;
 use preshape::bag::{self, BagWriter};
 use preshape::msgs::builtin_interfaces::msg::Time;
 use preshape::msgs::std_msgs::msg::{ColorRGBA, Header};
-use preshape::replay::{replay, ReplayOptions};
+use preshape::replay::ReplayOptions;
 use preshape::segmentation::SegmentationParams;
 use preshape::PlannerConfig;
 use std::path::{Path, PathBuf};
@@ -22,6 +23,25 @@ fn tmp(name: &str) -> PathBuf {
     d.join(name)
 }
 
+type FileBag = BagWriter<std::io::BufWriter<std::fs::File>>;
+
+/// A replay with the default options, planner and segmentation: all these tests vary is the bag.
+fn replay_defaults<M: std::borrow::Borrow<BagMessage>>(
+    msgs: impl IntoIterator<Item = Result<M, bag::BagError>>,
+    out: Option<&mut FileBag>,
+    on_pair: impl FnMut(&preshape::pipeline::PairOutput, u64),
+) -> Result<preshape::replay::ReplayStats, bag::BagError> {
+    preshape::replay::replay_stream(
+        msgs,
+        &ReplayOptions::default(),
+        &PlannerConfig::default(),
+        &SegmentationParams::default(),
+        out,
+        on_pair,
+        |_| {},
+    )
+}
+
 #[test]
 fn shipped_bag_replays_and_carries_everything_through() {
     let msgs = bag::read(&shipped("cuboid.mcap")).unwrap();
@@ -29,15 +49,9 @@ fn shipped_bag_replays_and_carries_everything_through() {
     let out_path = tmp("cuboid-out.mcap");
     let mut w = BagWriter::create(&out_path).unwrap();
     let mut grasps = Vec::new();
-    let stats = replay(
-        &msgs,
-        &ReplayOptions::default(),
-        &PlannerConfig::default(),
-        &SegmentationParams::default(),
-        Some(&mut w),
-        |r, _| grasps.push(r.plan.grasps.len()),
-        |_| {},
-    )
+    let stats = replay_defaults(msgs.iter().map(Ok), Some(&mut w), |r, _| {
+        grasps.push(r.plan.grasps.len())
+    })
     .unwrap();
     w.finish().unwrap();
     assert_eq!(stats.pairs, 3, "{:?}", stats.rejected);
@@ -122,16 +136,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     let msgs = bag::read(&path).unwrap();
     let out_path = tmp("mixed-out.mcap");
     let mut out = BagWriter::create(&out_path).unwrap();
-    let stats = replay(
-        &msgs,
-        &ReplayOptions::default(),
-        &PlannerConfig::default(),
-        &SegmentationParams::default(),
-        Some(&mut out),
-        |_, _| {},
-        |_| {},
-    )
-    .unwrap();
+    let stats = replay_defaults(msgs.iter().map(Ok), Some(&mut out), |_, _| {}).unwrap();
     out.finish().unwrap();
     let why: Vec<&String> = stats.rejected.keys().collect();
     assert!(
@@ -177,15 +182,9 @@ fn a_truncated_bag_replays_up_to_the_break() {
     let out_path = tmp("prism-cut-out.mcap");
     let mut out = BagWriter::create(&out_path).unwrap();
     let mut grasps = Vec::new();
-    let stats = preshape::replay::replay_stream(
-        reader.messages(),
-        &ReplayOptions::default(),
-        &PlannerConfig::default(),
-        &SegmentationParams::default(),
-        Some(&mut out),
-        |r, _| grasps.push(r.plan.grasps.len()),
-        |_| {},
-    )
+    let stats = replay_defaults(reader.messages(), Some(&mut out), |r, _| {
+        grasps.push(r.plan.grasps.len())
+    })
     .unwrap();
     out.finish().unwrap();
     let why = stats.stopped.as_deref().expect("reading stops at the cut");
@@ -199,15 +198,9 @@ fn a_truncated_bag_replays_up_to_the_break() {
     assert!(stats.pairs >= 1, "{stats:?}");
     let mut whole = Vec::new();
     let all = bag::read(&shipped("prism.mcap")).unwrap();
-    replay::<std::io::BufWriter<std::fs::File>>(
-        &all,
-        &ReplayOptions::default(),
-        &PlannerConfig::default(),
-        &SegmentationParams::default(),
-        None,
-        |r, _| whole.push(r.plan.grasps.len()),
-        |_| {},
-    )
+    replay_defaults(all.iter().map(Ok), None, |r, _| {
+        whole.push(r.plan.grasps.len())
+    })
     .unwrap();
     assert_eq!(grasps[..], whole[..grasps.len()]);
     // The output is a whole bag: the inputs read, then plan, markers and two labelled clouds
@@ -247,16 +240,7 @@ fn a_damaged_chunk_ends_the_replay_with_an_error_not_an_abort() {
         let path = tmp(&format!("cuboid-damaged-{chunk}.mcap"));
         std::fs::write(&path, &b).unwrap();
         let reader = bag::BagReader::open(&path).unwrap();
-        let stats = preshape::replay::replay_stream::<std::io::BufWriter<std::fs::File>, _>(
-            reader.messages(),
-            &ReplayOptions::default(),
-            &PlannerConfig::default(),
-            &SegmentationParams::default(),
-            None,
-            |_, _| {},
-            |_| {},
-        )
-        .unwrap();
+        let stats = replay_defaults(reader.messages(), None, |_, _| {}).unwrap();
         let why = stats
             .stopped
             .as_deref()
@@ -288,16 +272,8 @@ fn a_damaged_chunk_ends_the_replay_with_an_error_not_an_abort() {
             continue; // the magic itself was hit
         };
         let _ = reader.message_count();
-        let stats = preshape::replay::replay_stream::<std::io::BufWriter<std::fs::File>, _>(
-            reader.messages(),
-            &ReplayOptions::default(),
-            &PlannerConfig::default(),
-            &SegmentationParams::default(),
-            None,
-            |_, _| {},
-            |_| {},
-        )
-        .unwrap_or_else(|e| panic!("case {case}: {e}"));
+        let stats = replay_defaults(reader.messages(), None, |_, _| {})
+            .unwrap_or_else(|e| panic!("case {case}: {e}"));
         assert!(stats.pairs <= 3, "case {case}: {stats:?}");
         if stats.stopped.is_some() {
             stopped += 1;
