@@ -151,7 +151,7 @@ fn parse(package: &str, name: &str, text: &str, known: &BTreeSet<(String, String
 fn rust_type(t: &FieldType) -> String {
     let base = match &t.base {
         Base::Primitive(p) => rust_primitive(p).to_string(),
-        Base::Message(pkg, name) => format!("crate::msgs::{pkg}::msg::{name}"),
+        Base::Message(pkg, name) => format!("crate::ros::msgs::{pkg}::msg::{name}"),
     };
     match t.array {
         Array::None => base,
@@ -293,7 +293,7 @@ fn main() {
             writeln!(out, "impl ros2_client::Message for {} {{}}", m.name).unwrap();
             writeln!(
                 out,
-                "impl crate::msgs::RosMessage for {} {{\n    const TYPE_NAME: &'static str = \"{}/msg/{}\";\n    const DEFINITION: &'static str = {definition:?};\n}}",
+                "impl crate::ros::msgs::RosMessage for {} {{\n    const TYPE_NAME: &'static str = \"{}/msg/{}\";\n    const DEFINITION: &'static str = {definition:?};\n}}",
                 m.name, m.package, m.name
             )
             .unwrap();
@@ -316,7 +316,7 @@ fn main() {
     for m in msgs.values() {
         writeln!(
             known,
-            "            \"{p}/msg/{n}\" => {{\n                type $T = crate::msgs::{p}::msg::{n};\n                $body\n            }}",
+            "            \"{p}/msg/{n}\" => {{\n                type $T = crate::ros::msgs::{p}::msg::{n};\n                $body\n            }}",
             p = m.package,
             n = m.name
         )

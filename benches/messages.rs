@@ -2,8 +2,8 @@
 //! encoding a GraspPlan.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use preshape::msgs::sensor_msgs::msg::PointCloud2;
-use preshape::msgs::{decode, encode};
+use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
+use preshape::ros::msgs::{decode, encode};
 
 fn bench(c: &mut Criterion) {
     let bag = preshape::bag::read(std::path::Path::new(concat!(
@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
     });
     let cloud: PointCloud2 = decode(&raw).unwrap();
     c.bench_function("pointcloud::read 256x256 (validate + xyz + label)", |b| {
-        b.iter(|| preshape::pointcloud::read(black_box(&cloud), 1 << 20).unwrap())
+        b.iter(|| preshape::ros::pointcloud::read(black_box(&cloud), 1 << 20).unwrap())
     });
     c.bench_function("cdr encode PointCloud2 256x256", |b| {
         b.iter(|| encode(black_box(&cloud)))

@@ -3,11 +3,11 @@
 //! timings it reports). Runs itself inside a private network namespace (`unshare -n`, as root),
 //! so no DDS packet leaves the machine.
 
-use preshape::msgs::builtin_interfaces::msg::Time;
-use preshape::msgs::preshape_msgs::msg::GraspPlan;
-use preshape::msgs::sensor_msgs::msg::PointCloud2;
-use preshape::msgs::tf2_msgs::msg::TFMessage;
-use preshape::msgs::{decode, RosMessage};
+use preshape::ros::msgs::builtin_interfaces::msg::Time;
+use preshape::ros::msgs::preshape_msgs::msg::GraspPlan;
+use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
+use preshape::ros::msgs::tf2_msgs::msg::TFMessage;
+use preshape::ros::msgs::{decode, RosMessage};
 use ros2_client::{NodeName, NodeOptions};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -61,7 +61,7 @@ fn main() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let ctx = preshape::node::context().unwrap();
+    let ctx = preshape::ros::context().unwrap();
     let mut node = ctx
         .new_node(
             NodeName::new("/", "latency_bench").unwrap(),
@@ -72,13 +72,13 @@ fn main() {
         |node: &mut ros2_client::Node, name: &str, ty: &str, q: &ros2_client::QosProfile| {
             node.create_topic(
                 &ros2_client::Name::parse(name).unwrap(),
-                preshape::node::type_name(ty),
+                preshape::ros::type_name(ty),
                 q,
             )
             .unwrap()
         };
-    let qos = preshape::node::reliable(10);
-    let latched = preshape::node::latched();
+    let qos = preshape::ros::qos::reliable(10);
+    let latched = preshape::ros::qos::latched();
     let t_tf = topic(&mut node, "/tf_static", TFMessage::TYPE_NAME, &latched);
     let tf_pub = node.create_publisher::<TFMessage>(&t_tf, None).unwrap();
     let t_a = topic(

@@ -2,11 +2,11 @@
 //! Target (issue 2): under 0.1 ms per candidate set on one core.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use preshape::candidates::CandidateSet;
+use preshape::details::candidates::CandidateSet;
+use preshape::details::planner::{plan, plan_set};
+use preshape::details::quality::{min_friction, PlanarContact};
 use preshape::geometry::{Plane, P2, V2};
-use preshape::objects::{table_patch, Solid};
-use preshape::planner::{plan, plan_set};
-use preshape::quality::{min_friction, PlanarContact};
+use preshape::sim::{table_patch, Solid};
 use preshape::surface::SurfacePatch;
 use preshape::{HandModel, PlannerParams, Strategy};
 use std::collections::HashMap;

@@ -3,10 +3,10 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Isometry3;
-use preshape::objects::Solid;
-use preshape::scene::Scene;
 use preshape::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
-use preshape::striper::{default_views, scan, RangeScan, StriperConfig};
+use preshape::sim::Scene;
+use preshape::sim::Solid;
+use preshape::sim::{default_views, scan, RangeScan, StriperConfig};
 
 fn bench(c: &mut Criterion) {
     let params = SegmentationParams::default();

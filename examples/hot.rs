@@ -1,6 +1,8 @@
-use preshape::candidates::CandidateSet;
-use preshape::objects::{table_patch, Solid};
-use preshape::planner::plan_set;
+//! Plans one candidate set of the cuboid 2000 times, for profilers (`valgrind --tool=callgrind`,
+//! `perf`): `cargo run --release --example hot`. The speed figures live in `benches/`.
+use preshape::details::candidates::CandidateSet;
+use preshape::details::planner::plan_set;
+use preshape::sim::{table_patch, Solid};
 use preshape::{HandModel, PlannerParams, Strategy};
 use std::collections::HashMap;
 fn main() {

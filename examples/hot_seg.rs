@@ -1,10 +1,10 @@
 //! Segments one simulated 256 × 256 view 20 times, for profilers (`valgrind --tool=callgrind`).
 //! `cargo run --release --example hot_seg [cuboid|cylinder]`.
 use nalgebra::Isometry3;
-use preshape::objects::Solid;
-use preshape::scene::Scene;
 use preshape::segmentation::{segment_view, SegmentationParams, ViewInput};
-use preshape::striper::{default_views, scan, StriperConfig};
+use preshape::sim::Scene;
+use preshape::sim::Solid;
+use preshape::sim::{default_views, scan, StriperConfig};
 fn main() {
     let scene = match std::env::args().nth(1).as_deref() {
         Some("cylinder") => Scene::cylinder(0.035, 0.08, 128, nalgebra::Vector3::zeros()),

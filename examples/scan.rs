@@ -1,8 +1,10 @@
+//! Scans a scene from the two default striper views and prints what segmentation finds in each,
+//! for inspecting segmentation by eye: `cargo run --release --example scan [cuboid|prism|mug|…]`.
 use nalgebra::Isometry3;
-use preshape::objects::Solid;
-use preshape::scene::Scene;
 use preshape::segmentation::{segment_view, SegmentationParams, ViewInput};
-use preshape::striper::{default_views, scan, StriperConfig};
+use preshape::sim::Scene;
+use preshape::sim::Solid;
+use preshape::sim::{default_views, scan, StriperConfig};
 use std::collections::BTreeMap;
 fn main() {
     let arg = std::env::args().nth(1).unwrap_or("cuboid".into());
@@ -36,10 +38,8 @@ fn main() {
         ),
         "cuboid" => Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity()),
         m => {
-            let raw = preshape::obj::load_obj(std::path::Path::new(&format!(
-                "../shared/data/meshes/{m}.obj"
-            )))
-            .unwrap();
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes");
+            let raw = preshape::sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
             Scene::from_mesh(m, &raw, &nalgebra::UnitQuaternion::identity(), 0.3)
         }
     };

@@ -149,7 +149,7 @@ impl PlannerParams {
     }
 }
 
-/// The planner's whole configuration: `config/preshape.yaml`'s `hand` and `planner` sections.
+/// The planner's whole configuration: `config/planner.yaml`'s `hand` and `planner` sections.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {

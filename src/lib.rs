@@ -1,44 +1,70 @@
 //! Preshape: dextrous-hand precision grasps from range data, after Wren & Fisher, "Planning
 //! dextrous hand precision grasps from range data, using preshaping and finger trajectories".
 //!
-//! The core is pure functions from data to data, one module per pipeline stage:
-//! [`hand`] and [`strategy`] (the hand and its two strategy sets), [`features`], [`candidates`],
-//! [`preshape`], [`fitting`], [`verification`], [`quality`], joined by [`planner`].
-//! Units are SI throughout; the planning frame has z up.
+//! The layers, core first (the core knows nothing of DDS, files or plotting):
+//! - [`geometry`], [`config`], [`hand`]: vocabulary, parameters, the hand and its strategies;
+//! - [`segmentation`]: range views → [`SurfacePatch`]es ([`surface`], the perception → planning
+//!   boundary);
+//! - planning: features → candidate sets → preshape → fitting → verification → quality, entered
+//!   through [`plan`] and [`reclose`]; its stages are under [`details`];
+//! - the shell: [`ros`] (messages, the node, the tools), [`bag`] (MCAP and replay), [`sim`] (the
+//!   striper simulator), [`eval`] (segmentation scoring) and [`plot`].
+//!
+//! Units are SI throughout; the planning frame has z up (DESIGN.md §1).
+//!
+//! ```no_run
+//! use preshape::{plan, segment_views, PlannerConfig, SegmentationParams, ViewInput};
+//! # fn views() -> Vec<ViewInput<'static>> { vec![] }
+//! let views: Vec<ViewInput> = views(); // organized or unorganized points, sensor pose
+//! let segs = segment_views(&views, &SegmentationParams::default())?;
+//! let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
+//! let cfg = PlannerConfig::default();
+//! let best = plan(&patches, &cfg.hand, &cfg.planner)?.grasps.into_iter().next();
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![warn(missing_docs)]
 
-pub mod bag;
-pub mod candidates;
+// The core.
+#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod config;
-pub mod convert;
-pub mod failure;
-pub mod features;
-pub mod fitting;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod geometry;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod hand;
-pub mod hoover;
-pub mod msgs;
-pub mod node;
-pub mod obj;
-pub mod objects;
-pub mod pairing;
-pub mod pcd;
-pub mod pipeline;
-pub mod planner;
-pub mod plot;
-pub mod pointcloud;
-pub mod preshape;
-pub mod quality;
-pub mod replay;
-pub mod rosargs;
-pub mod scene;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
+mod planning;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod segmentation;
-pub mod strategy;
-pub mod striper;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod surface;
-pub mod verification;
+
+// The shell.
+#[allow(missing_docs)] // items here still to be documented (issue 10)
+pub mod bag;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
+pub mod eval;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
+pub mod plot;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
+pub mod ros;
+#[allow(missing_docs)] // items here still to be documented (issue 10)
+pub mod sim;
 
 pub use config::{PlannerConfig, PlannerParams};
-pub use hand::{Digit, HandModel};
-pub use planner::{plan, Plan, PlannedGrasp};
-pub use strategy::Strategy;
+pub use hand::{Digit, HandModel, Strategy};
+pub use planning::failure::Failure;
+pub use planning::planner::{
+    plan, reclose, reclose_each, Plan, PlanAttempt, PlanError, PlannedGrasp,
+};
+pub use segmentation::{
+    segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput, ViewSegmentation,
+};
 pub use surface::SurfacePatch;
+
+/// The planning stages one by one, for tests, benchmarks and anyone who wants a stage on its
+/// own; [`plan`] runs them all.
+pub mod details {
+    pub use crate::planning::{
+        candidates, failure, features, fitting, planner, preshape_choice, quality, verification,
+    };
+}

@@ -4,13 +4,13 @@
 //! Part of the shell: [`Figure`] is built from planner data, written as SVG, and rasterised to
 //! PNG by resvg.
 
-use crate::failure::{Failure, MissKind};
 use crate::geometry::{P3, V3};
+use crate::hand::{Closure, Strategy};
 use crate::hand::{Digit, HandModel};
-use crate::planner::PlannedGrasp;
-use crate::strategy::{Closure, Strategy};
+use crate::planning::failure::{Failure, MissKind};
+use crate::planning::planner::PlannedGrasp;
+use crate::planning::verification::DigitContact;
 use crate::surface::SurfacePatch;
-use crate::verification::DigitContact;
 use nalgebra::{Isometry3, Translation3};
 use std::fmt::Write;
 
@@ -152,7 +152,7 @@ impl Figure {
 
     /// The paper's Figure 4(d): `grasp`'s preshape and wrist pose, closed along `by`'s
     /// trajectories instead. `each` is every digit's sweep at the fitted wrist pose
-    /// ([`crate::planner::reclose_each`]): a reached contact ends its curve; a digit that misses
+    /// ([`crate::planning::planner::reclose_each`]): a reached contact ends its curve; a digit that misses
     /// has its whole trajectory drawn, in red. `outcome` is the verdict with height shifts.
     pub fn reclosed(
         patches: &[SurfacePatch],
@@ -160,7 +160,7 @@ impl Figure {
         hand: &HandModel,
         by: Strategy,
         each: &[Result<DigitContact, MissKind>; 3],
-        outcome: &Result<crate::verification::Verified, Failure>,
+        outcome: &Result<crate::planning::verification::Verified, Failure>,
     ) -> Figure {
         // The sweep starts from the fitted wrist pose, before the grasp's own height shift.
         let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
@@ -508,13 +508,13 @@ impl Frame {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::{table_patch, Solid};
+    use crate::sim::{table_patch, Solid};
 
     fn cuboid_grasp() -> (Vec<SurfacePatch>, PlannedGrasp) {
         let mut p = Solid::cuboid(0.06, 0.04, 0.08).patches(1).unwrap();
         p.push(table_patch(100, 0.3));
         let cfg = crate::PlannerConfig::default();
-        let plan = crate::planner::plan(&p, &cfg.hand, &cfg.planner).unwrap();
+        let plan = crate::planning::planner::plan(&p, &cfg.hand, &cfg.planner).unwrap();
         (p, plan.grasps[0].clone())
     }
 

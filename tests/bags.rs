@@ -4,10 +4,10 @@
 mod common;
 
 use preshape::bag::BagMessage;
+use preshape::bag::ReplayOptions;
 use preshape::bag::{self, BagWriter};
-use preshape::msgs::builtin_interfaces::msg::Time;
-use preshape::msgs::std_msgs::msg::{ColorRGBA, Header};
-use preshape::replay::ReplayOptions;
+use preshape::ros::msgs::builtin_interfaces::msg::Time;
+use preshape::ros::msgs::std_msgs::msg::{ColorRGBA, Header};
 use preshape::segmentation::SegmentationParams;
 use preshape::PlannerConfig;
 use std::path::{Path, PathBuf};
@@ -29,9 +29,9 @@ type FileBag = BagWriter<std::io::BufWriter<std::fs::File>>;
 fn replay_defaults<M: std::borrow::Borrow<BagMessage>>(
     msgs: impl IntoIterator<Item = Result<M, bag::BagError>>,
     out: Option<&mut FileBag>,
-    on_pair: impl FnMut(&preshape::pipeline::PairOutput, u64),
-) -> Result<preshape::replay::ReplayStats, bag::BagError> {
-    preshape::replay::replay_stream(
+    on_pair: impl FnMut(&preshape::ros::PairOutput, u64),
+) -> Result<preshape::bag::ReplayStats, bag::BagError> {
+    preshape::bag::replay_stream(
         msgs,
         &ReplayOptions::default(),
         &PlannerConfig::default(),
@@ -101,7 +101,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     let zero = common::zero_rotation_tf("world", "nowhere", Time::from_secs(0.5));
     w.write("/tf", 1, &zero).unwrap();
     let pts = vec![[0.0f32, 0.0, 0.3]; 16];
-    let stray = preshape::pointcloud::build(
+    let stray = preshape::ros::pointcloud::build(
         Header {
             stamp: Time::from_secs(1.0),
             frame_id: "nowhere".into(),
@@ -162,7 +162,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
         .find(|m| m.topic == "/unrelated/color")
         .unwrap();
     assert_eq!(
-        preshape::msgs::decode::<ColorRGBA>(&carried.data).unwrap(),
+        preshape::ros::msgs::decode::<ColorRGBA>(&carried.data).unwrap(),
         chatter
     );
     assert_eq!(carried.schema_name, "std_msgs/msg/ColorRGBA");

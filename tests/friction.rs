@@ -4,8 +4,8 @@
 mod common;
 
 use common::lp_min_friction;
+use preshape::details::quality::{min_friction, PlanarContact};
 use preshape::geometry::{P2, V2};
-use preshape::quality::{min_friction, PlanarContact};
 
 fn c(x: f64, y: f64, nx: f64, ny: f64) -> PlanarContact {
     PlanarContact {

@@ -1,7 +1,7 @@
 //! Forward kinematics and strategy preshapes against fingertip positions computed by hand.
 
+use preshape::hand::{aperture, Strategy};
 use preshape::hand::{Digit, DigitJoints, HandModel};
-use preshape::strategy::{aperture, Strategy};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 fn close(a: [f64; 3], b: [f64; 3], tol: f64) {

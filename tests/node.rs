@@ -142,8 +142,8 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
         .iter()
         .find(|m| m.topic == "/striper/view_a/points")
         .unwrap();
-    let mut c: preshape::msgs::sensor_msgs::msg::PointCloud2 =
-        preshape::msgs::decode(&first_cloud.data).unwrap();
+    let mut c: preshape::ros::msgs::sensor_msgs::msg::PointCloud2 =
+        preshape::ros::msgs::decode(&first_cloud.data).unwrap();
     c.is_bigendian = true;
     c.header.stamp.sec -= 1;
     w.write(
@@ -186,7 +186,7 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
 
 #[test]
 fn shipped_node_parameter_file_is_valid_and_applies() {
-    let ros = preshape::rosargs::parse(&[
+    let ros = preshape::ros::args::parse(&[
         "--ros-args".into(),
         "--params-file".into(),
         concat!(env!("CARGO_MANIFEST_DIR"), "/config/node.yaml").into(),
@@ -194,7 +194,7 @@ fn shipped_node_parameter_file_is_valid_and_applies() {
         "hand.leeway:=0.004".into(),
     ])
     .unwrap();
-    let (name, ns, p) = preshape::node::configure(&ros, "preshape").unwrap();
+    let (name, ns, p) = preshape::ros::configure(&ros, "preshape").unwrap();
     assert_eq!((name.as_str(), ns.as_str()), ("preshape", "/"));
     assert_eq!(p.planning_frame, "world");
     assert_eq!(p.hand.leeway, 0.004);
@@ -210,7 +210,7 @@ fn record_captures_what_play_publishes() {
     // record know every type under msg/.
     let src = dir.join("cuboid-and-pose.mcap");
     {
-        use preshape::msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion};
+        use preshape::ros::msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion};
         let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap");
         let mut w = preshape::bag::BagWriter::create(&src).unwrap();
         let msgs = preshape::bag::read(&shipped).unwrap();

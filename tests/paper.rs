@@ -8,16 +8,16 @@ mod common;
 
 use common::{digit_points, lp_min_friction, planar, segment_distance, triangle_distance};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
-use preshape::failure::Failure;
+use preshape::details::failure::Failure;
 use preshape::geometry::{P3, V3};
-use preshape::msgs::builtin_interfaces::msg::Time;
-use preshape::msgs::preshape_msgs::msg::{GraspPlan, PlannedGrasp as GraspMsg};
-use preshape::msgs::std_msgs::msg::Header;
-use preshape::objects::Solid;
-use preshape::pipeline::{plan_pair, PairOutput};
-use preshape::scene::{Scene, TABLE_LABEL};
+use preshape::ros::msgs::builtin_interfaces::msg::Time;
+use preshape::ros::msgs::preshape_msgs::msg::{GraspPlan, PlannedGrasp as GraspMsg};
+use preshape::ros::msgs::std_msgs::msg::Header;
+use preshape::ros::{plan_pair, PairOutput};
 use preshape::segmentation::SegmentationParams;
-use preshape::striper::{scan, view_from, StriperConfig};
+use preshape::sim::Solid;
+use preshape::sim::{scan, view_from, StriperConfig};
+use preshape::sim::{Scene, TABLE_LABEL};
 use preshape::{Digit, PlannerConfig, Strategy};
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -45,7 +45,7 @@ fn pipeline(scene: &Scene, azimuths: &[f64]) -> PairOutput {
                 frame_id: format!("striper_view_{}_optical", s.view),
             };
             (
-                preshape::pointcloud::build(header, s.width, s.height, &s.points, &s.labels),
+                preshape::ros::pointcloud::build(header, s.width, s.height, &s.points, &s.labels),
                 s.sensor_pose,
             )
         })
@@ -86,7 +86,7 @@ fn joints(names: &[String], values: &[f64]) -> (f64, [[f64; 3]; 3]) {
     )
 }
 
-fn p3(p: &preshape::msgs::geometry_msgs::msg::Point) -> P3 {
+fn p3(p: &preshape::ros::msgs::geometry_msgs::msg::Point) -> P3 {
     P3::new(p.x, p.y, p.z)
 }
 
@@ -298,7 +298,13 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
         .iter()
         .filter(|g| g.strategy == Strategy::P1)
     {
-        let r = preshape::planner::reclose(g, Strategy::P2, &out.patches, &cfg.hand, &cfg.planner);
+        let r = preshape::details::planner::reclose(
+            g,
+            Strategy::P2,
+            &out.patches,
+            &cfg.hand,
+            &cfg.planner,
+        );
         let Err(Failure::Miss { .. }) = r else {
             continue;
         };
@@ -353,7 +359,7 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
 
 #[test]
 fn real_meshes_scanned_give_geometrically_valid_grasps() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes");
     let mut report = Vec::new();
     for (m, yaw_deg) in [
         ("toy_cube", 20.0),
@@ -361,7 +367,7 @@ fn real_meshes_scanned_give_geometrically_valid_grasps() {
         ("toy_cylinder", 20.0),
         ("mug", 20.0f64),
     ] {
-        let raw = preshape::obj::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
+        let raw = preshape::sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
         let scene = Scene::from_mesh(m, &raw, &UnitQuaternion::identity(), yaw_deg.to_radians());
         let out = pipeline(&scene, &[225.0, 45.0]);
         let plan = &out.grasp_plan;

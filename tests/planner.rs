@@ -1,13 +1,13 @@
 //! The planner on exactly known geometry: expected values are worked out by hand from the shapes
 //! and the hand's dimensions (DESIGN.md §2), not read back from the code.
 
-use preshape::candidates::{candidate_sets, opposes};
-use preshape::failure::Failure;
+use preshape::details::candidates::{candidate_sets, opposes};
+use preshape::details::failure::Failure;
+use preshape::details::planner::{plan, Plan, PlanError, PlannedGrasp};
+use preshape::details::verification::ContactKind;
 use preshape::geometry::{Plane, P3, V3};
-use preshape::objects::{table_patch, Solid};
-use preshape::planner::{plan, Plan, PlanError, PlannedGrasp};
+use preshape::sim::{table_patch, Solid};
 use preshape::surface::SurfacePatch;
-use preshape::verification::ContactKind;
 use preshape::{Digit, HandModel, PlannerParams, Strategy};
 
 const MM: f64 = 1e-3;
@@ -314,21 +314,22 @@ fn six_plane_polyhedron_sets_and_strategies() {
     let g = grasp(&plan, Strategy::P1, 4, &[6]);
     assert!(g.contacts[1].travel > 0.018);
     let cfg = preshape::PlannerConfig::default();
-    let r = preshape::planner::reclose(g, Strategy::P2, &patches, &cfg.hand, &cfg.planner);
+    let r = preshape::details::planner::reclose(g, Strategy::P2, &patches, &cfg.hand, &cfg.planner);
     assert!(
         matches!(
             r,
             Err(Failure::Miss {
                 digit: Digit::Finger1,
                 patch: 6,
-                kind: preshape::failure::MissKind::NeverReaches,
+                kind: preshape::details::failure::MissKind::NeverReaches,
                 ..
             })
         ),
         "{r:?}"
     );
     // Its own trajectories from its own preshape reach, of course.
-    let own = preshape::planner::reclose(g, Strategy::P1, &patches, &cfg.hand, &cfg.planner);
+    let own =
+        preshape::details::planner::reclose(g, Strategy::P1, &patches, &cfg.hand, &cfg.planner);
     assert!(own.is_ok());
 }
 

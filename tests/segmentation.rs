@@ -2,23 +2,23 @@
 //! Hoover et al. comparison at T = 0.8.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use preshape::hoover::{angle_between, compare};
-use preshape::objects::Solid;
-use preshape::scene::{FaceTruth, Scene, TABLE_LABEL};
+use preshape::eval::{angle_between, compare};
 use preshape::segmentation::{
     segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput,
 };
-use preshape::striper::{default_views, scan, RangeScan, StriperConfig};
+use preshape::sim::Solid;
+use preshape::sim::{default_views, scan, RangeScan, StriperConfig};
+use preshape::sim::{FaceTruth, Scene, TABLE_LABEL};
 use preshape::surface::{QuadricClass, Surface};
 use std::collections::HashMap;
 use std::path::Path;
 
 fn meshes() -> Vec<Scene> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes");
     ["toy_cube", "toy_prism", "toy_cylinder", "mug"]
         .iter()
         .map(|m| {
-            let raw = preshape::obj::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
+            let raw = preshape::sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
             Scene::from_mesh(m, &raw, &UnitQuaternion::identity(), 0.3)
         })
         .collect()
@@ -348,7 +348,7 @@ impl Lcg {
 
 #[test]
 fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
-    use preshape::msgs::sensor_msgs::msg::PointCloud2;
+    use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
     let scene = Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity());
     let cfg = StriperConfig {
         noise: 0.0003,
@@ -409,7 +409,7 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
     let bytes: Vec<Vec<u8>> = scans
         .iter()
         .map(|s| {
-            preshape::msgs::encode(&preshape::pointcloud::build(
+            preshape::ros::msgs::encode(&preshape::ros::pointcloud::build(
                 Default::default(),
                 s.width,
                 s.height,
@@ -418,7 +418,7 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
             ))
         })
         .collect();
-    let good: PointCloud2 = preshape::msgs::decode(&bytes[1]).unwrap();
+    let good: PointCloud2 = preshape::ros::msgs::decode(&bytes[1]).unwrap();
     let mut outcomes = [0usize; 3];
     for case in 0..60 {
         let mut b = bytes[0].clone();
@@ -435,17 +435,11 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
             b.truncate(rng.below(b.len()));
         }
         eprintln!("message case {case}");
-        let outcome = match preshape::msgs::decode::<PointCloud2>(&b) {
+        let outcome = match preshape::ros::msgs::decode::<PointCloud2>(&b) {
             Err(_) => 0,
             Ok(c) => {
                 let pair = [(&c, scans[0].sensor_pose), (&good, scans[1].sensor_pose)];
-                match preshape::pipeline::plan_pair(
-                    &pair,
-                    "world",
-                    &Default::default(),
-                    &p,
-                    1 << 22,
-                ) {
+                match preshape::ros::plan_pair(&pair, "world", &Default::default(), &p, 1 << 22) {
                     Err(_) => 1,
                     Ok(_) => 2,
                 }

@@ -48,7 +48,9 @@ impl LocalFit {
 }
 
 /// Per-pixel first and second derivatives of depth z(x, y) (sensor frame, z away from the
-/// sensor); NaN where the window is incomplete.
+/// sensor); NaN where the window is incomplete. Segmentation keeps only the slopes and the HK
+/// type of each window's fit; the full images are for the tests, which check them exactly.
+#[cfg(test)]
 #[derive(Debug, Clone)]
 pub struct Derivatives {
     /// zx and zy, and the normals.
@@ -58,8 +60,6 @@ pub struct Derivatives {
     pub zyy: Vec<f64>,
     /// RMS residual of each window's quadratic fit (large where the window spans a crease).
     pub fit_rms: Vec<f64>,
-    /// Standard deviation of a second-derivative estimate from depth noise σ, per unit σ.
-    pub second_noise_gain: f64,
 }
 
 /// The first derivatives alone, per pixel: all that region growing needs of the local fits
@@ -110,8 +110,9 @@ pub fn second_noise_gain(window: usize, spacing: f64) -> f64 {
 
 /// Derivatives with an odd window of 3 to 15 pixels (other sizes are refused by the
 /// parameters' validation; they fall back to 7), as full images.
+#[cfg(test)]
 pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
-    let len = g.lattice().len();
+    let len = g.width() * g.height();
     let nan = || vec![f64::NAN; len];
     let mut slopes = Slopes::none(len);
     let (mut zxx, mut zxy, mut zyy, mut fit_rms) = (nan(), nan(), nan(), nan());
@@ -129,7 +130,6 @@ pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
         zxy,
         zyy,
         fit_rms,
-        second_noise_gain: second_noise_gain(window, g.spacing),
     }
 }
 
@@ -261,6 +261,7 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
 }
 
 /// Mean and Gaussian curvature at pixel k (see [`LocalFit::hk`]); None without derivatives.
+#[cfg(test)]
 pub fn hk(d: &Derivatives, k: usize) -> Option<(f64, f64)> {
     if !d.slopes.is_valid(k) {
         return None;
@@ -305,6 +306,40 @@ pub fn classify(h: f64, k: f64, eps_h: f64, eps_k: f64) -> SurfaceType {
             _ => Flat,
         }
     }
+}
+
+/// Depth noise σ from second differences along rows and columns, where all three depths exist
+/// (trimmed of the largest 10%, which straddle edges).
+pub fn estimate_noise(g: &DepthGrid) -> f64 {
+    let (w, h) = (g.width(), g.height());
+    // Every second row and column is plenty for one number.
+    let mut r2: Vec<f64> = Vec::with_capacity(w * h);
+    for y in (0..h).step_by(2) {
+        for x in 1..w.saturating_sub(1) {
+            let k = y * w + x;
+            let (a, b, c) = (g.depth()[k - 1], g.depth()[k], g.depth()[k + 1]);
+            if a.is_finite() && b.is_finite() && c.is_finite() {
+                r2.push((a - 2.0 * b + c).powi(2));
+            }
+        }
+    }
+    for y in 1..h.saturating_sub(1) {
+        for x in (0..w).step_by(2) {
+            let k = y * w + x;
+            let (a, b, c) = (g.depth()[k - w], g.depth()[k], g.depth()[k + w]);
+            if a.is_finite() && b.is_finite() && c.is_finite() {
+                r2.push((a - 2.0 * b + c).powi(2));
+            }
+        }
+    }
+    if r2.is_empty() {
+        return 1e-4;
+    }
+    let keep = (r2.len() * 9 / 10).max(1);
+    r2.select_nth_unstable_by(keep - 1, f64::total_cmp);
+    let mean = r2[..keep].iter().sum::<f64>() / keep as f64;
+    // Var(z[i−1] − 2 z[i] + z[i+1]) = 6σ² for independent noise; the trim removes ~0.15 of it.
+    (mean / 6.0 * 1.2).sqrt().max(1e-5)
 }
 
 #[cfg(test)]

@@ -31,15 +31,6 @@ impl Lattice {
         self.height
     }
 
-    /// The number of pixels, width × height.
-    pub fn len(&self) -> usize {
-        self.width * self.height
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// Column and row of pixel k.
     pub fn xy(&self, k: usize) -> (usize, usize) {
         let (y, x) = StrengthReducedUsize::div_rem(k, self.div);

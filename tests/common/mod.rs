@@ -3,8 +3,8 @@
 #![allow(dead_code)]
 
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
+use preshape::details::quality::PlanarContact;
 use preshape::geometry::{P3, V2, V3};
-use preshape::quality::PlanarContact;
 
 /// Feasibility of frictional equilibrium at μ, as a linear programme.
 pub fn feasible(contacts: &[PlanarContact], mu: f64) -> bool {
@@ -132,12 +132,12 @@ pub fn planar(point: &P3, outward: &V3) -> PlanarContact {
 pub fn zero_rotation_tf(
     parent: &str,
     child: &str,
-    stamp: preshape::msgs::builtin_interfaces::msg::Time,
-) -> preshape::msgs::tf2_msgs::msg::TFMessage {
-    use preshape::msgs::geometry_msgs::msg::{Quaternion, Transform, TransformStamped};
-    preshape::msgs::tf2_msgs::msg::TFMessage {
+    stamp: preshape::ros::msgs::builtin_interfaces::msg::Time,
+) -> preshape::ros::msgs::tf2_msgs::msg::TFMessage {
+    use preshape::ros::msgs::geometry_msgs::msg::{Quaternion, Transform, TransformStamped};
+    preshape::ros::msgs::tf2_msgs::msg::TFMessage {
         transforms: vec![TransformStamped {
-            header: preshape::msgs::std_msgs::msg::Header {
+            header: preshape::ros::msgs::std_msgs::msg::Header {
                 stamp,
                 frame_id: parent.into(),
             },

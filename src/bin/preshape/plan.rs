@@ -1,0 +1,68 @@
+//! `preshape plan`: the planner on a scene's exact faces or simulated range data, every
+//! candidate set, strategy and result printed.
+
+use crate::scene::SceneArgs;
+use anyhow::Result;
+use preshape::{Plan, PlannerConfig};
+use std::time::Instant;
+
+pub fn run(scene: &SceneArgs, simulate: bool, cfg: &PlannerConfig) -> Result<()> {
+    let (name, patches) = scene.patches(simulate)?;
+    let t = Instant::now();
+    let plan = preshape::plan(&patches, &cfg.hand, &cfg.planner)?;
+    print_plan(&name, &plan);
+    println!("\nplanned in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    Ok(())
+}
+
+/// Every feature verdict, attempt and grasp, as `plan` and `replay` print them.
+pub fn print_plan(name: &str, plan: &Plan) {
+    println!(
+        "{name}: {} two-feature and {} three-feature candidate sets",
+        plan.counts.two_feature, plan.counts.three_feature
+    );
+    for (id, v) in &plan.features {
+        println!("  patch {id:>3}: {v}");
+    }
+    println!("\n{:<26} {:<3} result", "candidate set", "");
+    for a in &plan.attempts {
+        match &a.result {
+            Ok(id) => println!("{:<26} {:<3} ok ({id})", a.set.to_string(), a.strategy),
+            Err(e) => println!("{:<26} {:<3} fails: {e}", a.set.to_string(), a.strategy),
+        }
+    }
+    println!(
+        "graspable (by P1 or P2): {} of {} two-feature sets, {} of {} three-feature sets",
+        plan.graspable_sets(1),
+        plan.counts.two_feature,
+        plan.graspable_sets(2),
+        plan.counts.three_feature
+    );
+    println!(
+        "\n{:<14} {:>8} {:>8} {:>24} {:>10} {:>6} {:>7}  contacts",
+        "grasp", "aperture", "abduct", "travel thumb/f1/f2 (mm)", "var (mm²)", "μ", "quality"
+    );
+    for g in &plan.grasps {
+        let t: Vec<String> = g
+            .contacts
+            .iter()
+            .map(|c| format!("{:.1}", c.travel * 1e3))
+            .collect();
+        let kinds: Vec<String> = g
+            .contacts
+            .iter()
+            .map(|c| format!("{:?}", c.kind).to_lowercase())
+            .collect();
+        println!(
+            "{:<14} {:>7.1}mm {:>7.1}° {:>24} {:>10.3} {:>6.3} {:>7.3}  {}",
+            g.id,
+            g.aperture * 1e3,
+            g.abduction.to_degrees(),
+            t.join("/"),
+            g.distance_variance * 1e6,
+            g.min_friction_coefficient,
+            g.quality,
+            kinds.join("/")
+        );
+    }
+}

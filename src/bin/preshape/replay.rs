@@ -1,0 +1,118 @@
+//! `preshape replay`: a recorded bag through the whole pipeline without DDS, a table per pair
+//! printed and the input plus plans, markers and labelled clouds written out.
+
+use crate::plan::print_plan;
+use anyhow::{Context, Result};
+use preshape::bag::{BagReader, BagWriter, ReplayOptions};
+use preshape::ros::session::SessionConfig;
+use preshape::ros::PairOutput;
+use preshape::{PlannerConfig, SegmentationParams};
+use std::path::{Path, PathBuf};
+
+/// Where the replay goes.
+pub struct ReplayArgs {
+    pub out: Option<PathBuf>,
+    pub session: SessionConfig,
+    pub summary: Option<PathBuf>,
+}
+
+pub fn run(bag: &Path, a: ReplayArgs, cfg: &PlannerConfig) -> Result<()> {
+    let mut pairs_json = Vec::new();
+    // Messages are read one at a time: a bag of any size replays in constant memory.
+    let reader = BagReader::open(bag)?;
+    let opts = ReplayOptions {
+        session: a.session,
+        ..Default::default()
+    };
+    let mut writer = match &a.out {
+        Some(p) => Some(BagWriter::create(p)?),
+        None => None,
+    };
+    let bar = progress_bar(reader.message_count());
+    let mut pair = 0;
+    let stats = preshape::bag::replay_stream(
+        reader.messages(),
+        &opts,
+        cfg,
+        &SegmentationParams::default(),
+        writer.as_mut(),
+        |res, log_time| {
+            pair += 1;
+            pairs_json.push(pair_summary(res, log_time));
+            bar.suspend(|| print_pair(pair, res, log_time));
+        },
+        |i| bar.set_position(i as u64),
+    )?;
+    bar.finish_and_clear();
+    if let Some(w) = writer {
+        w.finish()?;
+    }
+    println!(
+        "\n{}: {} messages, {} pairs planned",
+        bag.display(),
+        stats.messages,
+        stats.pairs
+    );
+    for (why, n) in &stats.rejected {
+        println!("  not planned ({n}×): {why}");
+    }
+    if let Some(p) = &a.out {
+        println!("wrote {}", p.display());
+    }
+    if let Some(p) = &a.summary {
+        std::fs::write(p, serde_json::to_string_pretty(&pairs_json)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(why) = stats.stopped {
+        anyhow::bail!(
+            "reading stopped after {} messages: {why} (what came before was replayed)",
+            stats.messages
+        );
+    }
+    Ok(())
+}
+
+/// A bar for long bags; none for a few messages, where it would only flicker.
+fn progress_bar(count: Option<u64>) -> indicatif::ProgressBar {
+    let bar = match count {
+        Some(n) => indicatif::ProgressBar::new(n),
+        None => indicatif::ProgressBar::new_spinner(),
+    };
+    if count.is_some_and(|n| n < 50) {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar
+}
+
+fn print_pair(pair: usize, res: &PairOutput, log_time: u64) {
+    println!("\n=== pair {pair} at {:.3} s ===", log_time as f64 * 1e-9);
+    let t: Vec<String> = res
+        .timings
+        .iter()
+        .map(|(s, t)| format!("{s} {:.1} ms", t * 1e3))
+        .collect();
+    println!("stages: {}; {} patches", t.join(", "), res.patches.len());
+    print_plan(&format!("pair {pair}"), &res.plan);
+}
+
+/// One pair for `--summary` (scripts and the peer tests read it).
+fn pair_summary(res: &PairOutput, log_time: u64) -> serde_json::Value {
+    let g = &res.grasp_plan;
+    serde_json::json!({
+        "log_time": log_time,
+        "patches": g.patches.len(),
+        "two_feature_sets": g.two_feature_sets,
+        "three_feature_sets": g.three_feature_sets,
+        "attempts": g.attempts.len(),
+        "grasps": g.grasps.iter().map(|p| serde_json::json!({
+            "id": p.id,
+            "strategy": p.strategy,
+            "aperture": p.aperture,
+            "abduction": p.abduction,
+            "min_friction_coefficient": p.min_friction_coefficient,
+            "position": [p.wrist_pose.pose.position.x, p.wrist_pose.pose.position.y, p.wrist_pose.pose.position.z],
+            "orientation_xyzw": [p.wrist_pose.pose.orientation.x, p.wrist_pose.pose.orientation.y, p.wrist_pose.pose.orientation.z, p.wrist_pose.pose.orientation.w],
+            "contacts": p.contacts.iter().map(|c| serde_json::json!({"digit": c.digit, "point": [c.point.x, c.point.y, c.point.z], "kind": c.kind})).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    })
+}

@@ -1,0 +1,153 @@
+//! The scene arguments `plan`, `plot` and `simulate` share: a built-in object or a mesh file on
+//! the table, and the striper views that scan it.
+
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
+use preshape::sim::{scan, table_patch, view_from, RangeScan, Scene, Solid, StriperConfig};
+use preshape::SurfacePatch;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Object {
+    Cuboid,
+    Prism,
+    Polyhedron,
+    Cylinder,
+    Sphere,
+}
+
+impl Object {
+    /// The polyhedral solid, whose exact faces the planner can take; `None` for the curved
+    /// objects, which exist only as meshes to scan.
+    fn solid(self) -> Option<Solid> {
+        match self {
+            Object::Cuboid => Some(Solid::cuboid(0.060, 0.040, 0.080)),
+            Object::Prism => Some(Solid::triangular_prism(0.060, 0.050)),
+            Object::Polyhedron => Some(Solid::six_plane_polyhedron()),
+            Object::Cylinder | Object::Sphere => None,
+        }
+    }
+}
+
+/// A scene: a built-in object or a mesh file, on the table.
+#[derive(Args, Clone)]
+pub struct SceneArgs {
+    /// Built-in object.
+    #[arg(long, value_enum, default_value = "cuboid")]
+    pub object: Object,
+    /// A Wavefront OBJ mesh instead of a built-in object (metres; placed with its stored +z up).
+    #[arg(long)]
+    pub mesh: Option<PathBuf>,
+    /// Rotation about the vertical axis, degrees.
+    #[arg(long, default_value_t = 0.0, value_parser = finite_angle)]
+    pub yaw: f64,
+    /// Gaussian depth noise of the striper, m.
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Azimuths of the two striper views, degrees from +x towards +y (45° above the table).
+    #[arg(long, value_delimiter = ',', default_values_t = [225.0, 45.0])]
+    pub azimuths: Vec<f64>,
+}
+
+/// An angle in degrees that is a number (clap would take NaN and infinities as f64).
+fn finite_angle(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("{s} is not a finite angle in degrees")),
+    }
+}
+
+impl SceneArgs {
+    fn yaw_pose(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw.to_radians()),
+        )
+    }
+
+    pub fn scene(&self) -> Result<Scene> {
+        if let Some(path) = &self.mesh {
+            let raw = preshape::sim::load_obj(path).map_err(anyhow::Error::msg)?;
+            let name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "mesh".into());
+            let up = UnitQuaternion::identity();
+            return Ok(Scene::from_mesh(&name, &raw, &up, self.yaw.to_radians()));
+        }
+        Ok(match (self.object, self.object.solid()) {
+            (_, Some(solid)) => Scene::from_solid(&solid, &self.yaw_pose()),
+            (Object::Sphere, None) => Scene::sphere(0.040, 64, Vector3::zeros()),
+            (_, None) => Scene::cylinder(0.035, 0.080, 128, Vector3::zeros()),
+        })
+    }
+
+    pub fn scans(&self) -> Result<(Scene, Vec<RangeScan>)> {
+        if !(self.noise.is_finite() && self.noise >= 0.0) {
+            bail!("--noise must be a non-negative depth in metres");
+        }
+        if self.azimuths.is_empty() || self.azimuths.iter().any(|a| !a.is_finite()) {
+            bail!("--azimuths takes one or more finite angles in degrees, e.g. 225,45");
+        }
+        let scene = self.scene()?;
+        let cfg = StriperConfig {
+            noise: self.noise,
+            seed: self.seed,
+            ..Default::default()
+        };
+        let scans = self
+            .azimuths
+            .iter()
+            .enumerate()
+            .map(|(v, az)| scan(&scene, &view_from(az.to_radians()), v as u32, &cfg))
+            .collect();
+        Ok((scene, scans))
+    }
+
+    /// The patches to plan on: the object's exact faces plus the table, or (with `simulate`)
+    /// the segmentation of both simulated striper views.
+    pub fn patches(&self, simulate: bool) -> Result<(String, Vec<SurfacePatch>)> {
+        if simulate {
+            return self.segmented();
+        }
+        let solid = match (&self.mesh, self.object.solid()) {
+            (None, Some(s)) => s,
+            _ => bail!(
+                "exact faces exist for the planar objects only; use --simulate for curved objects and meshes"
+            ),
+        };
+        let s = solid.transformed(&self.yaw_pose());
+        let mut p = s.patches(1)?;
+        p.push(table_patch(100, 0.3));
+        Ok((s.name.clone(), p))
+    }
+
+    fn segmented(&self) -> Result<(String, Vec<SurfacePatch>)> {
+        let (sc, scans) = self.scans()?;
+        let t = Instant::now();
+        let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
+        let segs = segment_views(&inputs, &SegmentationParams::default())?;
+        println!(
+            "segmented {} views in {:.1} ms",
+            segs.len(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        for s in &segs {
+            println!(
+                "  view {}: {} patches, noise σ ≈ {:.2} mm",
+                s.view,
+                s.patches.len(),
+                s.noise * 1e3
+            );
+        }
+        Ok((
+            format!("{} (simulated range data)", sc.name),
+            segs.into_iter().flat_map(|s| s.patches).collect(),
+        ))
+    }
+}

@@ -1,0 +1,363 @@
+//! Fitting the preshape to the features (paper §2.3): sample thumb-tip contact positions over the
+//! thumb feature from its centre, and for each place the hand along the opposition axis so that
+//! the variance of the three distances along the fingertip trajectories' projections into the
+//! aperture plane is least; move off the centre only for a useful decrease. The aperture plane's
+//! height is bounded to maximise the vertical overlap of the trajectories and their features.
+//! This fixes the wrist pose.
+
+use crate::config::PlannerParams;
+use crate::geometry::{P2, P3, V2, V3};
+use crate::hand::Preshape;
+use crate::hand::{Digit, HandModel};
+use crate::planning::failure::Failure;
+use crate::planning::preshape_choice::PreshapeChoice;
+use crate::surface::{PatchRegion, SurfacePatch};
+use nalgebra::{Isometry3, Translation3};
+
+/// One digit's trajectory at the preshape, in the palm frame.
+#[derive(Debug, Clone, Copy)]
+pub struct DigitTrajectory {
+    /// Fingertip centre at the preshape.
+    pub tip: P3,
+    /// Unit closing direction of the fingertip's projection into the aperture plane (−o).
+    pub closing: V3,
+    /// In-plane distance the projection travels from preshape to the end of closure.
+    pub capacity: f64,
+    /// Lowest and highest fingertip-centre height along the whole closure, relative to the
+    /// preshape (planning-frame z, which is −palm z).
+    pub z_extent: (f64, f64),
+}
+
+/// Samples of the closure used for the trajectories' vertical extents.
+const EXTENT_SAMPLES: usize = 64;
+
+pub fn trajectories(hand: &HandModel, preshape: &Preshape) -> [DigitTrajectory; 3] {
+    let (q0, q1) = preshape.closure_range();
+    let j0 = preshape.joints_at(q0);
+    let (r0, h0) = hand.reach(&j0);
+    let (r1, _) = hand.reach(&preshape.joints_at(q1));
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    for k in 0..=EXTENT_SAMPLES {
+        let q = q0 + (q1 - q0) * k as f64 / EXTENT_SAMPLES as f64;
+        let (_, h) = hand.reach(&preshape.joints_at(q));
+        lo = lo.min(h0 - h);
+        hi = hi.max(h0 - h);
+    }
+    Digit::ALL.map(|d| DigitTrajectory {
+        tip: hand.fingertip(d, &j0, preshape.abduction),
+        closing: -HandModel::outward(d, preshape.abduction),
+        capacity: r0 - r1,
+        z_extent: (lo, hi),
+    })
+}
+
+/// The band of aperture-plane heights (fingertip-centre heights at the preshape) that maximises
+/// the summed vertical overlap of each digit's trajectory with its feature.
+pub fn height_band(traj: &[DigitTrajectory; 3], targets: [&SurfacePatch; 3]) -> Option<(f64, f64)> {
+    let ranges: Vec<((f64, f64), (f64, f64))> = traj
+        .iter()
+        .zip(targets)
+        .map(|(t, p)| (t.z_extent, p.z_range()))
+        .collect();
+    let total = |z: f64| -> f64 {
+        ranges
+            .iter()
+            .map(|((lo, hi), (slo, shi))| ((z + hi).min(*shi) - (z + lo).max(*slo)).max(0.0))
+            .sum()
+    };
+    // The sum is piecewise linear: its maximum and the ends of its plateau are at breakpoints.
+    let mut bps: Vec<f64> = ranges
+        .iter()
+        .flat_map(|((lo, hi), (slo, shi))| [slo - hi, slo - lo, shi - hi, shi - lo])
+        .collect();
+    bps.sort_by(f64::total_cmp);
+    let best = bps.iter().map(|z| total(*z)).fold(0.0, f64::max);
+    if best <= 0.0 {
+        return None;
+    }
+    let on = |z: &&f64| total(**z) >= best - 1e-12;
+    Some((*bps.iter().find(on)?, *bps.iter().rev().find(on)?))
+}
+
+/// The fitted hand placement for one strategy.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// The palm frame's pose in the planning frame.
+    pub wrist: Isometry3<f64>,
+    /// The thumb's contact point on its feature (the chosen sample).
+    pub thumb_contact: P3,
+    /// Projected distances from preshape to contact: thumb, finger_1, finger_2.
+    pub distances: [f64; 3],
+    pub variance: f64,
+    /// The vertical band the aperture plane was held to.
+    pub band: (f64, f64),
+    pub samples: usize,
+    pub feasible: usize,
+}
+
+/// Per-finger constants of the in-plane problem, as affine functions of the thumb sample's
+/// plane coordinates (u, v) and the thumb's distance x, so that each sample costs a few
+/// multiply-adds.
+struct FingerLine<'a> {
+    region: &'a PatchRegion,
+    /// Distance along the closing ray to the feature (offset by the fingertip radius):
+    /// a0 + au u + av v + k x.
+    a0: f64,
+    au: f64,
+    av: f64,
+    k: f64,
+    /// The contact point in the feature's plane coordinates: q0 + u qu + v qv + x qx.
+    q0: P2,
+    qu: V2,
+    qv: V2,
+    qx: V2,
+    capacity: f64,
+}
+
+enum Reject {
+    Interval,
+    Outside(usize),
+}
+
+/// Constants of the variance minimisation over the thumb distance x: the three distances are
+/// (x, a1 + k1 x, a2 + k2 x) with fixed slopes, so the quadratic's curvature is fixed too.
+struct VarianceForm {
+    /// k_i − mean(1, k1, k2), for the two fingers.
+    wc: [f64; 2],
+    /// Σ (w_j − mean)², the quadratic's curvature (×3).
+    ww: f64,
+    inv_ww: f64,
+    inv_k: [f64; 2],
+}
+
+impl VarianceForm {
+    fn new(k: [f64; 2]) -> Self {
+        let w = [1.0, k[0], k[1]];
+        let m = (w[0] + w[1] + w[2]) / 3.0;
+        let ww: f64 = w.iter().map(|v| (v - m) * (v - m)).sum();
+        VarianceForm {
+            wc: [w[1] - m, w[2] - m],
+            ww,
+            inv_ww: if ww > 1e-18 { 1.0 / ww } else { 0.0 },
+            inv_k: k.map(|k| if k.abs() < 1e-12 { 0.0 } else { 1.0 / k }),
+        }
+    }
+}
+
+/// The least-variance placement for the thumb sample (u, v): (distances, variance), the
+/// distances being the thumb's and each finger's along their projected trajectories.
+/// `q_row` holds each finger's contact-point offset for the row (q0 + v qv).
+fn place(
+    u: f64,
+    v: f64,
+    q_row: &[P2; 2],
+    cap_t: f64,
+    fingers: &[FingerLine; 2],
+    form: &VarianceForm,
+    clearance: f64,
+) -> Result<([f64; 3], f64), Reject> {
+    let a = [0, 1].map(|i| fingers[i].a0 + fingers[i].au * u + fingers[i].av * v);
+    // Feasible x: every digit keeps at least `clearance` to travel (the hand descends beside the
+    // object) and no more than its trajectory's in-plane reach: c ≤ x ≤ cap_t, c ≤ a_i + k_i x ≤ cap_i.
+    let (mut lo, mut hi) = (clearance, cap_t);
+    for i in 0..2 {
+        let cap = fingers[i].capacity;
+        if form.inv_k[i] == 0.0 {
+            if a[i] < clearance || a[i] > cap {
+                return Err(Reject::Interval);
+            }
+        } else {
+            // Inputs are finite here, so plain comparisons do (f64::max/min also handle NaN).
+            let (p, q) = (
+                (clearance - a[i]) * form.inv_k[i],
+                (cap - a[i]) * form.inv_k[i],
+            );
+            let (p, q) = if p < q { (p, q) } else { (q, p) };
+            if p > lo {
+                lo = p;
+            }
+            if q < hi {
+                hi = q;
+            }
+        }
+    }
+    if lo > hi {
+        return Err(Reject::Interval);
+    }
+    // Minimise the variance of (x, a1 + k1 x, a2 + k2 x), a quadratic in x (the thumb's b = 0).
+    let x = if form.ww > 1e-18 {
+        -(form.wc[0] * a[0] + form.wc[1] * a[1]) * form.inv_ww
+    } else {
+        0.5 * (lo + hi)
+    };
+    let x = if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    };
+    let dist = [x, a[0] + fingers[0].k * x, a[1] + fingers[1].k * x];
+    for (i, f) in fingers.iter().enumerate() {
+        let q = q_row[i] + f.qu * u + f.qx * x;
+        if !f.region.polygon.contains(&q, 1e-9) {
+            return Err(Reject::Outside(i));
+        }
+    }
+    let m = (dist[0] + dist[1] + dist[2]) / 3.0;
+    let var = ((dist[0] - m).powi(2) + (dist[1] - m).powi(2) + (dist[2] - m).powi(2)) / 3.0;
+    Ok((dist, var))
+}
+
+/// Fits `preshape` to the thumb feature and the fingers' features (`targets` = thumb, finger_1,
+/// finger_2; the finger patches may be the same).
+pub fn fit(
+    hand: &HandModel,
+    preshape: &Preshape,
+    choice: &PreshapeChoice,
+    targets: [&SurfacePatch; 3],
+    params: &PlannerParams,
+) -> Result<Fit, Failure> {
+    let r = hand.fingertip_radius;
+    let rot = choice.axes.rotation();
+    let traj = trajectories(hand, preshape);
+    let band = height_band(&traj, targets).ok_or(Failure::NoVerticalOverlap)?;
+    let thumb = targets[0];
+    let thumb_plane = thumb.plane().ok_or(Failure::Unsupported {
+        patch: thumb.id,
+        what: "quadric",
+    })?;
+    let thumb_region = PatchRegion::of(thumb);
+    let tb = &thumb_region.basis;
+    let d = choice.axes.x;
+    // Thumb-tip centre at contact: c0 + u e_u + v e_v.
+    let c0 = tb.origin + thumb_plane.normal.into_inner() * r;
+    let regions: Vec<PatchRegion> = targets[1..].iter().map(|p| PatchRegion::of(p)).collect();
+    let mut fingers = Vec::with_capacity(2);
+    for i in 0..2 {
+        let p = targets[i + 1];
+        let plane = p.plane().ok_or(Failure::Unsupported {
+            patch: p.id,
+            what: "quadric",
+        })?;
+        let n = plane.normal.into_inner();
+        let closing = rot * traj[i + 1].closing;
+        let offset = rot * (traj[i + 1].tip - traj[0].tip);
+        let den = n.dot(&closing);
+        if den > -1e-9 {
+            return Err(Failure::NoFeasibleFit {
+                thumb: thumb.id,
+                samples: 0,
+                resolution: params.sampling_resolution,
+                why: format!(
+                    "{} closes parallel to or away from patch {}",
+                    Digit::ALL[i + 1],
+                    p.id
+                ),
+            });
+        }
+        let a0 = (plane.offset + r - n.dot(&(c0 + offset).coords)) / den;
+        let (au, av, k) = (-n.dot(&tb.u) / den, -n.dot(&tb.v) / den, n.dot(&d) / den);
+        let rb = &regions[i].basis;
+        let to2 = |w: V3| V2::new(w.dot(&rb.u), w.dot(&rb.v));
+        fingers.push(FingerLine {
+            region: &regions[i],
+            a0,
+            au,
+            av,
+            k,
+            q0: rb.to_2d(&(c0 + offset - n * r + closing * a0)),
+            qu: to2(tb.u + closing * au),
+            qv: to2(tb.v + closing * av),
+            qx: to2(-d + closing * k),
+            capacity: traj[i + 1].capacity,
+        });
+    }
+    let fingers: [FingerLine; 2] = fingers.try_into().ok().expect("two fingers");
+    let form = VarianceForm::new([fingers[0].k, fingers[1].k]);
+
+    // Grid over the thumb feature in its plane, centred on its centroid.
+    let res = params.sampling_resolution;
+    let (umin, umax, vmin, vmax) = thumb_region.polygon.vertices.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, e), q| (a.min(q.x), b.max(q.x), c.min(q.y), e.max(q.y)),
+    );
+    let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
+    let (j0, j1) = ((vmin / res).ceil() as i64, (vmax / res).floor() as i64);
+    // The leeway, less a hair so that an exactly centred fit (every distance = leeway) stays in.
+    let clearance = hand.leeway * (1.0 - 1e-9);
+    let (zlo, zhi) = (band.0 - 0.5 * res, band.1 + 0.5 * res);
+    let mut samples = 0usize;
+    // (distance² from the centre, variance, u, v, distances)
+    let mut feasible: Vec<(f64, f64, f64, f64, [f64; 3])> = Vec::with_capacity(4096);
+    let (mut n_interval, mut n_outside) = (0usize, [0usize; 2]);
+    // u is horizontal, so a row of samples (fixed v) shares one height: the band and the thumb
+    // feature's boundary are tested once per row.
+    for j in j0..=j1 {
+        let v = j as f64 * res;
+        let zc = c0.z + v * tb.v.z;
+        if zc < zlo || zc > zhi {
+            continue;
+        }
+        let q_row = [0, 1].map(|f| fingers[f].q0 + fingers[f].qv * v);
+        for (ulo, uhi) in thumb_region.polygon.row_spans(v) {
+            let (ia, ib) = ((ulo / res).ceil() as i64, (uhi / res).floor() as i64);
+            for i in ia.max(i0)..=ib.min(i1) {
+                let u = i as f64 * res;
+                samples += 1;
+                match place(u, v, &q_row, traj[0].capacity, &fingers, &form, clearance) {
+                    Ok((dist, var)) => feasible.push((u * u + v * v, var, u, v, dist)),
+                    Err(Reject::Interval) => n_interval += 1,
+                    Err(Reject::Outside(f)) => n_outside[f] += 1,
+                }
+            }
+        }
+    }
+    if feasible.is_empty() {
+        let why = if samples == 0 {
+            format!(
+                "the thumb feature has no point at heights {:.4}..{:.4} m",
+                band.0, band.1
+            )
+        } else {
+            format!(
+                "{n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch",
+                n_outside[0], n_outside[1]
+            )
+        };
+        return Err(Failure::NoFeasibleFit {
+            thumb: thumb.id,
+            samples,
+            resolution: res,
+            why,
+        });
+    }
+    // The useful-decrease rule: the position nearest the centre whose variance is within
+    // `useful_decrease` of the least found. The centre itself stays unless moving gains more.
+    let best = feasible.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
+    let chosen = feasible
+        .iter()
+        .filter(|f| f.1 <= best + params.useful_decrease)
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)))
+        .expect("the best sample qualifies");
+    let (_, variance, u, v, distances) = *chosen;
+    let s = tb.to_3d(&P2::new(u, v));
+    let c_t = s + thumb_plane.normal.into_inner() * r;
+    let thumb_tip = c_t - d * distances[0];
+    let origin = thumb_tip - rot * traj[0].tip.coords;
+    let wrist = Isometry3::from_parts(Translation3::from(origin.coords), choice.axes.quaternion());
+    Ok(Fit {
+        wrist,
+        thumb_contact: s,
+        distances,
+        variance,
+        band,
+        samples,
+        feasible: feasible.len(),
+    })
+}

@@ -1,0 +1,13 @@
+//! Planning on analytic surface patches in the planning frame, one module per stage of the
+//! paper's §2: graspable [`features`], [`candidates`] sets, the [`preshape_choice`], [`fitting`],
+//! [`verification`] and [`quality`], joined by the [`planner`]; a [`failure`] says why an
+//! attempt did not make a grasp.
+
+pub mod candidates;
+pub mod failure;
+pub mod features;
+pub mod fitting;
+pub mod planner;
+pub mod preshape_choice;
+pub mod quality;
+pub mod verification;

@@ -1,0 +1,408 @@
+//! The planner: graspable features → candidate sets → preshape → fitting → verification →
+//! quality, for both strategies, over analytic patches in the planning frame.
+
+use crate::config::{ParamError, PlannerParams};
+use crate::geometry::{horizontal_direction, Plane, P2, V2};
+use crate::hand::{Closure, Preshape, Strategy};
+use crate::hand::{HandError, HandModel, HandPosture};
+use crate::planning::candidates::{self, CandidateSet, SetCounts};
+use crate::planning::failure::{Failure, MissKind};
+use crate::planning::features::{self, FeatureVerdict};
+use crate::planning::fitting;
+use crate::planning::preshape_choice::{self, PreshapeChoice};
+use crate::planning::quality::{self, PlanarContact};
+use crate::planning::verification::{self, Attempt, DigitContact};
+use crate::surface::SurfacePatch;
+use nalgebra::{Isometry3, Translation3};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// One point of a closure trajectory: every digit moves from its preshape value to its contact
+/// value, linearly in its closure variable, over `fraction` ∈ [0, 1].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryPoint {
+    pub fraction: f64,
+    pub posture: HandPosture,
+}
+
+/// A planned, verified grasp with everything the messages need.
+#[derive(Debug, Clone)]
+pub struct PlannedGrasp {
+    /// e.g. `P1-t3-f5+6`.
+    pub id: String,
+    pub strategy: Strategy,
+    pub set: CandidateSet,
+    /// finger_1's and finger_2's patches.
+    pub finger_patches: [u32; 2],
+    /// The palm frame's pose in the planning frame.
+    pub wrist_pose: Isometry3<f64>,
+    pub aperture: f64,
+    pub abduction: f64,
+    pub preshape: Preshape,
+    pub pre_grasp_posture: HandPosture,
+    /// Preshape to contact; the last point is the contact posture.
+    pub grasp_posture: Vec<TrajectoryPoint>,
+    /// thumb, finger_1, finger_2.
+    pub contacts: [DigitContact; 3],
+    /// Variance of the projected preshape-to-contact distances from fitting, m².
+    pub distance_variance: f64,
+    pub min_friction_coefficient: f64,
+    /// RMS closure angle of the digits, rad.
+    pub preshape_deviation: f64,
+    /// Aperture-plane shift verification needed, m.
+    pub height_shift: f64,
+    pub quality: f64,
+}
+
+/// One candidate set tried with one strategy.
+#[derive(Debug, Clone)]
+pub struct PlanAttempt {
+    pub set: CandidateSet,
+    pub strategy: Strategy,
+    /// The grasp's id, or why it failed.
+    pub result: Result<String, Failure>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct Plan {
+    pub features: Vec<(u32, FeatureVerdict)>,
+    pub counts: SetCounts,
+    pub attempts: Vec<PlanAttempt>,
+    /// Best first.
+    pub grasps: Vec<PlannedGrasp>,
+    /// Wall time of each stage, summed over every set and strategy.
+    pub timings: StageTimes,
+}
+
+impl Plan {
+    /// How many candidate sets with `finger_features` finger features (1: the two-feature sets,
+    /// 2: the three-feature sets) succeeded with P1 or P2.
+    pub fn graspable_sets(&self, finger_features: usize) -> usize {
+        self.attempts
+            .iter()
+            .filter(|a| a.set.fingers.len() == finger_features && a.result.is_ok())
+            .map(|a| &a.set)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len()
+    }
+}
+
+/// Seconds spent in each planning stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    pub features: f64,
+    pub candidate_sets: f64,
+    pub preshape: f64,
+    pub fitting: f64,
+    pub verification: f64,
+    pub quality: f64,
+}
+
+impl StageTimes {
+    /// (stage name, seconds) in pipeline order.
+    pub fn named(&self) -> [(&'static str, f64); 6] {
+        [
+            ("features", self.features),
+            ("candidate_sets", self.candidate_sets),
+            ("preshape", self.preshape),
+            ("fitting", self.fitting),
+            ("verification", self.verification),
+            ("quality", self.quality),
+        ]
+    }
+}
+
+/// Runs `f`, adding its wall time to `slot`.
+fn timed<T>(slot: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let r = f();
+    *slot += t.elapsed().as_secs_f64();
+    r
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("no surface patches to plan on")]
+    NoPatches,
+    #[error("patch id {0} appears more than once")]
+    DuplicateId(u32),
+    #[error("{0}")]
+    Hand(#[from] HandError),
+    #[error("{0}")]
+    Param(#[from] ParamError),
+}
+
+/// Plans every candidate set with both strategies.
+pub fn plan(
+    patches: &[SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<Plan, PlanError> {
+    if patches.is_empty() {
+        return Err(PlanError::NoPatches);
+    }
+    hand.validate()?;
+    params.validate()?;
+    let mut by_id: HashMap<u32, &SurfacePatch> = HashMap::new();
+    for p in patches {
+        if by_id.insert(p.id, p).is_some() {
+            return Err(PlanError::DuplicateId(p.id));
+        }
+    }
+    let mut times = StageTimes::default();
+    let verdicts: Vec<(u32, FeatureVerdict)> = timed(&mut times.features, || {
+        patches
+            .iter()
+            .map(|p| (p.id, features::classify(p, hand, params)))
+            .collect()
+    });
+    let graspable: Vec<&SurfacePatch> = patches
+        .iter()
+        .zip(&verdicts)
+        .filter(|(_, (_, v))| v.is_graspable())
+        .map(|(p, _)| p)
+        .collect();
+    // The support plane the digits may not pass through (the first valid one).
+    let support = patches
+        .iter()
+        .zip(&verdicts)
+        .find(|(_, (_, v))| *v == FeatureVerdict::Support)
+        .and_then(|(p, _)| p.plane());
+    let sets = timed(&mut times.candidate_sets, || {
+        candidates::candidate_sets(&graspable, params.max_opposition_angle)
+    });
+    let on = Planning {
+        patches: &by_id,
+        support: support.as_ref(),
+        hand,
+        params,
+    };
+    let mut attempts = Vec::new();
+    let mut grasps = Vec::new();
+    for set in &sets {
+        for strategy in Strategy::ALL {
+            let result = plan_set_timed(set, strategy, &on, &mut times);
+            attempts.push(PlanAttempt {
+                set: set.clone(),
+                strategy,
+                result: result.as_ref().map(|g| g.id.clone()).map_err(Clone::clone),
+            });
+            if let Ok(g) = result {
+                grasps.push(g);
+            }
+        }
+    }
+    grasps.sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
+    Ok(Plan {
+        features: verdicts,
+        counts: candidates::count(&sets),
+        attempts,
+        grasps,
+        timings: times,
+    })
+}
+
+/// The paper's Figure 4(d): a planned grasp's preshape, at its wrist pose, closed along `by`'s
+/// finger trajectories instead of its own. Verification only (the same height shifts), no refit:
+/// it shows whether those trajectories would still reach the features.
+pub fn reclose(
+    grasp: &PlannedGrasp,
+    by: Strategy,
+    patches: &[SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<verification::Verified, Failure> {
+    let (attempt, fitted) = reclose_inputs(grasp, by, patches, hand, params)?;
+    verification::verify(&attempt, &fitted)
+}
+
+/// [`reclose`] digit by digit at the fitted wrist pose (no height shifts): each digit's contact
+/// or how its trajectory misses. What a drawing of Figure 4(d) shows.
+pub fn reclose_each(
+    grasp: &PlannedGrasp,
+    by: Strategy,
+    patches: &[SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<[Result<DigitContact, MissKind>; 3], Failure> {
+    let (attempt, fitted) = reclose_inputs(grasp, by, patches, hand, params)?;
+    verification::sweep_each(&attempt, &fitted)
+}
+
+/// The attempt a grasp came from, closing along `by`, and its fitted wrist pose.
+fn reclose_inputs<'a>(
+    grasp: &PlannedGrasp,
+    by: Strategy,
+    patches: &'a [SurfacePatch],
+    hand: &'a HandModel,
+    params: &'a PlannerParams,
+) -> Result<(Attempt<'a>, Isometry3<f64>), Failure> {
+    let closure = Closure::new(grasp.preshape, by)?;
+    let find = |id: u32| {
+        patches
+            .iter()
+            .find(|p| p.id == id)
+            .ok_or(Failure::MissingPatch { patch: id })
+    };
+    let targets = [
+        find(grasp.set.thumb)?,
+        find(grasp.finger_patches[0])?,
+        find(grasp.finger_patches[1])?,
+    ];
+    let support = patches
+        .iter()
+        .find(|p| features::classify(p, hand, params) == FeatureVerdict::Support)
+        .and_then(|p| p.plane());
+    // The grasp's wrist already carries its own height shift; start from the fitted pose.
+    let fitted = Translation3::new(0.0, 0.0, -grasp.height_shift) * grasp.wrist_pose;
+    let attempt = Attempt {
+        hand,
+        closure,
+        targets,
+        support,
+        params,
+    };
+    Ok((attempt, fitted))
+}
+
+/// Plans one candidate set with one strategy. `patches` must hold the set's patches.
+pub fn plan_set(
+    set: &CandidateSet,
+    strategy: Strategy,
+    patches: &HashMap<u32, &SurfacePatch>,
+    support: Option<&Plane>,
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<PlannedGrasp, Failure> {
+    let on = Planning {
+        patches,
+        support,
+        hand,
+        params,
+    };
+    plan_set_timed(set, strategy, &on, &mut StageTimes::default())
+}
+
+/// What every candidate set of one plan is planned on: the patches by id, the support plane,
+/// the hand and the parameters.
+struct Planning<'a> {
+    patches: &'a HashMap<u32, &'a SurfacePatch>,
+    support: Option<&'a Plane>,
+    hand: &'a HandModel,
+    params: &'a PlannerParams,
+}
+
+fn plan_set_timed(
+    set: &CandidateSet,
+    strategy: Strategy,
+    on: &Planning,
+    times: &mut StageTimes,
+) -> Result<PlannedGrasp, Failure> {
+    let Planning {
+        patches,
+        support,
+        hand,
+        params,
+    } = *on;
+    let thumb = patches[&set.thumb];
+    let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
+    let (choice, pre) = timed(&mut times.preshape, || {
+        let choice = preshape_choice::choose(set, thumb, &fingers, hand)?;
+        let pre = preshape_choice::for_strategy(&choice, strategy, hand)?;
+        Ok::<_, Failure>((choice, pre))
+    })?;
+    let targets = [
+        patches[&set.thumb],
+        patches[&choice.finger_features[0]],
+        patches[&choice.finger_features[1]],
+    ];
+    let fit = timed(&mut times.fitting, || {
+        fitting::fit(hand, &pre, &choice, targets, params)
+    })?;
+    let attempt = Attempt {
+        hand,
+        closure: Closure::own(pre),
+        targets,
+        support: support.copied(),
+        params,
+    };
+    let ver = timed(&mut times.verification, || {
+        verification::verify(&attempt, &fit.wrist)
+    })?;
+    timed(&mut times.quality, || {
+        finish(set, strategy, &choice, pre, fit, ver, hand, params)
+    })
+}
+
+/// Contact posture check, friction, ranking and the published trajectories.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    set: &CandidateSet,
+    strategy: Strategy,
+    choice: &PreshapeChoice,
+    pre: Preshape,
+    fit: fitting::Fit,
+    ver: verification::Verified,
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<PlannedGrasp, Failure> {
+    let q_contact = ver.contacts.clone().map(|c| c.closure_contact);
+    let q0 = pre.closure_range().0;
+    let contact_posture = pre.posture_at(q_contact);
+    hand.check_posture(&contact_posture)?;
+
+    let planar: Vec<PlanarContact> = ver
+        .contacts
+        .iter()
+        .map(|c| {
+            let push = horizontal_direction(&-c.normal).unwrap_or(-c.normal);
+            PlanarContact {
+                point: P2::new(c.point.x, c.point.y),
+                push: V2::new(push.x, push.y).normalize(),
+            }
+        })
+        .collect();
+    let mu = quality::min_friction(&planar).ok_or(Failure::NoEquilibrium)?;
+    if mu > params.max_friction_coefficient {
+        return Err(Failure::InsufficientFriction {
+            needed: mu,
+            max: params.max_friction_coefficient,
+        });
+    }
+    let deviation = (ver
+        .contacts
+        .iter()
+        .map(|c| c.closure_angle().powi(2))
+        .sum::<f64>()
+        / 3.0)
+        .sqrt();
+    let n = params.trajectory_points;
+    let grasp_posture = (0..n)
+        .map(|k| {
+            let f = k as f64 / (n - 1) as f64;
+            TrajectoryPoint {
+                fraction: f,
+                posture: pre.posture_at(q_contact.map(|qc| q0 + f * (qc - q0))),
+            }
+        })
+        .collect();
+    let fingers: Vec<String> = set.fingers.iter().map(|f| f.to_string()).collect();
+    Ok(PlannedGrasp {
+        id: format!("{}-t{}-f{}", strategy, set.thumb, fingers.join("+")),
+        strategy,
+        set: set.clone(),
+        finger_patches: choice.finger_features,
+        wrist_pose: ver.wrist,
+        aperture: choice.aperture,
+        abduction: choice.abduction,
+        preshape: pre,
+        pre_grasp_posture: pre.posture(),
+        grasp_posture,
+        contacts: ver.contacts,
+        distance_variance: fit.variance,
+        min_friction_coefficient: mu,
+        preshape_deviation: deviation,
+        height_shift: ver.height_shift,
+        quality: quality::score(mu, fit.variance, deviation),
+    })
+}

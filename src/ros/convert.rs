@@ -1,0 +1,324 @@
+//! From the planner's data to ROS 2 messages: GraspPlan (DESIGN.md §5) and a MarkerArray that
+//! draws patches, the hand and fingertip trajectories for RViz and Foxglove.
+
+use crate::geometry::{P3, V3};
+use crate::hand::{Digit, HandModel, HandPosture, JOINT_NAMES};
+use crate::planning::features::FeatureVerdict;
+use crate::planning::planner::{Plan, PlannedGrasp};
+use crate::planning::verification::ContactKind;
+use crate::ros::msgs::builtin_interfaces::msg::{Duration, Time};
+use crate::ros::msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion, Vector3};
+use crate::ros::msgs::preshape_msgs::msg as pm;
+use crate::ros::msgs::std_msgs::msg::{ColorRGBA, Header};
+use crate::ros::msgs::trajectory_msgs::msg::{JointTrajectory, JointTrajectoryPoint};
+use crate::ros::msgs::visualization_msgs::msg::{Marker, MarkerArray};
+use crate::surface::{QuadricClass, Surface, SurfacePatch};
+use nalgebra::Isometry3;
+
+pub fn point(p: &P3) -> Point {
+    Point {
+        x: p.x,
+        y: p.y,
+        z: p.z,
+    }
+}
+
+pub fn vector(v: &V3) -> Vector3 {
+    Vector3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+pub fn pose(iso: &Isometry3<f64>) -> Pose {
+    let q = iso.rotation.quaternion();
+    Pose {
+        position: point(&P3::from(iso.translation.vector)),
+        orientation: Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        },
+    }
+}
+
+fn duration(secs: f64) -> Duration {
+    let t = Time::from_secs(secs);
+    Duration {
+        sec: t.sec,
+        nanosec: t.nanosec,
+    }
+}
+
+fn trajectory(header: &Header, points: &[(f64, HandPosture)]) -> JointTrajectory {
+    JointTrajectory {
+        header: header.clone(),
+        joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+        points: points
+            .iter()
+            .map(|(t, p)| JointTrajectoryPoint {
+                positions: p.joint_values().to_vec(),
+                time_from_start: duration(*t),
+                ..Default::default()
+            })
+            .collect(),
+    }
+}
+
+pub fn surface_patch(p: &SurfacePatch, verdict: Option<&FeatureVerdict>) -> pm::SurfacePatch {
+    let (ty, parameters, radius, convex) = match &p.surface {
+        Surface::Plane(pl) => (
+            pm::SurfacePatch::TYPE_PLANE,
+            vec![pl.normal[0], pl.normal[1], pl.normal[2], pl.offset],
+            0.0,
+            false,
+        ),
+        Surface::Quadric {
+            class,
+            coefficients,
+            radius,
+            convex,
+        } => (
+            match class {
+                QuadricClass::Cylinder => pm::SurfacePatch::TYPE_CYLINDER,
+                QuadricClass::Sphere => pm::SurfacePatch::TYPE_SPHERE,
+                QuadricClass::Other => pm::SurfacePatch::TYPE_QUADRIC,
+            },
+            coefficients.to_vec(),
+            *radius,
+            *convex,
+        ),
+    };
+    pm::SurfacePatch {
+        id: p.id,
+        view: p.view,
+        r#type: ty,
+        parameters,
+        radius,
+        convex,
+        normal: vector(&p.normal),
+        centroid: point(&p.centroid),
+        area: p.area,
+        boundary: p.boundary.iter().map(point).collect(),
+        point_count: p.point_count,
+        fit_rms: p.fit_rms,
+        support: p.support,
+        graspable: verdict.is_some_and(|v| v.is_graspable()),
+        feature_verdict: verdict.map(|v| v.to_string()).unwrap_or_default(),
+    }
+}
+
+/// How long the published closure takes from preshape to contact.
+pub const CLOSURE_SECONDS: f64 = 1.0;
+
+pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
+    pm::PlannedGrasp {
+        id: g.id.clone(),
+        strategy: g.strategy.code(),
+        thumb_patch: g.set.thumb,
+        finger_patches: g.finger_patches.to_vec(),
+        wrist_pose: PoseStamped {
+            header: header.clone(),
+            pose: pose(&g.wrist_pose),
+        },
+        aperture: g.aperture,
+        abduction: g.abduction,
+        flexion: g.preshape.theta0,
+        pre_grasp_posture: trajectory(header, &[(0.0, g.pre_grasp_posture)]),
+        grasp_posture: trajectory(
+            header,
+            &g.grasp_posture
+                .iter()
+                .map(|p| (p.fraction * CLOSURE_SECONDS, p.posture))
+                .collect::<Vec<_>>(),
+        ),
+        contacts: g
+            .contacts
+            .iter()
+            .map(|c| pm::DigitContact {
+                digit: c.digit.name().into(),
+                patch: c.patch,
+                point: point(&c.point),
+                normal: vector(&c.normal),
+                kind: match c.kind {
+                    ContactKind::Tip => pm::DigitContact::CONTACT_TIP,
+                    ContactKind::Lateral => pm::DigitContact::CONTACT_LATERAL,
+                },
+                distal_angle: c.distal_angle,
+                travel: c.travel,
+                closure_angle: c.closure_angle(),
+                path: c.path.iter().map(point).collect(),
+            })
+            .collect(),
+        distance_variance: g.distance_variance,
+        min_friction_coefficient: g.min_friction_coefficient,
+        preshape_deviation: g.preshape_deviation,
+        height_shift: g.height_shift,
+        quality: g.quality,
+    }
+}
+
+/// The inputs a plan came from: stamps and frames of the views.
+pub struct PlanInputs<'a> {
+    pub planning_frame: &'a str,
+    pub stamps: Vec<Time>,
+    pub frames: Vec<String>,
+    pub timings: Vec<(&'static str, f64)>,
+}
+
+pub fn grasp_plan(plan: &Plan, patches: &[SurfacePatch], inputs: &PlanInputs) -> pm::GraspPlan {
+    let newest = inputs
+        .stamps
+        .iter()
+        .max_by_key(|t| t.as_nanos())
+        .cloned()
+        .unwrap_or_default();
+    let header = Header {
+        stamp: newest,
+        frame_id: inputs.planning_frame.into(),
+    };
+    let verdict = |id: u32| plan.features.iter().find(|(i, _)| *i == id).map(|(_, v)| v);
+    pm::GraspPlan {
+        header: header.clone(),
+        input_stamps: inputs.stamps.clone(),
+        input_frames: inputs.frames.clone(),
+        patches: patches
+            .iter()
+            .map(|p| surface_patch(p, verdict(p.id)))
+            .collect(),
+        two_feature_sets: plan.counts.two_feature as u32,
+        three_feature_sets: plan.counts.three_feature as u32,
+        attempts: plan
+            .attempts
+            .iter()
+            .map(|a| pm::PlanAttempt {
+                thumb_patch: a.set.thumb,
+                finger_patches: a.set.fingers.clone(),
+                strategy: a.strategy.code(),
+                success: a.result.is_ok(),
+                grasp_id: a.result.clone().unwrap_or_default(),
+                failure_reason: a
+                    .result
+                    .as_ref()
+                    .err()
+                    .map(|e| e.to_string())
+                    .unwrap_or_default(),
+            })
+            .collect(),
+        grasps: plan
+            .grasps
+            .iter()
+            .map(|g| planned_grasp(g, &header))
+            .collect(),
+        timings: inputs
+            .timings
+            .iter()
+            .map(|(s, t)| pm::StageTiming {
+                stage: s.to_string(),
+                seconds: *t,
+            })
+            .collect(),
+    }
+}
+
+fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
+    ColorRGBA { r, g, b, a }
+}
+
+/// Patch boundaries (support grey, graspable green, others orange), and for the best grasp the
+/// hand at contact (links as lines, joints and fingertips as spheres) and the fingertip paths.
+pub fn markers(
+    plan: &Plan,
+    patches: &[SurfacePatch],
+    hand: &HandModel,
+    header: &Header,
+) -> MarkerArray {
+    let mut markers = vec![Marker {
+        header: header.clone(),
+        action: Marker::DELETEALL,
+        ..Default::default()
+    }];
+    let base = |ns: &str, id: i32, ty: i32, width: f64, c: ColorRGBA| Marker {
+        header: header.clone(),
+        ns: ns.into(),
+        id,
+        r#type: ty,
+        action: Marker::ADD,
+        pose: Pose::default(),
+        scale: Vector3 {
+            x: width,
+            y: width,
+            z: width,
+        },
+        color: c,
+        ..Default::default()
+    };
+    for p in patches {
+        let graspable = plan
+            .features
+            .iter()
+            .any(|(i, v)| *i == p.id && v.is_graspable());
+        let c = if p.support {
+            color(0.6, 0.6, 0.6, 1.0)
+        } else if graspable {
+            color(0.1, 0.8, 0.2, 1.0)
+        } else {
+            color(1.0, 0.6, 0.1, 1.0)
+        };
+        let mut m = base("patches", p.id as i32, Marker::LINE_STRIP, 0.001, c);
+        m.points = p
+            .boundary
+            .iter()
+            .chain(p.boundary.first())
+            .map(point)
+            .collect();
+        markers.push(m);
+    }
+    if let Some(g) = plan.grasps.first() {
+        let contact = &g
+            .grasp_posture
+            .last()
+            .expect("a closure trajectory")
+            .posture;
+        let mut links = base(
+            "hand_links",
+            0,
+            Marker::LINE_LIST,
+            0.003,
+            color(0.2, 0.4, 1.0, 1.0),
+        );
+        let mut joints = base(
+            "hand_joints",
+            0,
+            Marker::SPHERE_LIST,
+            0.008,
+            color(0.1, 0.1, 0.6, 1.0),
+        );
+        for d in Digit::ALL {
+            let pts = hand
+                .digit_points(d, contact.digit(d), g.abduction)
+                .map(|p| g.wrist_pose * p);
+            for w in pts.windows(2) {
+                links.points.push(point(&w[0]));
+                links.points.push(point(&w[1]));
+            }
+            joints.points.extend(pts.iter().map(point));
+        }
+        markers.push(links);
+        markers.push(joints);
+        for (i, c) in g.contacts.iter().enumerate() {
+            let mut m = base(
+                "fingertip_paths",
+                i as i32,
+                Marker::LINE_STRIP,
+                0.001,
+                color(0.9, 0.1, 0.1, 1.0),
+            );
+            m.points = c.path.iter().map(point).collect();
+            markers.push(m);
+        }
+    }
+    MarkerArray { markers }
+}

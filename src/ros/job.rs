@@ -1,0 +1,130 @@
+//! One pair of striper views through the whole pipeline, messages in, messages out:
+//! PointCloud2 + sensor poses → segmentation → planning → GraspPlan, MarkerArray and a labelled
+//! cloud per view. Shared by `replay` and the node; no I/O here.
+
+use crate::config::PlannerConfig;
+use crate::planning::planner::{self, Plan};
+use crate::ros::convert::{self, PlanInputs};
+use crate::ros::msgs::preshape_msgs::msg::GraspPlan;
+use crate::ros::msgs::sensor_msgs::msg::PointCloud2;
+use crate::ros::msgs::std_msgs::msg::Header;
+use crate::ros::msgs::visualization_msgs::msg::MarkerArray;
+use crate::ros::pointcloud::{self, CloudError};
+use crate::segmentation::{segment_views, SegmentationError, SegmentationParams, ViewInput};
+use crate::surface::SurfacePatch;
+use nalgebra::Isometry3;
+use std::time::Instant;
+
+pub struct PairOutput {
+    pub grasp_plan: GraspPlan,
+    pub markers: MarkerArray,
+    /// The input points with each one's patch id as `label`, per view.
+    pub labels: Vec<PointCloud2>,
+    pub plan: Plan,
+    pub patches: Vec<SurfacePatch>,
+    pub timings: Vec<(&'static str, f64)>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PairError {
+    #[error("view {view} ({frame}): {source}")]
+    Cloud {
+        view: usize,
+        frame: String,
+        source: CloudError,
+    },
+    #[error("{0}")]
+    Segmentation(#[from] SegmentationError),
+    #[error("planning: {0}")]
+    Plan(#[from] planner::PlanError),
+}
+
+/// Plans from the clouds of the views (any number, usually two) with each cloud's sensor pose
+/// in the planning frame.
+pub fn plan_pair(
+    clouds: &[(&PointCloud2, Isometry3<f64>)],
+    planning_frame: &str,
+    cfg: &PlannerConfig,
+    seg: &SegmentationParams,
+    max_points: u64,
+) -> Result<PairOutput, PairError> {
+    let t0 = Instant::now();
+    let mut read = Vec::with_capacity(clouds.len());
+    for (view, (c, _)) in clouds.iter().enumerate() {
+        read.push(
+            pointcloud::read(c, max_points).map_err(|source| PairError::Cloud {
+                view,
+                frame: c.header.frame_id.clone(),
+                source,
+            })?,
+        );
+    }
+    let t_decode = t0.elapsed().as_secs_f64();
+    let inputs: Vec<ViewInput> = read
+        .iter()
+        .zip(clouds)
+        .enumerate()
+        .map(|(v, (r, (_, pose)))| ViewInput {
+            view: v as u32,
+            width: r.width,
+            height: r.height,
+            points: &r.points,
+            sensor_pose: *pose,
+        })
+        .collect();
+    let t1 = Instant::now();
+    let segs = segment_views(&inputs, seg)?;
+    let t_seg = t1.elapsed().as_secs_f64();
+    let patches: Vec<SurfacePatch> = segs
+        .iter()
+        .flat_map(|s| s.patches.iter().cloned())
+        .collect();
+    let t2 = Instant::now();
+    let plan = if patches.is_empty() {
+        Plan::default()
+    } else {
+        planner::plan(&patches, &cfg.hand, &cfg.planner)?
+    };
+    let t_plan = t2.elapsed().as_secs_f64();
+    let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];
+    timings.extend(plan.timings.named());
+    timings.push(("planning", t_plan));
+    let stamps = clouds
+        .iter()
+        .map(|(c, _)| c.header.stamp.clone())
+        .collect::<Vec<_>>();
+    let grasp_plan = convert::grasp_plan(
+        &plan,
+        &patches,
+        &PlanInputs {
+            planning_frame,
+            stamps,
+            frames: clouds
+                .iter()
+                .map(|(c, _)| c.header.frame_id.clone())
+                .collect(),
+            timings: timings.clone(),
+        },
+    );
+    let header = Header {
+        stamp: grasp_plan.header.stamp.clone(),
+        frame_id: planning_frame.into(),
+    };
+    let markers = convert::markers(&plan, &patches, &cfg.hand, &header);
+    let labels = read
+        .iter()
+        .zip(&segs)
+        .zip(clouds)
+        .map(|((r, s), (c, _))| {
+            pointcloud::build(c.header.clone(), r.width, r.height, &r.points, &s.labels)
+        })
+        .collect();
+    Ok(PairOutput {
+        grasp_plan,
+        markers,
+        labels,
+        plan,
+        patches,
+        timings,
+    })
+}

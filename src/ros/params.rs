@@ -1,0 +1,169 @@
+//! The node's parameters: ROS 2 parameter names (nested maps as dotted names), read from
+//! `--params-file` YAML and `-p name:=value`, checked, and declared to the parameter services.
+
+use crate::config::{PlannerConfig, PlannerParams};
+use crate::hand::HandModel;
+use crate::ros::args::{self, RosArgs};
+use crate::ros::session::SessionConfig;
+use crate::ros::RosError;
+use crate::segmentation::SegmentationParams;
+use serde::Deserialize;
+
+/// The node's parameters (ROS 2 parameter names; nested maps are dotted names).
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NodeParams {
+    pub planning_frame: String,
+    /// The striper views' cloud topics (remappable like any topic).
+    pub cloud_topics: Vec<String>,
+    /// Largest stamp difference within a pair, s.
+    pub pair_tolerance: f64,
+    /// Plan from one view when the other view's cloud comes too late to pair with it.
+    pub plan_single_view: bool,
+    pub max_points: u64,
+    pub hand: HandModel,
+    pub planner: PlannerParams,
+    pub segmentation: SegmentationParams,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        let s = SessionConfig::default();
+        NodeParams {
+            planning_frame: s.planning_frame,
+            cloud_topics: s.cloud_topics,
+            pair_tolerance: s.pair_tolerance,
+            plan_single_view: s.plan_single_view,
+            max_points: s.max_points,
+            hand: HandModel::default(),
+            planner: PlannerParams::default(),
+            segmentation: SegmentationParams::default(),
+        }
+    }
+}
+
+/// Node name, namespace and parameters from `--ros-args` and parameter files.
+pub fn configure(
+    ros: &RosArgs,
+    default_name: &str,
+) -> Result<(String, String, NodeParams), RosError> {
+    let name = ros
+        .node_name
+        .clone()
+        .unwrap_or_else(|| default_name.to_string());
+    let ns = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
+    let mut map = serde_yaml_ng::Mapping::new();
+    for f in &ros.params_files {
+        let text = std::fs::read_to_string(f).map_err(|e| RosError::ParamsFile {
+            file: f.clone(),
+            reason: e.to_string(),
+        })?;
+        let p = args::node_parameters(&text, &ns, &name).map_err(|e| RosError::ParamsFile {
+            file: f.clone(),
+            reason: e.to_string(),
+        })?;
+        for (k, v) in p {
+            map.insert(k, v);
+        }
+    }
+    for (k, v) in &ros.params {
+        args::set_dotted(&mut map, k, v.clone());
+    }
+    let params: NodeParams = serde_yaml_ng::from_value(serde_yaml_ng::Value::Mapping(map))
+        .map_err(|e| RosError::Params(e.to_string()))?;
+    params.hand.validate()?;
+    params.planner.validate()?;
+    if params.cloud_topics.is_empty() {
+        return Err(RosError::NoCloudTopics);
+    }
+    Ok((name, ns, params))
+}
+
+/// The parameters as ROS 2 parameters: nested maps become dotted names.
+pub fn declared_parameters(params: &NodeParams) -> Vec<(String, ros2_client::ParameterValue)> {
+    use ros2_client::ParameterValue as P;
+    use serde_yaml_ng::Value;
+    fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, P)>) {
+        let value = match v {
+            Value::Mapping(m) => {
+                for (k, v) in m {
+                    let key = k.as_str().unwrap_or_default();
+                    let name = if prefix.is_empty() {
+                        key.to_string()
+                    } else {
+                        format!("{prefix}.{key}")
+                    };
+                    walk(&name, v, out);
+                }
+                return;
+            }
+            Value::Bool(b) => P::Boolean(*b),
+            Value::Number(n) if n.is_i64() || n.is_u64() => {
+                P::Integer(n.as_i64().unwrap_or(i64::MAX))
+            }
+            Value::Number(n) => P::Double(n.as_f64().unwrap_or(f64::NAN)),
+            Value::String(s) => P::String(s.clone()),
+            Value::Sequence(items) if items.iter().all(|i| i.is_string()) => P::StringArray(
+                items
+                    .iter()
+                    .filter_map(|i| i.as_str().map(str::to_string))
+                    .collect(),
+            ),
+            Value::Sequence(items) => {
+                P::DoubleArray(items.iter().filter_map(|i| i.as_f64()).collect())
+            }
+            _ => return,
+        };
+        out.push((prefix.to_string(), value));
+    }
+    let mut out = Vec::new();
+    if let Ok(v) = serde_yaml_ng::to_value(params) {
+        walk("", &v, &mut out);
+    }
+    out
+}
+
+impl NodeParams {
+    /// The session part: topics, frame, pairing and size limit.
+    pub fn session(&self) -> SessionConfig {
+        SessionConfig {
+            cloud_topics: self.cloud_topics.clone(),
+            planning_frame: self.planning_frame.clone(),
+            pair_tolerance: self.pair_tolerance,
+            max_points: self.max_points,
+            plan_single_view: self.plan_single_view,
+        }
+    }
+
+    /// The planning part: the hand and the planner's parameters.
+    pub fn planner_config(&self) -> PlannerConfig {
+        PlannerConfig {
+            hand: self.hand,
+            planner: self.planner,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_parameter_is_declared_with_a_dotted_name() {
+        let d = declared_parameters(&NodeParams::default());
+        let names: Vec<&str> = d.iter().map(|(n, _)| n.as_str()).collect();
+        for want in [
+            "planning_frame",
+            "pair_tolerance",
+            "hand.leeway",
+            "hand.link_lengths",
+            "hand.joint_limits.abduction",
+            "planner.sampling_resolution",
+            "segmentation.window",
+        ] {
+            assert!(names.contains(&want), "{want} missing from {names:?}");
+        }
+        let leeway = d.iter().find(|(n, _)| n == "hand.leeway").unwrap();
+        assert_eq!(leeway.1, ros2_client::ParameterValue::Double(0.005));
+    }
+}

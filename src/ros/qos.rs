@@ -1,0 +1,54 @@
+//! The QoS profiles the node and the tools use, by what they carry.
+
+use ros2_client::ros2::{policy, QosPolicyBuilder};
+use ros2_client::QosProfile;
+
+/// Reliable, volatile, keeping the last `depth` samples.
+pub fn reliable(depth: i32) -> QosProfile {
+    let q = QosPolicyBuilder::new()
+        .reliability(policy::Reliability::Reliable {
+            max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
+        })
+        .history(policy::History::KeepLast { depth })
+        .durability(policy::Durability::Volatile)
+        .build();
+    (&q).into()
+}
+
+/// Reliable and transient local: what tf2's static broadcaster publishes `/tf_static` with, so a
+/// late subscriber still gets every static transform.
+pub fn latched() -> QosProfile {
+    let q = QosPolicyBuilder::new()
+        .reliability(policy::Reliability::Reliable {
+            max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
+        })
+        .history(policy::History::KeepLast { depth: 100 })
+        .durability(policy::Durability::TransientLocal)
+        .build();
+    (&q).into()
+}
+
+/// Input clouds and the labelled clouds out: two per view, as a newer pair replaces an older one.
+pub fn clouds() -> QosProfile {
+    reliable(2)
+}
+
+/// `/tf`: transforms come fast and in bursts.
+pub fn transforms() -> QosProfile {
+    reliable(100)
+}
+
+/// GraspPlan and MarkerArray out.
+pub fn plans() -> QosProfile {
+    reliable(10)
+}
+
+/// What the command-line tools (play, echo, record) use on a topic: latched for `/tf_static`,
+/// as tf2's static broadcaster publishes it, reliable with a short history elsewhere.
+pub fn for_tool(topic: &str) -> QosProfile {
+    if topic == "/tf_static" {
+        latched()
+    } else {
+        reliable(10)
+    }
+}

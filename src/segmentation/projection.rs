@@ -1,0 +1,148 @@
+//! Range data onto a regular depth grid: organized clouds on a regular x/y grid as they are,
+//! anything else projected along the sensor's optical axis (the nearest point per cell).
+
+use super::grid::DepthGrid;
+use super::{SegmentationError, SegmentationParams, ViewInput};
+
+pub(super) const MAX_CELLS: usize = 4096 * 4096;
+
+/// Which grid cell each input point fell in.
+pub(super) enum Cells {
+    /// Organized on the grid: point i is cell i.
+    Identity,
+    Projected(Vec<Option<usize>>),
+}
+
+/// Builds the depth grid and the map from input points to cells.
+pub(super) fn to_grid(
+    input: &ViewInput,
+    params: &SegmentationParams,
+) -> Result<(DepthGrid, Cells), SegmentationError> {
+    let view = input.view;
+    let n = input.points.len();
+    if n == 0 {
+        return Err(SegmentationError::Empty { view });
+    }
+    let pose = input.sensor_pose.to_homogeneous();
+    if pose.iter().any(|c| !c.is_finite()) {
+        return Err(SegmentationError::SensorPose { view });
+    }
+    if input.width.checked_mul(input.height) != Some(n) {
+        return Err(SegmentationError::Dimensions {
+            view,
+            width: input.width,
+            height: input.height,
+            points: n,
+        });
+    }
+    let finite = |p: &[f32; 3]| p.iter().all(|c| c.is_finite());
+    let valid = input.points.iter().filter(|p| finite(p)).count();
+    if valid < params.window * params.window {
+        return Err(SegmentationError::TooFewPoints {
+            view,
+            valid,
+            window: params.window,
+        });
+    }
+    if input.height > 1 {
+        if let Some(g) = organized_grid(input) {
+            return Ok((g, Cells::Identity));
+        }
+    }
+    // Project onto a grid along the optical axis.
+    let s = params.grid_resolution;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in input.points.iter().filter(|p| finite(p)) {
+        for a in 0..2 {
+            lo[a] = lo[a].min(p[a] as f64);
+            hi[a] = hi[a].max(p[a] as f64);
+        }
+    }
+    // Sized in floating point first: a stray coordinate of 1e30 would overflow a cell count.
+    let extent = [hi[0] - lo[0], hi[1] - lo[1]];
+    let (wf, hf) = ((extent[0] / s).floor() + 1.0, (extent[1] / s).floor() + 1.0);
+    let cells = wf * hf;
+    if cells.is_nan() || cells > MAX_CELLS as f64 {
+        return Err(SegmentationError::TooLarge {
+            view,
+            extent,
+            cells,
+            resolution: s,
+            max: MAX_CELLS,
+        });
+    }
+    let (w, h) = (wf as usize, hf as usize);
+    let mut depth = vec![f64::NAN; w * h];
+    let mut cell = vec![None; n];
+    for (i, p) in input.points.iter().enumerate() {
+        if !finite(p) {
+            continue;
+        }
+        let cx = ((p[0] as f64 - lo[0]) / s).round().min(w as f64 - 1.0) as usize;
+        let cy = ((p[1] as f64 - lo[1]) / s).round().min(h as f64 - 1.0) as usize;
+        let k = cy * w + cx;
+        // Keep the nearest point per cell (NaN marks an empty cell).
+        if depth[k].is_nan() || (p[2] as f64) < depth[k] {
+            depth[k] = p[2] as f64;
+        }
+        cell[i] = Some(k);
+    }
+    Ok((
+        DepthGrid::new(w, h, s, lo[0], lo[1], depth),
+        Cells::Projected(cell),
+    ))
+}
+
+/// An organized cloud whose points sit on a regular grid (within a quarter cell).
+pub(super) fn organized_grid(input: &ViewInput) -> Option<DepthGrid> {
+    let (w, h) = (input.width, input.height);
+    let pts = input.points;
+    let ok = |k: usize| pts[k].iter().all(|c| c.is_finite());
+    // Spacing and origin from a sample of the points (medians); every point is then checked.
+    let sample = (w * h / 4000).max(1);
+    let mut steps: Vec<f64> = (0..w * h)
+        .step_by(sample)
+        .filter(|&k| k % w + 1 < w && ok(k) && ok(k + 1))
+        .map(|k| (pts[k + 1][0] - pts[k][0]) as f64)
+        .collect();
+    if steps.len() < 10 {
+        return None;
+    }
+    let mid = steps.len() / 2;
+    let s = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    if s.is_nan() || s <= 1e-6 {
+        return None;
+    }
+    let mut x0: Vec<f64> = (0..w * h)
+        .step_by(sample)
+        .filter(|&k| ok(k))
+        .map(|k| pts[k][0] as f64 - (k % w) as f64 * s)
+        .collect();
+    let mut y0: Vec<f64> = (0..w * h)
+        .step_by(sample)
+        .filter(|&k| ok(k))
+        .map(|k| pts[k][1] as f64 - (k / w) as f64 * s)
+        .collect();
+    let m = x0.len() / 2;
+    let x0 = *x0.select_nth_unstable_by(m, f64::total_cmp).1;
+    let y0 = *y0.select_nth_unstable_by(m, f64::total_cmp).1;
+    let on_grid = (0..h).all(|y| {
+        (0..w).all(|x| {
+            let p = &pts[y * w + x];
+            !ok_point(p)
+                || ((p[0] as f64 - x0 - x as f64 * s).abs() < 0.25 * s
+                    && (p[1] as f64 - y0 - y as f64 * s).abs() < 0.25 * s)
+        })
+    });
+    on_grid.then(|| {
+        let depth = pts
+            .iter()
+            .map(|p| if ok_point(p) { p[2] as f64 } else { f64::NAN })
+            .collect();
+        DepthGrid::new(w, h, s, x0, y0, depth)
+    })
+}
+
+pub(super) fn ok_point(p: &[f32; 3]) -> bool {
+    p.iter().all(|c| c.is_finite())
+}

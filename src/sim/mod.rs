@@ -1,0 +1,13 @@
+//! The laser-striper simulator (shell): primitive solids and mesh files on a table, labelled
+//! with ground truth, scanned into orthographic range images; PCD files of the scans.
+
+mod mesh;
+pub mod pcd;
+mod scene;
+mod solids;
+mod striper;
+
+pub use mesh::load_obj;
+pub use scene::{FaceTruth, Mesh, Scene, FIRST_OBJECT_LABEL, TABLE_LABEL};
+pub use solids::{face_is_consistent, table_patch, Face, Solid};
+pub use striper::{default_views, look_at, scan, view_from, RangeScan, StriperConfig};

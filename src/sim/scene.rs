@@ -1,0 +1,283 @@
+//! Scenes for the striper simulator: one object standing on a table, as labelled triangle meshes
+//! with ground truth for every face label.
+
+use crate::geometry::{P3, V3};
+use crate::sim::Solid;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use std::f64::consts::PI;
+
+/// Ground-truth label of the table; object faces are numbered from [`FIRST_OBJECT_LABEL`].
+pub const TABLE_LABEL: u32 = 1;
+pub const FIRST_OBJECT_LABEL: u32 = 2;
+
+/// What a ground-truth face is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FaceTruth {
+    Plane {
+        normal: V3,
+    },
+    Cylinder {
+        radius: f64,
+        axis: V3,
+    },
+    Sphere {
+        radius: f64,
+    },
+    /// Smooth but neither planar nor a known quadric (e.g. a mug's curved parts).
+    Curved,
+}
+
+/// A triangle mesh; `labels[t]` is triangle t's face label.
+#[derive(Debug, Clone, Default)]
+pub struct Mesh {
+    pub vertices: Vec<P3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub labels: Vec<u32>,
+}
+
+impl Mesh {
+    pub fn transformed(&self, iso: &Isometry3<f64>) -> Mesh {
+        Mesh {
+            vertices: self.vertices.iter().map(|p| iso * p).collect(),
+            ..self.clone()
+        }
+    }
+
+    fn push_polygon(&mut self, poly: &[P3], label: u32) {
+        let base = self.vertices.len() as u32;
+        self.vertices.extend_from_slice(poly);
+        for k in 1..poly.len() as u32 - 1 {
+            self.triangles.push([base, base + k, base + k + 1]);
+            self.labels.push(label);
+        }
+    }
+
+    pub fn bounds(&self) -> (P3, P3) {
+        self.vertices.iter().fold(
+            (
+                P3::from([f64::INFINITY; 3]),
+                P3::from([f64::NEG_INFINITY; 3]),
+            ),
+            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+        )
+    }
+}
+
+/// An object on a table, with ground truth per label (index = label).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub name: String,
+    pub mesh: Mesh,
+    /// `truth[label]` for every label in the mesh (index 0 unused).
+    pub truth: Vec<Option<FaceTruth>>,
+}
+
+impl Scene {
+    pub fn truth(&self, label: u32) -> Option<&FaceTruth> {
+        self.truth.get(label as usize).and_then(|t| t.as_ref())
+    }
+
+    /// A scene from an object mesh already on the table (z ≥ 0), adding a square table.
+    fn with_table(
+        name: &str,
+        mut object: Mesh,
+        mut truth: Vec<Option<FaceTruth>>,
+        half: f64,
+    ) -> Scene {
+        let mut mesh = Mesh::default();
+        mesh.push_polygon(
+            &[
+                P3::new(-half, -half, 0.0),
+                P3::new(half, -half, 0.0),
+                P3::new(half, half, 0.0),
+                P3::new(-half, half, 0.0),
+            ],
+            TABLE_LABEL,
+        );
+        let base = mesh.vertices.len() as u32;
+        mesh.vertices.append(&mut object.vertices);
+        mesh.triangles
+            .extend(object.triangles.iter().map(|t| t.map(|i| i + base)));
+        mesh.labels.append(&mut object.labels);
+        if truth.len() <= TABLE_LABEL as usize {
+            truth.resize(TABLE_LABEL as usize + 1, None);
+        }
+        truth[TABLE_LABEL as usize] = Some(FaceTruth::Plane { normal: V3::z() });
+        Scene {
+            name: name.into(),
+            mesh,
+            truth,
+        }
+    }
+
+    /// A planar-faced solid (its faces relabelled from 2; the bottom face stays, hidden by the
+    /// table), posed by `pose` (a yaw and offset on the table).
+    pub fn from_solid(solid: &Solid, pose: &Isometry3<f64>) -> Scene {
+        let s = solid.transformed(pose);
+        let mut mesh = Mesh::default();
+        let mut truth = vec![None; FIRST_OBJECT_LABEL as usize];
+        for (i, f) in s.faces.iter().enumerate() {
+            let label = FIRST_OBJECT_LABEL + i as u32;
+            mesh.push_polygon(&f.polygon, label);
+            truth.push(Some(FaceTruth::Plane { normal: f.normal }));
+        }
+        Scene::with_table(&s.name, mesh, truth, 0.25)
+    }
+
+    /// A vertical cylinder on the table: curved side (label 2) and top cap (label 3).
+    pub fn cylinder(radius: f64, height: f64, segments: usize, offset: V3) -> Scene {
+        let mut mesh = Mesh::default();
+        let ring = |z: f64| -> Vec<P3> {
+            (0..segments)
+                .map(|k| {
+                    let a = 2.0 * PI * k as f64 / segments as f64;
+                    P3::new(radius * a.cos(), radius * a.sin(), z) + offset
+                })
+                .collect()
+        };
+        let (bottom, top) = (ring(0.0), ring(height));
+        for k in 0..segments {
+            let j = (k + 1) % segments;
+            mesh.push_polygon(&[bottom[k], bottom[j], top[j], top[k]], 2);
+        }
+        mesh.push_polygon(&top, 3);
+        let truth = vec![
+            None,
+            None,
+            Some(FaceTruth::Cylinder {
+                radius,
+                axis: V3::z(),
+            }),
+            Some(FaceTruth::Plane { normal: V3::z() }),
+        ];
+        Scene::with_table("cylinder", mesh, truth, 0.25)
+    }
+
+    /// A sphere resting on the table (label 2).
+    pub fn sphere(radius: f64, segments: usize, offset: V3) -> Scene {
+        let mut mesh = Mesh::default();
+        let rings = segments / 2;
+        let centre = P3::new(0.0, 0.0, radius) + offset;
+        let point = |i: usize, k: usize| {
+            let th = PI * i as f64 / rings as f64;
+            let ph = 2.0 * PI * k as f64 / segments as f64;
+            centre + V3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()) * radius
+        };
+        for i in 0..rings {
+            for k in 0..segments {
+                let q = [
+                    point(i, k),
+                    point(i + 1, k),
+                    point(i + 1, k + 1),
+                    point(i, k + 1),
+                ];
+                mesh.push_polygon(&q, 2);
+            }
+        }
+        let truth = vec![None, None, Some(FaceTruth::Sphere { radius })];
+        Scene::with_table("sphere", mesh, truth, 0.25)
+    }
+
+    /// A mesh (e.g. from an OBJ file) placed on the table: rotated by `rotation`, centred on
+    /// the z axis and lowered onto z = 0. Ground-truth faces are the smooth groups of triangles
+    /// (edge-adjacent, meeting at under 30°: the creases a segmentation must respect are the
+    /// sharper ones); a group whose normals all agree within 2° is a plane, any other is curved.
+    pub fn from_mesh(name: &str, raw: &Mesh, rotation: &UnitQuaternion<f64>, yaw: f64) -> Scene {
+        let r = Isometry3::from_parts(Translation3::identity(), *rotation);
+        let mut m = raw.transformed(&r);
+        let (lo, hi) = m.bounds();
+        let shift = Translation3::new(-(lo.x + hi.x) / 2.0, -(lo.y + hi.y) / 2.0, -lo.z);
+        let pose = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&V3::z_axis(), yaw),
+        ) * Isometry3::from_parts(shift, UnitQuaternion::identity());
+        m = m.transformed(&pose);
+        let (labels, truth) = smooth_groups(&m);
+        m.labels = labels;
+        Scene::with_table(name, m, truth, 0.25)
+    }
+}
+
+fn triangle_normal(m: &Mesh, t: &[u32; 3]) -> Option<V3> {
+    let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+    let n = (b - a).cross(&(c - a));
+    (n.norm() > 1e-14).then(|| n.normalize())
+}
+
+/// Labels triangles by smooth groups (see [`Scene::from_mesh`]); vertices are matched by
+/// position, since OBJ files often duplicate them.
+fn smooth_groups(m: &Mesh) -> (Vec<u32>, Vec<Option<FaceTruth>>) {
+    use std::collections::HashMap;
+    let key = |p: &P3| {
+        (
+            (p.x * 1e6).round() as i64,
+            (p.y * 1e6).round() as i64,
+            (p.z * 1e6).round() as i64,
+        )
+    };
+    let normals: Vec<Option<V3>> = m.triangles.iter().map(|t| triangle_normal(m, t)).collect();
+    type Key = (i64, i64, i64);
+    let mut edges: HashMap<(Key, Key), Vec<usize>> = HashMap::new();
+    for (ti, t) in m.triangles.iter().enumerate() {
+        for e in 0..3 {
+            let (a, b) = (
+                key(&m.vertices[t[e] as usize]),
+                key(&m.vertices[t[(e + 1) % 3] as usize]),
+            );
+            edges
+                .entry(if a < b { (a, b) } else { (b, a) })
+                .or_default()
+                .push(ti);
+        }
+    }
+    let mut parent: Vec<usize> = (0..m.triangles.len()).collect();
+    fn find(p: &mut [usize], i: usize) -> usize {
+        let mut r = i;
+        while p[r] != r {
+            p[r] = p[p[r]];
+            r = p[r];
+        }
+        r
+    }
+    let smooth = 30f64.to_radians().cos();
+    for tris in edges.values() {
+        for i in 0..tris.len() {
+            for j in i + 1..tris.len() {
+                if let (Some(a), Some(b)) = (normals[tris[i]], normals[tris[j]]) {
+                    if a.dot(&b) > smooth {
+                        let (ra, rb) = (find(&mut parent, tris[i]), find(&mut parent, tris[j]));
+                        parent[ra] = rb;
+                    }
+                }
+            }
+        }
+    }
+    let mut label_of: HashMap<usize, u32> = HashMap::new();
+    let mut labels = Vec::with_capacity(m.triangles.len());
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for ti in 0..m.triangles.len() {
+        let root = find(&mut parent, ti);
+        let next = FIRST_OBJECT_LABEL + label_of.len() as u32;
+        let l = *label_of.entry(root).or_insert(next);
+        if (l - FIRST_OBJECT_LABEL) as usize >= members.len() {
+            members.push(Vec::new());
+        }
+        members[(l - FIRST_OBJECT_LABEL) as usize].push(ti);
+        labels.push(l);
+    }
+    let mut truth = vec![None; FIRST_OBJECT_LABEL as usize];
+    let planar = 2f64.to_radians().cos();
+    for group in &members {
+        let ns: Vec<V3> = group.iter().filter_map(|&t| normals[t]).collect();
+        let mean = ns.iter().fold(V3::zeros(), |s, n| s + n);
+        let t = if mean.norm() > 0.0 && ns.iter().all(|n| n.dot(&mean.normalize()) > planar) {
+            FaceTruth::Plane {
+                normal: mean.normalize(),
+            }
+        } else {
+            FaceTruth::Curved
+        };
+        truth.push(Some(t));
+    }
+    (labels, truth)
+}
