@@ -4,6 +4,7 @@
 use crate::hand::HandModel;
 use serde::{Deserialize, Serialize};
 
+/// The planner's parameters (`config/planner.yaml`'s `planner:` section), SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerParams {
@@ -50,15 +51,20 @@ impl Default for PlannerParams {
     }
 }
 
+/// A planner parameter out of its range, by name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("planner parameter {name} = {value} {why}")]
 pub struct ParamError {
+    /// The parameter's name in `planner:`.
     pub name: &'static str,
+    /// Its value.
     pub value: f64,
+    /// What it must be instead.
     pub why: &'static str,
 }
 
 impl PlannerParams {
+    /// Checks every parameter's range (values that would exhaust time or memory too).
     pub fn validate(&self) -> Result<(), ParamError> {
         let check = |name, value: f64, ok: bool, why| {
             if value.is_finite() && ok {
@@ -140,6 +146,7 @@ impl PlannerParams {
         Ok(())
     }
 
+    /// The aperture-plane shift step verification uses, m.
     pub fn shift_step(&self) -> f64 {
         if self.height_shift_step > 0.0 {
             self.height_shift_step
@@ -153,16 +160,22 @@ impl PlannerParams {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {
+    /// The hand (`hand:`).
     pub hand: HandModel,
+    /// The planner's parameters (`planner:`).
     pub planner: PlannerParams,
 }
 
+/// A configuration that cannot be used, with the reason.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
+    /// Not YAML of the expected shape (an unknown field, a wrong type).
     #[error("config: {0}")]
     Yaml(#[from] serde_yaml_ng::Error),
+    /// A hand that cannot be built.
     #[error("config: {0}")]
     Hand(#[from] crate::hand::HandError),
+    /// A planner parameter out of range.
     #[error("config: {0}")]
     Param(#[from] ParamError),
 }

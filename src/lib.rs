@@ -25,15 +25,12 @@
 #![warn(missing_docs)]
 
 // The core.
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod config;
 #[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod geometry;
 #[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod hand;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 mod planning;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod segmentation;
 #[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod surface;

@@ -17,6 +17,7 @@ pub enum MissKind {
     HitsSupport,
 }
 
+/// Why one candidate set × strategy gave no grasp: specific enough to say which digit, patch or stage.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Failure {
     #[error("patch {patch}: {what} features are not supported by the planar preshape stage yet")]

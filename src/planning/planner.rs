@@ -21,7 +21,9 @@ use std::time::Instant;
 /// value, linearly in its closure variable, over `fraction` ∈ [0, 1].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrajectoryPoint {
+    /// Where along the closure, 0 (preshape) to 1 (contact).
     pub fraction: f64,
+    /// The hand's joint values there.
     pub posture: HandPosture,
 }
 
@@ -30,15 +32,21 @@ pub struct TrajectoryPoint {
 pub struct PlannedGrasp {
     /// e.g. `P1-t3-f5+6`.
     pub id: String,
+    /// P1 or P2.
     pub strategy: Strategy,
+    /// The candidate set it grasps.
     pub set: CandidateSet,
     /// finger_1's and finger_2's patches.
     pub finger_patches: [u32; 2],
     /// The palm frame's pose in the planning frame.
     pub wrist_pose: Isometry3<f64>,
+    /// Thumb tip to the midpoint of the fingertips at the preshape, m.
     pub aperture: f64,
+    /// The fingers' abduction α, rad.
     pub abduction: f64,
+    /// The preshape: strategy, flexion parameter θ0 and abduction.
     pub preshape: Preshape,
+    /// The preshape as joint values (one trajectory point).
     pub pre_grasp_posture: HandPosture,
     /// Preshape to contact; the last point is the contact posture.
     pub grasp_posture: Vec<TrajectoryPoint>,
@@ -46,27 +54,35 @@ pub struct PlannedGrasp {
     pub contacts: [DigitContact; 3],
     /// Variance of the projected preshape-to-contact distances from fitting, m².
     pub distance_variance: f64,
+    /// The least friction coefficient for equilibrium of the three contacts in the aperture plane.
     pub min_friction_coefficient: f64,
     /// RMS closure angle of the digits, rad.
     pub preshape_deviation: f64,
     /// Aperture-plane shift verification needed, m.
     pub height_shift: f64,
+    /// Ranking score in (0, 1]; higher is better.
     pub quality: f64,
 }
 
 /// One candidate set tried with one strategy.
 #[derive(Debug, Clone)]
 pub struct PlanAttempt {
+    /// The candidate set.
     pub set: CandidateSet,
+    /// The strategy tried.
     pub strategy: Strategy,
     /// The grasp's id, or why it failed.
     pub result: Result<String, Failure>,
 }
 
+/// Everything the planner found for one set of patches.
 #[derive(Debug, Clone, Default)]
 pub struct Plan {
+    /// Each patch's verdict as a graspable feature, by patch id.
     pub features: Vec<(u32, FeatureVerdict)>,
+    /// How many two- and three-feature candidate sets there were.
     pub counts: SetCounts,
+    /// Every candidate set × strategy, with its grasp or why it failed.
     pub attempts: Vec<PlanAttempt>,
     /// Best first.
     pub grasps: Vec<PlannedGrasp>,
@@ -90,11 +106,17 @@ impl Plan {
 /// Seconds spent in each planning stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {
+    /// Graspable features.
     pub features: f64,
+    /// Candidate sets.
     pub candidate_sets: f64,
+    /// Preshape choice.
     pub preshape: f64,
+    /// Fitting.
     pub fitting: f64,
+    /// Verification.
     pub verification: f64,
+    /// Friction, ranking and trajectories.
     pub quality: f64,
 }
 
@@ -120,14 +142,19 @@ fn timed<T>(slot: &mut f64, f: impl FnOnce() -> T) -> T {
     r
 }
 
+/// Why the planner could not run at all (a single attempt's failure is a [`Failure`]).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
+    /// No patches were given.
     #[error("no surface patches to plan on")]
     NoPatches,
+    /// Two patches share an id.
     #[error("patch id {0} appears more than once")]
     DuplicateId(u32),
+    /// A hand that cannot be built.
     #[error("{0}")]
     Hand(#[from] HandError),
+    /// A planner parameter out of range.
     #[error("{0}")]
     Param(#[from] ParamError),
 }

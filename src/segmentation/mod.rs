@@ -32,6 +32,7 @@ use seeds::seeds;
 use serde::{Deserialize, Serialize};
 use support::mark_support;
 
+/// Segmentation parameters (the node's `segmentation.*`), SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SegmentationParams {
@@ -49,6 +50,7 @@ pub struct SegmentationParams {
     pub curvature_sigmas: f64,
     /// Normal agreement for planes / quadrics, rad.
     pub plane_normal_tolerance: f64,
+    /// Largest angle between a point's normal and a quadric's during growth, rad.
     pub quadric_normal_tolerance: f64,
     /// Grid spacing for unorganized clouds, m.
     pub grid_resolution: f64,
@@ -79,30 +81,47 @@ impl Default for SegmentationParams {
 /// One view's cloud in its sensor frame.
 #[derive(Debug, Clone, Copy)]
 pub struct ViewInput<'a> {
+    /// The view's index (patches say which view they came from).
     pub view: u32,
     /// 1 for an unorganized cloud.
     pub height: usize,
+    /// Points per row; the point count for an unorganized cloud.
     pub width: usize,
+    /// Points in the sensor frame, m, row by row; NaN where there is no return.
     pub points: &'a [[f32; 3]],
     /// The sensor frame's pose in the planning frame.
     pub sensor_pose: Isometry3<f64>,
 }
 
+/// Why a view could not be segmented.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SegmentationError {
+    /// No point with a return.
     #[error("view {view}: the cloud is empty")]
-    Empty { view: u32 },
+    Empty {
+        /// The view.
+        view: u32,
+    },
+    /// Width × height does not match the point count.
     #[error("view {view}: width × height = {width} × {height} does not match {points} points")]
     Dimensions {
+        /// The view.
         view: u32,
+        /// Its width.
         width: usize,
+        /// Its height.
         height: usize,
+        /// The points it has.
         points: usize,
     },
+    /// Fewer valid points than one derivative window needs.
     #[error("view {view}: only {valid} valid points, fewer than one {window} × {window} window")]
     TooFewPoints {
+        /// The view.
         view: u32,
+        /// Its valid points.
         valid: usize,
+        /// The derivative window, pixels.
         window: usize,
     },
     #[error(
@@ -111,16 +130,26 @@ pub enum SegmentationError {
         extent[0],
         extent[1]
     )]
+    /// The projected grid would be too large (a stray point far off).
     TooLarge {
+        /// The view.
         view: u32,
         /// x and y extent of the finite points, m.
         extent: [f64; 2],
+        /// Cells the grid would have.
         cells: f64,
+        /// The grid's resolution, m.
         resolution: f64,
+        /// The most cells allowed.
         max: usize,
     },
+    /// The sensor pose is not a pose (non-finite, or a zero quaternion).
     #[error("view {view}: the sensor pose is not finite")]
-    SensorPose { view: u32 },
+    SensorPose {
+        /// The view.
+        view: u32,
+    },
+    /// A parameter out of its range.
     #[error("segmentation parameter {0}")]
     Param(String),
 }
@@ -128,12 +157,15 @@ pub enum SegmentationError {
 /// The result for one view.
 #[derive(Debug, Clone)]
 pub struct ViewSegmentation {
+    /// The view's index.
     pub view: u32,
+    /// Its patches, in the planning frame.
     pub patches: Vec<SurfacePatch>,
     /// Patch id per input point (0: unlabelled).
     pub labels: Vec<u32>,
     /// Estimated depth noise σ, m.
     pub noise: f64,
+    /// How many seeds region growing started from.
     pub seeds: usize,
 }
 
