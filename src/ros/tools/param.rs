@@ -2,15 +2,14 @@
 //! `ros2 param list/get`.
 
 use crate::ros::{dds, qos, RosError};
-use ros2_client::Name;
+use ros2_client::rcl_interfaces::{
+    GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
+};
+use ros2_client::{Name, ServiceMapping, ServiceTypeName};
 
 /// Lists a node's parameters, or prints the values of `names` (like `ros2 param list/get`),
 /// through its parameter services.
 pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>, RosError> {
-    use ros2_client::rcl_interfaces::{
-        GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
-    };
-    use ros2_client::{ServiceMapping, ServiceTypeName};
     let mut node = dds::tool_node(&format!("preshape_param_{}", std::process::id()))?;
     let qos = qos::reliable(10);
     let (ns, base) = target
@@ -51,58 +50,53 @@ pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>
     rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
         let deadline = std::time::Duration::from_secs_f64(timeout);
-        let res = tokio::time::timeout(deadline, async {
-            // Retry until the service is discovered.
-            loop {
-                if names.is_empty() {
-                    if let Ok(id) = list
-                        .async_send_request(ListParametersRequest {
-                            prefixes: vec![],
-                            depth: 0,
-                        })
-                        .await
-                    {
-                        if let Ok(Ok(r)) = tokio::time::timeout(
-                            std::time::Duration::from_secs(2),
-                            list.async_receive_response(id),
-                        )
-                        .await
-                        {
-                            return r.result.names;
-                        }
-                    }
-                } else if let Ok(id) = get
-                    .async_send_request(GetParametersRequest {
-                        names: names.to_vec(),
-                    })
-                    .await
-                {
-                    if let Ok(Ok(r)) = tokio::time::timeout(
-                        std::time::Duration::from_secs(2),
-                        get.async_receive_response(id),
-                    )
-                    .await
-                    {
-                        return names
-                            .iter()
-                            .zip(r.values)
-                            .map(|(n, v)| {
-                                format!("{n}: {:?}", ros2_client::ParameterValue::from(v))
-                            })
-                            .collect();
-                    }
-                }
-                tokio::time::sleep(std::time::Duration::from_millis(200)).await;
-            }
-        })
-        .await
-        .map_err(|_| {
-            RosError::Timeout(format!(
-                "no answer from {target}'s parameter services within {timeout} s"
-            ))
-        });
+        let res = tokio::time::timeout(deadline, ask(&list, &get, names))
+            .await
+            .map_err(|_| {
+                RosError::Timeout(format!(
+                    "no answer from {target}'s parameter services within {timeout} s"
+                ))
+            });
         node.stop_spinner();
         let _ = spin.await;
         res
     })
+}
+
+type ListClient = ros2_client::Client<ListParametersRequest, ListParametersResponse>;
+type GetClient = ros2_client::Client<GetParametersRequest, GetParametersResponse>;
+
+/// The parameter names (no `names`) or `name: value` lines, asked again every 200 ms until the
+/// services are discovered and answer.
+async fn ask(list: &ListClient, get: &GetClient, names: &[String]) -> Vec<String> {
+    let patience = std::time::Duration::from_secs(2);
+    loop {
+        if names.is_empty() {
+            let req = ListParametersRequest {
+                prefixes: vec![],
+                depth: 0,
+            };
+            if let Ok(id) = list.async_send_request(req).await {
+                let answer = tokio::time::timeout(patience, list.async_receive_response(id));
+                if let Ok(Ok(r)) = answer.await {
+                    return r.result.names;
+                }
+            }
+        } else {
+            let req = GetParametersRequest {
+                names: names.to_vec(),
+            };
+            if let Ok(id) = get.async_send_request(req).await {
+                let answer = tokio::time::timeout(patience, get.async_receive_response(id));
+                if let Ok(Ok(r)) = answer.await {
+                    return names
+                        .iter()
+                        .zip(r.values)
+                        .map(|(n, v)| format!("{n}: {:?}", ros2_client::ParameterValue::from(v)))
+                        .collect();
+                }
+            }
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(200)).await;
+    }
 }
