@@ -5,9 +5,13 @@
 
 use nalgebra::{Point2, Point3, Unit, Vector2, Vector3};
 
+/// A point in 3-D, m.
 pub type P3 = Point3<f64>;
+/// A vector in 3-D.
 pub type V3 = Vector3<f64>;
+/// A point in a plane's 2-D coordinates, m.
 pub type P2 = Point2<f64>;
+/// A vector in 2-D.
 pub type V2 = Vector2<f64>;
 
 /// World up.
@@ -18,11 +22,14 @@ pub fn up() -> V3 {
 /// A plane `normal · p = offset`, with a unit normal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plane {
+    /// Unit normal.
     pub normal: Unit<V3>,
+    /// `normal · p` for every point p on the plane, m.
     pub offset: f64,
 }
 
 impl Plane {
+    /// The plane through `point` with `normal`.
     pub fn through(point: &P3, normal: Unit<V3>) -> Self {
         Plane {
             offset: normal.dot(&point.coords),
@@ -35,6 +42,7 @@ impl Plane {
         self.normal.dot(&p.coords) - self.offset
     }
 
+    /// The foot of `p` on the plane.
     pub fn project(&self, p: &P3) -> P3 {
         p - self.normal.into_inner() * self.signed_distance(p)
     }
@@ -52,13 +60,18 @@ impl Plane {
 /// plane) when the plane is not horizontal, `v = n × u` (up the slope).
 #[derive(Debug, Clone, Copy)]
 pub struct PlaneBasis {
+    /// A point of the plane: the 2-D origin.
     pub origin: P3,
+    /// First in-plane axis.
     pub u: V3,
+    /// Second in-plane axis, `n × u`.
     pub v: V3,
+    /// The plane's unit normal.
     pub n: V3,
 }
 
 impl PlaneBasis {
+    /// A basis at `origin` for the plane with `normal` (u horizontal where the plane is not).
     pub fn new(origin: P3, normal: &Unit<V3>) -> Self {
         let n = normal.into_inner();
         let h = up().cross(&n);
@@ -72,11 +85,13 @@ impl PlaneBasis {
         PlaneBasis { origin, u, v, n }
     }
 
+    /// `p`'s in-plane coordinates (its projection onto the plane).
     pub fn to_2d(&self, p: &P3) -> P2 {
         let d = p - self.origin;
         P2::new(d.dot(&self.u), d.dot(&self.v))
     }
 
+    /// The 3-D point at in-plane coordinates `q`.
     pub fn to_3d(&self, q: &P2) -> P3 {
         self.origin + self.u * q.x + self.v * q.y
     }
@@ -135,11 +150,13 @@ pub fn point_in_polygon_2d(p: &P2, poly: &[P2], tol: f64) -> bool {
 /// half-planes (a handful of multiply-adds per test), others the even-odd test.
 #[derive(Debug, Clone)]
 pub struct Polygon2 {
+    /// The vertices, in order.
     pub vertices: Vec<P2>,
     half_planes: Option<Vec<(V2, f64)>>,
 }
 
 impl Polygon2 {
+    /// A polygon with these vertices (either winding).
     pub fn new(vertices: Vec<P2>) -> Self {
         let n = vertices.len();
         let turn = |i: usize| {
@@ -195,6 +212,7 @@ impl Polygon2 {
     }
 }
 
+/// Distance from `p` to the segment `a`–`b`.
 pub fn distance_to_segment_2d(p: &P2, a: &P2, b: &P2) -> f64 {
     let ab = b - a;
     let l2 = ab.norm_squared();
@@ -218,6 +236,7 @@ pub fn cross2(a: &V2, b: &V2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
+/// Whether every coordinate of `p` is finite.
 pub fn all_finite(p: &P3) -> bool {
     p.x.is_finite() && p.y.is_finite() && p.z.is_finite()
 }

@@ -26,25 +26,17 @@
 
 // The core.
 pub mod config;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod geometry;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod hand;
 mod planning;
 pub mod segmentation;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod surface;
 
 // The shell.
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod bag;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod eval;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod plot;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod ros;
-#[allow(missing_docs)] // items here still to be documented (issue 10)
 pub mod sim;
 
 pub use config::{PlannerConfig, PlannerParams};

@@ -41,7 +41,9 @@ enum Shape {
 #[derive(Debug, Clone)]
 pub struct Figure {
     shapes: Vec<Shape>,
+    /// Drawn above the views.
     pub title: String,
+    /// Lines of text under the views.
     pub notes: Vec<String>,
 }
 
@@ -378,6 +380,7 @@ impl Figure {
     }
 }
 
+/// A figure that could not be rasterised.
 #[derive(Debug, thiserror::Error)]
 #[error("plot: {0}")]
 pub struct PlotError(String);

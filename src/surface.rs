@@ -9,27 +9,36 @@ use serde::{Deserialize, Serialize};
 /// The class of a quadric patch (Besl & Jain's surface types that a grasp can use).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum QuadricClass {
+    /// A circular cylinder.
     Cylinder,
+    /// A sphere.
     Sphere,
+    /// Any other quadric (a graph quadric z = f(x, y) in the sensor frame).
     Other,
 }
 
 /// The analytic surface a patch was fitted with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Surface {
+    /// A plane.
     Plane(PlaneParams),
     /// A quadric patch. `coefficients` are those of
     /// `a x² + b y² + c z² + d xy + e yz + f zx + g x + h y + i z + j = 0` in the planning frame;
     /// `radius` is the principal radius that matters for a fingertip (cylinder or sphere radius),
     /// `convex` whether the patch bulges towards the outward normal.
     Quadric {
+        /// Cylinder, sphere or other.
         class: QuadricClass,
+        /// The implicit coefficients, planning frame.
         coefficients: [f64; 10],
+        /// The radius that matters for a fingertip, m.
         radius: f64,
+        /// Whether it bulges towards the outward normal.
         convex: bool,
     },
 }
 
+/// A plane patch's plane, planning frame.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlaneParams {
     /// Unit normal, outward (out of the object, towards the sensor).
@@ -41,17 +50,21 @@ pub struct PlaneParams {
 /// One segmented surface patch.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SurfacePatch {
+    /// Unique within a plan; ids run on across views.
     pub id: u32,
     /// Which striper view it came from.
     pub view: u32,
+    /// Plane or quadric, with its parameters.
     pub surface: Surface,
     /// Ordered boundary polygon in the planning frame (for a plane: on the plane).
     pub boundary: Vec<P3>,
     /// Outward unit normal (for a quadric: at the centroid).
     pub normal: Unit<V3>,
+    /// The patch's centroid, planning frame, m.
     pub centroid: P3,
     /// m².
     pub area: f64,
+    /// Range points in the patch.
     pub point_count: u32,
     /// RMS residual of the surface fit, m.
     pub fit_rms: f64,
@@ -59,29 +72,55 @@ pub struct SurfacePatch {
     pub support: bool,
 }
 
+/// A patch that cannot be built from what was given.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PatchError {
+    /// A boundary with fewer than three vertices.
     #[error("patch {id}: boundary has {n} vertices, a polygon needs at least 3")]
-    TooFewVertices { id: u32, n: usize },
+    TooFewVertices {
+        /// The patch.
+        id: u32,
+        /// Its vertex count.
+        n: usize,
+    },
+    /// A boundary vertex with a non-finite coordinate.
     #[error("patch {id}: boundary vertex {index} is not finite ({x}, {y}, {z})")]
     NotFinite {
+        /// The patch.
         id: u32,
+        /// The vertex.
         index: usize,
+        /// Its x.
         x: f64,
+        /// Its y.
         y: f64,
+        /// Its z.
         z: f64,
     },
+    /// A degenerate boundary.
     #[error("patch {id}: zero area (degenerate polygon)")]
-    ZeroArea { id: u32 },
+    ZeroArea {
+        /// The patch.
+        id: u32,
+    },
+    /// A boundary that is not planar.
     #[error("patch {id}: polygon is not planar (vertex {index} is {distance:.4} m off its plane, tolerance {tolerance} m)")]
     NotPlanar {
+        /// The patch.
         id: u32,
+        /// A vertex off the plane.
         index: usize,
+        /// How far off, m.
         distance: f64,
+        /// How far is allowed, m.
         tolerance: f64,
     },
+    /// An outward hint that is zero or not finite.
     #[error("patch {id}: outward hint is not finite or is zero")]
-    BadHint { id: u32 },
+    BadHint {
+        /// The patch.
+        id: u32,
+    },
 }
 
 /// Vertices may sit this far off the fitted plane (segmentation noise is well under it).
@@ -159,6 +198,7 @@ impl SurfacePatch {
         })
     }
 
+    /// The patch marked as the support (the table).
     pub fn as_support(mut self) -> Self {
         self.support = true;
         self
@@ -175,6 +215,7 @@ impl SurfacePatch {
         }
     }
 
+    /// Whether it is a plane patch.
     pub fn is_planar(&self) -> bool {
         matches!(self.surface, Surface::Plane(_))
     }
@@ -209,11 +250,14 @@ impl SurfacePatch {
 /// A patch's boundary ready for repeated point-in-polygon tests.
 #[derive(Debug, Clone)]
 pub struct PatchRegion {
+    /// The face plane's 2-D basis.
     pub basis: PlaneBasis,
+    /// The boundary in that basis.
     pub polygon: Polygon2,
 }
 
 impl PatchRegion {
+    /// The region of a plane patch (its boundary in its own plane).
     pub fn of(patch: &SurfacePatch) -> Self {
         let (basis, polygon) = patch.boundary_2d();
         PatchRegion {

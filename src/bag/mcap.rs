@@ -6,24 +6,40 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::{Seek, Write};
 use std::path::Path;
 
+/// Why a bag could not be read or written; each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum BagError {
+    /// The file could not be opened, mapped or written.
     #[error("{path}: {source}")]
     Io {
+        /// The bag.
         path: String,
+        /// The operating system's reason.
         source: std::io::Error,
     },
+    /// Not an MCAP file, or one without a readable summary.
     #[error("{path}: not a readable MCAP file: {why}")]
-    Open { path: String, why: String },
+    Open {
+        /// The bag.
+        path: String,
+        /// What the MCAP reader said.
+        why: String,
+    },
     #[error(
         "{path}: corrupt or truncated after message {index} (log time {log_time} ns): {source}"
     )]
+    /// A damaged or truncated record; what came before it was read.
     Corrupt {
+        /// The bag.
         path: String,
+        /// Messages read before the damage.
         index: usize,
+        /// The last good message's log time, ns.
         log_time: u64,
+        /// The MCAP reader's reason.
         source: mcap::McapError,
     },
+    /// The MCAP writer failed.
     #[error("writing bag: {0}")]
     Write(#[from] mcap::McapError),
 }
@@ -31,13 +47,21 @@ pub enum BagError {
 /// One message of a bag, with its channel's schema, as read.
 #[derive(Debug, Clone)]
 pub struct BagMessage {
+    /// The topic.
     pub topic: String,
+    /// The message type, `pkg/msg/Type`.
     pub schema_name: String,
+    /// `ros2msg` for ROS 2 bags.
     pub schema_encoding: String,
+    /// The `.msg` definition text.
     pub schema_data: Vec<u8>,
+    /// `cdr` for ROS 2 bags.
     pub message_encoding: String,
+    /// When it was recorded, ns.
     pub log_time: u64,
+    /// When it was published, ns.
     pub publish_time: u64,
+    /// The serialized message.
     pub data: Vec<u8>,
 }
 
@@ -54,6 +78,7 @@ pub struct BagReader {
 }
 
 impl BagReader {
+    /// Memory-maps the bag and checks its structure.
     pub fn open(path: &Path) -> Result<Self, BagError> {
         let p = path.display().to_string();
         let io = |source| BagError::Io {
@@ -132,6 +157,7 @@ impl BagReader {
 /// `max_points` (2²⁰) points of 16 bytes.
 pub const MAX_RECORD: usize = 256 << 20;
 
+/// An MCAP writer in the ROS 2 profile: one schema and channel per type and topic.
 pub struct BagWriter<W: Write + Seek> {
     w: mcap::Writer<W>,
     channels: HashMap<String, u16>,
@@ -139,6 +165,7 @@ pub struct BagWriter<W: Write + Seek> {
 }
 
 impl BagWriter<std::io::BufWriter<std::fs::File>> {
+    /// A new bag at `path`.
     pub fn create(path: &Path) -> Result<Self, BagError> {
         let f = std::fs::File::create(path).map_err(|source| BagError::Io {
             path: path.display().to_string(),
@@ -149,6 +176,7 @@ impl BagWriter<std::io::BufWriter<std::fs::File>> {
 }
 
 impl<W: Write + Seek> BagWriter<W> {
+    /// A new bag written to `w`.
     pub fn new(w: W) -> Result<Self, BagError> {
         let w = mcap::WriteOptions::new()
             .profile("ros2")
@@ -226,6 +254,7 @@ impl<W: Write + Seek> BagWriter<W> {
         self.put(c, m.log_time, m.publish_time, &m.data)
     }
 
+    /// Writes the summary and closes the bag.
     pub fn finish(mut self) -> Result<(), BagError> {
         self.w.finish()?;
         Ok(())

@@ -7,6 +7,7 @@
 
 use std::collections::HashMap;
 
+/// Hoover et al.'s classification of every region at one tolerance T.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct HooverResult {
     /// (ground truth, segmented) pairs with mutual overlap ≥ T.
@@ -15,11 +16,14 @@ pub struct HooverResult {
     pub over: Vec<(u32, Vec<u32>)>,
     /// Several ground-truth regions merged into one segmented region.
     pub under: Vec<(Vec<u32>, u32)>,
+    /// Ground-truth regions with no segmented counterpart.
     pub missed: Vec<u32>,
+    /// Segmented regions with no ground-truth counterpart.
     pub noise: Vec<u32>,
 }
 
 impl HooverResult {
+    /// The segmented region that matches ground-truth region `gt` correctly, if any.
     pub fn is_correct(&self, gt: u32) -> Option<u32> {
         self.correct.iter().find(|(g, _)| *g == gt).map(|(_, s)| *s)
     }

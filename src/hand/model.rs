@@ -23,16 +23,22 @@ pub const JOINT_NAMES: [&str; 11] = [
     "finger_2_distal",
 ];
 
+/// One of the hand's three digits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Digit {
+    /// Opposes the fingers, on the palm's −x side.
     Thumb,
+    /// On the palm's +y side.
     Finger1,
+    /// On the palm's −y side.
     Finger2,
 }
 
 impl Digit {
+    /// Thumb, finger_1, finger_2: the order of every per-digit array.
     pub const ALL: [Digit; 3] = [Digit::Thumb, Digit::Finger1, Digit::Finger2];
 
+    /// The digit's name in joint names and messages (`thumb`, `finger_1`, `finger_2`).
     pub fn name(self) -> &'static str {
         match self {
             Digit::Thumb => "thumb",
@@ -41,6 +47,7 @@ impl Digit {
         }
     }
 
+    /// 0, 1, 2 in [`Digit::ALL`] order.
     pub fn index(self) -> usize {
         self as usize
     }
@@ -55,8 +62,11 @@ impl std::fmt::Display for Digit {
 /// Flexion of one digit at its proximal, middle and distal joints (θ, φ, ψ), radians.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DigitJoints {
+    /// Proximal flexion θ, rad.
     pub theta: f64,
+    /// Middle flexion φ, rad.
     pub phi: f64,
+    /// Distal flexion ψ, rad.
     pub psi: f64,
 }
 
@@ -74,13 +84,18 @@ impl DigitJoints {
 /// A whole-hand posture. Both fingers abduct by the same `abduction` in opposite senses.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HandPosture {
+    /// The fingers' abduction α, rad (both fingers publish the same positive value).
     pub abduction: f64,
+    /// The thumb's joints.
     pub thumb: DigitJoints,
+    /// finger_1's joints.
     pub finger_1: DigitJoints,
+    /// finger_2's joints.
     pub finger_2: DigitJoints,
 }
 
 impl HandPosture {
+    /// Digit `d`'s joints.
     pub fn digit(&self, d: Digit) -> &DigitJoints {
         match d {
             Digit::Thumb => &self.thumb,
@@ -100,12 +115,17 @@ impl HandPosture {
     }
 }
 
+/// Each joint's [min, max], rad.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct JointLimits {
+    /// θ.
     pub proximal: [f64; 2],
+    /// φ.
     pub middle: [f64; 2],
+    /// ψ.
     pub distal: [f64; 2],
+    /// α.
     pub abduction: [f64; 2],
 }
 
@@ -127,13 +147,17 @@ impl Default for JointLimits {
 pub struct HandModel {
     /// Proximal, middle, distal link lengths l1, l2, l3.
     pub link_lengths: [f64; 3],
+    /// Thumb base in the palm frame, m.
     pub thumb_base: [f64; 3],
+    /// finger_1 base in the palm frame, m.
     pub finger_1_base: [f64; 3],
+    /// finger_2 base in the palm frame, m.
     pub finger_2_base: [f64; 3],
     /// Fingertip sphere (and distal capsule) radius.
     pub fingertip_radius: f64,
     /// Positioning leeway for wrist and object uncertainty, added on each side of the aperture.
     pub leeway: f64,
+    /// The joints' limits.
     pub joint_limits: JointLimits,
 }
 
@@ -151,17 +175,30 @@ impl Default for HandModel {
     }
 }
 
+/// A posture or a hand model that breaks the hand's rules.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum HandError {
+    /// A joint beyond its limits.
     #[error("joint {joint} = {value:.4} rad is outside its limits [{min:.4}, {max:.4}]")]
     JointOutOfRange {
+        /// The joint's name.
         joint: &'static str,
+        /// Its value, rad.
         value: f64,
+        /// Lower limit, rad.
         min: f64,
+        /// Upper limit, rad.
         max: f64,
     },
+    /// A distal link that points away from the preshape's centre (β3 outside [π/2, π]).
     #[error("{digit}: distal link angle β3 = {beta3:.4} rad breaks π/2 ≤ β3 ≤ π (the distal link may not point away from the preshape's centre)")]
-    DistalRule { digit: Digit, beta3: f64 },
+    DistalRule {
+        /// The digit.
+        digit: Digit,
+        /// Its distal link angle, rad.
+        beta3: f64,
+    },
+    /// Link lengths, bases, radius or limits that make no hand.
     #[error("hand model: {0}")]
     InvalidModel(String),
 }
@@ -222,6 +259,7 @@ impl HandModel {
         Ok(())
     }
 
+    /// Digit `d`'s base in the palm frame.
     pub fn base(&self, d: Digit) -> P3 {
         P3::from(match d {
             Digit::Thumb => self.thumb_base,
@@ -263,6 +301,7 @@ impl HandModel {
         pts
     }
 
+    /// Digit `d`'s fingertip centre in the palm frame.
     pub fn fingertip(&self, d: Digit, j: &DigitJoints, abduction: f64) -> P3 {
         self.digit_points(d, j, abduction)[3]
     }

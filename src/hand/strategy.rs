@@ -14,6 +14,7 @@ use crate::hand::{Digit, DigitJoints, HandModel, HandPosture};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, FRAC_PI_6, PI};
 
+/// The paper's two grasp strategy sets (DESIGN.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Strategy {
     /// Closure by the proximal joint ("clasping"): tends to tip contacts.
@@ -26,6 +27,7 @@ pub enum Strategy {
 const OPEN_MARGIN: f64 = 1e-6;
 
 impl Strategy {
+    /// P1, then P2.
     pub const ALL: [Strategy; 2] = [Strategy::P1, Strategy::P2];
 
     /// The message constant (`STRATEGY_P1 = 1`, `STRATEGY_P2 = 2`).
@@ -36,6 +38,7 @@ impl Strategy {
         }
     }
 
+    /// `P1` or `P2`.
     pub fn name(self) -> &'static str {
         match self {
             Strategy::P1 => "P1",
@@ -114,12 +117,16 @@ impl std::fmt::Display for Strategy {
 /// A chosen preshape: strategy, flexion parameter and abduction.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Preshape {
+    /// Whose preshape range and coupling.
     pub strategy: Strategy,
+    /// The flexion parameter θ0, rad.
     pub theta0: f64,
+    /// The fingers' abduction α0, rad.
     pub abduction: f64,
 }
 
 impl Preshape {
+    /// The preshape's joint values.
     pub fn posture(&self) -> HandPosture {
         let j = self.strategy.preshape_joints(self.theta0);
         HandPosture {
@@ -138,6 +145,7 @@ impl Preshape {
         )
     }
 
+    /// Every digit's joints at closure value `q` of this strategy.
     pub fn joints_at(&self, q: f64) -> DigitJoints {
         self.strategy.joints_at(self.theta0, q)
     }
@@ -158,15 +166,19 @@ impl Preshape {
 /// the trajectories, not the preshape alone, decide whether a grasp reaches the object.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Closure {
+    /// The preshape the digits start from.
     pub preshape: Preshape,
     /// The strategy whose closure rule moves the digits.
     pub by: Strategy,
 }
 
+/// A preshape whose joints are not on another strategy's trajectories.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{by} trajectories cannot start from a {from} preshape: its joints are not on them")]
 pub struct IncompatibleClosure {
+    /// The preshape's strategy.
     pub from: Strategy,
+    /// The strategy asked to close it.
     pub by: Strategy,
 }
 
@@ -189,6 +201,7 @@ impl Closure {
         }
     }
 
+    /// The preshape closed along its own strategy's trajectories.
     pub fn own(preshape: Preshape) -> Self {
         Closure {
             preshape,
@@ -196,6 +209,7 @@ impl Closure {
         }
     }
 
+    /// The fingers' abduction, rad (fixed during closure).
     pub fn abduction(&self) -> f64 {
         self.preshape.abduction
     }
@@ -212,6 +226,7 @@ impl Closure {
         (start, self.by.closure_end(t0))
     }
 
+    /// Every digit's joints at closure value `q` of the `by` strategy.
     pub fn joints_at(&self, q: f64) -> DigitJoints {
         self.by.joints_at(self.preshape.theta0, q)
     }
@@ -226,13 +241,19 @@ pub fn aperture(hand: &HandModel, strategy: Strategy, theta0: f64, abduction: f6
     (nalgebra::center(&f1, &f2) - t).norm()
 }
 
+/// An aperture the strategy cannot open to at this abduction.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{strategy} cannot open to an aperture of {aperture:.4} m at abduction {abduction:.3} rad: its range there is [{min:.4}, {max:.4}] m")]
 pub struct ApertureOutOfRange {
+    /// The strategy.
     pub strategy: Strategy,
+    /// The aperture asked for, m.
     pub aperture: f64,
+    /// At this abduction, rad.
     pub abduction: f64,
+    /// The smallest aperture the strategy reaches there, m.
     pub min: f64,
+    /// The largest, m.
     pub max: f64,
 }
 

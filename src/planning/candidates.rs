@@ -9,11 +9,14 @@ use serde::{Deserialize, Serialize};
 /// Patch ids: the thumb's feature and one (2-feature set) or two (3-feature set) finger features.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct CandidateSet {
+    /// The thumb's feature.
     pub thumb: u32,
+    /// One feature (both fingers on it) or two (one each).
     pub fingers: Vec<u32>,
 }
 
 impl CandidateSet {
+    /// 2 or 3.
     pub fn feature_count(&self) -> usize {
         1 + self.fingers.len()
     }
@@ -34,6 +37,7 @@ pub fn opposition_angle(thumb: &SurfacePatch, finger: &SurfacePatch) -> Option<f
     Some((-nt).dot(&nf).clamp(-1.0, 1.0).acos())
 }
 
+/// Whether `finger` opposes `thumb` within `max_angle` (rad) in the aperture plane.
 pub fn opposes(thumb: &SurfacePatch, finger: &SurfacePatch, max_angle: f64) -> bool {
     thumb.id != finger.id && opposition_angle(thumb, finger).is_some_and(|a| a <= max_angle)
 }
@@ -41,7 +45,9 @@ pub fn opposes(thumb: &SurfacePatch, finger: &SurfacePatch, max_angle: f64) -> b
 /// Counts by kind.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SetCounts {
+    /// Sets of a thumb feature and one finger feature.
     pub two_feature: usize,
+    /// Sets of a thumb feature and two finger features.
     pub three_feature: usize,
 }
 
@@ -74,6 +80,7 @@ pub fn candidate_sets(features: &[&SurfacePatch], max_opposition_angle: f64) -> 
     two
 }
 
+/// How many sets of each size.
 pub fn count(sets: &[CandidateSet]) -> SetCounts {
     SetCounts {
         two_feature: sets.iter().filter(|s| s.fingers.len() == 1).count(),

@@ -9,31 +9,46 @@ use crate::surface::{Surface, SurfacePatch};
 /// Why a patch is or is not a graspable feature.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FeatureVerdict {
+    /// A graspable feature.
     Graspable,
+    /// The support plane (the table): never a feature, an obstacle.
     Support,
+    /// A patch whose data cannot be used, with the reason.
     Invalid(String),
+    /// Smaller than a fingertip needs.
     TooSmall {
+        /// Its area, m².
         area: f64,
+        /// `min_feature_area`, m².
         min: f64,
     },
     /// Narrower than a fingertip in some direction of its plane.
     TooNarrow {
+        /// Its narrowest width, m.
         width: f64,
+        /// The fingertip's diameter, m.
         min: f64,
     },
     /// Normal more than `max` from horizontal (e.g. the top face).
     TooSteep {
+        /// The normal's angle from horizontal, rad.
         tilt: f64,
+        /// `max_normal_tilt`, rad.
         max: f64,
     },
+    /// A concave quadric: a soft fingertip cannot rest on it.
     Concave,
+    /// Curved more tightly than the fingertip.
     TooCurved {
+        /// Its radius of curvature, m.
         radius: f64,
+        /// The fingertip's radius, m.
         fingertip_radius: f64,
     },
 }
 
 impl FeatureVerdict {
+    /// Whether the patch is a graspable feature.
     pub fn is_graspable(&self) -> bool {
         matches!(self, FeatureVerdict::Graspable)
     }

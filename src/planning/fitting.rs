@@ -31,6 +31,8 @@ pub struct DigitTrajectory {
 /// Samples of the closure used for the trajectories' vertical extents.
 const EXTENT_SAMPLES: usize = 64;
 
+/// Each digit's fingertip trajectory from the preshape as fitting projects it (thumb, finger_1,
+/// finger_2).
 pub fn trajectories(hand: &HandModel, preshape: &Preshape) -> [DigitTrajectory; 3] {
     let (q0, q1) = preshape.closure_range();
     let j0 = preshape.joints_at(q0);
@@ -88,10 +90,13 @@ pub struct Fit {
     pub thumb_contact: P3,
     /// Projected distances from preshape to contact: thumb, finger_1, finger_2.
     pub distances: [f64; 3],
+    /// Variance of those distances, m² (the paper's fitting metric).
     pub variance: f64,
     /// The vertical band the aperture plane was held to.
     pub band: (f64, f64),
+    /// Thumb samples tried.
     pub samples: usize,
+    /// Samples from which every projected trajectory reaches its feature.
     pub feasible: usize,
 }
 

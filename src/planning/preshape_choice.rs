@@ -14,8 +14,11 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 /// into the aperture plane, `z = −up` (a top-down approach, aperture plane parallel to the ground).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PalmAxes {
+    /// From the thumb towards the fingers, planning frame.
     pub x: V3,
+    /// `z × x`: towards finger_1.
     pub y: V3,
+    /// Out of the palm, towards the object.
     pub z: V3,
 }
 
@@ -30,10 +33,12 @@ impl PalmAxes {
         }
     }
 
+    /// The palm frame's rotation in the planning frame.
     pub fn rotation(&self) -> Rotation3<f64> {
         Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[self.x, self.y, self.z]))
     }
 
+    /// The same as a unit quaternion.
     pub fn quaternion(&self) -> UnitQuaternion<f64> {
         UnitQuaternion::from_rotation_matrix(&self.rotation())
     }
@@ -42,9 +47,11 @@ impl PalmAxes {
 /// Everything about the preshape that does not depend on the strategy.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreshapeChoice {
+    /// The palm frame's axes.
     pub axes: PalmAxes,
     /// Thumb tip to the fingertips' midpoint, m.
     pub aperture: f64,
+    /// The fingers' abduction α0, rad.
     pub abduction: f64,
     /// The feature of finger_1 (+y) and of finger_2 (−y).
     pub finger_features: [u32; 2],

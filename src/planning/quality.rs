@@ -9,7 +9,9 @@ use nalgebra::{DMatrix, DVector};
 /// object, i.e. the reversed outward normal).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanarContact {
+    /// The contact point in the aperture plane, m.
     pub point: P2,
+    /// The unit direction the digit pushes in (into the object).
     pub push: V2,
 }
 
@@ -264,9 +266,11 @@ fn combinations(n: usize, k: usize) -> Vec<Vec<usize>> {
     out
 }
 
-/// Reference scales of the ranking score.
+/// Reference scales of the ranking score: each term is its quantity over its scale.
 pub const MU_SCALE: f64 = 0.5;
+/// σ of the projected distances that weighs as much as μ = `MU_SCALE`, m.
 pub const SPREAD_SCALE: f64 = 0.005;
+/// RMS closure angle that weighs as much, rad.
 pub const DEVIATION_SCALE: f64 = 0.5;
 
 /// Ranking score in (0, 1], 1 for a frictionless, perfectly even grasp that closes from the

@@ -24,19 +24,24 @@ pub enum ContactKind {
 /// A contact is lateral when its normal is within 30° of perpendicular to the distal link.
 pub const LATERAL_MIN_ANGLE: f64 = std::f64::consts::FRAC_PI_3;
 
+/// Where a digit's sweep first touches its feature.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DigitContact {
+    /// The digit.
     pub digit: Digit,
+    /// Its feature.
     pub patch: u32,
     /// On the surface, planning frame.
     pub point: P3,
     /// Out of the object.
     pub normal: V3,
+    /// Tip or lateral.
     pub kind: ContactKind,
     /// Angle between the distal link and the direction from the fingertip centre to the contact.
     pub distal_angle: f64,
     /// Closure variable at the preshape and at contact (θ for P1, φ for P2).
     pub closure_start: f64,
+    /// At contact.
     pub closure_contact: f64,
     /// Arc length of the fingertip centre's path, preshape to contact, m.
     pub travel: f64,
@@ -45,6 +50,7 @@ pub struct DigitContact {
 }
 
 impl DigitContact {
+    /// How far the closure variable moved, preshape to contact, rad.
     pub fn closure_angle(&self) -> f64 {
         self.closure_contact - self.closure_start
     }
@@ -53,8 +59,11 @@ impl DigitContact {
 /// The verified grasp: wrist pose after any height shift, and the three contacts.
 #[derive(Debug, Clone)]
 pub struct Verified {
+    /// The palm frame's pose, planning frame.
     pub wrist: Isometry3<f64>,
+    /// The aperture-plane shift that was needed, m.
     pub height_shift: f64,
+    /// Thumb, finger_1, finger_2.
     pub contacts: [DigitContact; 3],
 }
 

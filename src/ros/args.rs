@@ -3,14 +3,18 @@
 
 use serde_yaml_ng::{Mapping, Value};
 
+/// What `--ros-args` said.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RosArgs {
+    /// `-r __node:=NAME`.
     pub node_name: Option<String>,
+    /// `-r __ns:=NS`.
     pub namespace: Option<String>,
     /// (from, to) topic remappings, in order.
     pub remaps: Vec<(String, String)>,
     /// `-p` parameters, dotted names, YAML values.
     pub params: Vec<(String, Value)>,
+    /// `--params-file FILE`s, in order.
     pub params_files: Vec<String>,
 }
 

@@ -15,6 +15,7 @@ use crate::ros::msgs::visualization_msgs::msg::{Marker, MarkerArray};
 use crate::surface::{QuadricClass, Surface, SurfacePatch};
 use nalgebra::Isometry3;
 
+/// A geometry_msgs/Point.
 pub fn point(p: &P3) -> Point {
     Point {
         x: p.x,
@@ -23,6 +24,7 @@ pub fn point(p: &P3) -> Point {
     }
 }
 
+/// A geometry_msgs/Vector3.
 pub fn vector(v: &V3) -> Vector3 {
     Vector3 {
         x: v.x,
@@ -31,6 +33,7 @@ pub fn vector(v: &V3) -> Vector3 {
     }
 }
 
+/// A geometry_msgs/Pose.
 pub fn pose(iso: &Isometry3<f64>) -> Pose {
     let q = iso.rotation.quaternion();
     Pose {
@@ -67,6 +70,7 @@ fn trajectory(header: &Header, points: &[(f64, HandPosture)]) -> JointTrajectory
     }
 }
 
+/// A patch as preshape_msgs/SurfacePatch, with its feature verdict.
 pub fn surface_patch(p: &SurfacePatch, verdict: Option<&FeatureVerdict>) -> pm::SurfacePatch {
     let (ty, parameters, radius, convex) = match &p.surface {
         Surface::Plane(pl) => (
@@ -113,6 +117,7 @@ pub fn surface_patch(p: &SurfacePatch, verdict: Option<&FeatureVerdict>) -> pm::
 /// How long the published closure takes from preshape to contact.
 pub const CLOSURE_SECONDS: f64 = 1.0;
 
+/// A grasp as preshape_msgs/PlannedGrasp, its trajectories stamped with `header`.
 pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
     pm::PlannedGrasp {
         id: g.id.clone(),
@@ -162,12 +167,17 @@ pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
 
 /// The inputs a plan came from: stamps and frames of the views.
 pub struct PlanInputs<'a> {
+    /// The frame the plan is in.
     pub planning_frame: &'a str,
+    /// The input clouds' stamps.
     pub stamps: Vec<Time>,
+    /// The input clouds' frames.
     pub frames: Vec<String>,
+    /// Each stage's wall time, s.
     pub timings: Vec<(&'static str, f64)>,
 }
 
+/// The whole plan as preshape_msgs/GraspPlan.
 pub fn grasp_plan(plan: &Plan, patches: &[SurfacePatch], inputs: &PlanInputs) -> pm::GraspPlan {
     let newest = inputs
         .stamps

@@ -15,26 +15,39 @@ use crate::surface::SurfacePatch;
 use nalgebra::Isometry3;
 use std::time::Instant;
 
+/// What one pair of views becomes: the messages out and the plan they came from.
 pub struct PairOutput {
+    /// The plan, as published on `~/grasp_plan`.
     pub grasp_plan: GraspPlan,
+    /// The markers, as published on `~/markers`.
     pub markers: MarkerArray,
     /// The input points with each one's patch id as `label`, per view.
     pub labels: Vec<PointCloud2>,
+    /// The planner's own result.
     pub plan: Plan,
+    /// Every patch of both views.
     pub patches: Vec<SurfacePatch>,
+    /// Each stage's wall time, s, in pipeline order.
     pub timings: Vec<(&'static str, f64)>,
 }
 
+/// Why a pair was not planned.
 #[derive(Debug, thiserror::Error)]
 pub enum PairError {
+    /// A cloud that is not readable as points.
     #[error("view {view} ({frame}): {source}")]
     Cloud {
+        /// Its view.
         view: usize,
+        /// Its frame.
         frame: String,
+        /// What is wrong with it.
         source: CloudError,
     },
+    /// A view that could not be segmented.
     #[error("{0}")]
     Segmentation(#[from] SegmentationError),
+    /// The planner could not run.
     #[error("planning: {0}")]
     Plan(#[from] planner::PlanError),
 }

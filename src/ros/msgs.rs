@@ -22,16 +22,21 @@ pub use generated::*;
 /// CDR_LE encapsulation (XCDR1, little-endian, no options).
 const CDR_LE: [u8; 4] = [0, 1, 0, 0];
 
+/// A payload that is not a CDR message of the expected type.
 #[derive(Debug, thiserror::Error)]
 pub enum CdrError {
+    /// Shorter than the encapsulation header.
     #[error("CDR payload of {0} bytes is shorter than its 4-byte header")]
     Short(usize),
+    /// An encapsulation other than plain CDR.
     #[error("unsupported CDR encapsulation {0:02x?} (expected CDR_LE or CDR_BE)")]
     Encapsulation([u8; 4]),
+    /// The CDR itself does not decode as the type.
     #[error("CDR: {0}")]
     Codec(#[from] cdr_encoding::Error),
 }
 
+/// The message as a CDR_LE payload with its encapsulation header, as RustDDS sends it.
 pub fn encode<T: Serialize>(msg: &T) -> Vec<u8> {
     let mut out = CDR_LE.to_vec();
     out.extend(
@@ -40,6 +45,7 @@ pub fn encode<T: Serialize>(msg: &T) -> Vec<u8> {
     out
 }
 
+/// The message from a CDR payload (little- or big-endian).
 pub fn decode<T: DeserializeOwned>(data: &[u8]) -> Result<T, CdrError> {
     if data.len() < 4 {
         return Err(CdrError::Short(data.len()));
@@ -54,6 +60,7 @@ pub fn decode<T: DeserializeOwned>(data: &[u8]) -> Result<T, CdrError> {
 }
 
 impl builtin_interfaces::msg::Time {
+    /// The time `t` seconds after the epoch.
     pub fn from_secs(t: f64) -> Self {
         let sec = t.floor();
         Self {
@@ -62,10 +69,12 @@ impl builtin_interfaces::msg::Time {
         }
     }
 
+    /// Seconds since the epoch.
     pub fn as_secs(&self) -> f64 {
         self.sec as f64 + self.nanosec as f64 * 1e-9
     }
 
+    /// Nanoseconds since the epoch.
     pub fn as_nanos(&self) -> i64 {
         self.sec as i64 * 1_000_000_000 + self.nanosec as i64
     }

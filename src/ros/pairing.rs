@@ -5,6 +5,7 @@
 use crate::ros::msgs::sensor_msgs::msg::PointCloud2;
 use crate::ros::pointcloud;
 
+/// The newest cloud of each view, paired by stamp.
 pub struct Pairer {
     latest: Vec<Option<(PointCloud2, u64)>>,
     last_paired: i64,
@@ -14,16 +15,19 @@ pub struct Pairer {
     pub single_view: bool,
 }
 
+/// What a cloud's arrival led to.
 pub enum Push {
     /// Kept; waiting for the other views.
     Waiting,
     /// A pair (one cloud per view, in view order), with each cloud's receive time; with
     /// `single_view`, a lone cloud whose partner came too late.
     Pair(Vec<(PointCloud2, u64)>),
+    /// Refused, with the reason.
     Rejected(String),
 }
 
 impl Pairer {
+    /// A pairer for `views` views, `tolerance` s apart at most, clouds of up to `max_points`.
     pub fn new(views: usize, tolerance: f64, max_points: u64) -> Self {
         Pairer {
             latest: vec![None; views],
@@ -34,6 +38,7 @@ impl Pairer {
         }
     }
 
+    /// Takes view `view`'s cloud, received at `received` ns.
     pub fn push(&mut self, view: usize, cloud: PointCloud2, received: u64) -> Push {
         if let Err(e) = pointcloud::validate(&cloud, self.max_points) {
             return Push::Rejected(format!("malformed PointCloud2: {e}"));

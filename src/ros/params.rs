@@ -13,6 +13,7 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NodeParams {
+    /// The frame plans are made in.
     pub planning_frame: String,
     /// The striper views' cloud topics (remappable like any topic).
     pub cloud_topics: Vec<String>,
@@ -20,9 +21,13 @@ pub struct NodeParams {
     pub pair_tolerance: f64,
     /// Plan from one view when the other view's cloud comes too late to pair with it.
     pub plan_single_view: bool,
+    /// Clouds with more points are refused.
     pub max_points: u64,
+    /// `hand.*`.
     pub hand: HandModel,
+    /// `planner.*`.
     pub planner: PlannerParams,
+    /// `segmentation.*`.
     pub segmentation: SegmentationParams,
 }
 

@@ -9,49 +9,85 @@ pub use crate::ros::msgs::std_msgs::msg::Header;
 /// Points read from a cloud: row-major, NaN where there is no return.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CloudPoints {
+    /// Points per row (the point count for an unorganized cloud).
     pub width: usize,
+    /// Rows (1 for an unorganized cloud).
     pub height: usize,
+    /// x, y, z in the cloud's frame, m; NaN where there is no return.
     pub points: Vec<[f32; 3]>,
+    /// The `label` field, when the cloud has one.
     pub labels: Option<Vec<u32>>,
     /// Points with a non-finite coordinate (kept as NaN).
     pub non_finite: usize,
 }
 
+/// Why a PointCloud2 cannot be read as points; each says which field or size.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CloudError {
+    /// A field (x, y or z) is missing.
     #[error("field {0} is missing")]
     MissingField(&'static str),
+    /// x, y or z of a type other than float32/float64 with count 1.
     #[error("field {name} has datatype {datatype} (count {count}); x, y and z must be float32 or float64 with count 1")]
     BadFieldType {
+        /// The field.
         name: String,
+        /// Its PointField datatype.
         datatype: u8,
+        /// Its count.
         count: u32,
     },
+    /// Big-endian data.
     #[error("big-endian clouds are not supported")]
     BigEndian,
+    /// A field that runs past the point's end.
     #[error("field {name} at offset {offset} runs past point_step {point_step}")]
     FieldOutsidePoint {
+        /// The field.
         name: String,
+        /// Its offset, bytes.
         offset: u32,
+        /// The point's size, bytes.
         point_step: u32,
     },
+    /// A row shorter than its points.
     #[error("row_step {row_step} is less than width {width} × point_step {point_step}")]
     RowStep {
+        /// The row's size, bytes.
         row_step: u32,
+        /// Points per row.
         width: u32,
+        /// The point's size, bytes.
         point_step: u32,
     },
+    /// A width × height that overflows.
     #[error("width × height = {width} × {height} overflows")]
-    Overflow { width: u32, height: u32 },
+    Overflow {
+        /// The cloud's width.
+        width: u32,
+        /// Its height.
+        height: u32,
+    },
+    /// Data shorter than height × row_step.
     #[error("data holds {len} bytes, height {height} × row_step {row_step} needs {need}")]
     DataLength {
+        /// Bytes of data.
         len: usize,
+        /// Rows.
         height: u32,
+        /// The row's size, bytes.
         row_step: u32,
+        /// Bytes needed.
         need: u64,
     },
+    /// More points than `max_points`.
     #[error("{points} points exceed max_points = {max}")]
-    TooManyPoints { points: u64, max: u64 },
+    TooManyPoints {
+        /// The cloud's points.
+        points: u64,
+        /// `max_points`.
+        max: u64,
+    },
 }
 
 fn field_size(datatype: u8) -> Option<u32> {

@@ -8,8 +8,11 @@ use std::collections::HashMap;
 /// A transform [`TfBuffer::add`] left out, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RefusedTransform {
+    /// The transform's parent frame.
     pub parent: String,
+    /// Its child frame.
     pub child: String,
+    /// As in the message, m.
     pub translation: [f64; 3],
     /// x, y, z, w as in the message.
     pub rotation: [f64; 4],

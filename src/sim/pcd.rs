@@ -27,10 +27,15 @@ pub fn write(scan: &RangeScan, out: &mut impl Write) -> std::io::Result<()> {
 /// What `read` returns: organized points, labels and the sensor pose.
 #[derive(Debug, Clone)]
 pub struct PcdScan {
+    /// Columns.
     pub width: usize,
+    /// Rows.
     pub height: usize,
+    /// x, y, z in the sensor frame, m; NaN where there is no return.
     pub points: Vec<[f32; 3]>,
+    /// The `label` field.
     pub labels: Vec<u32>,
+    /// From the VIEWPOINT field.
     pub sensor_pose: Isometry3<f64>,
 }
 

@@ -8,19 +8,27 @@ use std::f64::consts::PI;
 
 /// Ground-truth label of the table; object faces are numbered from [`FIRST_OBJECT_LABEL`].
 pub const TABLE_LABEL: u32 = 1;
+/// The first object face's label.
 pub const FIRST_OBJECT_LABEL: u32 = 2;
 
 /// What a ground-truth face is.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FaceTruth {
+    /// A plane.
     Plane {
+        /// Its outward normal.
         normal: V3,
     },
+    /// A circular cylinder.
     Cylinder {
+        /// Its radius, m.
         radius: f64,
+        /// Its axis direction.
         axis: V3,
     },
+    /// A sphere.
     Sphere {
+        /// Its radius, m.
         radius: f64,
     },
     /// Smooth but neither planar nor a known quadric (e.g. a mug's curved parts).
@@ -30,12 +38,16 @@ pub enum FaceTruth {
 /// A triangle mesh; `labels[t]` is triangle t's face label.
 #[derive(Debug, Clone, Default)]
 pub struct Mesh {
+    /// Vertex positions, m.
     pub vertices: Vec<P3>,
+    /// Vertex indices of each triangle.
     pub triangles: Vec<[u32; 3]>,
+    /// Each triangle's face label.
     pub labels: Vec<u32>,
 }
 
 impl Mesh {
+    /// The mesh moved by `iso`.
     pub fn transformed(&self, iso: &Isometry3<f64>) -> Mesh {
         Mesh {
             vertices: self.vertices.iter().map(|p| iso * p).collect(),
@@ -52,6 +64,7 @@ impl Mesh {
         }
     }
 
+    /// The axis-aligned bounding box (lowest corner, highest corner).
     pub fn bounds(&self) -> (P3, P3) {
         self.vertices.iter().fold(
             (
@@ -66,13 +79,16 @@ impl Mesh {
 /// An object on a table, with ground truth per label (index = label).
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// What the object is.
     pub name: String,
+    /// The table and the object, labelled.
     pub mesh: Mesh,
     /// `truth[label]` for every label in the mesh (index 0 unused).
     pub truth: Vec<Option<FaceTruth>>,
 }
 
 impl Scene {
+    /// What face `label` is, if it is a face.
     pub fn truth(&self, label: u32) -> Option<&FaceTruth> {
         self.truth.get(label as usize).and_then(|t| t.as_ref())
     }

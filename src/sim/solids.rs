@@ -10,14 +10,20 @@ use nalgebra::Isometry3;
 /// (1-based; 0 means unlabelled).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Face {
+    /// Its vertices in order, m.
     pub polygon: Vec<P3>,
+    /// Its outward unit normal.
     pub normal: V3,
+    /// Its ground-truth label.
     pub label: u32,
 }
 
+/// A convex polyhedron on the table (z ≥ 0) as its planar faces.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solid {
+    /// What it is.
     pub name: String,
+    /// Its faces.
     pub faces: Vec<Face>,
 }
 
@@ -125,6 +131,7 @@ impl Solid {
         )
     }
 
+    /// The solid moved by `iso`.
     pub fn transformed(&self, iso: &Isometry3<f64>) -> Solid {
         Solid {
             name: self.name.clone(),

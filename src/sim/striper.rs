@@ -13,15 +13,19 @@ use rand::{rngs::StdRng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+/// The simulated laser striper: image size, grid, depth range and levels, noise, dropout.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StriperConfig {
+    /// Columns.
     pub width: usize,
+    /// Rows.
     pub height: usize,
     /// Grid spacing, m (the paper's 1 mm).
     pub resolution: f64,
     /// Depth range along the optical axis, m, from the sensor.
     pub near: f64,
+    /// Far end of the depth range, m.
     pub far: f64,
     /// Depth levels over [near, far].
     pub levels: u32,
@@ -29,6 +33,7 @@ pub struct StriperConfig {
     pub noise: f64,
     /// No return where the surface is seen more obliquely than this, rad.
     pub grazing_limit: f64,
+    /// Seed of the noise.
     pub seed: u64,
 }
 
@@ -49,6 +54,7 @@ impl Default for StriperConfig {
 }
 
 impl StriperConfig {
+    /// The depth quantum, (far − near) / (levels − 1), m.
     pub fn depth_step(&self) -> f64 {
         (self.far - self.near) / (self.levels - 1) as f64
     }
@@ -57,9 +63,13 @@ impl StriperConfig {
 /// One organized range scan in its sensor frame.
 #[derive(Debug, Clone)]
 pub struct RangeScan {
+    /// The view's index.
     pub view: u32,
+    /// Columns.
     pub width: usize,
+    /// Rows.
     pub height: usize,
+    /// Grid spacing, m.
     pub resolution: f64,
     /// Row-major points (x, y, z) in the sensor frame, NaN where there is no return.
     pub points: Vec<[f32; 3]>,
@@ -83,6 +93,7 @@ impl RangeScan {
         }
     }
 
+    /// Points with a return.
     pub fn valid_count(&self) -> usize {
         self.points.iter().filter(|p| p[2].is_finite()).count()
     }
