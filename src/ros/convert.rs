@@ -250,7 +250,74 @@ pub fn markers(
         action: Marker::DELETEALL,
         ..Default::default()
     }];
-    let base = |ns: &str, id: i32, ty: i32, width: f64, c: ColorRGBA| Marker {
+    for p in patches {
+        let graspable = plan
+            .features
+            .iter()
+            .any(|(i, v)| *i == p.id && v.is_graspable());
+        let c = if p.support {
+            color(0.6, 0.6, 0.6, 1.0)
+        } else if graspable {
+            color(0.1, 0.8, 0.2, 1.0)
+        } else {
+            color(1.0, 0.6, 0.1, 1.0)
+        };
+        let mut m = marker(header, "patches", p.id as i32, Marker::LINE_STRIP, 0.001, c);
+        m.points = p
+            .boundary
+            .iter()
+            .chain(p.boundary.first())
+            .map(point)
+            .collect();
+        markers.push(m);
+    }
+    if let Some(g) = plan.grasps.first() {
+        markers.extend(hand_markers(g, hand, header));
+    }
+    MarkerArray { markers }
+}
+
+/// The best grasp: the hand's links and joints at contact, and each fingertip's path.
+fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Marker> {
+    let contact = &g
+        .grasp_posture
+        .last()
+        .expect("a closure trajectory")
+        .posture;
+    let blue = color(0.2, 0.4, 1.0, 1.0);
+    let mut links = marker(header, "hand_links", 0, Marker::LINE_LIST, 0.003, blue);
+    let dark = color(0.1, 0.1, 0.6, 1.0);
+    let mut joints = marker(header, "hand_joints", 0, Marker::SPHERE_LIST, 0.008, dark);
+    for d in Digit::ALL {
+        let pts = hand
+            .digit_points(d, contact.digit(d), g.abduction)
+            .map(|p| g.wrist_pose * p);
+        for w in pts.windows(2) {
+            links.points.push(point(&w[0]));
+            links.points.push(point(&w[1]));
+        }
+        joints.points.extend(pts.iter().map(point));
+    }
+    let mut out = vec![links, joints];
+    for (i, c) in g.contacts.iter().enumerate() {
+        let red = color(0.9, 0.1, 0.1, 1.0);
+        let mut m = marker(
+            header,
+            "fingertip_paths",
+            i as i32,
+            Marker::LINE_STRIP,
+            0.001,
+            red,
+        );
+        m.points = c.path.iter().map(point).collect();
+        out.push(m);
+    }
+    out
+}
+
+/// A marker to add, of one width and colour, at the identity pose.
+fn marker(header: &Header, ns: &str, id: i32, ty: i32, width: f64, c: ColorRGBA) -> Marker {
+    Marker {
         header: header.clone(),
         ns: ns.into(),
         id,
@@ -264,71 +331,5 @@ pub fn markers(
         },
         color: c,
         ..Default::default()
-    };
-    for p in patches {
-        let graspable = plan
-            .features
-            .iter()
-            .any(|(i, v)| *i == p.id && v.is_graspable());
-        let c = if p.support {
-            color(0.6, 0.6, 0.6, 1.0)
-        } else if graspable {
-            color(0.1, 0.8, 0.2, 1.0)
-        } else {
-            color(1.0, 0.6, 0.1, 1.0)
-        };
-        let mut m = base("patches", p.id as i32, Marker::LINE_STRIP, 0.001, c);
-        m.points = p
-            .boundary
-            .iter()
-            .chain(p.boundary.first())
-            .map(point)
-            .collect();
-        markers.push(m);
     }
-    if let Some(g) = plan.grasps.first() {
-        let contact = &g
-            .grasp_posture
-            .last()
-            .expect("a closure trajectory")
-            .posture;
-        let mut links = base(
-            "hand_links",
-            0,
-            Marker::LINE_LIST,
-            0.003,
-            color(0.2, 0.4, 1.0, 1.0),
-        );
-        let mut joints = base(
-            "hand_joints",
-            0,
-            Marker::SPHERE_LIST,
-            0.008,
-            color(0.1, 0.1, 0.6, 1.0),
-        );
-        for d in Digit::ALL {
-            let pts = hand
-                .digit_points(d, contact.digit(d), g.abduction)
-                .map(|p| g.wrist_pose * p);
-            for w in pts.windows(2) {
-                links.points.push(point(&w[0]));
-                links.points.push(point(&w[1]));
-            }
-            joints.points.extend(pts.iter().map(point));
-        }
-        markers.push(links);
-        markers.push(joints);
-        for (i, c) in g.contacts.iter().enumerate() {
-            let mut m = base(
-                "fingertip_paths",
-                i as i32,
-                Marker::LINE_STRIP,
-                0.001,
-                color(0.9, 0.1, 0.1, 1.0),
-            );
-            m.points = c.path.iter().map(point).collect();
-            markers.push(m);
-        }
-    }
-    MarkerArray { markers }
 }

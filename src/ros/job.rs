@@ -62,16 +62,7 @@ pub fn plan_pair(
     max_points: u64,
 ) -> Result<PairOutput, PairError> {
     let t0 = Instant::now();
-    let mut read = Vec::with_capacity(clouds.len());
-    for (view, (c, _)) in clouds.iter().enumerate() {
-        read.push(
-            pointcloud::read(c, max_points).map_err(|source| PairError::Cloud {
-                view,
-                frame: c.header.frame_id.clone(),
-                source,
-            })?,
-        );
-    }
+    let read = read_clouds(clouds, max_points)?;
     let t_decode = t0.elapsed().as_secs_f64();
     let inputs: Vec<ViewInput> = read
         .iter()
@@ -102,22 +93,10 @@ pub fn plan_pair(
     let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];
     timings.extend(plan.timings.named());
     timings.push(("planning", t_plan));
-    let stamps = clouds
-        .iter()
-        .map(|(c, _)| c.header.stamp.clone())
-        .collect::<Vec<_>>();
     let grasp_plan = convert::grasp_plan(
         &plan,
         &patches,
-        &PlanInputs {
-            planning_frame,
-            stamps,
-            frames: clouds
-                .iter()
-                .map(|(c, _)| c.header.frame_id.clone())
-                .collect(),
-            timings: timings.clone(),
-        },
+        &plan_inputs(clouds, planning_frame, &timings),
     );
     let header = Header {
         stamp: grasp_plan.header.stamp.clone(),
@@ -140,4 +119,39 @@ pub fn plan_pair(
         patches,
         timings,
     })
+}
+
+/// Every cloud's points, or the first cloud that cannot be read, by view and frame.
+fn read_clouds(
+    clouds: &[(&PointCloud2, Isometry3<f64>)],
+    max_points: u64,
+) -> Result<Vec<pointcloud::CloudPoints>, PairError> {
+    clouds
+        .iter()
+        .enumerate()
+        .map(|(view, (c, _))| {
+            pointcloud::read(c, max_points).map_err(|source| PairError::Cloud {
+                view,
+                frame: c.header.frame_id.clone(),
+                source,
+            })
+        })
+        .collect()
+}
+
+/// What GraspPlan says of its inputs: frame, the clouds' stamps and frames, the timings.
+fn plan_inputs<'a>(
+    clouds: &[(&PointCloud2, Isometry3<f64>)],
+    planning_frame: &'a str,
+    timings: &[(&'static str, f64)],
+) -> PlanInputs<'a> {
+    PlanInputs {
+        planning_frame,
+        stamps: clouds.iter().map(|(c, _)| c.header.stamp.clone()).collect(),
+        frames: clouds
+            .iter()
+            .map(|(c, _)| c.header.frame_id.clone())
+            .collect(),
+        timings: timings.to_vec(),
+    }
 }

@@ -139,13 +139,16 @@ pub fn view_from(az: f64) -> Isometry3<f64> {
     )
 }
 
-/// Scans `scene` from `sensor_pose` with a z-buffer over the orthographic grid.
-pub fn scan(
-    scene: &Scene,
-    sensor_pose: &Isometry3<f64>,
-    view: u32,
-    cfg: &StriperConfig,
-) -> RangeScan {
+/// The nearest surface along each pixel's ray: its depth, face label and the cosine of its
+/// incidence (INFINITY, 0 and 0 where there is none).
+struct ZBuffer {
+    depth: Vec<f64>,
+    label: Vec<u32>,
+    cosine: Vec<f64>,
+}
+
+/// Every triangle rasterised into the sensor's orthographic grid, nearest first.
+fn z_buffer(scene: &Scene, sensor_pose: &Isometry3<f64>, cfg: &StriperConfig) -> ZBuffer {
     let (w, h, res) = (cfg.width, cfg.height, cfg.resolution);
     let inv = sensor_pose.inverse();
     let verts: Vec<P3> = scene.mesh.vertices.iter().map(|p| inv * p).collect();
@@ -194,6 +197,27 @@ pub fn scan(
             }
         }
     }
+    ZBuffer {
+        depth,
+        label,
+        cosine,
+    }
+}
+
+/// Scans `scene` from `sensor_pose` with a z-buffer over the orthographic grid.
+pub fn scan(
+    scene: &Scene,
+    sensor_pose: &Isometry3<f64>,
+    view: u32,
+    cfg: &StriperConfig,
+) -> RangeScan {
+    let (w, h, res) = (cfg.width, cfg.height, cfg.resolution);
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    let ZBuffer {
+        depth,
+        label,
+        cosine,
+    } = z_buffer(scene, sensor_pose, cfg);
     let mut rng =
         StdRng::seed_from_u64(cfg.seed ^ (view as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let noise = Normal::new(0.0, cfg.noise.max(0.0)).expect("finite noise");

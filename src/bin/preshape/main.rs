@@ -9,9 +9,6 @@ mod simulate;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use preshape::ros::session::{
-    SessionConfig, DEFAULT_CLOUD_TOPICS, DEFAULT_PAIR_TOLERANCE, DEFAULT_PLANNING_FRAME,
-};
 use preshape::{PlannerConfig, Strategy};
 use scene::SceneArgs;
 use std::path::PathBuf;
@@ -61,36 +58,7 @@ enum Command {
     /// Draw a planned grasp the way the paper's figures do: a 3-D view and a top view with patch
     /// boundaries, the hand at its preshape (links as lines, joints and fingertips as circles)
     /// and the fingertip trajectories to the contacts. SVG or PNG, by --out's extension.
-    Plot {
-        #[command(flatten)]
-        scene: SceneArgs,
-        /// Plan on simulated range data of the scene (as `plan --simulate`).
-        #[arg(long)]
-        simulate: bool,
-        /// Plan on a pair of views from a recorded bag instead of a scene.
-        #[arg(long)]
-        bag: Option<PathBuf>,
-        /// Which pair of the bag (1 = the first).
-        #[arg(long, default_value_t = 1)]
-        pair: usize,
-        /// The grasp's id (e.g. P1-t6-f4+5); default: the best grasp.
-        #[arg(long)]
-        grasp: Option<String>,
-        /// The best grasp of this strategy.
-        #[arg(long, value_enum)]
-        strategy: Option<StrategyArg>,
-        /// Close the grasp's preshape along this strategy's trajectories instead, from the same
-        /// wrist pose (the paper's Figure 4(d): `--strategy p1 --reclose p2`).
-        #[arg(long, value_enum)]
-        reclose: Option<StrategyArg>,
-        #[arg(long)]
-        config: Option<PathBuf>,
-        #[arg(long, default_value = "grasp.svg")]
-        out: PathBuf,
-        /// Image width, pixels.
-        #[arg(long, default_value_t = 1000)]
-        width: u32,
-    },
+    Plot(plot::PlotCmd),
     /// Scan a scene from the two striper views and write view_0.pcd, view_1.pcd (x y z label,
     /// sensor pose as VIEWPOINT) and scene.yaml (poses, ground-truth faces) to a directory, or,
     /// with --bag, an MCAP bag with /tf_static and --frames pairs of clouds.
@@ -153,24 +121,7 @@ enum Command {
     },
     /// Run the pipeline over a recorded MCAP bag without DDS; print a table per pair of views and
     /// write the input plus plans, markers and labelled clouds to --out.
-    Replay {
-        bag: PathBuf,
-        #[arg(long)]
-        out: Option<PathBuf>,
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// The two cloud topics, one per striper view.
-        #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_CLOUD_TOPICS.map(String::from))]
-        topics: Vec<String>,
-        #[arg(long, default_value = DEFAULT_PLANNING_FRAME)]
-        planning_frame: String,
-        /// Largest stamp difference within a pair, s.
-        #[arg(long, default_value_t = DEFAULT_PAIR_TOLERANCE)]
-        pair_tolerance: f64,
-        /// Also write a JSON summary of every pair (for scripts and the peer tests).
-        #[arg(long)]
-        summary: Option<PathBuf>,
-    },
+    Replay(replay::ReplayCmd),
 }
 
 fn main() -> std::process::ExitCode {
@@ -220,29 +171,7 @@ fn run(cli: Cli) -> Result<()> {
             simulate,
             config,
         } => plan::run(&scene, simulate, &load_config(config)?),
-        Command::Plot {
-            scene,
-            simulate,
-            bag,
-            pair,
-            grasp,
-            strategy,
-            reclose,
-            config,
-            out,
-            width,
-        } => {
-            let args = plot::PlotArgs {
-                bag,
-                pair,
-                grasp,
-                strategy: strategy.map(Into::into),
-                reclose: reclose.map(Into::into),
-                out,
-                width,
-            };
-            plot::run(&scene, simulate, &args, &load_config(config)?)
-        }
+        Command::Plot(c) => c.run(),
         Command::Simulate {
             scene,
             bag: Some(bag),
@@ -250,28 +179,7 @@ fn run(cli: Cli) -> Result<()> {
             ..
         } => simulate::to_bag(&scene, &bag, frames),
         Command::Simulate { scene, out, .. } => simulate::to_pcd(&scene, &out),
-        Command::Replay {
-            bag,
-            out,
-            config,
-            topics,
-            planning_frame,
-            pair_tolerance,
-            summary,
-        } => {
-            let session = SessionConfig {
-                cloud_topics: topics,
-                planning_frame,
-                pair_tolerance,
-                ..Default::default()
-            };
-            let args = replay::ReplayArgs {
-                out,
-                session,
-                summary,
-            };
-            replay::run(&bag, args, &load_config(config)?)
-        }
+        Command::Replay(c) => c.run(),
         Command::Node { ros_args } => {
             let ros = preshape::ros::args::parse(&ros_args).map_err(anyhow::Error::msg)?;
             Ok(preshape::ros::run(&ros)?)
@@ -319,7 +227,7 @@ fn typed_topic(t: &str) -> (String, String) {
 }
 
 /// The planner configuration from a YAML file, or the built-in defaults.
-fn load_config(path: Option<PathBuf>) -> Result<PlannerConfig> {
+pub fn load_config(path: Option<PathBuf>) -> Result<PlannerConfig> {
     Ok(match path {
         Some(p) => PlannerConfig::from_yaml(
             &std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?,

@@ -2,23 +2,54 @@
 //! pair of a recorded bag.
 
 use crate::scene::SceneArgs;
+use crate::StrategyArg;
 use anyhow::{bail, Context, Result};
+use clap::Args;
 use preshape::bag::{BagReader, BagWriter, ReplayOptions};
 use preshape::{Plan, PlannedGrasp, PlannerConfig, Strategy, SurfacePatch};
 use std::path::{Path, PathBuf};
 
-/// What to draw and where.
-pub struct PlotArgs {
-    pub bag: Option<PathBuf>,
-    pub pair: usize,
-    pub grasp: Option<String>,
-    pub strategy: Option<Strategy>,
-    pub reclose: Option<Strategy>,
-    pub out: PathBuf,
-    pub width: u32,
+#[derive(Args)]
+pub struct PlotCmd {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Plan on simulated range data of the scene (as `plan --simulate`).
+    #[arg(long)]
+    simulate: bool,
+    /// Plan on a pair of views from a recorded bag instead of a scene.
+    #[arg(long)]
+    bag: Option<PathBuf>,
+    /// Which pair of the bag (1 = the first).
+    #[arg(long, default_value_t = 1)]
+    pair: usize,
+    /// The grasp's id (e.g. P1-t6-f4+5); default: the best grasp.
+    #[arg(long)]
+    grasp: Option<String>,
+    /// The best grasp of this strategy.
+    #[arg(long, value_enum)]
+    strategy: Option<StrategyArg>,
+    /// Close the grasp's preshape along this strategy's trajectories instead, from the same
+    /// wrist pose (the paper's Figure 4(d): `--strategy p1 --reclose p2`).
+    #[arg(long, value_enum)]
+    reclose: Option<StrategyArg>,
+    #[arg(long)]
+    config: Option<PathBuf>,
+    #[arg(long, default_value = "grasp.svg")]
+    out: PathBuf,
+    /// Image width, pixels.
+    #[arg(long, default_value_t = 1000)]
+    width: u32,
 }
 
-pub fn run(scene: &SceneArgs, simulate: bool, a: &PlotArgs, cfg: &PlannerConfig) -> Result<()> {
+impl PlotCmd {
+    pub fn run(self) -> Result<()> {
+        let cfg = crate::load_config(self.config.clone())?;
+        draw(&self, &cfg)
+    }
+}
+
+fn draw(a: &PlotCmd, cfg: &PlannerConfig) -> Result<()> {
+    let (scene, simulate) = (&a.scene, a.simulate);
     let (name, plan, patches) = match &a.bag {
         Some(bag) => {
             let (plan, patches) = bag_pair(bag, a.pair, cfg)?;
@@ -32,7 +63,7 @@ pub fn run(scene: &SceneArgs, simulate: bool, a: &PlotArgs, cfg: &PlannerConfig)
     };
     let g = choose(&name, &plan, a)?;
     let figure = match a.reclose {
-        Some(by) => reclosed(g, by, &patches, cfg)?,
+        Some(by) => reclosed(g, by.into(), &patches, cfg)?,
         None => preshape::plot::Figure::grasp(&patches, g, &cfg.hand),
     };
     let bytes = match a.out.extension().and_then(|e| e.to_str()) {
@@ -46,9 +77,10 @@ pub fn run(scene: &SceneArgs, simulate: bool, a: &PlotArgs, cfg: &PlannerConfig)
 }
 
 /// The grasp `--grasp` or `--strategy` asks for, or the best one.
-fn choose<'a>(name: &str, plan: &'a Plan, a: &PlotArgs) -> Result<&'a PlannedGrasp> {
+fn choose<'a>(name: &str, plan: &'a Plan, a: &PlotCmd) -> Result<&'a PlannedGrasp> {
     let chosen = plan.grasps.iter().find(|g| {
-        a.grasp.as_ref().is_none_or(|id| &g.id == id) && a.strategy.is_none_or(|s| g.strategy == s)
+        a.grasp.as_ref().is_none_or(|id| &g.id == id)
+            && a.strategy.is_none_or(|s| g.strategy == Strategy::from(s))
     });
     chosen.with_context(|| {
         let ids: Vec<&str> = plan.grasps.iter().map(|g| g.id.as_str()).collect();

@@ -3,25 +3,55 @@
 
 use crate::plan::print_plan;
 use anyhow::{Context, Result};
+use clap::Args;
 use preshape::bag::{BagReader, BagWriter, ReplayOptions};
-use preshape::ros::session::SessionConfig;
+use preshape::ros::session::{
+    SessionConfig, DEFAULT_CLOUD_TOPICS, DEFAULT_PAIR_TOLERANCE, DEFAULT_PLANNING_FRAME,
+};
 use preshape::ros::PairOutput;
 use preshape::{PlannerConfig, SegmentationParams};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// Where the replay goes.
-pub struct ReplayArgs {
-    pub out: Option<PathBuf>,
-    pub session: SessionConfig,
-    pub summary: Option<PathBuf>,
+#[derive(Args)]
+pub struct ReplayCmd {
+    bag: PathBuf,
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// The two cloud topics, one per striper view.
+    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_CLOUD_TOPICS.map(String::from))]
+    topics: Vec<String>,
+    #[arg(long, default_value = DEFAULT_PLANNING_FRAME)]
+    planning_frame: String,
+    /// Largest stamp difference within a pair, s.
+    #[arg(long, default_value_t = DEFAULT_PAIR_TOLERANCE)]
+    pair_tolerance: f64,
+    /// Also write a JSON summary of every pair (for scripts and the peer tests).
+    #[arg(long)]
+    summary: Option<PathBuf>,
 }
 
-pub fn run(bag: &Path, a: ReplayArgs, cfg: &PlannerConfig) -> Result<()> {
+impl ReplayCmd {
+    pub fn run(self) -> Result<()> {
+        let cfg = crate::load_config(self.config.clone())?;
+        let session = SessionConfig {
+            cloud_topics: self.topics.clone(),
+            planning_frame: self.planning_frame.clone(),
+            pair_tolerance: self.pair_tolerance,
+            ..Default::default()
+        };
+        replay(&self, session, &cfg)
+    }
+}
+
+fn replay(a: &ReplayCmd, session: SessionConfig, cfg: &PlannerConfig) -> Result<()> {
+    let bag = &a.bag;
     let mut pairs_json = Vec::new();
     // Messages are read one at a time: a bag of any size replays in constant memory.
     let reader = BagReader::open(bag)?;
     let opts = ReplayOptions {
-        session: a.session,
+        session,
         ..Default::default()
     };
     let mut writer = match &a.out {
