@@ -1,7 +1,6 @@
 //! Bags: the shipped recordings replay, bad input is reported with reasons, and topics the
 //! planner does not use pass through untouched.
 
-mod common;
 
 use preshape::bag::BagMessage;
 use preshape::bag::ReplayOptions;
@@ -98,7 +97,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     w.write("/unrelated/color", 1, &chatter).unwrap();
     // A transform for "nowhere" that is not a pose (a zero quaternion): refused with the reason,
     // so the clouds in that frame still have none.
-    let zero = common::zero_rotation_tf("world", "nowhere", Time::from_secs(0.5));
+    let zero = crate::common::zero_rotation_tf("world", "nowhere", Time::from_secs(0.5));
     w.write("/tf", 1, &zero).unwrap();
     let pts = vec![[0.0f32, 0.0, 0.3]; 16];
     let stray = preshape::ros::pointcloud::build(

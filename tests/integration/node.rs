@@ -2,7 +2,6 @@
 //! multicast): `preshape play` publishes a shipped bag, the node plans, `preshape echo` receives
 //! the GraspPlan, and the test checks its content. No packet can leave the machine.
 
-mod common;
 
 use std::path::Path;
 use std::process::Command;
@@ -153,7 +152,7 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
     )
     .unwrap();
     // The same bad transform twice on /tf (a zero quaternion): refused, and logged once.
-    let bogus = common::zero_rotation_tf("world", "bogus", c.header.stamp.clone());
+    let bogus = crate::common::zero_rotation_tf("world", "bogus", c.header.stamp.clone());
     for k in 0..2 {
         w.write("/tf", first_cloud.log_time - 200_000_000 + k, &bogus)
             .unwrap();

@@ -1,6 +1,6 @@
 //! Independent peers shared by the integration tests: an LP for the least friction coefficient
 //! (microlp), and forward kinematics written from DESIGN.md §2 alone.
-#![allow(dead_code)]
+
 
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 use preshape::details::quality::PlanarContact;

@@ -1,0 +1,15 @@
+//! Every integration test in one binary (as ripgrep keeps them): one link of the library and its
+//! dependencies instead of one per file, which on CI's two cores saves link time and over half a
+//! gigabyte of `target/` (README, CI). Each module is what was one test file.
+
+mod common;
+
+mod bags;
+mod friction;
+mod kinematics;
+mod layers;
+mod node;
+mod paper;
+mod planner;
+mod segmentation;
+mod striper;
