@@ -1,7 +1,6 @@
 //! Bags: the shipped recordings replay, bad input is reported with reasons, and topics the
 //! planner does not use pass through untouched.
 
-
 use preshape::bag::BagMessage;
 use preshape::bag::ReplayOptions;
 use preshape::bag::{self, BagWriter};

@@ -1,7 +1,6 @@
 //! Independent peers shared by the integration tests: an LP for the least friction coefficient
 //! (microlp), and forward kinematics written from DESIGN.md §2 alone.
 
-
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 use preshape::details::quality::PlanarContact;
 use preshape::geometry::{P3, V2, V3};

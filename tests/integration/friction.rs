@@ -1,7 +1,6 @@
 //! The exact least-friction computation against analytic cases and an independent LP peer
 //! (bisection on μ with a feasibility LP from microlp).
 
-
 use crate::common::lp_min_friction;
 use preshape::details::quality::{min_friction, PlanarContact};
 use preshape::geometry::{P2, V2};

@@ -2,7 +2,6 @@
 //! multicast): `preshape play` publishes a shipped bag, the node plans, `preshape echo` receives
 //! the GraspPlan, and the test checks its content. No packet can leave the machine.
 
-
 use std::path::Path;
 use std::process::Command;
 

@@ -4,7 +4,6 @@
 //! fingertips against forward kinematics written from DESIGN.md §2, its contacts against the
 //! object's mesh.
 
-
 use crate::common::{digit_points, lp_min_friction, planar, segment_distance, triangle_distance};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use preshape::details::failure::Failure;
