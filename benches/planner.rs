@@ -1,5 +1,8 @@
-//! Planner speed: one candidate set at 1 mm sampling, and every set on the six-plane polyhedron.
-//! Target (issue 2): under 0.1 ms per candidate set on one core.
+//! Planner speed: one candidate set at 1 mm sampling, and every set on the six-plane polyhedron;
+//! then with the validity checks on range data (whole-hand collisions, contacts backed by data):
+//! the whole planning stage of a pair of simulated views, the obstacle index included.
+//! Targets: 0.1 ms per candidate set on exact faces; with collision checks 0.3 ms per set on the
+//! cuboid and 5 ms for a pair's planning.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use preshape::details::candidates::CandidateSet;
@@ -57,6 +60,65 @@ fn bench(c: &mut Criterion) {
     c.bench_function("plan/six_plane_polyhedron (12 sets x 2 strategies)", |b| {
         b.iter(|| plan(black_box(&poly), &hand, &params).unwrap())
     });
+    // Range data: both striper views of the cuboid and the polyhedron, 0.3 mm noise.
+    let cfg = preshape::PlannerConfig::default();
+    for (name, solid, azimuths) in [
+        (
+            "cuboid",
+            Solid::cuboid(0.060, 0.040, 0.080),
+            [225.0f64, 45.0],
+        ),
+        ("polyhedron", Solid::six_plane_polyhedron(), [90.0, 270.0]),
+    ] {
+        let scene = preshape::sim::Scene::from_solid(&solid, &nalgebra::Isometry3::identity());
+        let striper = preshape::sim::StriperConfig {
+            noise: 0.0003,
+            seed: 3,
+            ..Default::default()
+        };
+        let scans: Vec<_> = azimuths
+            .iter()
+            .enumerate()
+            .map(|(v, a)| {
+                preshape::sim::scan(
+                    &scene,
+                    &preshape::sim::view_from(a.to_radians()),
+                    v as u32,
+                    &striper,
+                )
+            })
+            .collect();
+        let views: Vec<_> = scans.iter().map(|s| s.view_input()).collect();
+        let segs =
+            preshape::segment_views(&views, &preshape::SegmentationParams::default()).unwrap();
+        let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+        c.bench_function(
+            &format!("validity/{name}: obstacle index of both views"),
+            |b| b.iter(|| preshape::obstacles_of(black_box(&views), &segs)),
+        );
+        let obstacles = preshape::obstacles_of(&views, &segs);
+        let plan =
+            preshape::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
+        let sets = plan.attempts.len() / 2;
+        c.bench_function(
+            &format!("validity/{name}: plan_among, {sets} sets x 2 strategies"),
+            |b| {
+                b.iter(|| {
+                    preshape::plan_among(
+                        black_box(&patches),
+                        Some(&obstacles),
+                        &cfg.hand,
+                        &cfg.planner,
+                    )
+                    .unwrap()
+                })
+            },
+        );
+        c.bench_function(
+            &format!("validity/{name}: the same, no collision checks"),
+            |b| b.iter(|| preshape::plan(black_box(&patches), &cfg.hand, &cfg.planner).unwrap()),
+        );
+    }
     let contacts = [
         PlanarContact {
             point: P2::new(-0.03, 0.0),

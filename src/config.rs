@@ -31,6 +31,25 @@ pub struct PlannerParams {
     pub sweep_step: f64,
     /// Points in each sampled closure trajectory (preshape to contact, inclusive).
     pub trajectory_points: usize,
+    /// The approach checked for collisions: the hand at its preshape moving along +z_palm
+    /// from this far back to the wrist pose, m.
+    pub approach_distance: f64,
+    /// At the final posture nothing but a contacting distal link may come this close to the
+    /// data, m (covers the gaps between measured points and their noise).
+    pub clearance: f64,
+    /// Every contact at least this far inside its patch's boundary, in the face's plane, m
+    /// (segmented boundaries overshoot true edges; README, Validity).
+    pub edge_margin: f64,
+    /// A contact needs this many measured points of its own patch within `contact_footprint`.
+    pub min_contact_points: usize,
+    /// Radius around a contact in which its patch's points back it, m.
+    pub contact_footprint: f64,
+    /// Fitted thumb positions tried, best first, when a better one's grasp collides.
+    pub fit_candidates: usize,
+    /// Check every grasp against the range data (approach, closure, final posture, contacts
+    /// backed by points). Off, with `edge_margin: 0`, the planner makes the paper's
+    /// assumptions: no collision checking and exact positioning.
+    pub collision_checks: bool,
 }
 
 impl Default for PlannerParams {
@@ -47,6 +66,13 @@ impl Default for PlannerParams {
             height_shift_step: 0.0,
             sweep_step: 0.5f64.to_radians(),
             trajectory_points: 11,
+            approach_distance: 0.10,
+            clearance: 0.001,
+            edge_margin: 0.003,
+            min_contact_points: 3,
+            contact_footprint: 0.004,
+            fit_candidates: 8,
+            collision_checks: true,
         }
     }
 }
@@ -142,6 +168,31 @@ impl PlannerParams {
             p.trajectory_points as f64,
             (2..=1000).contains(&p.trajectory_points),
             "must lie in [2, 1000]",
+        )?;
+        for (name, v, max) in [
+            ("approach_distance", p.approach_distance, 1.0),
+            ("clearance", p.clearance, 0.05),
+            ("edge_margin", p.edge_margin, 0.05),
+            ("contact_footprint", p.contact_footprint, 0.05),
+        ] {
+            check(
+                name,
+                v,
+                v.is_finite() && (0.0..=max).contains(&v),
+                "must lie in [0, limit] m (1 m for approach_distance, 5 cm otherwise)",
+            )?;
+        }
+        check(
+            "min_contact_points",
+            p.min_contact_points as f64,
+            p.min_contact_points <= 10_000,
+            "must be at most 10000",
+        )?;
+        check(
+            "fit_candidates",
+            p.fit_candidates as f64,
+            (1..=1000).contains(&p.fit_candidates),
+            "must lie in [1, 1000]",
         )?;
         Ok(())
     }

@@ -203,6 +203,52 @@ impl Polygon2 {
         xs.chunks_exact(2).map(|c| (c[0], c[1])).collect()
     }
 
+    /// Signed distance from `p` to the boundary: positive inside, negative outside.
+    pub fn boundary_distance(&self, p: &P2) -> f64 {
+        if let Some(hp) = &self.half_planes {
+            // Convex: inside, the nearest edge line is the nearest edge.
+            let inner = hp
+                .iter()
+                .map(|(n, h)| h - (n.x * p.x + n.y * p.y))
+                .fold(f64::INFINITY, f64::min);
+            if inner >= 0.0 {
+                return inner;
+            }
+        }
+        let n = self.vertices.len();
+        let d = (0..n)
+            .map(|i| distance_to_segment_2d(p, &self.vertices[i], &self.vertices[(i + 1) % n]))
+            .fold(f64::INFINITY, f64::min);
+        if self.contains(p, 0.0) {
+            d
+        } else {
+            -d
+        }
+    }
+
+    /// Whether `p` lies inside with no edge nearer than `margin` (≥ 0): [`boundary_distance`]
+    /// ≥ `margin`, without measuring the edges that are clearly farther.
+    ///
+    /// [`boundary_distance`]: Polygon2::boundary_distance
+    pub fn inside_by(&self, p: &P2, margin: f64) -> bool {
+        if let Some(hp) = &self.half_planes {
+            return hp.iter().all(|(n, h)| n.x * p.x + n.y * p.y <= h - margin);
+        }
+        if !self.contains(p, 0.0) {
+            return false;
+        }
+        let n = self.vertices.len();
+        (0..n).all(|i| {
+            let (a, b) = (&self.vertices[i], &self.vertices[(i + 1) % n]);
+            // An edge whose box is farther than the margin cannot be nearer.
+            p.x < a.x.min(b.x) - margin
+                || p.x > a.x.max(b.x) + margin
+                || p.y < a.y.min(b.y) - margin
+                || p.y > a.y.max(b.y) + margin
+                || distance_to_segment_2d(p, a, b) >= margin
+        })
+    }
+
     /// Inside or within `tol` of the boundary.
     pub fn contains(&self, p: &P2, tol: f64) -> bool {
         match &self.half_planes {

@@ -41,14 +41,41 @@ pub mod sim;
 
 pub use config::{PlannerConfig, PlannerParams};
 pub use hand::{Digit, HandModel, Strategy};
+pub use planning::collision::Obstacles;
 pub use planning::failure::Failure;
 pub use planning::planner::{
-    plan, reclose, reclose_each, Plan, PlanAttempt, PlanError, PlannedGrasp,
+    plan, plan_among, reclose, reclose_each, Plan, PlanAttempt, PlanError, PlannedGrasp,
 };
 pub use segmentation::{
     segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput, ViewSegmentation,
 };
 pub use surface::SurfacePatch;
+
+/// Everything the views measured, as obstacles for [`plan_among`]: every point with a return, in
+/// the planning frame, labelled with its patch; the support's points are left out (the planner
+/// checks the support as a plane).
+pub fn obstacles_of(views: &[ViewInput], segs: &[ViewSegmentation]) -> Obstacles {
+    let ids = segs
+        .iter()
+        .flat_map(|s| s.patches.iter().map(|p| p.id as usize));
+    let mut support = vec![false; ids.max().unwrap_or(0) + 1];
+    for p in segs.iter().flat_map(|s| &s.patches).filter(|p| p.support) {
+        support[p.id as usize] = true;
+    }
+    Obstacles::new(views.iter().zip(segs).flat_map(|(v, s)| {
+        let support = &support;
+        v.points
+            .iter()
+            .zip(&s.labels)
+            .filter(move |(p, l)| {
+                p[2].is_finite() && !support.get(**l as usize).copied().unwrap_or(false)
+            })
+            .map(move |(p, l)| {
+                let q = geometry::P3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+                (v.sensor_pose * q, *l)
+            })
+    }))
+}
 
 /// The planning stages one by one, for tests, benchmarks and anyone who wants a stage on its
 /// own; [`plan`] runs them all.

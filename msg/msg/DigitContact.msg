@@ -11,3 +11,4 @@ float64 distal_angle        # rad, between the distal link and the contact direc
 float64 travel              # m, arc length of the fingertip centre's path
 float64 closure_angle       # rad, of the digit's closure variable
 geometry_msgs/Point[] path  # fingertip centre, preshape to contact
+float64 boundary_distance   # m, from the contact to its patch's boundary, in the face's plane

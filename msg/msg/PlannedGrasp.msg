@@ -18,3 +18,5 @@ float64 min_friction_coefficient
 float64 preshape_deviation  # rad, RMS closure angle
 float64 height_shift        # m, aperture-plane shift verification needed
 float64 quality             # ranking score in (0, 1]
+geometry_msgs/Vector3 approach_direction   # unit, planning frame: +z_palm, the way the hand moves in
+float64 approach_distance   # m, how far back the collision-checked approach starts (0: not checked)

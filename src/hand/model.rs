@@ -159,6 +159,11 @@ pub struct HandModel {
     pub leeway: f64,
     /// The joints' limits.
     pub joint_limits: JointLimits,
+    /// Radius of the proximal and middle links' capsules in the collision model, m; 0: the
+    /// fingertip radius. (The distal link is the fingertip's capsule.)
+    pub link_radius: f64,
+    /// The palm's box in the palm frame, [min corner, max corner], m: behind the palm plane.
+    pub palm_box: [[f64; 3]; 2],
 }
 
 impl Default for HandModel {
@@ -171,6 +176,8 @@ impl Default for HandModel {
             fingertip_radius: 0.008,
             leeway: 0.005,
             joint_limits: JointLimits::default(),
+            link_radius: 0.0,
+            palm_box: [[-0.038, -0.024, -0.025], [0.038, 0.024, 0.0]],
         }
     }
 }
@@ -206,6 +213,16 @@ pub enum HandError {
 const ANGLE_TOL: f64 = 1e-9;
 
 impl HandModel {
+    /// The proximal and middle links' capsule radius ([`HandModel::link_radius`], or the
+    /// fingertip radius when that is 0).
+    pub fn link_capsule_radius(&self) -> f64 {
+        if self.link_radius > 0.0 {
+            self.link_radius
+        } else {
+            self.fingertip_radius
+        }
+    }
+
     /// Checks dimensions and limits; a config that passes gives finite kinematics.
     pub fn validate(&self) -> Result<(), HandError> {
         let bad = |s: String| Err(HandError::InvalidModel(s));
@@ -224,6 +241,19 @@ impl HandModel {
         }
         if !(self.leeway.is_finite() && self.leeway >= 0.0) {
             return bad(format!("leeway = {} must be ≥ 0", self.leeway));
+        }
+        if !(self.link_radius.is_finite() && self.link_radius >= 0.0) {
+            return bad(format!(
+                "link_radius = {} must be ≥ 0 (0: the fingertip radius)",
+                self.link_radius
+            ));
+        }
+        let [lo, hi] = self.palm_box;
+        if !(lo.iter().chain(&hi).all(|c| c.is_finite()) && (0..3).all(|i| lo[i] < hi[i])) {
+            return bad(format!(
+                "palm_box = {:?} must be finite with min < max on every axis",
+                self.palm_box
+            ));
         }
         for (name, b) in [
             ("thumb_base", self.thumb_base),

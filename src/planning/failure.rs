@@ -1,7 +1,9 @@
 //! Why a candidate set failed with a strategy: reasons a user can act on.
 
+use crate::geometry::P3;
 use crate::hand::{ApertureOutOfRange, IncompatibleClosure};
 use crate::hand::{Digit, HandError};
+use crate::planning::collision::{HandPart, Stage};
 use serde::{Deserialize, Serialize};
 
 /// How one digit's trajectory failed to reach its feature.
@@ -92,9 +94,68 @@ pub enum Failure {
         /// The id asked for.
         patch: u32,
     },
+    /// A part of the hand runs into measured data: at the approach, during a digit's closure
+    /// before its contact, or within `clearance` at the final posture.
+    #[error("{stage}: the {part} hits {} at ({:.4}, {:.4}, {:.4}) m", patch_text(*.patch), .point.x, .point.y, .point.z)]
+    Collision {
+        /// When.
+        stage: Stage,
+        /// Which link or the palm.
+        part: HandPart,
+        /// What it hits: a patch, or 0 for measured points in no patch.
+        patch: u32,
+        /// The measured point it hits, planning frame.
+        point: P3,
+    },
+    /// A contact too near its patch's boundary: it may meet the edge, not the face.
+    #[error("{digit}'s contact is {:.1} mm inside patch {patch}'s boundary, under edge_margin = {:.1} mm", .distance * 1e3, .margin * 1e3)]
+    NearEdge {
+        /// The digit.
+        digit: Digit,
+        /// Its patch.
+        patch: u32,
+        /// Distance to the boundary in the face's plane, m (negative: outside).
+        distance: f64,
+        /// `edge_margin`, m.
+        margin: f64,
+    },
+    /// A contact where nothing was measured (a hole or a gap the patch's polygon spans).
+    #[error("{digit}'s contact on patch {patch} has {points} measured points of the patch within {:.1} mm, under min_contact_points = {min}", .footprint * 1e3)]
+    NoDataAtContact {
+        /// The digit.
+        digit: Digit,
+        /// Its patch.
+        patch: u32,
+        /// Measured points of the patch near the contact.
+        points: usize,
+        /// `min_contact_points`.
+        min: usize,
+        /// `contact_footprint`, m.
+        footprint: f64,
+    },
     /// A contact posture that breaks the hand's rules.
     #[error("hand posture: {0}")]
     Posture(#[from] HandError),
+}
+
+impl Failure {
+    /// Whether the digits reached their features but the grasp is not physically valid (a
+    /// collision, a contact at an edge or where nothing was measured): another thumb position
+    /// may do.
+    pub fn is_invalid_grasp(&self) -> bool {
+        matches!(
+            self,
+            Failure::Collision { .. } | Failure::NearEdge { .. } | Failure::NoDataAtContact { .. }
+        )
+    }
+}
+
+fn patch_text(patch: u32) -> String {
+    if patch == 0 {
+        "measured points in no patch".into()
+    } else {
+        format!("patch {patch}")
+    }
 }
 
 impl MissKind {

@@ -159,7 +159,7 @@ fn place(
     cap_t: f64,
     fingers: &[FingerLine; 2],
     form: &VarianceForm,
-    clearance: f64,
+    (clearance, margin): (f64, f64),
 ) -> Result<([f64; 3], f64), Reject> {
     let a = [0, 1].map(|i| fingers[i].a0 + fingers[i].au * u + fingers[i].av * v);
     // Feasible x: every digit keeps at least `clearance` to travel (the hand descends beside the
@@ -205,7 +205,7 @@ fn place(
     let dist = [x, a[0] + fingers[0].k * x, a[1] + fingers[1].k * x];
     for (i, f) in fingers.iter().enumerate() {
         let q = q_row[i] + f.qu * u + f.qx * x;
-        if !f.region.polygon.contains(&q, 1e-9) {
+        if !f.region.polygon.inside_by(&q, margin) {
             return Err(Reject::Outside(i));
         }
     }
@@ -223,6 +223,20 @@ pub fn fit(
     targets: [&SurfacePatch; 3],
     params: &PlannerParams,
 ) -> Result<Fit, Failure> {
+    let mut best = fit_ranked(hand, preshape, choice, targets, params, 1)?;
+    Ok(best.remove(0))
+}
+
+/// [`fit`]'s choice first, then up to `candidates − 1` other feasible thumb positions, by
+/// variance.
+pub fn fit_ranked(
+    hand: &HandModel,
+    preshape: &Preshape,
+    choice: &PreshapeChoice,
+    targets: [&SurfacePatch; 3],
+    params: &PlannerParams,
+    candidates: usize,
+) -> Result<Vec<Fit>, Failure> {
     let r = hand.fingertip_radius;
     let rot = choice.axes.rotation();
     let traj = trajectories(hand, preshape);
@@ -300,7 +314,15 @@ pub fn fit(
     let mut samples = 0usize;
     // (distance² from the centre, variance, u, v, distances)
     let mut feasible: Vec<(f64, f64, f64, f64, [f64; 3])> = Vec::with_capacity(4096);
-    let (mut n_interval, mut n_outside) = (0usize, [0usize; 2]);
+    let (mut n_interval, mut n_outside, mut n_edge) = (0usize, [0usize; 2], 0usize);
+    // Contacts keep the edge margin inside their patches. The fitted contacts are the projected
+    // model's; the 3-D sweep's may lie a little nearer the edge, so fitting keeps a quarter
+    // millimetre more (verification checks the margin itself).
+    let margin = if params.edge_margin > 0.0 {
+        params.edge_margin + 2.5e-4
+    } else {
+        0.0
+    };
     // u is horizontal, so a row of samples (fixed v) shares one height: the band and the thumb
     // feature's boundary are tested once per row.
     for j in j0..=j1 {
@@ -315,7 +337,19 @@ pub fn fit(
             for i in ia.max(i0)..=ib.min(i1) {
                 let u = i as f64 * res;
                 samples += 1;
-                match place(u, v, &q_row, traj[0].capacity, &fingers, &form, clearance) {
+                if !thumb_region.polygon.inside_by(&P2::new(u, v), margin) {
+                    n_edge += 1;
+                    continue;
+                }
+                match place(
+                    u,
+                    v,
+                    &q_row,
+                    traj[0].capacity,
+                    &fingers,
+                    &form,
+                    (clearance, margin),
+                ) {
                     Ok((dist, var)) => feasible.push((u * u + v * v, var, u, v, dist)),
                     Err(Reject::Interval) => n_interval += 1,
                     Err(Reject::Outside(f)) => n_outside[f] += 1,
@@ -331,7 +365,7 @@ pub fn fit(
             )
         } else {
             format!(
-                "{n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch",
+                "{n_edge} within edge_margin of the thumb feature's edge, {n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch or within edge_margin of its edge",
                 n_outside[0], n_outside[1]
             )
         };
@@ -344,25 +378,43 @@ pub fn fit(
     }
     // The useful-decrease rule: the position nearest the centre whose variance is within
     // `useful_decrease` of the least found. The centre itself stays unless moving gains more.
+    // The others follow by variance, then distance from the centre: where the chosen one's
+    // grasp collides, the planner tries them in turn.
     let best = feasible.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
-    let chosen = feasible
+    let useful = |f: &(f64, f64, f64, f64, [f64; 3])| f.1 <= best + params.useful_decrease;
+    let order = |a: &(f64, f64, f64, f64, [f64; 3]), b: &(f64, f64, f64, f64, [f64; 3])| {
+        useful(b).cmp(&useful(a)).then(if useful(a) {
+            a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1))
+        } else {
+            a.1.total_cmp(&b.1).then(a.0.total_cmp(&b.0))
+        })
+    };
+    let n_feasible = feasible.len();
+    let k = candidates.clamp(1, n_feasible);
+    if k < n_feasible {
+        feasible.select_nth_unstable_by(k - 1, order);
+    }
+    feasible[..k].sort_by(order);
+    let fits = feasible
         .iter()
-        .filter(|f| f.1 <= best + params.useful_decrease)
-        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)))
-        .expect("the best sample qualifies");
-    let (_, variance, u, v, distances) = *chosen;
-    let s = tb.to_3d(&P2::new(u, v));
-    let c_t = s + thumb_plane.normal.into_inner() * r;
-    let thumb_tip = c_t - d * distances[0];
-    let origin = thumb_tip - rot * traj[0].tip.coords;
-    let wrist = Isometry3::from_parts(Translation3::from(origin.coords), choice.axes.quaternion());
-    Ok(Fit {
-        wrist,
-        thumb_contact: s,
-        distances,
-        variance,
-        band,
-        samples,
-        feasible: feasible.len(),
-    })
+        .take(candidates.max(1))
+        .map(|&(_, variance, u, v, distances)| {
+            let s = tb.to_3d(&P2::new(u, v));
+            let c_t = s + thumb_plane.normal.into_inner() * r;
+            let thumb_tip = c_t - d * distances[0];
+            let origin = thumb_tip - rot * traj[0].tip.coords;
+            let wrist =
+                Isometry3::from_parts(Translation3::from(origin.coords), choice.axes.quaternion());
+            Fit {
+                wrist,
+                thumb_contact: s,
+                distances,
+                variance,
+                band,
+                samples,
+                feasible: n_feasible,
+            }
+        })
+        .collect();
+    Ok(fits)
 }

@@ -4,6 +4,7 @@
 //! attempt did not make a grasp.
 
 pub mod candidates;
+pub mod collision;
 pub mod failure;
 pub mod features;
 pub mod fitting;

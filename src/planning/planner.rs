@@ -6,6 +6,7 @@ use crate::geometry::{horizontal_direction, Plane, P2, V2};
 use crate::hand::{Closure, Preshape, Strategy};
 use crate::hand::{HandError, HandModel, HandPosture};
 use crate::planning::candidates::{self, CandidateSet, SetCounts};
+use crate::planning::collision::Obstacles;
 use crate::planning::failure::{Failure, MissKind};
 use crate::planning::features::{self, FeatureVerdict};
 use crate::planning::fitting;
@@ -62,6 +63,9 @@ pub struct PlannedGrasp {
     pub height_shift: f64,
     /// Ranking score in (0, 1]; higher is better.
     pub quality: f64,
+    /// How far back along −z_palm the collision-checked approach starts, m; 0 where nothing
+    /// was measured to check it against. The hand moves in along +z_palm.
+    pub approach_distance: f64,
 }
 
 /// One candidate set tried with one strategy.
@@ -159,9 +163,23 @@ pub enum PlanError {
     Param(#[from] ParamError),
 }
 
-/// Plans every candidate set with both strategies.
+/// Plans every candidate set with both strategies, on patches alone (exact faces, or when no
+/// range data is at hand): contacts keep the edge margin, but nothing is checked for
+/// collisions. With range data, use [`plan_among`].
 pub fn plan(
     patches: &[SurfacePatch],
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<Plan, PlanError> {
+    plan_among(patches, None, hand, params)
+}
+
+/// [`plan`], with every grasp also checked against everything measured (`obstacles`): the
+/// whole hand at the approach, through closure and at the final posture, and each contact
+/// backed by measured points of its patch.
+pub fn plan_among(
+    patches: &[SurfacePatch],
+    obstacles: Option<&Obstacles>,
     hand: &HandModel,
     params: &PlannerParams,
 ) -> Result<Plan, PlanError> {
@@ -201,6 +219,7 @@ pub fn plan(
     let on = Planning {
         patches: &by_id,
         support: support.as_ref(),
+        obstacles: obstacles.filter(|_| params.collision_checks),
         hand,
         params,
     };
@@ -288,6 +307,7 @@ fn reclose_inputs<'a>(
         targets,
         support,
         params,
+        obstacles: None,
     };
     Ok((attempt, fitted))
 }
@@ -304,6 +324,7 @@ pub fn plan_set(
     let on = Planning {
         patches,
         support,
+        obstacles: None,
         hand,
         params,
     };
@@ -315,6 +336,7 @@ pub fn plan_set(
 struct Planning<'a> {
     patches: &'a HashMap<u32, &'a SurfacePatch>,
     support: Option<&'a Plane>,
+    obstacles: Option<&'a Obstacles>,
     hand: &'a HandModel,
     params: &'a PlannerParams,
 }
@@ -330,6 +352,7 @@ fn plan_set_timed(
         support,
         hand,
         params,
+        ..
     } = *on;
     let thumb = patches[&set.thumb];
     let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
@@ -343,8 +366,8 @@ fn plan_set_timed(
         patches[&choice.finger_features[0]],
         patches[&choice.finger_features[1]],
     ];
-    let fit = timed(&mut times.fitting, || {
-        fitting::fit(hand, &pre, &choice, targets, params)
+    let fits = timed(&mut times.fitting, || {
+        fitting::fit_ranked(hand, &pre, &choice, targets, params, params.fit_candidates)
     })?;
     let attempt = Attempt {
         hand,
@@ -352,13 +375,37 @@ fn plan_set_timed(
         targets,
         support: support.copied(),
         params,
+        obstacles: on.obstacles,
     };
-    let ver = timed(&mut times.verification, || {
-        verification::verify(&attempt, &fit.wrist)
-    })?;
-    timed(&mut times.quality, || {
+    // The best-fitting thumb position first; where its grasp is not valid (a collision, a
+    // contact at an edge or where nothing was measured), the next ones. A miss ends the search
+    // as it always has: the next positions fit worse.
+    let mut first_invalid = None;
+    let mut found = None;
+    for fit in fits {
+        match timed(&mut times.verification, || {
+            verification::verify(&attempt, &fit.wrist)
+        }) {
+            Ok(v) => {
+                found = Some((fit, v));
+                break;
+            }
+            Err(f) if f.is_invalid_grasp() => {
+                first_invalid.get_or_insert(f);
+            }
+            Err(f) => return Err(first_invalid.unwrap_or(f)),
+        }
+    }
+    let Some((fit, ver)) = found else {
+        return Err(first_invalid.expect("at least one fit was verified"));
+    };
+    let mut g = timed(&mut times.quality, || {
         finish(set, strategy, &choice, pre, fit, ver, hand, params)
-    })
+    })?;
+    if on.obstacles.is_some() {
+        g.approach_distance = params.approach_distance;
+    }
+    Ok(g)
 }
 
 /// Contact posture check, friction, ranking and the published trajectories.
@@ -431,5 +478,6 @@ fn finish(
         preshape_deviation: deviation,
         height_shift: ver.height_shift,
         quality: quality::score(mu, fit.variance, deviation),
+        approach_distance: 0.0,
     })
 }

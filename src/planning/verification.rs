@@ -7,6 +7,7 @@ use crate::config::PlannerParams;
 use crate::geometry::{Plane, P3, V3};
 use crate::hand::Closure;
 use crate::hand::{Digit, HandModel};
+use crate::planning::collision::{HandPart, Hit, Link, Obstacles, Stage};
 use crate::planning::failure::{Failure, MissKind};
 use crate::surface::{PatchRegion, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
@@ -47,6 +48,8 @@ pub struct DigitContact {
     pub travel: f64,
     /// Fingertip centre from preshape to contact (`trajectory_points` points).
     pub path: Vec<P3>,
+    /// Distance from the contact to its patch's boundary, in the face's plane, m.
+    pub boundary_distance: f64,
 }
 
 impl DigitContact {
@@ -80,8 +83,10 @@ pub struct Attempt<'a> {
     pub targets: [&'a SurfacePatch; 3],
     /// The table, when one was found.
     pub support: Option<Plane>,
-    /// Sweep step, height shifts, trajectory points.
+    /// Sweep step, height shifts, trajectory points, collision and contact limits.
     pub params: &'a PlannerParams,
+    /// Everything measured, when there is range data: every grasp is checked against it.
+    pub obstacles: Option<&'a Obstacles>,
 }
 
 struct Target<'a> {
@@ -165,7 +170,8 @@ fn sweep(
     let (_, axis, _) = clearance(&target.plane, &pts[2], &pts[3], r);
     let n = target.plane.normal.into_inner();
     let point = target.plane.project(&(axis - n * r));
-    if !target.region.contains(&point, 1e-9) {
+    let boundary_distance = target.region.boundary_distance(&point);
+    if boundary_distance < -1e-9 {
         return Err(MissKind::OutsideBoundary);
     }
     let dir3 = (pts[3] - pts[2]).normalize();
@@ -175,16 +181,6 @@ fn sweep(
     } else {
         dir3.dot(&-n).clamp(-1.0, 1.0).acos()
     };
-    let n_path = params.trajectory_points;
-    let path: Vec<P3> = (0..n_path)
-        .map(|k| at.digit_world(wrist, d, q0 + (qc - q0) * k as f64 / (n_path - 1) as f64)[3])
-        .collect();
-    // Arc length by a fine polyline (the path is a smooth curve; 32 chords are within 1e-7 m).
-    const ARC: usize = 32;
-    let tips: Vec<P3> = (0..=ARC)
-        .map(|k| at.digit_world(wrist, d, q0 + (qc - q0) * k as f64 / ARC as f64)[3])
-        .collect();
-    let travel = tips.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
     Ok(DigitContact {
         digit: d,
         patch: target.patch.id,
@@ -198,10 +194,31 @@ fn sweep(
         distal_angle,
         closure_start: q0,
         closure_contact: qc,
-        travel,
-        path,
+        // Filled in by `complete` once the grasp is valid: most sweeps end in a rejection.
+        travel: 0.0,
+        path: Vec::new(),
+        boundary_distance,
     })
 }
+
+/// A reached contact's published trajectory (`trajectory_points` fingertip centres) and the
+/// arc length of the fingertip's path.
+fn complete(at: &Attempt, wrist: &Isometry3<f64>, c: &mut DigitContact) {
+    let (q0, qc, d) = (c.closure_start, c.closure_contact, c.digit);
+    let n_path = at.params.trajectory_points;
+    c.path = (0..n_path)
+        .map(|k| at.digit_world(wrist, d, q0 + (qc - q0) * k as f64 / (n_path - 1) as f64)[3])
+        .collect();
+    // Arc length by a fine polyline (the path is a smooth curve; 32 chords are within 1e-7 m).
+    const ARC: usize = 32;
+    let tips: Vec<P3> = (0..=ARC)
+        .map(|k| at.digit_world(wrist, d, q0 + (qc - q0) * k as f64 / ARC as f64)[3])
+        .collect();
+    c.travel = tips.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+}
+
+/// Height shifts tried after the first at which the digits reach but the grasp is not valid.
+const INVALID_SHIFTS: usize = 4;
 
 /// The order of aperture-plane shifts tried: none, then down, then up.
 pub fn shifts(params: &PlannerParams) -> Vec<f64> {
@@ -236,7 +253,11 @@ pub fn sweep_each(
     wrist: &Isometry3<f64>,
 ) -> Result<[Result<DigitContact, MissKind>; 3], Failure> {
     let tg = planar_targets(at.targets)?;
-    Ok([0, 1, 2].map(|k| sweep(at, wrist, Digit::ALL[k], &tg[k])))
+    Ok([0, 1, 2].map(|k| {
+        let mut c = sweep(at, wrist, Digit::ALL[k], &tg[k])?;
+        complete(at, wrist, &mut c);
+        Ok(c)
+    }))
 }
 
 /// Verifies a fitted wrist pose: every digit's sweep must reach its own feature, at the fitted
@@ -244,7 +265,18 @@ pub fn sweep_each(
 pub fn verify(at: &Attempt, wrist: &Isometry3<f64>) -> Result<Verified, Failure> {
     let tg = planar_targets(at.targets)?;
     let mut first_miss: Option<(Digit, u32, MissKind)> = None;
+    let mut first_invalid: Option<Failure> = None;
+    // Where the digits reach but the grasp is not valid, a few more heights may clear it (the
+    // palm above a tall object's top, a fingertip below a face's upper edge); more than a few
+    // rarely do, and the planner's next thumb position is the better bet.
+    let mut invalid_left = INVALID_SHIFTS;
     for dz in shifts(at.params) {
+        if first_invalid.is_some() {
+            if invalid_left == 0 {
+                break;
+            }
+            invalid_left -= 1;
+        }
         let w = Translation3::new(0.0, 0.0, dz) * wrist;
         let mut contacts = Vec::with_capacity(3);
         for (d, t) in Digit::ALL.into_iter().zip(&tg) {
@@ -256,13 +288,27 @@ pub fn verify(at: &Attempt, wrist: &Isometry3<f64>) -> Result<Verified, Failure>
                 }
             }
         }
-        if let Ok(contacts) = <[DigitContact; 3]>::try_from(contacts) {
-            return Ok(Verified {
-                wrist: w,
-                height_shift: dz,
-                contacts,
-            });
+        if let Ok(mut contacts) = <[DigitContact; 3]>::try_from(contacts) {
+            match valid(at, &w, &contacts) {
+                Ok(()) => {
+                    for c in &mut contacts {
+                        complete(at, &w, c);
+                    }
+                    return Ok(Verified {
+                        wrist: w,
+                        height_shift: dz,
+                        contacts,
+                    });
+                }
+                Err(f) => {
+                    first_invalid.get_or_insert(f);
+                }
+            }
         }
+    }
+    // Where the digits did reach their features, why that grasp is not valid says more.
+    if let Some(f) = first_invalid {
+        return Err(f);
     }
     let (digit, patch, kind) = first_miss.expect("a failed shift records its miss");
     Err(Failure::Miss {
@@ -271,4 +317,138 @@ pub fn verify(at: &Attempt, wrist: &Isometry3<f64>) -> Result<Verified, Failure>
         kind,
         max_shift: at.params.max_height_shift,
     })
+}
+
+/// Whether reached contacts make a physically valid grasp: each contact inside its patch by the
+/// edge margin and backed by measured points of its patch, and (with range data) the hand clear
+/// of everything measured at the approach, through each digit's closure and at the final
+/// posture. The first violation, with the digit or palm, the link, the stage and the point.
+fn valid(
+    at: &Attempt,
+    wrist: &Isometry3<f64>,
+    contacts: &[DigitContact; 3],
+) -> Result<(), Failure> {
+    let p = at.params;
+    for c in contacts {
+        if c.boundary_distance < p.edge_margin - 1e-9 {
+            return Err(Failure::NearEdge {
+                digit: c.digit,
+                patch: c.patch,
+                distance: c.boundary_distance,
+                margin: p.edge_margin,
+            });
+        }
+    }
+    let Some(obs) = at.obstacles else {
+        return Ok(());
+    };
+    for c in contacts {
+        let n = obs.count_near(&c.point, p.contact_footprint, c.patch);
+        if n < p.min_contact_points {
+            return Err(Failure::NoDataAtContact {
+                digit: c.digit,
+                patch: c.patch,
+                points: n,
+                min: p.min_contact_points,
+                footprint: p.contact_footprint,
+            });
+        }
+    }
+    approach_clear(at, obs, wrist)?;
+    for c in contacts {
+        closure_clear(at, obs, wrist, c)?;
+    }
+    grasp_clear(at, obs, wrist, contacts)
+}
+
+fn collision(stage: Stage, part: HandPart, hit: Hit) -> Failure {
+    Failure::Collision {
+        stage,
+        part,
+        patch: hit.patch,
+        point: hit.point,
+    }
+}
+
+/// Each link's radius: the proximal and middle links' capsules, the fingertip's for the distal.
+fn link_radius(at: &Attempt, l: Link) -> f64 {
+    match l {
+        Link::Distal => at.hand.fingertip_radius,
+        _ => at.hand.link_capsule_radius(),
+    }
+}
+
+/// The hand at its preshape, moving along +z_palm from `approach_distance` back to the wrist
+/// pose: every link swept along the way, and the palm box, touch nothing.
+fn approach_clear(at: &Attempt, obs: &Obstacles, wrist: &Isometry3<f64>) -> Result<(), Failure> {
+    let d = at.params.approach_distance;
+    let z = wrist.rotation * V3::z();
+    let back = -z * d;
+    let q0 = at.closure.closure_range().0;
+    for digit in Digit::ALL {
+        let pts = at.digit_world(wrist, digit, q0);
+        for (k, l) in Link::ALL.into_iter().enumerate() {
+            let (a, b) = (pts[k] + back, pts[k + 1] + back);
+            if let Some(hit) =
+                obs.near_swept_segment(&a, &b, &(z * d), link_radius(at, l), |_| false)
+            {
+                return Err(collision(Stage::Approach, HandPart::Link(digit, l), hit));
+            }
+        }
+    }
+    let [lo, hi] = at.hand.palm_box;
+    match obs.in_box(wrist, &V3::from(lo), &V3::from(hi), d) {
+        Some(hit) => Err(collision(Stage::Approach, HandPart::Palm, hit)),
+        None => Ok(()),
+    }
+}
+
+/// A digit closing from its preshape to its contact: no link touches anything on the way, but
+/// the distal link its own feature, which it is closing onto.
+fn closure_clear(
+    at: &Attempt,
+    obs: &Obstacles,
+    wrist: &Isometry3<f64>,
+    c: &DigitContact,
+) -> Result<(), Failure> {
+    let (q0, qc) = (c.closure_start, c.closure_contact);
+    // Steps that move the fingertip at most 2 mm: a point could stay between two capsules
+    // 2 mm apart only 0.07 mm inside their swept volume (8 mm radius). The chord bounds the
+    // arc from below; the arc bends little over a closure.
+    let chord =
+        (at.digit_world(wrist, c.digit, qc)[3] - at.digit_world(wrist, c.digit, q0)[3]).norm();
+    let n = ((1.5 * chord / 2e-3).ceil() as usize).clamp(2, 200);
+    for k in 0..=n {
+        let pts = at.digit_world(wrist, c.digit, q0 + (qc - q0) * k as f64 / n as f64);
+        for (i, l) in Link::ALL.into_iter().enumerate() {
+            let own = |patch: u32| l == Link::Distal && patch == c.patch;
+            let r = link_radius(at, l);
+            if let Some(hit) = obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own) {
+                return Err(collision(Stage::Closure, HandPart::Link(c.digit, l), hit));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The final posture: every link keeps `clearance` from everything measured, but a distal link
+/// from its own feature, which it touches.
+fn grasp_clear(
+    at: &Attempt,
+    obs: &Obstacles,
+    wrist: &Isometry3<f64>,
+    contacts: &[DigitContact; 3],
+) -> Result<(), Failure> {
+    let clear = at.params.clearance;
+    for c in contacts {
+        let pts = at.digit_world(wrist, c.digit, c.closure_contact);
+        for (k, l) in Link::ALL.into_iter().enumerate() {
+            let own = |patch: u32| l == Link::Distal && patch == c.patch;
+            let r = link_radius(at, l) + clear;
+            if let Some(hit) = obs.near_swept_segment(&pts[k], &pts[k + 1], &V3::zeros(), r, own) {
+                return Err(collision(Stage::Grasp, HandPart::Link(c.digit, l), hit));
+            }
+        }
+    }
+    Ok(())
 }

@@ -155,6 +155,7 @@ pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
                 travel: c.travel,
                 closure_angle: c.closure_angle(),
                 path: c.path.iter().map(point).collect(),
+                boundary_distance: c.boundary_distance,
             })
             .collect(),
         distance_variance: g.distance_variance,
@@ -162,6 +163,8 @@ pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
         preshape_deviation: g.preshape_deviation,
         height_shift: g.height_shift,
         quality: g.quality,
+        approach_direction: vector(&(g.wrist_pose.rotation * V3::z())),
+        approach_distance: g.approach_distance,
     }
 }
 
@@ -298,7 +301,27 @@ fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Mark
         }
         joints.points.extend(pts.iter().map(point));
     }
-    let mut out = vec![links, joints];
+    // The collision model, translucent: links as lines as thick as their capsules, the palm box.
+    let shell = color(0.2, 0.4, 1.0, 0.25);
+    let mut capsules = marker(
+        header,
+        "hand_collision",
+        0,
+        Marker::LINE_LIST,
+        2.0 * hand.link_capsule_radius(),
+        shell.clone(),
+    );
+    capsules.points = links.points.clone();
+    let [lo, hi] = hand.palm_box;
+    let mut palm = marker(header, "hand_collision", 1, Marker::CUBE, 0.0, shell);
+    let centre = V3::new(lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]) * 0.5;
+    palm.pose = pose(&(g.wrist_pose * nalgebra::Translation3::from(centre)));
+    palm.scale = Vector3 {
+        x: hi[0] - lo[0],
+        y: hi[1] - lo[1],
+        z: hi[2] - lo[2],
+    };
+    let mut out = vec![links, joints, capsules, palm];
     for (i, c) in g.contacts.iter().enumerate() {
         let red = color(0.9, 0.1, 0.1, 1.0);
         let mut m = marker(

@@ -87,7 +87,8 @@ pub fn plan_pair(
     let plan = if patches.is_empty() {
         Plan::default()
     } else {
-        planner::plan(&patches, &cfg.hand, &cfg.planner)?
+        let obstacles = crate::obstacles_of(&inputs, &segs);
+        planner::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner)?
     };
     let t_plan = t2.elapsed().as_secs_f64();
     let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];

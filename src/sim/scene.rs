@@ -126,6 +126,22 @@ impl Scene {
         }
     }
 
+    /// Several convex solids on the table, each at its pose: their union where they overlap
+    /// (an L-shaped block from two boxes; the z-buffer sees only the outer surface), or
+    /// separate objects side by side. Labels run on across the solids' faces.
+    pub fn from_solids(name: &str, solids: &[(Solid, Isometry3<f64>)]) -> Scene {
+        let mut mesh = Mesh::default();
+        let mut truth = vec![None; FIRST_OBJECT_LABEL as usize];
+        for (solid, pose) in solids {
+            for f in &solid.transformed(pose).faces {
+                let label = truth.len() as u32;
+                mesh.push_polygon(&f.polygon, label);
+                truth.push(Some(FaceTruth::Plane { normal: f.normal }));
+            }
+        }
+        Scene::with_table(name, mesh, truth, 0.25)
+    }
+
     /// A planar-faced solid (its faces relabelled from 2; the bottom face stays, hidden by the
     /// table), posed by `pose` (a yaw and offset on the table).
     pub fn from_solid(solid: &Solid, pose: &Isometry3<f64>) -> Scene {

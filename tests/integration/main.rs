@@ -13,3 +13,4 @@ mod paper;
 mod planner;
 mod segmentation;
 mod striper;
+mod validity;

@@ -25,6 +25,19 @@ const R: f64 = 0.008;
 
 /// Scans `scene` from the azimuths (degrees) with 0.3 mm depth noise and runs the pipeline.
 fn pipeline(scene: &Scene, azimuths: &[f64]) -> PairOutput {
+    pipeline_with(scene, azimuths, &PlannerConfig::default())
+}
+
+/// The paper's assumptions: exact positioning (contacts may lie right at a face's edge) and no
+/// collision checking ("all the grasps planned are feasible" on its objects).
+fn paper_config() -> PlannerConfig {
+    let mut cfg = PlannerConfig::default();
+    cfg.planner.edge_margin = 0.0;
+    cfg.planner.collision_checks = false;
+    cfg
+}
+
+fn pipeline_with(scene: &Scene, azimuths: &[f64], planner: &PlannerConfig) -> PairOutput {
     let cfg = StriperConfig {
         noise: 0.0003,
         seed: 3,
@@ -52,7 +65,7 @@ fn pipeline(scene: &Scene, azimuths: &[f64]) -> PairOutput {
     plan_pair(
         &refs,
         "world",
-        &PlannerConfig::default(),
+        planner,
         &SegmentationParams::default(),
         1 << 20,
     )
@@ -256,8 +269,11 @@ fn figure_3_prism_fingers_abduct_to_meet_the_faces_normally() {
 #[test]
 fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
     let scene = Scene::from_solid(&Solid::six_plane_polyhedron(), &Isometry3::identity());
-    // Its four side features are seen from ±y.
-    let out = pipeline(&scene, &[90.0, 270.0]);
+    // Its four side features are seen from ±y. The paper's verdicts assume exact positioning
+    // and no collision checks: its graspable sets fit only with a contact within a few
+    // millimetres of an edge, where the fingertip also meets the neighbouring face (the
+    // default's verdicts are asserted at the end).
+    let out = pipeline_with(&scene, &[90.0, 270.0], &paper_config());
     let plan = &out.grasp_plan;
     let (two, three) = (graspable_sets(plan, 1), graspable_sets(plan, 2));
     println!(
@@ -288,7 +304,7 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
 
     // Figure 4(d): a P1 grasp whose preshape, closed along P2's trajectories
     // (middle and distal joints actuated) from the same wrist pose, misses the object.
-    let cfg = PlannerConfig::default();
+    let cfg = paper_config();
     let mut shown = 0;
     for g in out
         .plan
@@ -353,6 +369,33 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
         shown >= 1,
         "no P1 grasp whose P2 trajectories miss its faces"
     );
+
+    // With the defaults (3 mm edge margin inside the segmented boundary, collision checks;
+    // README, Validity) the marginal sets are lost: every set graspable above but not now
+    // fails for the margin or because a fingertip meets the neighbouring face.
+    let valid = pipeline(&scene, &[90.0, 270.0]).grasp_plan;
+    let (two_v, three_v) = (graspable_sets(&valid, 1), graspable_sets(&valid, 2));
+    println!(
+        "default edge margin: {} and {} graspable",
+        two_v.len(),
+        three_v.len()
+    );
+    assert!(two_v.len() + three_v.len() < two.len() + three.len());
+    for a in valid.attempts.iter().filter(|a| !a.success) {
+        let was = plan.attempts.iter().any(|b| {
+            b.success
+                && b.thumb_patch == a.thumb_patch
+                && b.finger_patches == a.finger_patches
+                && b.strategy == a.strategy
+        });
+        if was {
+            assert!(
+                a.failure_reason.contains("edge_margin"),
+                "{}",
+                a.failure_reason
+            );
+        }
+    }
 }
 
 #[test]
@@ -428,10 +471,15 @@ fn plot_draws_grasps_and_the_figure_4d_miss_as_svg_and_png() {
     // Figure 4(d) on the exact faces: P1-t4-f6 closed along P2's trajectories; finger_1's is
     // drawn whole, in red, and the verdict names the miss.
     let svg = dir.join("fig4d.svg");
+    // The paper's exact positioning: P1-t4-f6 fits with a contact near an edge (Figure 4 test).
+    let paper = dir.join("paper.yaml");
+    std::fs::write(&paper, "planner:\n  edge_margin: 0.0\n").unwrap();
     let out = run(&[
         "plot",
         "--object",
         "polyhedron",
+        "--config",
+        paper.to_str().unwrap(),
         "--grasp",
         "P1-t4-f6",
         "--reclose",

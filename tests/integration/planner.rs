@@ -227,9 +227,15 @@ fn six_plane_polyhedron_sets_and_strategies() {
     // antipodal, 4–6 30°, 2–4 55°, 5–6 70°; 2–6 (95° off) and 4–5 (140°) do not oppose. So each
     // of the four features opposes two others: 8 two-feature sets and 4 three-feature sets (one
     // per thumb feature), the paper's counts.
+    // The paper's verdicts assume exact positioning (edge_margin = 0); the default's are at
+    // the end.
     let solid = Solid::six_plane_polyhedron();
     let patches = scene(&solid);
-    let plan = plan_default(&patches);
+    let paper = PlannerParams {
+        edge_margin: 0.0,
+        ..Default::default()
+    };
+    let plan = plan(&patches, &HandModel::default(), &paper).unwrap();
     println!(
         "candidate sets: {} two-feature, {} three-feature",
         plan.counts.two_feature, plan.counts.three_feature
@@ -313,8 +319,13 @@ fn six_plane_polyhedron_sets_and_strategies() {
     // l3(cos β3 − cos π) ≈ 15 mm, so it never reaches.
     let g = grasp(&plan, Strategy::P1, 4, &[6]);
     assert!(g.contacts[1].travel > 0.018);
-    let cfg = preshape::PlannerConfig::default();
-    let r = preshape::details::planner::reclose(g, Strategy::P2, &patches, &cfg.hand, &cfg.planner);
+    let r = preshape::details::planner::reclose(
+        g,
+        Strategy::P2,
+        &patches,
+        &HandModel::default(),
+        &paper,
+    );
     assert!(
         matches!(
             r,
@@ -328,9 +339,49 @@ fn six_plane_polyhedron_sets_and_strategies() {
         "{r:?}"
     );
     // Its own trajectories from its own preshape reach, of course.
-    let own =
-        preshape::details::planner::reclose(g, Strategy::P1, &patches, &cfg.hand, &cfg.planner);
+    let own = preshape::details::planner::reclose(
+        g,
+        Strategy::P1,
+        &patches,
+        &HandModel::default(),
+        &paper,
+    );
     assert!(own.is_ok());
+
+    // The default keeps every contact 3 mm inside its face. Each grasp above that the default
+    // loses has a contact nearer than that to its face's true edge, measured here on the exact
+    // polygon (the planner searched every thumb position, so no farther one fits).
+    let margin = PlannerParams::default().edge_margin;
+    let valid = plan_default(&patches);
+    assert_eq!((valid.graspable_sets(1), valid.graspable_sets(2)), (0, 1));
+    let faces = solid.faces.clone();
+    for g in &plan.grasps {
+        if valid.grasps.iter().any(|v| v.id == g.id) {
+            continue;
+        }
+        let nearest_edge = g
+            .contacts
+            .iter()
+            .map(|c| {
+                // The face the contact is on: the one whose plane holds it.
+                let f = faces
+                    .iter()
+                    .find(|f| (c.point - f.polygon[0]).dot(&f.normal).abs() < 1e-9)
+                    .unwrap();
+                let n = f.polygon.len();
+                (0..n)
+                    .map(|i| {
+                        crate::common::segment_distance(
+                            &c.point,
+                            &f.polygon[i],
+                            &f.polygon[(i + 1) % n],
+                        )
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest_edge < margin, "{}: {nearest_edge}", g.id);
+    }
 }
 
 #[test]

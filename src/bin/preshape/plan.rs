@@ -7,9 +7,9 @@ use preshape::{Plan, PlannerConfig};
 use std::time::Instant;
 
 pub fn run(scene: &SceneArgs, simulate: bool, cfg: &PlannerConfig) -> Result<()> {
-    let (name, patches) = scene.patches(simulate)?;
+    let (name, patches, obstacles) = scene.patches(simulate)?;
     let t = Instant::now();
-    let plan = preshape::plan(&patches, &cfg.hand, &cfg.planner)?;
+    let plan = preshape::plan_among(&patches, obstacles.as_ref(), &cfg.hand, &cfg.planner)?;
     print_plan(&name, &plan);
     println!("\nplanned in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     Ok(())

@@ -6,7 +6,7 @@ use clap::{Args, ValueEnum};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
 use preshape::sim::{scan, table_patch, view_from, RangeScan, Scene, Solid, StriperConfig};
-use preshape::SurfacePatch;
+use preshape::{Obstacles, SurfacePatch};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -110,8 +110,11 @@ impl SceneArgs {
     }
 
     /// The patches to plan on: the object's exact faces plus the table, or (with `simulate`)
-    /// the segmentation of both simulated striper views.
-    pub fn patches(&self, simulate: bool) -> Result<(String, Vec<SurfacePatch>)> {
+    /// the segmentation of both simulated striper views with everything they measured.
+    pub fn patches(
+        &self,
+        simulate: bool,
+    ) -> Result<(String, Vec<SurfacePatch>, Option<Obstacles>)> {
         if simulate {
             return self.segmented();
         }
@@ -124,10 +127,10 @@ impl SceneArgs {
         let s = solid.transformed(&self.yaw_pose());
         let mut p = s.patches(1)?;
         p.push(table_patch(100, 0.3));
-        Ok((s.name.clone(), p))
+        Ok((s.name.clone(), p, None))
     }
 
-    fn segmented(&self) -> Result<(String, Vec<SurfacePatch>)> {
+    fn segmented(&self) -> Result<(String, Vec<SurfacePatch>, Option<Obstacles>)> {
         let (sc, scans) = self.scans()?;
         let t = Instant::now();
         let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
@@ -145,9 +148,11 @@ impl SceneArgs {
                 s.noise * 1e3
             );
         }
+        let obstacles = preshape::obstacles_of(&inputs, &segs);
         Ok((
             format!("{} (simulated range data)", sc.name),
             segs.into_iter().flat_map(|s| s.patches).collect(),
+            Some(obstacles),
         ))
     }
 }

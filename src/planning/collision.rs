@@ -1,0 +1,295 @@
+//! Whole-hand collision checking against everything measured (beyond the paper, which had none:
+//! "all the grasps planned are feasible" on its objects). Every link is a capsule, the palm a
+//! box, and the measured points sit in an R*-tree, whose envelope queries fit capsules and boxes.
+//!
+//! A point is a collision when it lies inside a part's solid: within the link's radius of its
+//! axis, or inside the palm box. Points between the 1 mm samples of a surface, and the noise of
+//! each point, are covered by the clearance the grasp check keeps at the final posture.
+
+use crate::geometry::{P3, V3};
+use crate::hand::Digit;
+use nalgebra::Isometry3;
+use rstar::{primitives::GeomWithData, RTree, AABB};
+
+type Labelled = GeomWithData<[f64; 3], u32>;
+
+/// Everything measured, in the planning frame: every point of every view but the support's, with
+/// its patch id (0: in no patch). The support is a plane the planner checks exactly.
+pub struct Obstacles {
+    tree: RTree<Labelled>,
+}
+
+/// A measured point a part of the hand ran into.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// The point, planning frame.
+    pub point: P3,
+    /// Its patch (0: in no patch).
+    pub patch: u32,
+}
+
+/// One link of a digit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Link {
+    /// Base to the middle joint.
+    Proximal,
+    /// Middle joint to the distal joint.
+    Middle,
+    /// Distal joint to the fingertip centre (the fingertip's capsule).
+    Distal,
+}
+
+impl Link {
+    /// The three links, base outwards.
+    pub const ALL: [Link; 3] = [Link::Proximal, Link::Middle, Link::Distal];
+}
+
+/// A part of the hand's collision model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HandPart {
+    /// A digit's link.
+    Link(Digit, Link),
+    /// The palm box.
+    Palm,
+}
+
+impl std::fmt::Display for HandPart {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            HandPart::Link(d, l) => write!(f, "{d} {} link", format!("{l:?}").to_lowercase()),
+            HandPart::Palm => f.write_str("palm"),
+        }
+    }
+}
+
+/// The stage of a grasp at which a part collides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// The hand at its preshape moving along +z_palm from `approach_distance` to the wrist pose.
+    Approach,
+    /// A digit closing from the preshape to its contact.
+    Closure,
+    /// The final posture, with `clearance` kept.
+    Grasp,
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(match self {
+            Stage::Approach => "approach",
+            Stage::Closure => "closure",
+            Stage::Grasp => "grasp",
+        })
+    }
+}
+
+fn aabb(lo: P3, hi: P3) -> AABB<[f64; 3]> {
+    AABB::from_corners([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z])
+}
+
+/// Distance from `p` to the segment `a`–`b`.
+pub fn segment_distance(p: &P3, a: &P3, b: &P3) -> f64 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
+}
+
+/// Distance from `p` to the parallelogram `a`, `b`, `b + u`, `a + u`: the segment a–b swept
+/// along `u`.
+fn swept_segment_distance(p: &P3, a: &P3, b: &P3, u: &V3) -> f64 {
+    let e = b - a;
+    let n = e.cross(u);
+    let nn = n.norm_squared();
+    if nn > 1e-24 {
+        // Inside the parallelogram's projection: the distance to its plane.
+        let w = p - a;
+        let g = [e.dot(&e), e.dot(u), u.dot(u)];
+        let (we, wu) = (w.dot(&e), w.dot(u));
+        let det = g[0] * g[2] - g[1] * g[1];
+        let s = (we * g[2] - wu * g[1]) / det;
+        let t = (wu * g[0] - we * g[1]) / det;
+        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t) {
+            return (w.dot(&n) / nn.sqrt()).abs();
+        }
+    }
+    let (a2, b2) = (a + u, b + u);
+    segment_distance(p, a, b)
+        .min(segment_distance(p, &a2, &b2))
+        .min(segment_distance(p, a, &a2))
+        .min(segment_distance(p, b, &b2))
+}
+
+impl std::fmt::Debug for Obstacles {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "Obstacles({} points)", self.len())
+    }
+}
+
+impl Obstacles {
+    /// The measured points with their patch ids; non-finite points are left out.
+    pub fn new(points: impl IntoIterator<Item = (P3, u32)>) -> Self {
+        let pts: Vec<Labelled> = points
+            .into_iter()
+            .filter(|(p, _)| p.iter().all(|v| v.is_finite()))
+            .map(|(p, l)| GeomWithData::new([p.x, p.y, p.z], l))
+            .collect();
+        Obstacles {
+            tree: RTree::bulk_load(pts),
+        }
+    }
+
+    /// How many points there are.
+    pub fn len(&self) -> usize {
+        self.tree.size()
+    }
+
+    /// Whether nothing was measured.
+    pub fn is_empty(&self) -> bool {
+        self.tree.size() == 0
+    }
+
+    /// The points in the box `lo`..`hi`, with their patches.
+    fn in_envelope(&self, lo: P3, hi: P3) -> impl Iterator<Item = (P3, u32)> + '_ {
+        self.tree
+            .locate_in_envelope(aabb(lo, hi))
+            .map(|q| (P3::from(*q.geom()), q.data))
+    }
+
+    /// The points that could come within `r` of any of `segments`, with their patches.
+    pub fn near_any(&self, segments: &[(P3, P3)], r: f64) -> Vec<(P3, u32)> {
+        let Some(&(a0, _)) = segments.first() else {
+            return Vec::new();
+        };
+        let (mut lo, mut hi) = (a0, a0);
+        for (a, b) in segments {
+            lo = lo.inf(a).inf(b);
+            hi = hi.sup(a).sup(b);
+        }
+        let pad = V3::repeat(r);
+        self.in_envelope(lo - pad, hi + pad).collect()
+    }
+
+    /// The first point within `r` of the segment `a`–`b` swept along `u` (a zero `u`: the
+    /// segment itself) whose patch `ignore` does not set aside.
+    pub fn near_swept_segment(
+        &self,
+        a: &P3,
+        b: &P3,
+        u: &V3,
+        r: f64,
+        ignore: impl Fn(u32) -> bool,
+    ) -> Option<Hit> {
+        let (a2, b2) = (a + u, b + u);
+        let pad = V3::repeat(r);
+        let lo = a.inf(b).inf(&a2).inf(&b2) - pad;
+        let hi = a.sup(b).sup(&a2).sup(&b2) + pad;
+        // The distance to the parallelogram's plane bounds the distance to it from below: most
+        // points are rejected by that alone.
+        let n = (b - a).cross(u);
+        let n = if n.norm_squared() > 1e-24 {
+            n.normalize()
+        } else {
+            V3::zeros()
+        };
+        self.in_envelope(lo, hi)
+            .filter(|(p, l)| (p - a).dot(&n).abs() < r && !ignore(*l))
+            .find(|(p, _)| swept_segment_distance(p, a, b, u) < r)
+            .map(|(point, patch)| Hit { point, patch })
+    }
+
+    /// The first point inside the box `lo`..`hi` of the frame at `pose`, the box extended by
+    /// `sweep` along the frame's −z (the palm box over an approach).
+    pub fn in_box(&self, pose: &Isometry3<f64>, lo: &V3, hi: &V3, sweep: f64) -> Option<Hit> {
+        let lo = V3::new(lo.x, lo.y, lo.z - sweep);
+        let corners: Vec<P3> = (0..8)
+            .map(|k| {
+                let c = V3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                );
+                pose * P3::from(c)
+            })
+            .collect();
+        let (wlo, whi) = corners
+            .iter()
+            .fold((corners[0], corners[0]), |(a, b), c| (a.inf(c), b.sup(c)));
+        self.in_envelope(wlo, whi)
+            .find(|(p, _)| {
+                let q = pose.inverse_transform_point(p);
+                (0..3).all(|i| q[i] > lo[i] && q[i] < hi[i])
+            })
+            .map(|(point, patch)| Hit { point, patch })
+    }
+
+    /// How many points of patch `patch` lie within `r` of `p`.
+    pub fn count_near(&self, p: &P3, r: f64, patch: u32) -> usize {
+        self.tree
+            .locate_within_distance([p.x, p.y, p.z], r * r)
+            .filter(|q| q.data == patch)
+            .count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn swept_segment_distance_by_hand() {
+        // The segment x ∈ [0, 1] at y = z = 0 swept 1 along y: the unit square in z = 0.
+        let (a, b, u) = (P3::origin(), P3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0));
+        let d = |p: P3| swept_segment_distance(&p, &a, &b, &u);
+        assert!((d(P3::new(0.5, 0.5, 0.3)) - 0.3).abs() < 1e-12);
+        assert!((d(P3::new(0.5, 1.4, 0.0)) - 0.4).abs() < 1e-12);
+        assert!((d(P3::new(2.0, 2.0, 0.0)) - 2f64.sqrt()).abs() < 1e-12);
+        // No sweep: the segment.
+        let z = V3::zeros();
+        assert!((swept_segment_distance(&P3::new(0.5, 0.2, 0.0), &a, &b, &z) - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn queries_find_what_is_near_and_only_that() {
+        let pts: Vec<(P3, u32)> = (0..=20)
+            .flat_map(|i| {
+                (0..=20).map(move |j| (P3::new(i as f64 * 0.01, j as f64 * 0.01, 0.0), 7))
+            })
+            .chain([
+                (P3::new(0.1, 0.1, 0.05), 3),
+                (P3::new(f64::NAN, 0.0, 0.0), 1),
+            ])
+            .collect();
+        let o = Obstacles::new(pts);
+        assert_eq!(o.len(), 442);
+        // A segment 4 mm above the plane, radius 5 mm: touches patch 7 unless it is ignored.
+        let (a, b) = (P3::new(0.05, 0.05, 0.004), P3::new(0.15, 0.05, 0.004));
+        let hit = o.near_swept_segment(&a, &b, &V3::zeros(), 0.005, |_| false);
+        assert_eq!(hit.map(|h| h.patch), Some(7));
+        assert!(o
+            .near_swept_segment(&a, &b, &V3::zeros(), 0.005, |l| l == 7)
+            .is_none());
+        // Swept to (y, z) = (0.1, 0.05): through the lone point of patch 3.
+        let up = V3::new(0.0, 0.05, 0.046);
+        let hit = o
+            .near_swept_segment(&a, &b, &up, 0.005, |l| l == 7)
+            .unwrap();
+        assert_eq!(hit.patch, 3);
+        // A box around (0.1, 0.1, 0.05), in a frame turned 90° about z.
+        let pose = Isometry3::new(
+            V3::new(0.1, 0.1, 0.05),
+            V3::z() * std::f64::consts::FRAC_PI_2,
+        );
+        let (lo, hi) = (V3::repeat(-0.002), V3::repeat(0.002));
+        assert_eq!(o.in_box(&pose, &lo, &hi, 0.0).map(|h| h.patch), Some(3));
+        let above = Isometry3::translation(0.1, 0.1, 0.08);
+        assert!(o.in_box(&above, &lo, &hi, 0.0).is_none());
+        // Swept 0.04 along −z from there, it reaches the point.
+        assert_eq!(o.in_box(&above, &lo, &hi, 0.04).map(|h| h.patch), Some(3));
+        assert_eq!(o.count_near(&P3::new(0.1, 0.1, 0.0), 0.0105, 7), 5);
+    }
+}
