@@ -14,10 +14,17 @@
       finger_2_base: [0.030, -0.012, 0.0]
       fingertip_radius: 0.008
       leeway: 0.005
+      link_radius: 0.0              # 0: the fingertip radius
+      palm_box_min: [-0.038, -0.024, -0.025]
+      palm_box_max: [0.038, 0.024, 0.0]
     planner:
       sampling_resolution: 0.001
       useful_decrease: 1.0e-6
       max_friction_coefficient: 1.0
+      approach_distance: 0.10
+      clearance: 0.001
+      edge_margin: 0.003
+      collision_checks: true
     segmentation:
       window: 7
       residual_sigmas: 3.0

@@ -12,6 +12,9 @@ hand:
     middle: [0.0, 1.5707963267948966]
     distal: [0.0, 1.5707963267948966]
     abduction: [0.0, 1.5]
+  link_radius: 0.0                      # proximal and middle capsules (m); 0: fingertip_radius
+  palm_box_min: [-0.038, -0.024, -0.025]  # the palm box, palm frame (m): behind the palm plane
+  palm_box_max: [0.038, 0.024, 0.0]
 planner:
   sampling_resolution: 0.001            # thumb-tip sample spacing (m)
   useful_decrease: 1.0e-6               # variance decrease worth moving off centre (m^2)
@@ -23,3 +26,10 @@ planner:
   height_shift_step: 0.0                # 0: the sampling resolution
   sweep_step: 0.008726646259971648      # 0.5 deg
   trajectory_points: 11
+  approach_distance: 0.10               # the checked approach starts this far back along -z_palm (m)
+  clearance: 0.001                      # at the final posture only contacting distal links nearer (m)
+  edge_margin: 0.003                    # contacts this far inside their patch boundary (m)
+  min_contact_points: 3                 # measured points of its patch a contact needs ...
+  contact_footprint: 0.004              # ... within this radius (m)
+  fit_candidates: 8                     # thumb positions tried, best first, when a grasp collides
+  collision_checks: true                # false and edge_margin 0: the paper's assumptions

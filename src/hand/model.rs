@@ -162,8 +162,10 @@ pub struct HandModel {
     /// Radius of the proximal and middle links' capsules in the collision model, m; 0: the
     /// fingertip radius. (The distal link is the fingertip's capsule.)
     pub link_radius: f64,
-    /// The palm's box in the palm frame, [min corner, max corner], m: behind the palm plane.
-    pub palm_box: [[f64; 3]; 2],
+    /// The palm's box in the palm frame, its lowest corner, m: behind the palm plane (z ≤ 0).
+    pub palm_box_min: [f64; 3],
+    /// The palm box's highest corner, m.
+    pub palm_box_max: [f64; 3],
 }
 
 impl Default for HandModel {
@@ -177,7 +179,8 @@ impl Default for HandModel {
             leeway: 0.005,
             joint_limits: JointLimits::default(),
             link_radius: 0.0,
-            palm_box: [[-0.038, -0.024, -0.025], [0.038, 0.024, 0.0]],
+            palm_box_min: [-0.038, -0.024, -0.025],
+            palm_box_max: [0.038, 0.024, 0.0],
         }
     }
 }
@@ -248,11 +251,10 @@ impl HandModel {
                 self.link_radius
             ));
         }
-        let [lo, hi] = self.palm_box;
+        let (lo, hi) = (self.palm_box_min, self.palm_box_max);
         if !(lo.iter().chain(&hi).all(|c| c.is_finite()) && (0..3).all(|i| lo[i] < hi[i])) {
             return bad(format!(
-                "palm_box = {:?} must be finite with min < max on every axis",
-                self.palm_box
+                "palm_box_min = {lo:?}, palm_box_max = {hi:?} must be finite with min < max on every axis"
             ));
         }
         for (name, b) in [

@@ -396,7 +396,7 @@ fn approach_clear(at: &Attempt, obs: &Obstacles, wrist: &Isometry3<f64>) -> Resu
             }
         }
     }
-    let [lo, hi] = at.hand.palm_box;
+    let (lo, hi) = (at.hand.palm_box_min, at.hand.palm_box_max);
     match obs.in_box(wrist, &V3::from(lo), &V3::from(hi), d) {
         Some(hit) => Err(collision(Stage::Approach, HandPart::Palm, hit)),
         None => Ok(()),

@@ -312,7 +312,7 @@ fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Mark
         shell.clone(),
     );
     capsules.points = links.points.clone();
-    let [lo, hi] = hand.palm_box;
+    let (lo, hi) = (hand.palm_box_min, hand.palm_box_max);
     let mut palm = marker(header, "hand_collision", 1, Marker::CUBE, 0.0, shell);
     let centre = V3::new(lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]) * 0.5;
     palm.pose = pose(&(g.wrist_pose * nalgebra::Translation3::from(centre)));
