@@ -76,18 +76,8 @@ fn bench(c: &mut Criterion) {
             seed: 3,
             ..Default::default()
         };
-        let scans: Vec<_> = azimuths
-            .iter()
-            .enumerate()
-            .map(|(v, a)| {
-                preshape::sim::scan(
-                    &scene,
-                    &preshape::sim::view_from(a.to_radians()),
-                    v as u32,
-                    &striper,
-                )
-            })
-            .collect();
+        let poses = azimuths.map(|a| preshape::sim::view_from(a.to_radians()));
+        let scans = preshape::sim::scan_views(&scene, &poses, &striper);
         let views: Vec<_> = scans.iter().map(|s| s.view_input()).collect();
         let segs =
             preshape::segment_views(&views, &preshape::SegmentationParams::default()).unwrap();

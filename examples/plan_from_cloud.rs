@@ -5,7 +5,7 @@
 //! `cargo run --release --example plan_from_cloud`
 
 use nalgebra::Isometry3;
-use preshape::sim::{default_views, scan, Scene, Solid, StriperConfig};
+use preshape::sim::{default_views, scan_views, Scene, Solid, StriperConfig};
 use preshape::{plan, segment_views, PlannerConfig, SegmentationParams, ViewInput};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -16,11 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         noise: 0.0003,
         ..Default::default()
     };
-    let scans: Vec<_> = default_views()
-        .iter()
-        .enumerate()
-        .map(|(v, pose)| scan(&object, pose, v as u32, &striper))
-        .collect();
+    let scans = scan_views(&object, &default_views(), &striper);
     let views: Vec<ViewInput> = scans
         .iter()
         .map(|s| ViewInput {

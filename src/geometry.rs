@@ -260,6 +260,15 @@ impl Polygon2 {
 
 /// Distance from `p` to the segment `a`–`b`.
 pub fn distance_to_segment_2d(p: &P2, a: &P2, b: &P2) -> f64 {
+    segment_distance(p, a, b)
+}
+
+/// Distance from `p` to the segment `a`–`b`, in any dimension.
+pub fn segment_distance<const D: usize>(
+    p: &nalgebra::Point<f64, D>,
+    a: &nalgebra::Point<f64, D>,
+    b: &nalgebra::Point<f64, D>,
+) -> f64 {
     let ab = b - a;
     let l2 = ab.norm_squared();
     let t = if l2 > 0.0 {

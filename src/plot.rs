@@ -47,7 +47,7 @@ pub struct Figure {
     pub notes: Vec<String>,
 }
 
-const LEGEND: &str = "joints and fingertips as circles, links as lines; blue: fingertip trajectories from the preshape to the contacts (dots)";
+const LEGEND: &str = "links as lines, joints and fingertips as circles, the palm box dashed; blue: fingertip paths to the contacts (dots)";
 const TABLE_FILL: &str = "#f2f2f2";
 const FEATURE_FILL: &str = "#cfe2f3";
 const PATCH_STROKE: &str = "#4d4d4d";
@@ -55,14 +55,47 @@ const HAND: &str = "#1a1a1a";
 const REACHED: &str = "#1f77b4";
 const MISSED: &str = "#d62728";
 
-/// The hand's links, joints and fingertips at `posture`-like joints through `wrist`.
+/// The collision model's palm box, dashed: its two faces parallel to the palm and the edges
+/// between them.
+fn palm_box_shapes(hand: &HandModel, wrist: &Isometry3<f64>) -> Vec<Shape> {
+    let (lo, hi) = (hand.palm_box_min, hand.palm_box_max);
+    let corner = |x: f64, y: f64, z: f64| wrist * P3::new(x, y, z);
+    let face = |z: f64| {
+        vec![
+            corner(lo[0], lo[1], z),
+            corner(hi[0], lo[1], z),
+            corner(hi[0], hi[1], z),
+            corner(lo[0], hi[1], z),
+            corner(lo[0], lo[1], z),
+        ]
+    };
+    let dashed = |points: Vec<P3>| Shape::Line {
+        points,
+        stroke: HAND,
+        width: 1.0,
+        dashed: true,
+    };
+    let mut v = vec![dashed(face(lo[2])), dashed(face(hi[2]))];
+    for (x, y) in [
+        (lo[0], lo[1]),
+        (hi[0], lo[1]),
+        (hi[0], hi[1]),
+        (lo[0], hi[1]),
+    ] {
+        v.push(dashed(vec![corner(x, y, lo[2]), corner(x, y, hi[2])]));
+    }
+    v
+}
+
+/// The hand's links, joints and fingertips at `posture`-like joints through `wrist`, and the
+/// palm box of its collision model.
 fn hand_shapes(
     hand: &HandModel,
     wrist: &Isometry3<f64>,
     joints: impl Fn(Digit) -> crate::hand::DigitJoints,
     abduction: f64,
 ) -> Vec<Shape> {
-    let mut v = Vec::new();
+    let mut v = palm_box_shapes(hand, wrist);
     let bases: Vec<P3> = Digit::ALL.iter().map(|d| wrist * hand.base(*d)).collect();
     v.push(Shape::Line {
         points: vec![bases[0], bases[1], bases[2], bases[0]],
@@ -544,10 +577,11 @@ mod tests {
         let (p, g) = cuboid_grasp();
         let f = Figure::grasp(&p, &g, &HandModel::default());
         let svg = f.svg(1000);
-        // Per view: the table square and 5 object faces; the palm, 3 digits and 3 trajectories;
-        // 3 joints per digit, 3 fingertips at the preshape and at contact, 3 contact dots.
+        // Per view: the table square and 5 object faces; the palm box (2 faces, 4 edges), the
+        // palm, 3 digits and 3 trajectories; 3 joints per digit, 3 fingertips at the preshape and
+        // at contact, 3 contact dots.
         assert_eq!(svg.matches("<polygon").count(), 2 * 6);
-        assert_eq!(svg.matches("<polyline").count(), 2 * (1 + 3 + 3));
+        assert_eq!(svg.matches("<polyline").count(), 2 * (6 + 1 + 3 + 3));
         assert_eq!(svg.matches("<circle").count(), 2 * (9 + 3 + 3 + 3));
         // In the top view the cuboid's 60 × 40 mm top keeps its 3:2 aspect ratio.
         let (w, h) = svg

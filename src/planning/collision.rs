@@ -6,6 +6,7 @@
 //! axis, or inside the palm box. Points between the 1 mm samples of a surface, and the noise of
 //! each point, are covered by the clearance the grasp check keeps at the final posture.
 
+pub use crate::geometry::segment_distance;
 use crate::geometry::{P3, V3};
 use crate::hand::Digit;
 use nalgebra::Isometry3;
@@ -85,18 +86,6 @@ impl std::fmt::Display for Stage {
 
 fn aabb(lo: P3, hi: P3) -> AABB<[f64; 3]> {
     AABB::from_corners([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z])
-}
-
-/// Distance from `p` to the segment `a`–`b`.
-pub fn segment_distance(p: &P3, a: &P3, b: &P3) -> f64 {
-    let ab = b - a;
-    let l2 = ab.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm()
 }
 
 /// Distance from `p` to the parallelogram `a`, `b`, `b + u`, `a + u`: the segment a–b swept

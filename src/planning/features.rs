@@ -87,33 +87,43 @@ impl std::fmt::Display for FeatureVerdict {
     }
 }
 
+/// A patch whose data cannot be used, with the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidPatch(pub String);
+
 /// Checks what a patch from outside the core must satisfy before any geometry is done with it.
-pub fn validate_patch(p: &SurfacePatch) -> Result<(), String> {
+pub fn validate_patch(p: &SurfacePatch) -> Result<(), InvalidPatch> {
     if p.boundary.len() < 3 {
-        return Err(format!("boundary has {} vertices", p.boundary.len()));
+        return Err(InvalidPatch(format!(
+            "boundary has {} vertices",
+            p.boundary.len()
+        )));
     }
     if let Some(i) = p.boundary.iter().position(|v| !all_finite(v)) {
-        return Err(format!("boundary vertex {i} is not finite"));
+        return Err(InvalidPatch(format!("boundary vertex {i} is not finite")));
     }
     if !(all_finite(&p.centroid) && p.normal.iter().all(|c| c.is_finite())) {
-        return Err("centroid or normal is not finite".into());
+        return Err(InvalidPatch("centroid or normal is not finite".into()));
     }
     if (p.normal.norm() - 1.0).abs() > 1e-6 {
-        return Err("normal is not a unit vector".into());
+        return Err(InvalidPatch("normal is not a unit vector".into()));
     }
     if !(p.area.is_finite() && p.area > 0.0) {
-        return Err(format!("area {} is not positive", p.area));
+        return Err(InvalidPatch(format!("area {} is not positive", p.area)));
     }
     if let Some(plane) = p.plane() {
         if !(plane.offset.is_finite() && plane.normal.iter().all(|c| c.is_finite())) {
-            return Err("plane parameters are not finite".into());
+            return Err(InvalidPatch("plane parameters are not finite".into()));
         }
         if let Some(i) = p
             .boundary
             .iter()
             .position(|v| plane.signed_distance(v).abs() > crate::surface::PLANARITY_TOLERANCE)
         {
-            return Err(format!("boundary vertex {i} is off the patch plane"));
+            return Err(InvalidPatch(format!(
+                "boundary vertex {i} is off the patch plane"
+            )));
         }
     }
     Ok(())
@@ -121,7 +131,7 @@ pub fn validate_patch(p: &SurfacePatch) -> Result<(), String> {
 
 /// Classifies one patch.
 pub fn classify(p: &SurfacePatch, hand: &HandModel, params: &PlannerParams) -> FeatureVerdict {
-    if let Err(s) = validate_patch(p) {
+    if let Err(InvalidPatch(s)) = validate_patch(p) {
         return FeatureVerdict::Invalid(s);
     }
     if p.support {

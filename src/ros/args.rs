@@ -18,8 +18,25 @@ pub struct RosArgs {
     pub params_files: Vec<String>,
 }
 
+/// ROS arguments or a parameter file that do not say what they must, with the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ArgsError(pub String);
+
+impl From<&str> for ArgsError {
+    fn from(why: &str) -> Self {
+        ArgsError(why.into())
+    }
+}
+
+impl From<String> for ArgsError {
+    fn from(why: String) -> Self {
+        ArgsError(why)
+    }
+}
+
 /// Parses the arguments after `--ros-args` (up to a lone `--`).
-pub fn parse(args: &[String]) -> Result<RosArgs, String> {
+pub fn parse(args: &[String]) -> Result<RosArgs, ArgsError> {
     let mut r = RosArgs::default();
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -52,7 +69,7 @@ pub fn parse(args: &[String]) -> Result<RosArgs, String> {
             "--log-level" | "--enclave" => {
                 it.next();
             }
-            other => return Err(format!("unknown ROS argument {other:?}")),
+            other => return Err(format!("unknown ROS argument {other:?}").into()),
         }
     }
     Ok(r)
@@ -60,7 +77,7 @@ pub fn parse(args: &[String]) -> Result<RosArgs, String> {
 
 /// The `ros__parameters` of a parameter file that apply to the node `/ns/name` (wildcard `/**`
 /// first, then the node's own entries, later overriding earlier).
-pub fn node_parameters(text: &str, namespace: &str, name: &str) -> Result<Mapping, String> {
+pub fn node_parameters(text: &str, namespace: &str, name: &str) -> Result<Mapping, ArgsError> {
     let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| format!("parameter file: {e}"))?;
     let Value::Mapping(top) = doc else {
         return Err("parameter file: the top level must be a mapping of node names".into());

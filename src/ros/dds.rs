@@ -92,11 +92,8 @@ pub(crate) fn subscribe<T: RosMessage + 'static>(
     qos: QosProfile,
 ) -> Result<ros2_client::Subscription<T>, RosError> {
     let t = topic(node, name, T::TYPE_NAME, &qos)?;
-    node.create_subscription::<T>(&t, None)
-        .map_err(|e| RosError::Topic {
-            topic: name.to_string(),
-            reason: format!("subscribing: {e:?}"),
-        })
+    let made = node.create_subscription::<T>(&t, None);
+    made.map_err(|e| endpoint_error(name, "subscribing", e))
 }
 
 /// A publisher on `name` for messages of type `T`.
@@ -106,9 +103,13 @@ pub(crate) fn publisher<T: RosMessage>(
     qos: QosProfile,
 ) -> Result<ros2_client::Publisher<T>, RosError> {
     let t = topic(node, name, T::TYPE_NAME, &qos)?;
-    node.create_publisher::<T>(&t, None)
-        .map_err(|e| RosError::Topic {
-            topic: name.to_string(),
-            reason: format!("publishing: {e:?}"),
-        })
+    let made = node.create_publisher::<T>(&t, None);
+    made.map_err(|e| endpoint_error(name, "publishing", e))
+}
+
+fn endpoint_error(topic: &str, doing: &str, e: impl std::fmt::Debug) -> RosError {
+    RosError::Topic {
+        topic: topic.to_string(),
+        reason: format!("{doing}: {e:?}"),
+    }
 }

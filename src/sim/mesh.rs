@@ -4,7 +4,7 @@ use crate::geometry::P3;
 use crate::sim::Mesh;
 
 /// Reads a Wavefront OBJ file's triangles (all objects merged; polygons are triangulated).
-pub fn load_obj(path: &std::path::Path) -> Result<Mesh, String> {
+pub fn load_obj(path: &std::path::Path) -> Result<Mesh, crate::sim::FileError> {
     let (models, _) = tobj::load_obj(
         path,
         &tobj::LoadOptions {
@@ -13,13 +13,16 @@ pub fn load_obj(path: &std::path::Path) -> Result<Mesh, String> {
             ..Default::default()
         },
     )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    .map_err(|e| crate::sim::FileError(format!("{}: {e}", path.display())))?;
     let mut mesh = Mesh::default();
     for m in models {
         let base = mesh.vertices.len() as u32;
         let pos = &m.mesh.positions;
         if pos.iter().any(|c| !c.is_finite()) {
-            return Err(format!("{}: non-finite vertex coordinates", path.display()));
+            return Err(crate::sim::FileError(format!(
+                "{}: non-finite vertex coordinates",
+                path.display()
+            )));
         }
         mesh.vertices.extend(
             pos.chunks_exact(3)
@@ -28,14 +31,20 @@ pub fn load_obj(path: &std::path::Path) -> Result<Mesh, String> {
         let n = (pos.len() / 3) as u32;
         for t in m.mesh.indices.chunks_exact(3) {
             if t.iter().any(|&i| i >= n) {
-                return Err(format!("{}: face index out of range", path.display()));
+                return Err(crate::sim::FileError(format!(
+                    "{}: face index out of range",
+                    path.display()
+                )));
             }
             mesh.triangles.push([t[0] + base, t[1] + base, t[2] + base]);
             mesh.labels.push(0);
         }
     }
     if mesh.triangles.is_empty() {
-        return Err(format!("{}: no faces", path.display()));
+        return Err(crate::sim::FileError(format!(
+            "{}: no faces",
+            path.display()
+        )));
     }
     Ok(mesh)
 }

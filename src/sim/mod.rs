@@ -8,6 +8,11 @@ mod solids;
 mod striper;
 
 pub use mesh::load_obj;
+
+/// A mesh or PCD file the simulator cannot read, with the reason (and the file, where known).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct FileError(pub String);
 pub use scene::{FaceTruth, Mesh, Scene, FIRST_OBJECT_LABEL, TABLE_LABEL};
 pub use solids::{face_is_consistent, table_patch, Face, Solid};
-pub use striper::{default_views, look_at, scan, view_from, RangeScan, StriperConfig};
+pub use striper::{default_views, look_at, scan, scan_views, view_from, RangeScan, StriperConfig};

@@ -40,12 +40,16 @@ pub struct PcdScan {
 }
 
 /// Reads a file written by [`write`] (binary x y z label, VIEWPOINT).
-pub fn read(input: &mut impl BufRead) -> Result<PcdScan, String> {
+pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::sim::FileError> {
     let (mut w, mut h, mut pose) = (0usize, 0usize, Isometry3::identity());
     loop {
         let mut line = String::new();
-        if input.read_line(&mut line).map_err(|e| e.to_string())? == 0 {
-            return Err("PCD header ends before DATA".into());
+        if input
+            .read_line(&mut line)
+            .map_err(|e| crate::sim::FileError(e.to_string()))?
+            == 0
+        {
+            return Err(crate::sim::FileError("PCD header ends before DATA".into()));
         }
         let mut it = line.split_whitespace();
         match it.next() {
@@ -53,25 +57,37 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, String> {
                 if line.split_whitespace().skip(1).collect::<Vec<_>>()
                     != ["x", "y", "z", "label"] =>
             {
-                return Err(format!(
+                return Err(crate::sim::FileError(format!(
                     "PCD fields must be x y z label, not: {}",
                     line.trim()
-                ));
+                )));
             }
-            Some("WIDTH") => w = it.next().and_then(|v| v.parse().ok()).ok_or("bad WIDTH")?,
-            Some("HEIGHT") => h = it.next().and_then(|v| v.parse().ok()).ok_or("bad HEIGHT")?,
+            Some("WIDTH") => {
+                w = it
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .ok_or_else(|| crate::sim::FileError("bad WIDTH".into()))?
+            }
+            Some("HEIGHT") => {
+                h = it
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .ok_or_else(|| crate::sim::FileError("bad HEIGHT".into()))?
+            }
             Some("VIEWPOINT") => {
                 let v: Vec<f64> = it.filter_map(|s| s.parse().ok()).collect();
                 if v.len() != 7 || v.iter().any(|c| !c.is_finite()) {
-                    return Err("VIEWPOINT needs 7 finite numbers".into());
+                    return Err(crate::sim::FileError(
+                        "VIEWPOINT needs 7 finite numbers".into(),
+                    ));
                 }
                 // Any non-zero quaternion is normalised; a zero one is no rotation at all.
                 let q = Quaternion::new(v[3], v[4], v[5], v[6]);
                 if q.norm() < 1e-6 {
-                    return Err(format!(
+                    return Err(crate::sim::FileError(format!(
                         "VIEWPOINT rotation (w x y z) is zero: {}",
                         line.trim()
-                    ));
+                    )));
                 }
                 pose = Isometry3::from_parts(
                     Translation3::new(v[0], v[1], v[2]),
@@ -80,7 +96,9 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, String> {
             }
             Some("DATA") => {
                 if it.next() != Some("binary") {
-                    return Err("only DATA binary is supported".into());
+                    return Err(crate::sim::FileError(
+                        "only DATA binary is supported".into(),
+                    ));
                 }
                 break;
             }
@@ -90,11 +108,11 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, String> {
     let n = w
         .checked_mul(h)
         .filter(|n| *n <= 64 << 20)
-        .ok_or("WIDTH × HEIGHT too large")?;
+        .ok_or_else(|| crate::sim::FileError("WIDTH × HEIGHT too large".into()))?;
     let mut buf = vec![0u8; n * 16];
     input
         .read_exact(&mut buf)
-        .map_err(|e| format!("PCD data truncated: {e}"))?;
+        .map_err(|e| crate::sim::FileError(format!("PCD data truncated: {e}")))?;
     let f = |i: usize| f32::from_le_bytes(buf[i..i + 4].try_into().expect("4 bytes"));
     let points = (0..n)
         .map(|k| [f(16 * k), f(16 * k + 4), f(16 * k + 8)])

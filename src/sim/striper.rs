@@ -204,6 +204,15 @@ fn z_buffer(scene: &Scene, sensor_pose: &Isometry3<f64>, cfg: &StriperConfig) ->
     }
 }
 
+/// One scan of `scene` from each of `poses` (view 0, 1, …).
+pub fn scan_views(scene: &Scene, poses: &[Isometry3<f64>], cfg: &StriperConfig) -> Vec<RangeScan> {
+    poses
+        .iter()
+        .enumerate()
+        .map(|(v, pose)| scan(scene, pose, v as u32, cfg))
+        .collect()
+}
+
 /// Scans `scene` from `sensor_pose` with a z-buffer over the orthographic grid.
 pub fn scan(
     scene: &Scene,

@@ -14,7 +14,7 @@ use preshape::ros::msgs::std_msgs::msg::Header;
 use preshape::ros::{plan_pair, PairOutput};
 use preshape::segmentation::SegmentationParams;
 use preshape::sim::Solid;
-use preshape::sim::{scan, view_from, StriperConfig};
+use preshape::sim::{scan_views, view_from, StriperConfig};
 use preshape::sim::{Scene, TABLE_LABEL};
 use preshape::{Digit, PlannerConfig, Strategy};
 use std::collections::BTreeSet;
@@ -43,11 +43,8 @@ fn pipeline_with(scene: &Scene, azimuths: &[f64], planner: &PlannerConfig) -> Pa
         seed: 3,
         ..Default::default()
     };
-    let scans: Vec<_> = azimuths
-        .iter()
-        .enumerate()
-        .map(|(v, az)| scan(scene, &view_from(az.to_radians()), v as u32, &cfg))
-        .collect();
+    let poses: Vec<_> = azimuths.iter().map(|a| view_from(a.to_radians())).collect();
+    let scans = scan_views(scene, &poses, &cfg);
     let clouds: Vec<_> = scans
         .iter()
         .map(|s| {

@@ -81,7 +81,7 @@ fn scans_survive_pcd_and_pointcloud2_round_trips() {
         let Err(e) = preshape::sim::pcd::read(&mut std::io::Cursor::new(&edited)) else {
             panic!("{bad} was read as a pose");
         };
-        assert!(e.contains("VIEWPOINT"), "{e}");
+        assert!(e.to_string().contains("VIEWPOINT"), "{e}");
     }
     let cloud = pointcloud::build(Default::default(), s.width, s.height, &s.points, &s.labels);
     let read = pointcloud::read(&cloud, 1 << 20).unwrap();

@@ -8,7 +8,7 @@ use crate::common::{digit_points, triangle_distance};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use preshape::geometry::{PlaneBasis, Polygon2, P2, P3, V3};
 use preshape::hand::{DigitJoints, HandPosture};
-use preshape::sim::{default_views, scan, Scene, Solid, StriperConfig};
+use preshape::sim::{default_views, scan_views, Scene, Solid, StriperConfig};
 use preshape::surface::Surface;
 use preshape::{obstacles_of, plan_among, PlannedGrasp, PlannerConfig, SegmentationParams};
 use preshape::{segment_views, ViewInput};
@@ -173,6 +173,32 @@ fn capsules(p: &HandPosture, wrist: &Isometry3<f64>) -> Vec<(usize, usize, P3, P
     out
 }
 
+/// Every link that reaches more than 1 mm into the true mesh at a posture (the fingertips
+/// excepted at contact).
+fn penetrations(
+    g: &PlannedGrasp,
+    posture: &HandPosture,
+    wrist: &Isometry3<f64>,
+    at_contact: bool,
+    at: &str,
+    tris: &[([P3; 3], V3)],
+) -> Vec<String> {
+    capsules(posture, wrist)
+        .into_iter()
+        .filter(|&(_, l, ..)| !(at_contact && l == 2))
+        .filter_map(|(d, l, a, b, r)| {
+            let dist = capsule_mesh_distance(&a, &b, tris);
+            (dist < r - 0.001).then(|| {
+                format!(
+                    "{}: {at}: digit {d} link {l} {:.1} mm into the mesh",
+                    g.id,
+                    (r - dist) * 1e3
+                )
+            })
+        })
+        .collect()
+}
+
 /// Why a grasp is not physically valid, by the checks here; empty when it is.
 fn violations(
     g: &PlannedGrasp,
@@ -186,16 +212,8 @@ fn violations(
     for k in 0..=40 {
         let back = APPROACH * (1.0 - k as f64 / 40.0);
         let w = Translation3::from(-z * back) * g.wrist_pose;
-        for (d, l, a, b, r) in capsules(&g.pre_grasp_posture, &w) {
-            let dist = capsule_mesh_distance(&a, &b, tris);
-            if dist < r - 0.001 {
-                out.push(format!(
-                    "{}: approach {back:.3} m back: digit {d} link {l} {:.1} mm into the mesh",
-                    g.id,
-                    (r - dist) * 1e3
-                ));
-            }
-        }
+        let at = format!("approach {back:.3} m back");
+        out.extend(penetrations(g, &g.pre_grasp_posture, &w, false, &at, tris));
         let inv = w.inverse();
         let inside = surface.iter().find(|p| {
             let q = inv * *p;
@@ -211,19 +229,15 @@ fn violations(
     // Closure: every published trajectory point; the contacting fingertips at the end excepted.
     let last = g.grasp_posture.len() - 1;
     for (k, tp) in g.grasp_posture.iter().enumerate() {
-        for (d, l, a, b, r) in capsules(&tp.posture, &g.wrist_pose) {
-            if k == last && l == 2 {
-                continue;
-            }
-            let dist = capsule_mesh_distance(&a, &b, tris);
-            if dist < r - 0.001 {
-                out.push(format!(
-                    "{}: closure point {k}: digit {d} link {l} {:.1} mm into the mesh",
-                    g.id,
-                    (r - dist) * 1e3
-                ));
-            }
-        }
+        let at = format!("closure point {k}");
+        out.extend(penetrations(
+            g,
+            &tp.posture,
+            &g.wrist_pose,
+            k == last,
+            &at,
+            tris,
+        ));
     }
     // Contacts: on the true face they claim, normal right, away from that face's true edges.
     for c in &g.contacts {
@@ -292,11 +306,7 @@ fn plan_on(scene: &Scene, cfg: &PlannerConfig, with_obstacles: bool) -> Planned 
         noise: 0.0003,
         ..Default::default()
     };
-    let scans: Vec<_> = default_views()
-        .iter()
-        .enumerate()
-        .map(|(v, p)| scan(scene, p, v as u32, &striper))
-        .collect();
+    let scans = scan_views(scene, &default_views(), &striper);
     let views: Vec<ViewInput> = scans.iter().map(|s| s.view_input()).collect();
     let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
     let obstacles = obstacles_of(&views, &segs);
@@ -380,11 +390,7 @@ fn edge_margin_covers_how_far_segmented_boundaries_overshoot_true_edges() {
                 seed,
                 ..Default::default()
             };
-            let scans: Vec<_> = default_views()
-                .iter()
-                .enumerate()
-                .map(|(v, p)| scan(&scene, p, v as u32, &striper))
-                .collect();
+            let scans = scan_views(&scene, &default_views(), &striper);
             let views: Vec<ViewInput> = scans.iter().map(|s| s.view_input()).collect();
             let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
             for patch in segs.iter().flat_map(|s| &s.patches) {

@@ -181,7 +181,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Simulate { scene, out, .. } => simulate::to_pcd(&scene, &out),
         Command::Replay(c) => c.run(),
         Command::Node { ros_args } => {
-            let ros = preshape::ros::args::parse(&ros_args).map_err(anyhow::Error::msg)?;
+            let ros = preshape::ros::args::parse(&ros_args)?;
             Ok(preshape::ros::run(&ros)?)
         }
         Command::Play { bag, delay, rate } => Ok(preshape::ros::tools::play(&bag, delay, rate)?),

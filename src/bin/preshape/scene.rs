@@ -72,7 +72,7 @@ impl SceneArgs {
 
     pub fn scene(&self) -> Result<Scene> {
         if let Some(path) = &self.mesh {
-            let raw = preshape::sim::load_obj(path).map_err(anyhow::Error::msg)?;
+            let raw = preshape::sim::load_obj(path)?;
             let name = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
