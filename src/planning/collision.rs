@@ -6,8 +6,7 @@
 //! axis, or inside the palm box. Points between the 1 mm samples of a surface, and the noise of
 //! each point, are covered by the clearance the grasp check keeps at the final posture.
 
-pub use crate::geometry::segment_distance;
-use crate::geometry::{P3, V3};
+use crate::geometry::{segment_distance, P3, V3};
 use crate::hand::Digit;
 use nalgebra::Isometry3;
 use rstar::{primitives::GeomWithData, RTree, AABB};
@@ -147,20 +146,6 @@ impl Obstacles {
         self.tree
             .locate_in_envelope(aabb(lo, hi))
             .map(|q| (P3::from(*q.geom()), q.data))
-    }
-
-    /// The points that could come within `r` of any of `segments`, with their patches.
-    pub fn near_any(&self, segments: &[(P3, P3)], r: f64) -> Vec<(P3, u32)> {
-        let Some(&(a0, _)) = segments.first() else {
-            return Vec::new();
-        };
-        let (mut lo, mut hi) = (a0, a0);
-        for (a, b) in segments {
-            lo = lo.inf(a).inf(b);
-            hi = hi.sup(a).sup(b);
-        }
-        let pad = V3::repeat(r);
-        self.in_envelope(lo - pad, hi + pad).collect()
     }
 
     /// The first point within `r` of the segment `a`–`b` swept along `u` (a zero `u`: the
