@@ -271,11 +271,6 @@ impl PatchRegion {
     pub fn boundary_distance(&self, p: &P3) -> f64 {
         self.polygon.boundary_distance(&self.basis.to_2d(p))
     }
-
-    /// Whether a point on (or near) the patch plane falls inside the boundary.
-    pub fn contains(&self, p: &P3, tol: f64) -> bool {
-        self.polygon.contains(&self.basis.to_2d(p), tol)
-    }
 }
 
 #[cfg(test)]

@@ -87,8 +87,12 @@ pub fn plan_pair(
     let plan = if patches.is_empty() {
         Plan::default()
     } else {
-        let obstacles = crate::obstacles_of(&inputs, &segs);
-        planner::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner)?
+        // The index costs a few milliseconds a pair: build it only when it will be used.
+        let obstacles = cfg
+            .planner
+            .collision_checks
+            .then(|| crate::obstacles_of(&inputs, &segs));
+        planner::plan_among(&patches, obstacles.as_ref(), &cfg.hand, &cfg.planner)?
     };
     let t_plan = t2.elapsed().as_secs_f64();
     let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];
