@@ -1,14 +1,18 @@
 //! Planner speed: one candidate set at 1 mm sampling, and every set on the six-plane polyhedron;
 //! then with the validity checks on range data (whole-hand collisions, contacts backed by data):
-//! the whole planning stage of a pair of simulated views, the obstacle index included.
+//! the whole planning stage of each shipped bag's first pair, the obstacle index included.
 //! Targets: 0.1 ms per candidate set on exact faces; with collision checks 0.3 ms per set on the
 //! cuboid and 5 ms for a pair's planning.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use preshape::details::candidates::CandidateSet;
-use preshape::details::planner::{plan, plan_set};
+use preshape::details::planner::{plan, plan_set, plan_set_among};
 use preshape::details::quality::{min_friction, PlanarContact};
 use preshape::geometry::{Plane, P2, V2};
+use preshape::ros::msgs::decode;
+use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
+use preshape::ros::msgs::tf2_msgs::msg::TFMessage;
+use preshape::ros::pointcloud::CloudPoints;
 use preshape::sim::{table_patch, Solid};
 use preshape::surface::SurfacePatch;
 use preshape::{HandModel, PlannerParams, Strategy};
@@ -60,54 +64,100 @@ fn bench(c: &mut Criterion) {
     c.bench_function("plan/six_plane_polyhedron (12 sets x 2 strategies)", |b| {
         b.iter(|| plan(black_box(&poly), &hand, &params).unwrap())
     });
-    // Range data: both striper views of the cuboid and the polyhedron, 0.3 mm noise.
+    // Range data: the first pair of each shipped bag (both striper views, 0.3 mm noise),
+    // segmented once; what is timed is the job's planning stage, the obstacle index included.
     let cfg = preshape::PlannerConfig::default();
-    for (name, solid, azimuths) in [
-        (
-            "cuboid",
-            Solid::cuboid(0.060, 0.040, 0.080),
-            [225.0f64, 45.0],
-        ),
-        ("polyhedron", Solid::six_plane_polyhedron(), [90.0, 270.0]),
-    ] {
-        let scene = preshape::sim::Scene::from_solid(&solid, &nalgebra::Isometry3::identity());
-        let striper = preshape::sim::StriperConfig {
-            noise: 0.0003,
-            seed: 3,
-            ..Default::default()
-        };
-        let poses = azimuths.map(|a| preshape::sim::view_from(a.to_radians()));
-        let scans = preshape::sim::scan_views(&scene, &poses, &striper);
-        let views: Vec<_> = scans.iter().map(|s| s.view_input()).collect();
+    for name in ["polyhedron", "cuboid", "prism", "cylinder"] {
+        let bag = preshape::bag::read(std::path::Path::new(&format!(
+            "{}/bags/{name}.mcap",
+            env!("CARGO_MANIFEST_DIR")
+        )))
+        .unwrap();
+        let mut tf = preshape::ros::TfBuffer::default();
+        for m in bag.iter().filter(|m| m.topic == "/tf_static") {
+            tf.add(&decode::<TFMessage>(&m.data).unwrap());
+        }
+        let clouds: Vec<(CloudPoints, nalgebra::Isometry3<f64>)> =
+            ["/striper/view_a/points", "/striper/view_b/points"]
+                .iter()
+                .map(|t| {
+                    let m = bag.iter().find(|m| m.topic == *t).unwrap();
+                    let c: PointCloud2 = decode(&m.data).unwrap();
+                    let pose = tf.lookup(&c.header.frame_id, "world").unwrap();
+                    (preshape::ros::pointcloud::read(&c, u64::MAX).unwrap(), pose)
+                })
+                .collect();
+        let views: Vec<preshape::ViewInput> = clouds
+            .iter()
+            .enumerate()
+            .map(|(v, (c, pose))| preshape::ViewInput {
+                view: v as u32,
+                width: c.width,
+                height: c.height,
+                points: &c.points,
+                sensor_pose: *pose,
+            })
+            .collect();
         let segs =
             preshape::segment_views(&views, &preshape::SegmentationParams::default()).unwrap();
         let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
-        c.bench_function(
-            &format!("validity/{name}: obstacle index of both views"),
-            |b| b.iter(|| preshape::obstacles_of(black_box(&views), &segs)),
-        );
         let obstacles = preshape::obstacles_of(&views, &segs);
         let plan =
             preshape::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
         let sets = plan.attempts.len() / 2;
-        c.bench_function(
-            &format!("validity/{name}: plan_among, {sets} sets x 2 strategies"),
-            |b| {
-                b.iter(|| {
-                    preshape::plan_among(
-                        black_box(&patches),
-                        Some(&obstacles),
-                        &cfg.hand,
-                        &cfg.planner,
-                    )
-                    .unwrap()
-                })
-            },
+        let label = format!(
+            "validity/bags/{name}.mcap pair 1 ({} points, {sets} sets x 2 strategies)",
+            obstacles.len()
         );
-        c.bench_function(
-            &format!("validity/{name}: the same, no collision checks"),
-            |b| b.iter(|| preshape::plan(black_box(&patches), &cfg.hand, &cfg.planner).unwrap()),
-        );
+        c.bench_function(&format!("{label}: planning stage"), |b| {
+            b.iter(|| {
+                let o = preshape::obstacles_of(black_box(&views), &segs);
+                preshape::plan_among(&patches, Some(&o), &cfg.hand, &cfg.planner).unwrap()
+            })
+        });
+        c.bench_function(&format!("{label}: obstacle index"), |b| {
+            b.iter(|| preshape::obstacles_of(black_box(&views), &segs))
+        });
+        c.bench_function(&format!("{label}: plan_among"), |b| {
+            b.iter(|| {
+                preshape::plan_among(
+                    black_box(&patches),
+                    Some(&obstacles),
+                    &cfg.hand,
+                    &cfg.planner,
+                )
+                .unwrap()
+            })
+        });
+        c.bench_function(&format!("{label}: plan, no collision checks"), |b| {
+            b.iter(|| preshape::plan(black_box(&patches), &cfg.hand, &cfg.planner).unwrap())
+        });
+        if name == "cuboid" {
+            // One candidate set and strategy with every check: the cuboid's first.
+            let by_id: HashMap<u32, &SurfacePatch> = patches.iter().map(|p| (p.id, p)).collect();
+            let support = patches.iter().find(|p| p.support).and_then(|p| p.plane());
+            let first = &plan.attempts[0];
+            c.bench_function(
+                &format!(
+                    "validity/bags/cuboid.mcap pair 1: one set ({}), P1, every check",
+                    first.set
+                ),
+                |b| {
+                    b.iter(|| {
+                        plan_set_among(
+                            black_box(&first.set),
+                            Strategy::P1,
+                            &by_id,
+                            support.as_ref(),
+                            Some(&obstacles),
+                            &cfg.hand,
+                            &cfg.planner,
+                        )
+                        .unwrap()
+                    })
+                },
+            );
+        }
     }
     let contacts = [
         PlanarContact {

@@ -23,7 +23,8 @@
       max_friction_coefficient: 1.0
       approach_distance: 0.10
       clearance: 0.001
-      edge_margin: 0.003
+      edge_margin: 0.00175
+      boundary_overshoot: 0.00125
       collision_checks: true
     segmentation:
       window: 7

@@ -3,4 +3,5 @@
 # The defaults check every grasp instead (README, Validity). Use: --config config/paper.yaml
 planner:
   edge_margin: 0.0
+  boundary_overshoot: 0.0
   collision_checks: false

@@ -28,8 +28,9 @@ planner:
   trajectory_points: 11
   approach_distance: 0.10               # the checked approach starts this far back along -z_palm (m)
   clearance: 0.001                      # at the final posture only contacting distal links nearer (m)
-  edge_margin: 0.003                    # contacts this far inside their patch boundary (m)
+  edge_margin: 0.00175                  # contacts this far from their face's true edges (m) ...
+  boundary_overshoot: 0.00125           # ... which segmented boundaries overshoot by up to this (m)
   min_contact_points: 3                 # measured points of its patch a contact needs ...
   contact_footprint: 0.004              # ... within this radius (m)
   fit_candidates: 8                     # thumb positions tried, best first, when a grasp collides
-  collision_checks: true                # false and edge_margin 0: the paper's assumptions
+  collision_checks: true                # false, edge_margin and boundary_overshoot 0: the paper's

@@ -37,9 +37,13 @@ pub struct PlannerParams {
     /// At the final posture nothing but a contacting distal link may come this close to the
     /// data, m (covers the gaps between measured points and their noise).
     pub clearance: f64,
-    /// Every contact at least this far inside its patch's boundary, in the face's plane, m
-    /// (segmented boundaries overshoot true edges; README, Validity).
+    /// Every contact at least this far from its face's true edges, in the face's plane, m: room
+    /// for the hand's positioning error.
     pub edge_margin: f64,
+    /// How far a segmented boundary may reach past the face's true edge, m (measured: README,
+    /// Validity). Contacts keep `edge_margin` plus this inside the segmented boundary, so that
+    /// `edge_margin` holds from the true edge.
+    pub boundary_overshoot: f64,
     /// A contact needs this many measured points of its own patch within `contact_footprint`.
     pub min_contact_points: usize,
     /// Radius around a contact in which its patch's points back it, m.
@@ -47,8 +51,8 @@ pub struct PlannerParams {
     /// Fitted thumb positions tried, best first, when a better one's grasp collides.
     pub fit_candidates: usize,
     /// Check every grasp against the range data (approach, closure, final posture, contacts
-    /// backed by points). Off, with `edge_margin: 0`, the planner makes the paper's
-    /// assumptions: no collision checking and exact positioning.
+    /// backed by points). Off, with `edge_margin` and `boundary_overshoot` 0, the planner makes
+    /// the paper's assumptions: no collision checking and exact positioning.
     pub collision_checks: bool,
 }
 
@@ -68,7 +72,8 @@ impl Default for PlannerParams {
             trajectory_points: 11,
             approach_distance: 0.10,
             clearance: 0.001,
-            edge_margin: 0.003,
+            edge_margin: 0.00175,
+            boundary_overshoot: 0.00125,
             min_contact_points: 3,
             contact_footprint: 0.004,
             fit_candidates: 8,
@@ -90,6 +95,12 @@ pub struct ParamError {
 }
 
 impl PlannerParams {
+    /// How far inside its segmented boundary a contact must be: `edge_margin` from the true
+    /// edge, which may lie `boundary_overshoot` inside the segmented one.
+    pub fn contact_margin(&self) -> f64 {
+        self.edge_margin + self.boundary_overshoot
+    }
+
     /// Checks every parameter's range (values that would exhaust time or memory too).
     pub fn validate(&self) -> Result<(), ParamError> {
         let check = |name, value: f64, ok: bool, why| {
@@ -173,6 +184,7 @@ impl PlannerParams {
             ("approach_distance", p.approach_distance, 1.0),
             ("clearance", p.clearance, 0.05),
             ("edge_margin", p.edge_margin, 0.05),
+            ("boundary_overshoot", p.boundary_overshoot, 0.05),
             ("contact_footprint", p.contact_footprint, 0.05),
         ] {
             check(

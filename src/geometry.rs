@@ -203,6 +203,49 @@ impl Polygon2 {
         xs.chunks_exact(2).map(|c| (c[0], c[1])).collect()
     }
 
+    /// The x-intervals of the horizontal line at `y` where [`inside_by`] holds with `margin`:
+    /// [`row_spans`] less, for each edge, where the line passes within `margin` of it (a capsule
+    /// cuts a line in one interval). A row of samples costs one pass over the edges, not one a
+    /// sample.
+    ///
+    /// [`inside_by`]: Polygon2::inside_by
+    /// [`row_spans`]: Polygon2::row_spans
+    pub fn row_spans_inside_by(&self, y: f64, margin: f64) -> Vec<(f64, f64)> {
+        let spans = self.row_spans(y);
+        if margin <= 0.0 || spans.is_empty() {
+            return spans;
+        }
+        let n = self.vertices.len();
+        let mut near: Vec<(f64, f64)> = (0..n)
+            .filter_map(|i| {
+                capsule_on_row(&self.vertices[i], &self.vertices[(i + 1) % n], y, margin)
+            })
+            .collect();
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut out = Vec::with_capacity(spans.len());
+        for (mut lo, hi) in spans {
+            for &(a, b) in &near {
+                if a >= hi {
+                    break;
+                }
+                if b <= lo {
+                    continue;
+                }
+                if a > lo {
+                    out.push((lo, a));
+                }
+                lo = lo.max(b);
+                if lo >= hi {
+                    break;
+                }
+            }
+            if lo < hi {
+                out.push((lo, hi));
+            }
+        }
+        out
+    }
+
     /// Signed distance from `p` to the boundary: positive inside, negative outside.
     pub fn boundary_distance(&self, p: &P2) -> f64 {
         if let Some(hp) = &self.half_planes {
@@ -258,6 +301,47 @@ impl Polygon2 {
     }
 }
 
+/// Where the horizontal line at `y` passes within `r` of the segment `a`–`b`: the interval of x
+/// inside the segment's capsule (its two end discs and the band between them), if any.
+fn capsule_on_row(a: &P2, b: &P2, y: f64, r: f64) -> Option<(f64, f64)> {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for c in [a, b] {
+        let dy = y - c.y;
+        if dy.abs() < r {
+            let h = (r * r - dy * dy).sqrt();
+            lo = lo.min(c.x - h);
+            hi = hi.max(c.x + h);
+        }
+    }
+    let e = b - a;
+    let len = e.norm();
+    if len > 1e-15 {
+        let t = e / len;
+        // Along the edge 0 ≤ (p − a)·t ≤ len and across it |(p − a)·n| < r, with p = (x, y):
+        // each linear in x.
+        let (mut blo, mut bhi) = (f64::NEG_INFINITY, f64::INFINITY);
+        let dy = y - a.y;
+        for (k, c, lo_v, hi_v) in [(t.x, dy * t.y, 0.0, len), (-t.y, dy * t.x, -r, r)] {
+            // lo_v ≤ k (x − a.x) + c ≤ hi_v
+            if k.abs() < 1e-15 {
+                if c < lo_v || c > hi_v {
+                    blo = f64::INFINITY;
+                }
+            } else {
+                let (p, q) = ((lo_v - c) / k + a.x, (hi_v - c) / k + a.x);
+                blo = blo.max(p.min(q));
+                bhi = bhi.min(p.max(q));
+            }
+        }
+        if blo < bhi {
+            lo = lo.min(blo);
+            hi = hi.max(bhi);
+        }
+    }
+    (lo < hi).then_some((lo, hi))
+}
+
 /// Distance from `p` to the segment `a`–`b`.
 pub fn distance_to_segment_2d(p: &P2, a: &P2, b: &P2) -> f64 {
     segment_distance(p, a, b)
@@ -299,6 +383,53 @@ pub fn all_finite(p: &P3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn row_spans_inside_by_by_hand_and_against_the_definition() {
+        // An L: the square [0, 10]² less [5, 10] × [5, 10].
+        let l = Polygon2::new(
+            [
+                (0., 0.),
+                (10., 0.),
+                (10., 5.),
+                (5., 5.),
+                (5., 10.),
+                (0., 10.),
+            ]
+            .map(|(x, y)| P2::new(x, y))
+            .to_vec(),
+        );
+        let close = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(p, q)| (p.0 - q.0).abs() < 1e-12 && (p.1 - q.1).abs() < 1e-12)
+        };
+        // By hand: at y = 2 the lower arm, 1 in from x = 0 and x = 10.
+        assert!(close(&l.row_spans_inside_by(2.0, 1.0), &[(1.0, 9.0)]));
+        // At y = 4.5 the inner corner (5, 5) is 0.5 below: its disc takes x ∈ 5 ± √0.75, and
+        // the edge y = 5 (x ≥ 5) everything right of that.
+        let h = 0.75f64.sqrt();
+        assert!(close(&l.row_spans_inside_by(4.5, 1.0), &[(1.0, 5.0 - h)]));
+        // At y = 7 the upper arm; at y = 0.5 nothing.
+        assert!(close(&l.row_spans_inside_by(7.0, 1.0), &[(1.0, 4.0)]));
+        assert!(l.row_spans_inside_by(0.5, 1.0).is_empty());
+        // Against the definition (inside, no edge nearer than the margin) on a grid.
+        let n = l.vertices.len();
+        for j in 0..=40 {
+            let y = j as f64 * 0.25 + 0.01;
+            let spans = l.row_spans_inside_by(y, 1.3);
+            for i in 0..=40 {
+                let p = P2::new(i as f64 * 0.25 + 0.003, y);
+                let d = (0..n)
+                    .map(|k| distance_to_segment_2d(&p, &l.vertices[k], &l.vertices[(k + 1) % n]))
+                    .fold(f64::INFINITY, f64::min);
+                let want = point_in_polygon_2d(&p, &l.vertices, 0.0) && d >= 1.3;
+                let got = spans.iter().any(|&(a, b)| p.x >= a && p.x <= b);
+                assert_eq!(got, want, "at {p}");
+            }
+        }
+    }
 
     #[test]
     fn newell_normal_of_unit_square_is_twice_its_area_along_z() {

@@ -55,6 +55,18 @@ pub use surface::SurfacePatch;
 /// the planning frame, labelled with its patch; the support's points are left out (the planner
 /// checks the support as a plane).
 pub fn obstacles_of(views: &[ViewInput], segs: &[ViewSegmentation]) -> Obstacles {
+    Obstacles::new(measured(views, segs))
+}
+
+/// The points [`obstacles_of`] indexes, with their patch ids (0: in no patch).
+pub fn obstacle_points(views: &[ViewInput], segs: &[ViewSegmentation]) -> Vec<(geometry::P3, u32)> {
+    measured(views, segs).collect()
+}
+
+fn measured<'a>(
+    views: &'a [ViewInput],
+    segs: &'a [ViewSegmentation],
+) -> impl Iterator<Item = (geometry::P3, u32)> + 'a {
     let ids = segs
         .iter()
         .flat_map(|s| s.patches.iter().map(|p| p.id as usize));
@@ -62,8 +74,8 @@ pub fn obstacles_of(views: &[ViewInput], segs: &[ViewSegmentation]) -> Obstacles
     for p in segs.iter().flat_map(|s| &s.patches).filter(|p| p.support) {
         support[p.id as usize] = true;
     }
-    Obstacles::new(views.iter().zip(segs).flat_map(|(v, s)| {
-        let support = &support;
+    views.iter().zip(segs).flat_map(move |(v, s)| {
+        let support = support.clone();
         v.points
             .iter()
             .zip(&s.labels)
@@ -74,7 +86,7 @@ pub fn obstacles_of(views: &[ViewInput], segs: &[ViewSegmentation]) -> Obstacles
                 let q = geometry::P3::new(p[0] as f64, p[1] as f64, p[2] as f64);
                 (v.sensor_pose * q, *l)
             })
-    }))
+    })
 }
 
 /// The planning stages one by one, for tests, benchmarks and anyone who wants a stage on its

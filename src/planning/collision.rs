@@ -9,14 +9,28 @@
 use crate::geometry::{segment_distance, P3, V3};
 use crate::hand::Digit;
 use nalgebra::Isometry3;
-use rstar::{primitives::GeomWithData, RTree, AABB};
+use rstar::{primitives::GeomWithData, RStarInsertionStrategy, RTree, RTreeParams, AABB};
 
-type Labelled = GeomWithData<[f64; 3], u32>;
+/// Points in f32: 0.06 µm steps at half a metre are far below the checks' millimetres, and the
+/// tree builds faster and takes half the memory.
+type Labelled = GeomWithData<[f32; 3], u32>;
+
+/// Nodes of up to 32 entries, not rstar's default 6: measured on both views of the cuboid
+/// (`cargo bench --bench obstacle_index`), with f32 points the bulk load takes a third of the
+/// time and the capsule queries two thirds. The tree is built once a pair and never changed.
+struct WideNodes;
+
+impl RTreeParams for WideNodes {
+    const MIN_SIZE: usize = 10;
+    const MAX_SIZE: usize = 32;
+    const REINSERTION_COUNT: usize = 10;
+    type DefaultInsertionStrategy = RStarInsertionStrategy;
+}
 
 /// Everything measured, in the planning frame: every point of every view but the support's, with
 /// its patch id (0: in no patch). The support is a plane the planner checks exactly.
 pub struct Obstacles {
-    tree: RTree<Labelled>,
+    tree: RTree<Labelled, WideNodes>,
 }
 
 /// A measured point a part of the hand ran into.
@@ -83,13 +97,22 @@ impl std::fmt::Display for Stage {
     }
 }
 
-fn aabb(lo: P3, hi: P3) -> AABB<[f64; 3]> {
-    AABB::from_corners([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z])
+/// The box `lo`..`hi` in f32, widened by a micrometre so that rounding leaves no point out.
+fn aabb(lo: P3, hi: P3) -> AABB<[f32; 3]> {
+    let f = |p: P3, d: f64| [(p.x + d) as f32, (p.y + d) as f32, (p.z + d) as f32];
+    AABB::from_corners(f(lo, -1e-6), f(hi, 1e-6))
+}
+
+fn p3(q: &[f32; 3]) -> P3 {
+    P3::new(q[0] as f64, q[1] as f64, q[2] as f64)
 }
 
 /// Distance from `p` to the parallelogram `a`, `b`, `b + u`, `a + u`: the segment a–b swept
 /// along `u`.
 fn swept_segment_distance(p: &P3, a: &P3, b: &P3, u: &V3) -> f64 {
+    if u.norm_squared() == 0.0 {
+        return segment_distance(p, a, b);
+    }
     let e = b - a;
     let n = e.cross(u);
     let nn = n.norm_squared();
@@ -124,10 +147,10 @@ impl Obstacles {
         let pts: Vec<Labelled> = points
             .into_iter()
             .filter(|(p, _)| p.iter().all(|v| v.is_finite()))
-            .map(|(p, l)| GeomWithData::new([p.x, p.y, p.z], l))
+            .map(|(p, l)| GeomWithData::new([p.x as f32, p.y as f32, p.z as f32], l))
             .collect();
         Obstacles {
-            tree: RTree::bulk_load(pts),
+            tree: RTree::bulk_load_with_params(pts),
         }
     }
 
@@ -145,11 +168,11 @@ impl Obstacles {
     fn in_envelope(&self, lo: P3, hi: P3) -> impl Iterator<Item = (P3, u32)> + '_ {
         self.tree
             .locate_in_envelope(aabb(lo, hi))
-            .map(|q| (P3::from(*q.geom()), q.data))
+            .map(|q| (p3(q.geom()), q.data))
     }
 
-    /// The first point within `r` of the segment `a`–`b` swept along `u` (a zero `u`: the
-    /// segment itself) whose patch `ignore` does not set aside.
+    /// The first point within `r` of the segment `a`–`b` swept along `u` whose patch `ignore`
+    /// does not set aside.
     pub fn near_swept_segment(
         &self,
         a: &P3,
@@ -203,9 +226,9 @@ impl Obstacles {
 
     /// How many points of patch `patch` lie within `r` of `p`.
     pub fn count_near(&self, p: &P3, r: f64, patch: u32) -> usize {
-        self.tree
-            .locate_within_distance([p.x, p.y, p.z], r * r)
-            .filter(|q| q.data == patch)
+        let pad = V3::repeat(r);
+        self.in_envelope(p - pad, p + pad)
+            .filter(|(q, l)| *l == patch && (q - p).norm_squared() <= r * r)
             .count()
     }
 }

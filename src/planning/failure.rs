@@ -108,7 +108,7 @@ pub enum Failure {
         point: P3,
     },
     /// A contact too near its patch's boundary: it may meet the edge, not the face.
-    #[error("{digit}'s contact is {:.1} mm inside patch {patch}'s boundary, under edge_margin = {:.1} mm", .distance * 1e3, .margin * 1e3)]
+    #[error("{digit}'s contact is {:.1} mm inside patch {patch}'s boundary, under edge_margin + boundary_overshoot = {:.1} mm", .distance * 1e3, .margin * 1e3)]
     NearEdge {
         /// The digit.
         digit: Digit,
@@ -116,7 +116,7 @@ pub enum Failure {
         patch: u32,
         /// Distance to the boundary in the face's plane, m (negative: outside).
         distance: f64,
-        /// `edge_margin`, m.
+        /// `edge_margin` + `boundary_overshoot`, m.
         margin: f64,
     },
     /// A contact where nothing was measured (a hole or a gap the patch's polygon spans).

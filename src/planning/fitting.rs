@@ -318,8 +318,8 @@ pub fn fit_ranked(
     // Contacts keep the edge margin inside their patches. The fitted contacts are the projected
     // model's; the 3-D sweep's may lie a little nearer the edge, so fitting keeps a quarter
     // millimetre more (verification checks the margin itself).
-    let margin = if params.edge_margin > 0.0 {
-        params.edge_margin + 2.5e-4
+    let margin = if params.contact_margin() > 0.0 {
+        params.contact_margin() + 2.5e-4
     } else {
         0.0
     };
@@ -332,15 +332,20 @@ pub fn fit_ranked(
             continue;
         }
         let q_row = [0, 1].map(|f| fingers[f].q0 + fingers[f].qv * v);
-        for (ulo, uhi) in thumb_region.polygon.row_spans(v) {
+        // The row's samples inside the thumb feature, and those of them the edge margin keeps.
+        let in_span = |&(ulo, uhi): &(f64, f64)| {
             let (ia, ib) = ((ulo / res).ceil() as i64, (uhi / res).floor() as i64);
-            for i in ia.max(i0)..=ib.min(i1) {
+            ia.max(i0)..=ib.min(i1)
+        };
+        let row = thumb_region.polygon.row_spans(v);
+        let kept = thumb_region.polygon.row_spans_inside_by(v, margin);
+        let n_row: usize = row.iter().map(|s| in_span(s).count()).sum();
+        let n_kept: usize = kept.iter().map(|s| in_span(s).count()).sum();
+        samples += n_row;
+        n_edge += n_row.saturating_sub(n_kept);
+        for span in &kept {
+            for i in in_span(span) {
                 let u = i as f64 * res;
-                samples += 1;
-                if !thumb_region.polygon.inside_by(&P2::new(u, v), margin) {
-                    n_edge += 1;
-                    continue;
-                }
                 match place(
                     u,
                     v,
@@ -365,7 +370,7 @@ pub fn fit_ranked(
             )
         } else {
             format!(
-                "{n_edge} within edge_margin of the thumb feature's edge, {n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch or within edge_margin of its edge",
+                "{n_edge} within edge_margin + boundary_overshoot of the thumb feature's edge, {n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch or within the margin of its edge",
                 n_outside[0], n_outside[1]
             )
         };

@@ -321,10 +321,23 @@ pub fn plan_set(
     hand: &HandModel,
     params: &PlannerParams,
 ) -> Result<PlannedGrasp, Failure> {
+    plan_set_among(set, strategy, patches, support, None, hand, params)
+}
+
+/// [`plan_set`], checked against everything measured as [`plan_among`] checks every set.
+pub fn plan_set_among(
+    set: &CandidateSet,
+    strategy: Strategy,
+    patches: &HashMap<u32, &SurfacePatch>,
+    support: Option<&Plane>,
+    obstacles: Option<&Obstacles>,
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<PlannedGrasp, Failure> {
     let on = Planning {
         patches,
         support,
-        obstacles: None,
+        obstacles: obstacles.filter(|_| params.collision_checks),
         hand,
         params,
     };

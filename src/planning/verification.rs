@@ -127,45 +127,76 @@ fn sweep(
     let (support, params) = (at.support.as_ref(), at.params);
     let r = at.hand.fingertip_radius;
     let (q0, q1) = at.closure.closure_range();
-    let g = |q: f64| {
+    // The clearance to the feature's plane at closure value q, and the joints' and fingertip's
+    // clearance to the support: one forward kinematics for both.
+    let at_q = |q: f64| {
         let p = at.digit_world(wrist, d, q);
-        clearance(&target.plane, &p[2], &p[3], r).0
-    };
-    let touches_support = |q: f64| {
-        support.is_some_and(|s| {
-            at.digit_world(wrist, d, q)[1..]
+        let g = clearance(&target.plane, &p[2], &p[3], r).0;
+        let s = support.map_or(f64::INFINITY, |s| {
+            p[1..]
                 .iter()
-                .any(|p| s.signed_distance(p) < r - 1e-9)
-        })
+                .map(|p| s.signed_distance(p) - r)
+                .fold(f64::INFINITY, f64::min)
+        });
+        (g, s)
     };
-    if g(q0) < 0.0 {
+    let g = |q: f64| at_q(q).0;
+    let (g0, _) = at_q(q0);
+    if g0 < 0.0 {
         return Err(MissKind::StartsInside);
     }
-    let steps = (((q1 - q0) / params.sweep_step).ceil() as usize).max(8);
-    let mut prev = q0;
-    let mut hit = None;
-    for k in 1..=steps {
-        let q = q0 + (q1 - q0) * k as f64 / steps as f64;
-        if touches_support(q) && g(q) > 0.0 {
+    // Conservative advancement: no point of the digit moves faster than `speed` per radian of
+    // the closure variable (P2's distal link turns at 5/3 of its rate), so neither clearance
+    // can reach zero within clearance / speed. Steps never shrink below a 16th of the sweep
+    // step, where a grazing touch shorter than that could pass unseen.
+    let speed = 5.0 / 3.0 * at.hand.link_lengths.iter().sum::<f64>();
+    let min_step = params.sweep_step / 16.0;
+    let (mut prev, mut q) = ((q0, g0), q0);
+    let hit = loop {
+        let (gq, sq) = at_q(q);
+        if gq <= 0.0 {
+            break Some((prev, q, gq));
+        }
+        if sq < -1e-9 {
             return Err(MissKind::HitsSupport);
         }
-        if g(q) <= 0.0 {
-            hit = Some((prev, q));
+        if q >= q1 {
+            break None;
+        }
+        prev = (q, gq);
+        q = (q + (gq.min(sq) / speed).max(min_step)).min(q1);
+    };
+    let ((mut a, mut ga), mut b, mut gb) = hit.ok_or(MissKind::NeverReaches)?;
+    // The touch, g = 0, bracketed by g(a) > 0 ≥ g(b): the Illinois method (regula falsi that
+    // halves the stale end's weight), to 1e-13 m of clearance or 1e-11 rad.
+    let mut qc = b;
+    let mut stale = 0i8;
+    for _ in 0..64 {
+        if b - a < 1e-11 {
+            qc = 0.5 * (a + b);
             break;
         }
-        prev = q;
-    }
-    let (mut a, mut b) = hit.ok_or(MissKind::NeverReaches)?;
-    // 40 halvings of a sweep step (under 0.01 rad) leave under 1e-14 rad.
-    for _ in 0..40 {
-        let m = 0.5 * (a + b);
-        if g(m) > 0.0 {
-            a = m;
+        let m = (a * gb - b * ga) / (gb - ga);
+        let m = if m > a && m < b { m } else { 0.5 * (a + b) };
+        let gm = g(m);
+        qc = m;
+        if gm.abs() < 1e-13 {
+            break;
+        }
+        if gm > 0.0 {
+            (a, ga) = (m, gm);
+            if stale == 1 {
+                gb *= 0.5;
+            }
+            stale = 1;
         } else {
-            b = m;
+            (b, gb) = (m, gm);
+            if stale == -1 {
+                ga *= 0.5;
+            }
+            stale = -1;
         }
     }
-    let qc = 0.5 * (a + b);
     let pts = at.digit_world(wrist, d, qc);
     let (_, axis, _) = clearance(&target.plane, &pts[2], &pts[3], r);
     let n = target.plane.normal.into_inner();
@@ -330,12 +361,12 @@ fn valid(
 ) -> Result<(), Failure> {
     let p = at.params;
     for c in contacts {
-        if c.boundary_distance < p.edge_margin - 1e-9 {
+        if c.boundary_distance < p.contact_margin() - 1e-9 {
             return Err(Failure::NearEdge {
                 digit: c.digit,
                 patch: c.patch,
                 distance: c.boundary_distance,
-                margin: p.edge_margin,
+                margin: p.contact_margin(),
             });
         }
     }
@@ -354,11 +385,17 @@ fn valid(
             });
         }
     }
-    approach_clear(at, obs, wrist)?;
-    for c in contacts {
-        closure_clear(at, obs, wrist, c)?;
+    // The cheapest checks, which most invalid grasps fail, first: the final posture, the
+    // approach, then each closure step by step.
+    let paths = contacts.each_ref().map(|c| ClosurePath::new(at, wrist, c));
+    for p in &paths {
+        p.grasp_clear(at, obs)?;
     }
-    grasp_clear(at, obs, wrist, contacts)
+    approach_clear(at, obs, wrist)?;
+    for p in &paths {
+        p.closure_clear(at, obs)?;
+    }
+    Ok(())
 }
 
 fn collision(stage: Stage, part: HandPart, hit: Hit) -> Failure {
@@ -403,52 +440,66 @@ fn approach_clear(at: &Attempt, obs: &Obstacles, wrist: &Isometry3<f64>) -> Resu
     }
 }
 
-/// A digit closing from its preshape to its contact: no link touches anything on the way, but
-/// the distal link its own feature, which it is closing onto.
-fn closure_clear(
-    at: &Attempt,
-    obs: &Obstacles,
-    wrist: &Isometry3<f64>,
-    c: &DigitContact,
-) -> Result<(), Failure> {
-    let (q0, qc) = (c.closure_start, c.closure_contact);
-    // Steps that move the fingertip at most 2 mm: a point could stay between two capsules
-    // 2 mm apart only 0.07 mm inside their swept volume (8 mm radius). The chord bounds the
-    // arc from below; the arc bends little over a closure.
-    let chord =
-        (at.digit_world(wrist, c.digit, qc)[3] - at.digit_world(wrist, c.digit, q0)[3]).norm();
-    let n = ((1.5 * chord / 2e-3).ceil() as usize).clamp(2, 200);
-    for k in 0..=n {
-        let pts = at.digit_world(wrist, c.digit, q0 + (qc - q0) * k as f64 / n as f64);
-        for (i, l) in Link::ALL.into_iter().enumerate() {
-            let own = |patch: u32| l == Link::Distal && patch == c.patch;
-            let r = link_radius(at, l);
-            if let Some(hit) = obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own) {
-                return Err(collision(Stage::Closure, HandPart::Link(c.digit, l), hit));
-            }
-        }
-    }
-    Ok(())
+/// A digit's closure, preshape to contact, as the collision checks see it: the positions of its
+/// links after the preshape (the preshape itself is the approach's last position); the last is
+/// the contact posture.
+struct ClosurePath {
+    digit: Digit,
+    patch: u32,
+    poses: Vec<[P3; 4]>,
 }
 
-/// The final posture: every link keeps `clearance` from everything measured, but a distal link
-/// from its own feature, which it touches.
-fn grasp_clear(
-    at: &Attempt,
-    obs: &Obstacles,
-    wrist: &Isometry3<f64>,
-    contacts: &[DigitContact; 3],
-) -> Result<(), Failure> {
-    let clear = at.params.clearance;
-    for c in contacts {
-        let pts = at.digit_world(wrist, c.digit, c.closure_contact);
-        for (k, l) in Link::ALL.into_iter().enumerate() {
-            let own = |patch: u32| l == Link::Distal && patch == c.patch;
-            let r = link_radius(at, l) + clear;
-            if let Some(hit) = obs.near_swept_segment(&pts[k], &pts[k + 1], &V3::zeros(), r, own) {
-                return Err(collision(Stage::Grasp, HandPart::Link(c.digit, l), hit));
-            }
+impl ClosurePath {
+    fn new(at: &Attempt, wrist: &Isometry3<f64>, c: &DigitContact) -> Self {
+        let (q0, qc) = (c.closure_start, c.closure_contact);
+        // Steps that move the fingertip at most 2 mm: a point could stay between two capsules
+        // 2 mm apart only 0.07 mm inside their swept volume (8 mm radius). The chord bounds the
+        // arc from below; the arc bends little over a closure.
+        let chord =
+            (at.digit_world(wrist, c.digit, qc)[3] - at.digit_world(wrist, c.digit, q0)[3]).norm();
+        let n = ((1.5 * chord / 2e-3).ceil() as usize).clamp(2, 200);
+        ClosurePath {
+            digit: c.digit,
+            patch: c.patch,
+            poses: (1..=n)
+                .map(|k| at.digit_world(wrist, c.digit, q0 + (qc - q0) * k as f64 / n as f64))
+                .collect(),
         }
     }
-    Ok(())
+
+    /// The digit closing from its preshape to its contact: no link touches anything on the
+    /// way, but the distal link its own feature.
+    fn closure_clear(&self, at: &Attempt, obs: &Obstacles) -> Result<(), Failure> {
+        let (_, before) = self.poses.split_last().expect("at least two steps");
+        self.clear_at(at, obs, before, 0.0, Stage::Closure)
+    }
+
+    /// The contact posture: every link keeps `clearance` from everything measured, but the
+    /// distal link from its own feature, which it touches.
+    fn grasp_clear(&self, at: &Attempt, obs: &Obstacles) -> Result<(), Failure> {
+        let last = std::slice::from_ref(self.poses.last().expect("at least two steps"));
+        self.clear_at(at, obs, last, at.params.clearance, Stage::Grasp)
+    }
+
+    fn clear_at(
+        &self,
+        at: &Attempt,
+        obs: &Obstacles,
+        poses: &[[P3; 4]],
+        clear: f64,
+        stage: Stage,
+    ) -> Result<(), Failure> {
+        for pts in poses {
+            for (i, l) in Link::ALL.into_iter().enumerate() {
+                let own = |patch: u32| l == Link::Distal && patch == self.patch;
+                let r = link_radius(at, l) + clear;
+                if let Some(hit) =
+                    obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own)
+                {
+                    return Err(collision(stage, HandPart::Link(self.digit, l), hit));
+                }
+            }
+        }
+        Ok(())
+    }
 }

@@ -33,6 +33,7 @@ fn pipeline(scene: &Scene, azimuths: &[f64]) -> PairOutput {
 fn paper_config() -> PlannerConfig {
     let mut cfg = PlannerConfig::default();
     cfg.planner.edge_margin = 0.0;
+    cfg.planner.boundary_overshoot = 0.0;
     cfg.planner.collision_checks = false;
     cfg
 }
@@ -470,7 +471,11 @@ fn plot_draws_grasps_and_the_figure_4d_miss_as_svg_and_png() {
     let svg = dir.join("fig4d.svg");
     // The paper's exact positioning: P1-t4-f6 fits with a contact near an edge (Figure 4 test).
     let paper = dir.join("paper.yaml");
-    std::fs::write(&paper, "planner:\n  edge_margin: 0.0\n").unwrap();
+    std::fs::write(
+        &paper,
+        "planner:\n  edge_margin: 0.0\n  boundary_overshoot: 0.0\n",
+    )
+    .unwrap();
     let out = run(&[
         "plot",
         "--object",

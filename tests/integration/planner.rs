@@ -227,12 +227,13 @@ fn six_plane_polyhedron_sets_and_strategies() {
     // antipodal, 4–6 30°, 2–4 55°, 5–6 70°; 2–6 (95° off) and 4–5 (140°) do not oppose. So each
     // of the four features opposes two others: 8 two-feature sets and 4 three-feature sets (one
     // per thumb feature), the paper's counts.
-    // The paper's verdicts assume exact positioning (edge_margin = 0); the default's are at
-    // the end.
+    // The paper's verdicts assume exact positioning (edge_margin = boundary_overshoot = 0); the
+    // default's are at the end.
     let solid = Solid::six_plane_polyhedron();
     let patches = scene(&solid);
     let paper = PlannerParams {
         edge_margin: 0.0,
+        boundary_overshoot: 0.0,
         ..Default::default()
     };
     let plan = plan(&patches, &HandModel::default(), &paper).unwrap();
@@ -348,10 +349,11 @@ fn six_plane_polyhedron_sets_and_strategies() {
     );
     assert!(own.is_ok());
 
-    // The default keeps every contact 3 mm inside its face. Each grasp above that the default
+    // The default keeps every contact 3 mm inside its segmented boundary (edge_margin plus
+    // boundary_overshoot; here the boundary is the exact face's). Each grasp above that the default
     // loses has a contact nearer than that to its face's true edge, measured here on the exact
     // polygon (the planner searched every thumb position, so no farther one fits).
-    let margin = PlannerParams::default().edge_margin;
+    let margin = PlannerParams::default().contact_margin();
     let valid = plan_default(&patches);
     assert_eq!((valid.graspable_sets(1), valid.graspable_sets(2)), (0, 1));
     let faces = solid.faces.clone();

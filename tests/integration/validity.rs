@@ -17,9 +17,6 @@ const FINGERTIP: f64 = 0.008;
 const LINK: f64 = 0.008;
 const PALM: ([f64; 3], [f64; 3]) = ([-0.038, -0.024, -0.025], [0.038, 0.024, 0.0]);
 const APPROACH: f64 = 0.10;
-/// How far a segmented boundary may reach past the true edge where contacts can be: the
-/// largest measured by the last test (1.08 mm), rounded up.
-const OVERSHOOT: f64 = 0.00125;
 
 fn at(x: f64, y: f64, yaw_deg: f64) -> Isometry3<f64> {
     Isometry3::from_parts(
@@ -333,9 +330,9 @@ fn every_published_grasp_is_valid_by_an_independent_check() {
         total += p.grasps.len();
         per_object.push(format!("{}: {}", p.name, p.grasps.len()));
         for g in &p.grasps {
-            // Contacts keep the margin inside the segmented boundary, which may reach up to
-            // OVERSHOOT past the true edge (measured below).
-            bad.extend(violations(g, &p.tris, &p.surface, margin - OVERSHOOT));
+            // The full edge margin from the true edges: the planner keeps the boundary's
+            // overshoot on top of it.
+            bad.extend(violations(g, &p.tris, &p.surface, margin));
         }
     }
     println!("grasps: {}", per_object.join(", "));
@@ -349,7 +346,9 @@ fn the_check_finds_what_the_planner_without_its_checks_publishes() {
     // The same objects planned as before the validity work (no collision checks, no edge
     // margin): the independent check must find invalid grasps, or it checks nothing.
     let mut cfg = PlannerConfig::default();
+    let default_margin = cfg.planner.edge_margin;
     cfg.planner.edge_margin = 0.0;
+    cfg.planner.boundary_overshoot = 0.0;
     let (mut found, mut total) = (0, 0);
     for scene in objects() {
         let p = plan_on(&scene, &cfg, false);
@@ -357,7 +356,7 @@ fn the_check_finds_what_the_planner_without_its_checks_publishes() {
         found += p
             .grasps
             .iter()
-            .filter(|g| !violations(g, &p.tris, &p.surface, 0.003 - OVERSHOOT).is_empty())
+            .filter(|g| !violations(g, &p.tris, &p.surface, default_margin).is_empty())
             .count();
     }
     println!("without the checks: {found} of {total} grasps invalid");
@@ -440,8 +439,9 @@ fn edge_margin_covers_how_far_segmented_boundaries_overshoot_true_edges() {
         p99 * 1e3,
         max * 1e3
     );
-    let margin = PlannerConfig::default().planner.edge_margin;
-    assert!(max < OVERSHOOT, "{max}");
-    // The default leaves contacts at least 1.5 mm from the true edge for positioning error.
-    assert!(margin - OVERSHOOT >= 0.0015, "edge_margin {margin} m");
+    // The default allowance covers every overshoot measured, and the margin left for the hand's
+    // positioning error is at least 1.5 mm.
+    let p = PlannerConfig::default().planner;
+    assert!(max < p.boundary_overshoot, "{max}");
+    assert!(p.edge_margin >= 0.0015, "edge_margin {} m", p.edge_margin);
 }
