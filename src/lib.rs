@@ -35,6 +35,7 @@ pub mod surface;
 // The shell.
 pub mod bag;
 pub mod eval;
+pub mod files;
 pub mod plot;
 pub mod ros;
 pub mod sim;

@@ -14,6 +14,10 @@ use crate::surface::SurfacePatch;
 use nalgebra::{Isometry3, Translation3};
 use std::fmt::Write;
 
+/// The widest image drawn, pixels: a PNG's pixels are held in memory (8192 × 3700 × 4 bytes,
+/// 120 MB).
+pub const MAX_WIDTH: u32 = 8192;
+
 /// Something drawn, in planning-frame coordinates.
 #[derive(Debug, Clone)]
 enum Shape {
@@ -394,6 +398,11 @@ impl Figure {
 
     /// The drawing as a PNG, `width` pixels wide, text in the system's fonts.
     pub fn png(&self, width: u32) -> Result<Vec<u8>, PlotError> {
+        if width > MAX_WIDTH {
+            return Err(PlotError(format!(
+                "a PNG {width} pixels wide: at most {MAX_WIDTH}"
+            )));
+        }
         let svg = self.svg(width);
         let mut opt = resvg::usvg::Options::default();
         opt.fontdb_mut().load_system_fonts();

@@ -43,6 +43,9 @@ pub struct ReplayStats {
     /// Why reading stopped before the end of the bag (a truncated or corrupt file); what came
     /// before was replayed.
     pub stopped: Option<String>,
+    /// Times the clouds' stamps jumped back (a bag of several recordings, a simulator reset):
+    /// each cleared the pairing state.
+    pub time_jumps: usize,
 }
 
 impl ReplayStats {
@@ -111,7 +114,9 @@ pub fn replay_stream<W: Write + Seek, M: std::borrow::Borrow<BagMessage>>(
         let Some(cloud) = cloud_of(m, &mut stats) else {
             continue;
         };
-        let job = match session.add_cloud(v, cloud, m.log_time) {
+        let arrival = session.add_cloud(v, cloud, m.log_time);
+        stats.time_jumps += session.take_time_jumps().len();
+        let job = match arrival {
             Arrival::Waiting => continue,
             Arrival::Refused(why) => {
                 for w in why {

@@ -68,6 +68,19 @@ pub enum RosError {
         /// Where it was asked for (e.g. "of /topic "), or empty.
         context: String,
     },
+    /// A tool's option with a value it cannot use (a Duration from a non-finite or huge number
+    /// of seconds would panic).
+    #[error("{tool} {option} {value}: {why}")]
+    BadValue {
+        /// The tool.
+        tool: &'static str,
+        /// The option, as written on the command line.
+        option: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range it must lie in.
+        why: String,
+    },
     /// Nothing arrived in time.
     #[error("{0}")]
     Timeout(String),

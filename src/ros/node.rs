@@ -245,7 +245,11 @@ async fn serve(
             (view, m) = take_any => {
                 let Ok((cloud, _)) = m else { continue };
                 let frame = cloud.header.frame_id.clone();
-                match session.add_cloud(view, cloud, 0) {
+                let arrival = session.add_cloud(view, cloud, wall_ns());
+                for (from, to) in session.take_time_jumps() {
+                    say!(Warn, "time jumped back from {:.3} s to {:.3} s: pairing state cleared, as tf2 clears its buffer", from as f64 * 1e-9, to as f64 * 1e-9);
+                }
+                match arrival {
                     Arrival::Waiting => {}
                     Arrival::Refused(why) => for w in why {
                         rejected += 1;
@@ -290,4 +294,11 @@ async fn select_all<F: std::future::Future + Unpin>(mut futs: Vec<F>) -> F::Outp
         std::task::Poll::Pending
     })
     .await
+}
+
+/// The wall clock, ns since the epoch (0 before 1970): what a cloud's stamp is checked against.
+fn wall_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }

@@ -1,12 +1,24 @@
 //! Pairing the striper views' clouds by stamp, shared by replay and the node: the newest cloud of
 //! each view is kept; when every view has one and their stamps lie within the tolerance, they
 //! form a pair. Malformed and out-of-order clouds are refused with a reason.
+//!
+//! Time that jumps back (a bag played again, a simulator reset) follows tf2's convention: a cloud
+//! more than [`JUMP_BACK`] older than the last pair clears the pairing state, and the caller
+//! logs it. A cloud stamped more than [`MAX_AHEAD`] after its arrival is refused: one such pair
+//! would otherwise make every later, correct cloud look out of order.
 
 use crate::ros::msgs::sensor_msgs::msg::PointCloud2;
 use crate::ros::pointcloud;
 
+/// A cloud this much older than the last pair is a jump back in time, not a late cloud, ns.
+pub const JUMP_BACK: i64 = 1_000_000_000;
+/// A cloud stamped this much after its arrival is refused, ns (60 s).
+pub const MAX_AHEAD: i64 = 60_000_000_000;
+
 /// The newest cloud of each view, paired by stamp.
 pub struct Pairer {
+    /// The jumps back in time seen so far: (the last pair's stamp, the new cloud's), ns.
+    jumps: Vec<(i64, i64)>,
     latest: Vec<Option<(PointCloud2, u64)>>,
     last_paired: i64,
     tolerance_ns: i64,
@@ -30,25 +42,50 @@ impl Pairer {
     /// A pairer for `views` views, `tolerance` s apart at most, clouds of up to `max_points`.
     pub fn new(views: usize, tolerance: f64, max_points: u64) -> Self {
         Pairer {
+            jumps: Vec::new(),
             latest: vec![None; views],
             last_paired: i64::MIN,
+            // Finite and in range: SessionConfig checks it.
             tolerance_ns: (tolerance * 1e9) as i64,
             max_points,
             single_view: false,
         }
     }
 
-    /// Takes view `view`'s cloud, received at `received` ns.
+    /// The jumps back in time since the last call, (last pair's stamp, new cloud's stamp) ns:
+    /// each cleared the pairing state.
+    pub fn take_jumps(&mut self) -> Vec<(i64, i64)> {
+        std::mem::take(&mut self.jumps)
+    }
+
+    /// Takes view `view`'s cloud, received at `received` ns since the epoch (0: unknown; the
+    /// stamp is then not checked against it).
     pub fn push(&mut self, view: usize, cloud: PointCloud2, received: u64) -> Push {
         if let Err(e) = pointcloud::validate(&cloud, self.max_points) {
             return Push::Rejected(format!("malformed PointCloud2: {e}"));
         }
-        if cloud.header.stamp.as_nanos() <= self.last_paired {
-            return Push::Rejected("out of order (older than the last pair)".into());
+        let stamp = cloud.header.stamp.as_nanos();
+        let arrival = i64::try_from(received).unwrap_or(i64::MAX);
+        if received > 0 && stamp.saturating_sub(arrival) > MAX_AHEAD {
+            return Push::Rejected(format!(
+                "stamped {:.0} s after its arrival (at most {} s ahead): a clock far ahead",
+                (stamp - arrival) as f64 * 1e-9,
+                MAX_AHEAD / 1_000_000_000
+            ));
+        }
+        if stamp <= self.last_paired {
+            if self.last_paired.saturating_sub(stamp) <= JUMP_BACK {
+                return Push::Rejected("out of order (older than the last pair)".into());
+            }
+            // Time went back: start again from this cloud.
+            if self.jumps.len() < 64 {
+                self.jumps.push((self.last_paired, stamp));
+            }
+            self.last_paired = i64::MIN;
+            self.latest.iter_mut().for_each(|c| *c = None);
         }
         // Another view's waiting cloud that this one is too new to pair with is stale: planned
         // alone (single_view) or dropped.
-        let stamp = cloud.header.stamp.as_nanos();
         let stale: Vec<usize> = (0..self.latest.len())
             .filter(|&u| {
                 u != view
@@ -123,5 +160,37 @@ mod tests {
             Push::Pair(v) => assert_eq!((v.len(), v[0].0.header.stamp.sec), (1, 3)),
             _ => panic!("expected a lone view"),
         }
+    }
+
+    #[test]
+    fn a_far_future_pair_is_refused_and_time_going_back_starts_again() {
+        let mut p = Pairer::new(2, 0.05, 100);
+        let at = |t: f64| (t * 1e9) as u64;
+        // Stamped 2^31 - 1 s, arriving at 1000 s: refused, so it cannot blind the pairer.
+        let far = 2147483647.0;
+        assert!(
+            matches!(p.push(0, cloud(far), at(1000.0)), Push::Rejected(w) if w.contains("ahead"))
+        );
+        assert!(matches!(
+            p.push(0, cloud(1000.0), at(1000.0)),
+            Push::Waiting
+        ));
+        assert!(matches!(
+            p.push(1, cloud(1000.01), at(1000.0)),
+            Push::Pair(_)
+        ));
+        assert!(p.take_jumps().is_empty());
+        // A cloud 0.5 s older than the last pair is a late one: refused.
+        assert!(
+            matches!(p.push(0, cloud(999.5), at(1000.1)), Push::Rejected(w) if w.contains("out of order"))
+        );
+        // The bag played again from its start, 900 s back: a jump, noted, and pairs resume.
+        assert!(matches!(p.push(0, cloud(100.0), at(1001.0)), Push::Waiting));
+        let ns = |t: f64| cloud(t).header.stamp.as_nanos();
+        assert_eq!(p.take_jumps(), vec![(ns(1000.01), ns(100.0))]);
+        assert!(matches!(p.push(1, cloud(100.02), at(1001.0)), Push::Pair(v) if v.len() == 2));
+        assert!(p.take_jumps().is_empty());
+        // Without an arrival time (0) the stamp is not checked against it.
+        assert!(matches!(p.push(0, cloud(far), 0), Push::Waiting));
     }
 }

@@ -59,10 +59,11 @@ pub fn configure(
     let ns = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
     let mut map = serde_yaml_ng::Mapping::new();
     for f in &ros.params_files {
-        let text = std::fs::read_to_string(f).map_err(|e| RosError::ParamsFile {
-            file: f.clone(),
-            reason: e.to_string(),
-        })?;
+        let text = crate::files::read_text(std::path::Path::new(f), crate::files::MAX_TEXT_FILE)
+            .map_err(|e| RosError::ParamsFile {
+                file: f.clone(),
+                reason: e.why,
+            })?;
         let p = args::node_parameters(&text, &ns, &name).map_err(|e| RosError::ParamsFile {
             file: f.clone(),
             reason: e.to_string(),

@@ -142,7 +142,14 @@ impl Session {
         self.tf.add(m)
     }
 
-    /// Takes view `view`'s cloud, received at `received` (ns; the bag's log time in replay).
+    /// The jumps back in time since the last call, (last pair's stamp, new cloud's) ns: each
+    /// cleared the pairing state. The node logs them; replay reports them.
+    pub fn take_time_jumps(&mut self) -> Vec<(i64, i64)> {
+        self.pairer.take_jumps()
+    }
+
+    /// Takes view `view`'s cloud, received at `received` (ns since the epoch; the bag's log
+    /// time in replay; 0: unknown).
     pub fn add_cloud(&mut self, view: usize, cloud: PointCloud2, received: u64) -> Arrival {
         let pair = match self.pairer.push(view, cloud, received) {
             Push::Waiting => return Arrival::Waiting,

@@ -5,6 +5,8 @@ use crate::sim::Mesh;
 
 /// Reads a Wavefront OBJ file's triangles (all objects merged; polygons are triangulated).
 pub fn load_obj(path: &std::path::Path) -> Result<Mesh, crate::sim::FileError> {
+    crate::files::check(path, crate::files::MAX_DATA_FILE)
+        .map_err(|e| crate::sim::FileError(e.to_string()))?;
     let (models, _) = tobj::load_obj(
         path,
         &tobj::LoadOptions {

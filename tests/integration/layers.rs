@@ -12,7 +12,7 @@ const CORE: [&str; 6] = [
     "segmentation",
     "planning",
 ];
-const SHELL: [&str; 5] = ["ros", "bag", "sim", "eval", "plot"];
+const SHELL: [&str; 6] = ["ros", "bag", "sim", "eval", "plot", "files"];
 /// Crates and std modules only the shell may use.
 const OUTSIDE: [&str; 8] = [
     "ros2_client",

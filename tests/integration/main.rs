@@ -6,6 +6,7 @@ mod common;
 
 mod bags;
 mod friction;
+mod hostile;
 mod kinematics;
 mod layers;
 mod node;

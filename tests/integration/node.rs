@@ -284,3 +284,57 @@ fn parameters_are_visible_through_the_parameter_services() {
     assert!(text.contains("planning_frame: String(\"world\")"), "{text}");
     assert!(text.contains("segmentation.window: Integer(7)"), "{text}");
 }
+
+#[test]
+fn a_far_future_pair_and_time_going_back_do_not_blind_the_node() {
+    // A pair stamped 2^31 − 1 s first (refused: far ahead of the node's clock), then the prism
+    // bag's three pairs, then the same three again, stamps unchanged (the bag looped: time goes
+    // back 2 s, which clears the pairing state). Every one of the six good pairs is planned.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let bag = dir.join("time-jumps.mcap");
+    let good = preshape::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/prism.mcap"))
+        .unwrap();
+    let clouds: Vec<&preshape::bag::BagMessage> = good
+        .iter()
+        .filter(|m| m.topic.ends_with("/points"))
+        .collect();
+    let t0 = clouds[0].log_time;
+    let span = clouds.last().unwrap().log_time - t0;
+    let mut w = preshape::bag::BagWriter::create(&bag).unwrap();
+    for m in good.iter().filter(|m| m.topic == "/tf_static") {
+        w.write_raw(m).unwrap();
+    }
+    for m in &clouds[..2] {
+        let mut c: preshape::ros::msgs::sensor_msgs::msg::PointCloud2 =
+            preshape::ros::msgs::decode(&m.data).unwrap();
+        c.header.stamp.sec = i32::MAX;
+        w.write(&m.topic, t0 - 500_000_000, &c).unwrap();
+    }
+    for m in &clouds {
+        w.write_raw(m).unwrap();
+    }
+    for m in &clouds {
+        let mut again = (*m).clone();
+        again.log_time += span + 1_000_000_000;
+        again.publish_time = again.log_time;
+        w.write_raw(&again).unwrap();
+    }
+    w.finish().unwrap();
+    let log = dir.join("node-time.log");
+    let echo = dir.join("node-time.yaml");
+    let script = format!(
+        "B={b}; $B node > {log} 2>&1 & N=$!; $B echo /preshape/grasp_plan --count 6 --timeout 60 > {echo} & E=$!; sleep 2; \
+         $B play {bag} --delay 1 >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
+        b = bin(),
+        log = log.display(),
+        echo = echo.display(),
+        bag = bag.display()
+    );
+    let (ok, text) = in_netns(&script);
+    let log = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
+    assert!(log.contains("after its arrival"), "{log}");
+    assert!(log.contains("time jumped back"), "{log}");
+    assert!(!log.contains("out of order"), "{log}");
+    assert_eq!(yaml_docs(&std::fs::read_to_string(&echo).unwrap()).len(), 6);
+}

@@ -230,7 +230,8 @@ fn typed_topic(t: &str) -> (String, String) {
 pub fn load_config(path: Option<PathBuf>) -> Result<PlannerConfig> {
     Ok(match path {
         Some(p) => PlannerConfig::from_yaml(
-            &std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?,
+            &preshape::files::read_text(&p, preshape::files::MAX_TEXT_FILE)
+                .with_context(|| format!("reading {}", p.display()))?,
         )?,
         None => PlannerConfig::default(),
     })

@@ -36,8 +36,8 @@ pub struct PlotCmd {
     config: Option<PathBuf>,
     #[arg(long, default_value = "grasp.svg")]
     out: PathBuf,
-    /// Image width, pixels.
-    #[arg(long, default_value_t = 1000)]
+    /// Image width, pixels (300 to 8192).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(300..=8192))]
     width: u32,
 }
 

@@ -2,7 +2,7 @@
 //! printed and the input plus plans, markers and labelled clouds written out.
 
 use crate::plan::print_plan;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use preshape::bag::{BagReader, BagWriter, ReplayOptions};
 use preshape::ros::session::{
@@ -55,7 +55,17 @@ fn replay(a: &ReplayCmd, session: SessionConfig, cfg: &PlannerConfig) -> Result<
         ..Default::default()
     };
     let mut writer = match &a.out {
-        Some(p) => Some(BagWriter::create(p)?),
+        Some(p) => {
+            // Creating the output truncates it: were it the bag being read (memory-mapped), the
+            // reader would die of SIGBUS.
+            if same_file(p, bag) {
+                bail!(
+                    "--out {} is the bag being replayed: give another file",
+                    p.display()
+                );
+            }
+            Some(BagWriter::create(p)?)
+        }
         None => None,
     };
     let bar = progress_bar(reader.message_count());
@@ -85,6 +95,12 @@ fn replay(a: &ReplayCmd, session: SessionConfig, cfg: &PlannerConfig) -> Result<
     );
     for (why, n) in &stats.rejected {
         println!("  not planned ({n}×): {why}");
+    }
+    if stats.time_jumps > 0 {
+        println!(
+            "  time jumped back {}× (the pairing state cleared each time, as tf2 does)",
+            stats.time_jumps
+        );
     }
     if let Some(p) = &a.out {
         println!("wrote {}", p.display());
@@ -145,4 +161,13 @@ fn pair_summary(res: &PairOutput, log_time: u64) -> serde_json::Value {
             "contacts": p.contacts.iter().map(|c| serde_json::json!({"digit": c.digit, "point": [c.point.x, c.point.y, c.point.z], "kind": c.kind})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     })
+}
+
+/// Whether two paths name the same file (device and inode), for paths that exist.
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
 }

@@ -10,10 +10,33 @@ pub use record::record;
 // know, by ROS 2 type name; build.rs writes one arm per type under msg/.
 include!(concat!(env!("OUT_DIR"), "/known_types.rs"));
 
+use crate::ros::RosError;
+
 mod echo;
 mod param;
 mod play;
 mod record;
+
+/// The longest wait or run a tool takes: 30 days.
+pub const MAX_SECONDS: f64 = 30.0 * 86400.0;
+
+/// A tool option's seconds as a Duration: finite and in [0, MAX_SECONDS], or the reason.
+fn seconds(
+    tool: &'static str,
+    option: &'static str,
+    value: f64,
+) -> Result<std::time::Duration, RosError> {
+    if value.is_finite() && (0.0..=MAX_SECONDS).contains(&value) {
+        Ok(std::time::Duration::from_secs_f64(value))
+    } else {
+        Err(RosError::BadValue {
+            tool,
+            option,
+            value,
+            why: format!("must be a finite number of seconds in [0, {MAX_SECONDS}]"),
+        })
+    }
+}
 
 /// The type of a topic by its usual name (what `echo` and `record` assume when not told).
 pub fn guess_type(topic: &str) -> &'static str {

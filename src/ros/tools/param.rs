@@ -10,6 +10,7 @@ use ros2_client::{Name, ServiceMapping, ServiceTypeName};
 /// Lists a node's parameters, or prints the values of `names` (like `ros2 param list/get`),
 /// through its parameter services.
 pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>, RosError> {
+    let deadline = super::seconds("param", "--timeout", timeout)?;
     let mut node = dds::tool_node(&format!("preshape_param_{}", std::process::id()))?;
     let qos = qos::reliable(10);
     let (ns, base) = target
@@ -49,7 +50,6 @@ pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>
         .map_err(|e| RosError::dds(format!("{name:?} client"), e))?;
     rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
-        let deadline = std::time::Duration::from_secs_f64(timeout);
         let res = tokio::time::timeout(deadline, ask(&list, &get, names))
             .await
             .map_err(|_| {

@@ -8,6 +8,15 @@ type Sender = Box<dyn Fn(&[u8]) -> Result<(), String>>;
 /// Publishes a bag's messages on DDS with their recorded timing (like `ros2 bag play`), after
 /// `delay` seconds for discovery. Topics of unknown types are skipped with a warning.
 pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosError> {
+    let delay = super::seconds("play", "--delay", delay)?;
+    if !(rate.is_finite() && rate > 0.0 && rate <= 1000.0) {
+        return Err(RosError::BadValue {
+            tool: "play",
+            option: "--rate",
+            value: rate,
+            why: "must lie in (0, 1000] (1: recorded speed)".into(),
+        });
+    }
     // Two passes over the memory-mapped bag, one message at a time: the topics first (their
     // publishers must exist before the discovery delay), then the publishing.
     let reader = crate::bag::BagReader::open(path)?;
@@ -47,7 +56,7 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
     let mut published = 0usize;
     rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
-        tokio::time::sleep(std::time::Duration::from_secs_f64(delay.max(0.0))).await;
+        tokio::time::sleep(delay).await;
         let start = tokio::time::Instant::now();
         let t0 = t0.unwrap_or(0);
         for m in reader.messages() {
@@ -56,7 +65,7 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
             published += 1;
             let due = start
                 + std::time::Duration::from_nanos(
-                    ((m.log_time.saturating_sub(t0)) as f64 / rate.max(1e-3)) as u64,
+                    ((m.log_time.saturating_sub(t0)) as f64 / rate) as u64,
                 );
             tokio::time::sleep_until(due).await;
             if let Some(s) = senders.get(&m.topic) {

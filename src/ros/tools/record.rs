@@ -10,6 +10,10 @@ pub fn record(
     duration: Option<f64>,
 ) -> Result<(), RosError> {
     use crate::bag::{BagMessage, BagWriter};
+    let duration = duration
+        .map(|d| super::seconds("record", "--duration", d))
+        .transpose()?
+        .unwrap_or(std::time::Duration::from_secs_f64(super::MAX_SECONDS));
     let mut node = dds::tool_node(&format!("preshape_record_{}", std::process::id()))?;
     let rt = dds::runtime(2)?;
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<BagMessage>();
@@ -45,7 +49,7 @@ pub fn record(
     let n = rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
         let mut sigterm = dds::sigterm()?;
-        let stop = tokio::time::sleep(std::time::Duration::from_secs_f64(duration.unwrap_or(1e9)));
+        let stop = tokio::time::sleep(duration);
         tokio::pin!(stop);
         let mut n = 0usize;
         loop {

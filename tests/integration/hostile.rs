@@ -1,0 +1,87 @@
+//! Odd values and hostile files (issue 14): each is refused with its reason, nothing panics
+//! (exit code 101) or aborts, and nothing is read without bound. None of these reaches DDS: the
+//! values are checked before a participant is made.
+
+use std::process::{Command, Output};
+
+fn preshape(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_preshape"))
+        .args(args)
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .output()
+        .expect("the preshape binary runs")
+}
+
+/// Refused cleanly: a failure exit that is not a panic's, with `why` in the message.
+fn refused(args: &[&str], why: &str) {
+    let out = preshape(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let code = out.status.code();
+    assert!(
+        matches!(code, Some(1) | Some(2)),
+        "{args:?}: exit {code:?}, stderr {err}"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    assert!(err.contains(why), "{args:?}: {err} (wanted {why:?})");
+}
+
+const BAG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/bags/cuboid.mcap");
+
+#[test]
+fn float_seconds_that_are_no_duration_are_refused() {
+    for v in ["inf", "nan", "1e300", "-1"] {
+        refused(&["play", BAG, &format!("--delay={v}")], "--delay");
+        refused(&["echo", "/x", &format!("--timeout={v}")], "--timeout");
+        let d = format!("--duration={v}");
+        refused(
+            &["record", "/tmp/never.mcap", &d, "--topics", "/x"],
+            "--duration",
+        );
+        refused(
+            &["param", "/preshape", &format!("--timeout={v}")],
+            "--timeout",
+        );
+    }
+    // A rate of 0 is not "very slow": it is refused, as are NaN and absurd ones.
+    for v in ["0", "nan", "-2", "1e9"] {
+        refused(&["play", BAG, &format!("--rate={v}")], "--rate");
+    }
+}
+
+#[test]
+fn sizes_and_files_are_bounded() {
+    refused(
+        &["plot", "--object", "cuboid", "--width", "100000"],
+        "100000",
+    );
+    refused(
+        &["plan", "--simulate", "--mesh", "/dev/zero"],
+        "not a regular file",
+    );
+    refused(&["plan", "--config", "/dev/zero"], "not a regular file");
+    let dir = std::env::temp_dir().join(format!("preshape-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let big = dir.join("big.yaml");
+    std::fs::write(&big, vec![b'#'; (1 << 20) + 1]).unwrap();
+    refused(&["plan", "--config", big.to_str().unwrap()], "bytes");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn replay_onto_its_own_bag_is_refused_and_the_bag_kept() {
+    let dir = std::env::temp_dir().join(format!("preshape-same-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bag = dir.join("cuboid.mcap");
+    std::fs::copy(BAG, &bag).unwrap();
+    let before = std::fs::read(&bag).unwrap();
+    let b = bag.to_str().unwrap();
+    refused(&["replay", b, "--out", b], "is the bag being replayed");
+    // The same file by another name too.
+    let other = dir.join(".").join("cuboid.mcap");
+    refused(
+        &["replay", b, "--out", other.to_str().unwrap()],
+        "is the bag being replayed",
+    );
+    assert_eq!(std::fs::read(&bag).unwrap(), before);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
