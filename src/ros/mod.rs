@@ -23,6 +23,6 @@ pub use error::RosError;
 pub use job::{plan_pair, PairError, PairOutput};
 pub use node::run;
 pub use pairing::{Pairer, Push};
-pub use params::{configure, declared_parameters, NodeParams};
+pub use params::{configure, declared_parameters, NodeParams, MAX_PAIR_TOLERANCE};
 pub use session::{Session, SessionConfig};
-pub use tf::{RefusedTransform, TfBuffer};
+pub use tf::{RefusedTransform, TfBuffer, TfRefusal};

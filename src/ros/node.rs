@@ -189,15 +189,23 @@ impl Worker {
 
 /// The refusals whose transform (parent, child) has not been refused before: /tf may repeat a
 /// bad transform at 100 Hz, and the log should say so once.
+/// The refused transforms not logged before (each pair of frames once), up to
+/// `MAX_WARNED_TRANSFORMS` pairs: a flood of new names is then counted, not logged.
 fn first_refusals(
     warned: &mut HashSet<(String, String)>,
     refused: Vec<RefusedTransform>,
 ) -> Vec<RefusedTransform> {
     refused
         .into_iter()
-        .filter(|r| warned.insert((r.parent.clone(), r.child.clone())))
+        .filter(|r| {
+            warned.len() < MAX_WARNED_TRANSFORMS
+                && warned.insert((r.parent.clone(), r.child.clone()))
+        })
         .collect()
 }
+
+/// How many refused transforms are logged one by one.
+const MAX_WARNED_TRANSFORMS: usize = 100;
 
 /// The event loop: transforms and clouds into the session, pairs to the worker, results out.
 async fn serve(
@@ -234,12 +242,12 @@ async fn serve(
             _ = sigterm.recv() => break,
             m = io.tf_static.async_take() => if let Ok((m, _)) = m {
                 for why in first_refusals(&mut tf_warned, session.add_transforms(&m)) {
-                    say!(Warn, "/tf_static: {why} (logged once per transform)");
+                    say!(Warn, "/tf_static: {why} (each pair of frames logged once, the first 100 pairs)");
                 }
             },
             m = io.tf.async_take() => if let Ok((m, _)) = m {
                 for why in first_refusals(&mut tf_warned, session.add_transforms(&m)) {
-                    say!(Warn, "/tf: {why} (logged once per transform)");
+                    say!(Warn, "/tf: {why} (each pair of frames logged once, the first 100 pairs)");
                 }
             },
             (view, m) = take_any => {

@@ -79,11 +79,29 @@ pub fn configure(
         .map_err(|e| RosError::Params(e.to_string()))?;
     params.hand.validate()?;
     params.planner.validate()?;
+    params
+        .segmentation
+        .validate()
+        .map_err(|e| RosError::Params(e.to_string()))?;
     if params.cloud_topics.is_empty() {
         return Err(RosError::NoCloudTopics);
     }
+    let t = params.pair_tolerance;
+    if !(t.is_finite() && t > 0.0 && t <= MAX_PAIR_TOLERANCE) {
+        return Err(RosError::Params(format!(
+            "pair_tolerance = {t}: must be a number of seconds in (0, {MAX_PAIR_TOLERANCE}]"
+        )));
+    }
+    if params.max_points == 0 {
+        return Err(RosError::Params(
+            "max_points = 0: must be at least 1".into(),
+        ));
+    }
     Ok((name, ns, params))
 }
+
+/// The widest `pair_tolerance`, s: views further apart than this are not one scene.
+pub const MAX_PAIR_TOLERANCE: f64 = 10.0;
 
 /// The parameters as ROS 2 parameters: nested maps become dotted names.
 pub fn declared_parameters(params: &NodeParams) -> Vec<(String, ros2_client::ParameterValue)> {

@@ -1,13 +1,33 @@
 //! The transforms of `/tf_static` and `/tf`, kept as tf2 keeps them: child → parent, the latest
-//! wins, and transforms that are not poses refused with the reason.
+//! wins, and transforms that are not poses refused with the reason. The buffer is bounded: at
+//! most [`MAX_FRAMES`] frames, names of at most [`MAX_FRAME_NAME`] bytes; a flood of new frame
+//! names is refused, not stored.
 
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use std::collections::HashMap;
 
+/// The most frames the buffer holds (a robot has hundreds).
+pub const MAX_FRAMES: usize = 10_000;
+/// The longest frame name kept, bytes.
+pub const MAX_FRAME_NAME: usize = 256;
+
+/// Why a transform was left out.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TfRefusal {
+    /// A non-finite number, or a rotation quaternion that is not unit.
+    NotAPose,
+    /// A new frame when the buffer already holds [`MAX_FRAMES`].
+    TooManyFrames,
+    /// A frame name over [`MAX_FRAME_NAME`] bytes.
+    NameTooLong,
+}
+
 /// A transform [`TfBuffer::add`] left out, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RefusedTransform {
+    /// Why.
+    pub why: TfRefusal,
     /// The transform's parent frame.
     pub parent: String,
     /// Its child frame.
@@ -21,12 +41,23 @@ pub struct RefusedTransform {
 impl std::fmt::Display for RefusedTransform {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         let ([x, y, z], [qx, qy, qz, qw]) = (self.translation, self.rotation);
-        write!(
-            f,
-            "transform {} -> {} refused: translation ({x}, {y}, {z}), rotation (x y z w) \
-             ({qx}, {qy}, {qz}, {qw}) is not a pose",
-            self.parent, self.child
-        )
+        let short = |s: &str| s.chars().take(64).collect::<String>();
+        let (parent, child) = (short(&self.parent), short(&self.child));
+        match self.why {
+            TfRefusal::NotAPose => write!(
+                f,
+                "transform {parent} -> {child} refused: translation ({x}, {y}, {z}), rotation \
+                 (x y z w) ({qx}, {qy}, {qz}, {qw}) is not a pose"
+            ),
+            TfRefusal::TooManyFrames => write!(
+                f,
+                "transform {parent} -> {child} refused: already {MAX_FRAMES} frames"
+            ),
+            TfRefusal::NameTooLong => write!(
+                f,
+                "transform {parent}… -> {child}… refused: a frame name over {MAX_FRAME_NAME} bytes"
+            ),
+        }
     }
 }
 
@@ -46,6 +77,21 @@ impl TfBuffer {
             let (tr, q) = (&t.transform.translation, &t.transform.rotation);
             let strip = |s: &str| s.trim_start_matches('/').to_string();
             let (parent, child) = (strip(&t.header.frame_id), strip(&t.child_frame_id));
+            let refuse = |why| RefusedTransform {
+                why,
+                parent: parent.clone(),
+                child: child.clone(),
+                translation: [tr.x, tr.y, tr.z],
+                rotation: [q.x, q.y, q.z, q.w],
+            };
+            if parent.len() > MAX_FRAME_NAME || child.len() > MAX_FRAME_NAME {
+                refused.push(refuse(TfRefusal::NameTooLong));
+                continue;
+            }
+            if self.parent.len() >= MAX_FRAMES && !self.parent.contains_key(&child) {
+                refused.push(refuse(TfRefusal::TooManyFrames));
+                continue;
+            }
             let quat = Quaternion::new(q.w, q.x, q.y, q.z);
             let finite = [tr.x, tr.y, tr.z, q.w, q.x, q.y, q.z]
                 .iter()
@@ -53,12 +99,7 @@ impl TfBuffer {
             // tf2's BufferCore::setTransform tolerance: |q·q − 1| < 0.01 (TF_NAN_INPUT and
             // TF_DENORMALIZED_QUATERNION there).
             if !finite || (quat.norm_squared() - 1.0).abs() >= 0.01 {
-                refused.push(RefusedTransform {
-                    parent,
-                    child,
-                    translation: [tr.x, tr.y, tr.z],
-                    rotation: [q.x, q.y, q.z, q.w],
-                });
+                refused.push(refuse(TfRefusal::NotAPose));
                 continue;
             }
             let iso = Isometry3::from_parts(
@@ -153,5 +194,33 @@ mod tests {
         // The near-unit quaternion was normalised: sensor x is world y.
         let x = b.lookup("sensor", "world").unwrap() * nalgebra::Vector3::x();
         assert!((x - nalgebra::Vector3::y()).norm() < 1e-12, "{x}");
+    }
+
+    #[test]
+    fn the_buffer_is_bounded_in_frames_and_name_length() {
+        let mut b = TfBuffer::default();
+        let one = [0.0, 0.0, 0.0, 1.0];
+        let flood = TFMessage {
+            transforms: (0..MAX_FRAMES + 50)
+                .map(|k| tf("world", &format!("f{k}"), [0.0; 3], one))
+                .collect(),
+        };
+        let refused = b.add(&flood);
+        assert_eq!(refused.len(), 50);
+        assert!(refused.iter().all(|r| r.why == TfRefusal::TooManyFrames));
+        assert!(refused[0].to_string().contains("already 10000 frames"));
+        // Known frames still update; f0 now 1 m up.
+        assert!(b
+            .add(&TFMessage {
+                transforms: vec![tf("world", "f0", [0.0, 0.0, 1.0], one)],
+            })
+            .is_empty());
+        assert_eq!(b.lookup("f0", "world").unwrap().translation.z, 1.0);
+        let long = "x".repeat(MAX_FRAME_NAME + 1);
+        let r = b.add(&TFMessage {
+            transforms: vec![tf("world", &long, [0.0; 3], one)],
+        });
+        assert_eq!(r[0].why, TfRefusal::NameTooLong);
+        assert!(r[0].to_string().len() < 200);
     }
 }

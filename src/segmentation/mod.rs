@@ -170,7 +170,9 @@ pub struct ViewSegmentation {
 }
 
 impl SegmentationParams {
-    fn validate(&self) -> Result<(), SegmentationError> {
+    /// Checks every parameter's range: the node checks them when it starts, not at its first
+    /// pair.
+    pub fn validate(&self) -> Result<(), SegmentationError> {
         let bad = |s: &str| Err(SegmentationError::Param(s.into()));
         if self.window < 3 || self.window.is_multiple_of(2) || self.window > 15 {
             return bad("window must be odd, 3..=15");

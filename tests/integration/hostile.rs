@@ -12,9 +12,23 @@ fn preshape(args: &[&str]) -> Output {
         .expect("the preshape binary runs")
 }
 
+/// The node or a tool that could reach DDS: in a private network namespace, under a timeout,
+/// so that a value wrongly accepted can neither send a packet off the machine nor hang the test.
+fn preshape_in_netns(args: &[&str]) -> Output {
+    let mut full = vec!["-n", "timeout", "20", env!("CARGO_BIN_EXE_preshape")];
+    full.extend_from_slice(args);
+    Command::new("unshare")
+        .args(&full)
+        .output()
+        .expect("unshare runs (root, util-linux)")
+}
+
 /// Refused cleanly: a failure exit that is not a panic's, with `why` in the message.
 fn refused(args: &[&str], why: &str) {
-    let out = preshape(args);
+    refused_by(preshape(args), args, why)
+}
+
+fn refused_by(out: Output, args: &[&str], why: &str) {
     let err = String::from_utf8_lossy(&out.stderr);
     let code = out.status.code();
     assert!(
@@ -84,4 +98,25 @@ fn replay_onto_its_own_bag_is_refused_and_the_bag_kept() {
     );
     assert_eq!(std::fs::read(&bag).unwrap(), before);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn node_parameters_are_checked_when_it_starts() {
+    for (p, why) in [
+        ("pair_tolerance:=.nan", "pair_tolerance = NaN"),
+        ("pair_tolerance:=0.0", "pair_tolerance = 0"),
+        ("segmentation.window:=4", "window must be odd"),
+        ("segmentation.grid_resolution:=0.0", "grid_resolution"),
+        ("max_points:=0", "max_points = 0"),
+    ] {
+        let args = ["node", "--ros-args", "-p", p];
+        let out = preshape_in_netns(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("fixed while the node runs"), "{p}: {err}");
+        refused_by(out, &args, why);
+    }
+    refused(
+        &["replay", BAG, "--pair-tolerance", "nan"],
+        "--pair-tolerance",
+    );
 }

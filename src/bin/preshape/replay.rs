@@ -24,8 +24,8 @@ pub struct ReplayCmd {
     topics: Vec<String>,
     #[arg(long, default_value = DEFAULT_PLANNING_FRAME)]
     planning_frame: String,
-    /// Largest stamp difference within a pair, s.
-    #[arg(long, default_value_t = DEFAULT_PAIR_TOLERANCE)]
+    /// Largest stamp difference within a pair, s (0 to 10).
+    #[arg(long, default_value_t = DEFAULT_PAIR_TOLERANCE, value_parser = pair_tolerance)]
     pair_tolerance: f64,
     /// Also write a JSON summary of every pair (for scripts and the peer tests).
     #[arg(long)]
@@ -78,7 +78,10 @@ fn replay(a: &ReplayCmd, session: SessionConfig, cfg: &PlannerConfig) -> Result<
         writer.as_mut(),
         |res, log_time| {
             pair += 1;
-            pairs_json.push(pair_summary(res, log_time));
+            // Kept only for --summary: without it a replay's memory does not grow with the bag.
+            if a.summary.is_some() {
+                pairs_json.push(pair_summary(res, log_time));
+            }
             bar.suspend(|| print_pair(pair, res, log_time));
         },
         |i| bar.set_position(i as u64),
@@ -169,5 +172,14 @@ fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
     match (std::fs::metadata(a), std::fs::metadata(b)) {
         (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
         _ => false,
+    }
+}
+
+/// A pair tolerance in seconds: finite, in (0, 10] (the node's parameter has the same range).
+fn pair_tolerance(s: &str) -> std::result::Result<f64, String> {
+    let max = preshape::ros::MAX_PAIR_TOLERANCE;
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= max => Ok(v),
+        _ => Err(format!("{s}: must be a number of seconds in (0, {max}]")),
     }
 }
