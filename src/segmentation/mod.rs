@@ -126,7 +126,7 @@ pub enum SegmentationError {
     },
     #[error(
         "view {view}: the cloud spans {:.3e} × {:.3e} m, {cells:.3e} grid cells at {resolution} m, \
-         more than {max} (a stray point far off?)",
+         more than {max} for its {points} points (a stray point far off, or a sparse cloud?)",
         extent[0],
         extent[1]
     )]
@@ -140,8 +140,10 @@ pub enum SegmentationError {
         cells: f64,
         /// The grid's resolution, m.
         resolution: f64,
-        /// The most cells allowed.
+        /// The most cells allowed for this many points.
         max: usize,
+        /// The view's valid points.
+        points: usize,
     },
     /// The sensor pose is not a pose (non-finite, or a zero quaternion).
     #[error("view {view}: the sensor pose is not finite")]

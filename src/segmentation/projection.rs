@@ -5,6 +5,13 @@ use super::grid::DepthGrid;
 use super::{SegmentationError, SegmentationParams, ViewInput};
 
 pub(super) const MAX_CELLS: usize = 4096 * 4096;
+/// A projected grid may have this many cells a valid point, and never fewer than
+/// [`MIN_CELL_BOUND`] in all: a view's points cover its grid densely, so a grid that is mostly
+/// empty comes from a few points spread wide (49 points over 4 × 4 m would take 16 M cells, a
+/// gigabyte and seconds).
+pub(super) const CELLS_PER_POINT: usize = 64;
+/// The grid every view may have, whatever its point count: 512 × 512.
+pub(super) const MIN_CELL_BOUND: usize = 512 * 512;
 
 /// Which grid cell each input point fell in.
 pub(super) enum Cells {
@@ -62,13 +69,15 @@ pub(super) fn to_grid(
     let extent = [hi[0] - lo[0], hi[1] - lo[1]];
     let (wf, hf) = ((extent[0] / s).floor() + 1.0, (extent[1] / s).floor() + 1.0);
     let cells = wf * hf;
-    if cells.is_nan() || cells > MAX_CELLS as f64 {
+    let max = MAX_CELLS.min(MIN_CELL_BOUND.max(CELLS_PER_POINT * valid));
+    if cells.is_nan() || cells > max as f64 {
         return Err(SegmentationError::TooLarge {
             view,
             extent,
             cells,
             resolution: s,
-            max: MAX_CELLS,
+            max,
+            points: valid,
         });
     }
     let (w, h) = (wf as usize, hf as usize);

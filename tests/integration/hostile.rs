@@ -120,3 +120,29 @@ fn node_parameters_are_checked_when_it_starts() {
         "--pair-tolerance",
     );
 }
+
+#[test]
+fn a_few_points_spread_wide_are_refused_at_once() {
+    // 49 points on a 7 × 7 lattice over 4 × 4 m, unorganized: a 1 mm grid would be 16 M cells
+    // (a gigabyte and seconds). Refused by the grid bound relative to the point count.
+    let pts: Vec<[f32; 3]> = (0..49)
+        .map(|k| [(k % 7) as f32 * 0.66, (k / 7) as f32 * 0.66, 0.5])
+        .collect();
+    let view = preshape::ViewInput {
+        view: 0,
+        width: pts.len(),
+        height: 1,
+        points: &pts,
+        sensor_pose: nalgebra::Isometry3::identity(),
+    };
+    let err =
+        preshape::segment_view(&view, 1, &preshape::SegmentationParams::default()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            preshape::SegmentationError::TooLarge { points: 49, .. }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("for its 49 points"), "{err}");
+}

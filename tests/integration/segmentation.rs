@@ -259,7 +259,7 @@ fn bad_clouds_give_errors_or_empty_results() {
             matches!(err, SegmentationError::TooLarge { extent, .. } if extent[0] > 1e29),
             "{err}"
         );
-        assert!(err.to_string().contains("a stray point far off?"), "{err}");
+        assert!(err.to_string().contains("a stray point far off"), "{err}");
     }
 }
 
