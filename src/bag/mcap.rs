@@ -17,6 +17,12 @@ pub enum BagError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// An output that is the bag being read: creating it would truncate that bag.
+    #[error("{path}: it is the bag being read: give another file")]
+    SameFile {
+        /// The output as given.
+        path: String,
+    },
     /// Not an MCAP file, or one without a readable summary.
     #[error("{path}: not a readable MCAP file: {why}")]
     Open {

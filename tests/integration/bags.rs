@@ -282,3 +282,44 @@ fn a_damaged_chunk_ends_the_replay_with_an_error_not_an_abort() {
     println!("40 bags with flipped bits: {stopped} stopped with an error, {whole} read to the end");
     assert!(stopped > 0);
 }
+
+#[test]
+fn a_bag_cut_off_mid_run_is_recovered_with_a_summary() {
+    // What a recorder killed mid-run leaves: the bag cut at 60%, no summary, no footer.
+    let dir = std::env::temp_dir().join(format!("preshape-recover-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap");
+    let bytes = std::fs::read(&shipped).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
+    assert_eq!(
+        preshape::bag::BagReader::open(&cut)
+            .unwrap()
+            .message_count(),
+        None
+    );
+    let out = dir.join("recovered.mcap");
+    let r = preshape::bag::recover(&cut, &out).unwrap();
+    assert!(r.stopped.is_some() && r.messages > 0, "{r:?}");
+    // The new bag has a summary (what seeking readers need) counting exactly the whole
+    // messages, and they are the original's first ones, byte for byte.
+    let rec = preshape::bag::BagReader::open(&out).unwrap();
+    assert_eq!(rec.message_count(), Some(r.messages as u64));
+    let original = preshape::bag::read(&shipped).unwrap();
+    let got: Vec<_> = rec.messages().map(Result::unwrap).collect();
+    assert_eq!(got.len(), r.messages);
+    assert!(r.messages < original.len());
+    for (a, b) in got.iter().zip(&original) {
+        assert_eq!(
+            (&a.topic, a.log_time, &a.data),
+            (&b.topic, b.log_time, &b.data)
+        );
+    }
+    // Onto itself: refused, the input kept.
+    assert!(matches!(
+        preshape::bag::recover(&cut, &cut),
+        Err(preshape::bag::BagError::SameFile { .. })
+    ));
+    assert_eq!(std::fs::read(&cut).unwrap().len(), bytes.len() * 6 / 10);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -122,6 +122,18 @@ enum Command {
     /// Run the pipeline over a recorded MCAP bag without DDS; print a table per pair of views and
     /// write the input plus plans, markers and labelled clouds to --out.
     Replay(replay::ReplayCmd),
+    /// Bag maintenance.
+    Bag {
+        #[command(subcommand)]
+        command: BagCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BagCommand {
+    /// Rewrite a bag whose recorder was killed (no summary, a cut-off tail) into a new one with
+    /// every whole message and a summary, so that any reader opens it (like `ros2 bag reindex`).
+    Recover { input: PathBuf, output: PathBuf },
 }
 
 fn main() -> std::process::ExitCode {
@@ -180,6 +192,16 @@ fn run(cli: Cli) -> Result<()> {
         } => simulate::to_bag(&scene, &bag, frames),
         Command::Simulate { scene, out, .. } => simulate::to_pcd(&scene, &out),
         Command::Replay(c) => c.run(),
+        Command::Bag {
+            command: BagCommand::Recover { input, output },
+        } => {
+            let r = preshape::bag::recover(&input, &output)?;
+            println!("wrote {}: {} messages", output.display(), r.messages);
+            if let Some(why) = r.stopped {
+                println!("  the rest of {} was not whole: {why}", input.display());
+            }
+            Ok(())
+        }
         Command::Node { ros_args } => {
             let ros = preshape::ros::args::parse(&ros_args)?;
             Ok(preshape::ros::run(&ros)?)

@@ -58,7 +58,7 @@ fn replay(a: &ReplayCmd, session: SessionConfig, cfg: &PlannerConfig) -> Result<
         Some(p) => {
             // Creating the output truncates it: were it the bag being read (memory-mapped), the
             // reader would die of SIGBUS.
-            if same_file(p, bag) {
+            if preshape::bag::same_file(p, bag) {
                 bail!(
                     "--out {} is the bag being replayed: give another file",
                     p.display()
@@ -164,15 +164,6 @@ fn pair_summary(res: &PairOutput, log_time: u64) -> serde_json::Value {
             "contacts": p.contacts.iter().map(|c| serde_json::json!({"digit": c.digit, "point": [c.point.x, c.point.y, c.point.z], "kind": c.kind})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     })
-}
-
-/// Whether two paths name the same file (device and inode), for paths that exist.
-fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    match (std::fs::metadata(a), std::fs::metadata(b)) {
-        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
-        _ => false,
-    }
 }
 
 /// A pair tolerance in seconds: finite, in (0, 10] (the node's parameter has the same range).
