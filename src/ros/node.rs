@@ -14,7 +14,7 @@ use crate::ros::session::{view_name, Arrival, Job, Refusal, Session};
 use crate::ros::tf::RefusedTransform;
 use crate::ros::{dds, qos, PairOutput, RosError};
 use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Condvar, Mutex};
 
 /// Runs the node until SIGINT or SIGTERM.
@@ -227,6 +227,17 @@ async fn serve(
     }
     let mut session = Session::new(&params.session());
     let mut tf_warned = HashSet::new();
+    let mut limit = LogLimit::default();
+    // A line of kind `key` at most once a second, saying how many like it were not logged.
+    let mut once_a_second = |key: &'static str| {
+        limit.allow(key, std::time::Instant::now()).map(|n| {
+            if n > 0 {
+                format!(" ({n} more like it since the last line)")
+            } else {
+                String::new()
+            }
+        })
+    };
     let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
     let mut sigterm = dds::sigterm()?;
     loop {
@@ -261,15 +272,18 @@ async fn serve(
                     Arrival::Waiting => {}
                     Arrival::Refused(why) => for w in why {
                         rejected += 1;
+                        let Some(more) = once_a_second("refused") else { continue };
                         match w {
-                            Refusal::Cloud(c) => say!(Warn, "{} ({frame}): {c} [{rejected} rejected]", io.cloud_topics[view]),
-                            other => say!(Warn, "{other} yet [{rejected} rejected]"),
+                            Refusal::Cloud(c) => say!(Warn, "{} ({frame}): {c} [{rejected} rejected]{more}", io.cloud_topics[view]),
+                            other => say!(Warn, "{other} yet [{rejected} rejected]{more}"),
                         }
                     },
                     Arrival::Job(job) => {
                         pairs += 1;
                         if let Some(n) = worker.offer(job) {
-                            say!(Info, "worker busy: a newer pair replaced the waiting one [{n} replaced]");
+                            if let Some(more) = once_a_second("replaced") {
+                                say!(Info, "worker busy: a newer pair replaced the waiting one [{n} replaced]{more}");
+                            }
                         }
                     }
                 }
@@ -279,9 +293,16 @@ async fn serve(
                     published += 1;
                     let n = out.grasp_plan.grasps.len();
                     io.publish(out);
-                    say!(Info, "plan {published} of {pairs} pairs: {n} grasps");
+                    if let Some(more) = once_a_second("plan") {
+                        say!(Info, "plan {published} of {pairs} pairs: {n} grasps{more}");
+                    }
                 }
-                Some(Err(e)) => { rejected += 1; say!(Warn, "pair not planned: {e}"); }
+                Some(Err(e)) => {
+                    rejected += 1;
+                    if let Some(more) = once_a_second("not planned") {
+                        say!(Warn, "pair not planned: {e}{more}");
+                    }
+                }
                 None => break,
             },
         }
@@ -289,6 +310,33 @@ async fn serve(
     node.stop_spinner();
     let _ = spin.await;
     Ok(())
+}
+
+/// At most one log line a second of each kind, counting those left out: a flood of bad clouds
+/// or a fast camera must not flood the terminal and `/rosout` (rclcpp's `*_THROTTLE`).
+#[derive(Default)]
+struct LogLimit {
+    kinds: HashMap<&'static str, (std::time::Instant, u64)>,
+}
+
+impl LogLimit {
+    /// Whether a line of `kind` may go out at `now`, with how many were left out since the last.
+    fn allow(&mut self, kind: &'static str, now: std::time::Instant) -> Option<u64> {
+        match self.kinds.get_mut(kind) {
+            Some((last, skipped)) if now.duration_since(*last).as_secs_f64() < 1.0 => {
+                *skipped += 1;
+                None
+            }
+            Some((last, skipped)) => {
+                *last = now;
+                Some(std::mem::take(skipped))
+            }
+            None => {
+                self.kinds.insert(kind, (now, 0));
+                Some(0)
+            }
+        }
+    }
 }
 
 /// The first of several futures to finish (a small select_all, to avoid another dependency).
@@ -309,4 +357,25 @@ fn wall_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::{Duration, Instant};
+
+    #[test]
+    fn log_lines_of_a_kind_are_limited_to_one_a_second_with_a_count() {
+        let mut l = LogLimit::default();
+        let t0 = Instant::now();
+        let at = |ms: u64| t0 + Duration::from_millis(ms);
+        assert_eq!(l.allow("refused", at(0)), Some(0));
+        assert_eq!(l.allow("refused", at(10)), None);
+        assert_eq!(l.allow("refused", at(999)), None);
+        // Another kind is not held back by the first.
+        assert_eq!(l.allow("plan", at(500)), Some(0));
+        assert_eq!(l.allow("refused", at(1000)), Some(2));
+        assert_eq!(l.allow("refused", at(1500)), None);
+        assert_eq!(l.allow("refused", at(2100)), Some(1));
+    }
 }
