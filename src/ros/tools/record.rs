@@ -12,8 +12,7 @@ pub fn record(
     use crate::bag::{BagMessage, BagWriter};
     let duration = duration
         .map(|d| super::seconds("record", "--duration", d))
-        .transpose()?
-        .unwrap_or(std::time::Duration::from_secs_f64(super::MAX_SECONDS));
+        .transpose()?;
     let mut node = dds::tool_node(&format!("preshape_record_{}", std::process::id()))?;
     let rt = dds::runtime(2)?;
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<BagMessage>();
@@ -49,7 +48,13 @@ pub fn record(
     let n = rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
         let mut sigterm = dds::sigterm()?;
-        let stop = tokio::time::sleep(duration);
+        // No --duration: until interrupted.
+        let stop = async {
+            match duration {
+                Some(d) => tokio::time::sleep(d).await,
+                None => std::future::pending().await,
+            }
+        };
         tokio::pin!(stop);
         let mut n = 0usize;
         loop {
