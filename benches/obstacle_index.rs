@@ -57,6 +57,14 @@ fn capsules(pts: &[(P3, u32)]) -> Vec<(P3, P3)> {
 }
 
 const R: f64 = 0.008;
+
+/// Whether a point of an f64 R*-tree (any node size) lies within R of the segment a–b.
+fn hit_f64<P: RTreeParams>(t: &RTree<GeomWithData<[f64; 3], u32>, P>, a: &P3, b: &P3) -> bool {
+    let pad = Vector3::repeat(R);
+    let (lo, hi) = (a.inf(b) - pad, a.sup(b) + pad);
+    t.locate_in_envelope(AABB::from_corners(lo.into(), hi.into()))
+        .any(|q| segment_distance(&P3::from(*q.geom()), a, b) < R)
+}
 const FOOTPRINT: f64 = 0.004;
 
 fn bench(c: &mut Criterion) {
@@ -101,12 +109,7 @@ fn bench(c: &mut Criterion) {
     let f = |p: P3, d: f64| [(p.x + d) as f32, (p.y + d) as f32, (p.z + d) as f32];
     let kd = ImmutableKdTree::<f64, 3>::new_from_slice(&raw64).unwrap();
     // The same answers from both, or the comparison means nothing.
-    let hit_rstar = |a: &P3, b: &P3| {
-        let pad = Vector3::repeat(R);
-        let (lo, hi) = (a.inf(b) - pad, a.sup(b) + pad);
-        rt.locate_in_envelope(AABB::from_corners(lo.into(), hi.into()))
-            .any(|q| segment_distance(&P3::from(*q.geom()), a, b) < R)
-    };
+    let hit_rstar = |a: &P3, b: &P3| hit_f64(&rt, a, b);
     let hit_chosen = |a: &P3, b: &P3| {
         let pad = Vector3::repeat(R);
         let (lo, hi) = (a.inf(b) - pad, a.sup(b) + pad);
@@ -117,12 +120,7 @@ fn bench(c: &mut Criterion) {
                 segment_distance(&P3::new(x, y, z), a, b) < R
             })
     };
-    let hit_wide32 = |a: &P3, b: &P3| {
-        let pad = Vector3::repeat(R);
-        let (lo, hi) = (a.inf(b) - pad, a.sup(b) + pad);
-        rt32.locate_in_envelope(AABB::from_corners(lo.into(), hi.into()))
-            .any(|q| segment_distance(&P3::from(*q.geom()), a, b) < R)
-    };
+    let hit_wide32 = |a: &P3, b: &P3| hit_f64(&rt32, a, b);
     let hit_kiddo = |a: &P3, b: &P3| {
         let m = nalgebra::center(a, b);
         let rr = 0.5 * (b - a).norm() + R;

@@ -387,13 +387,12 @@ fn valid(
     }
     // The cheapest checks, which most invalid grasps fail, first: the final posture, the
     // approach, then each closure step by step.
-    let paths = contacts.each_ref().map(|c| ClosurePath::new(at, wrist, c));
-    for p in &paths {
-        p.grasp_clear(at, obs)?;
+    for c in contacts {
+        grasp_clear(at, obs, wrist, c)?;
     }
     approach_clear(at, obs, wrist)?;
-    for p in &paths {
-        p.closure_clear(at, obs)?;
+    for c in contacts {
+        closure_clear(at, obs, wrist, c)?;
     }
     Ok(())
 }
@@ -440,66 +439,56 @@ fn approach_clear(at: &Attempt, obs: &Obstacles, wrist: &Isometry3<f64>) -> Resu
     }
 }
 
-/// A digit's closure, preshape to contact, as the collision checks see it: the positions of its
-/// links after the preshape (the preshape itself is the approach's last position); the last is
-/// the contact posture.
-struct ClosurePath {
-    digit: Digit,
-    patch: u32,
-    poses: Vec<[P3; 4]>,
+/// The contact posture: every link keeps `clearance` from everything measured, but the distal
+/// link from its own feature, which it touches.
+fn grasp_clear(
+    at: &Attempt,
+    obs: &Obstacles,
+    wrist: &Isometry3<f64>,
+    c: &DigitContact,
+) -> Result<(), Failure> {
+    let pts = at.digit_world(wrist, c.digit, c.closure_contact);
+    links_clear(at, obs, c, &pts, at.params.clearance, Stage::Grasp)
 }
 
-impl ClosurePath {
-    fn new(at: &Attempt, wrist: &Isometry3<f64>, c: &DigitContact) -> Self {
-        let (q0, qc) = (c.closure_start, c.closure_contact);
-        // Steps that move the fingertip at most 2 mm: a point could stay between two capsules
-        // 2 mm apart only 0.07 mm inside their swept volume (8 mm radius). The chord bounds the
-        // arc from below; the arc bends little over a closure.
-        let chord =
-            (at.digit_world(wrist, c.digit, qc)[3] - at.digit_world(wrist, c.digit, q0)[3]).norm();
-        let n = ((1.5 * chord / 2e-3).ceil() as usize).clamp(2, 200);
-        ClosurePath {
-            digit: c.digit,
-            patch: c.patch,
-            poses: (1..=n)
-                .map(|k| at.digit_world(wrist, c.digit, q0 + (qc - q0) * k as f64 / n as f64))
-                .collect(),
+/// A digit closing from its preshape to its contact: no link touches anything on the way, but
+/// the distal link its own feature. The preshape itself is the approach's last position and
+/// the contact the grasp check's, so the steps between remain.
+fn closure_clear(
+    at: &Attempt,
+    obs: &Obstacles,
+    wrist: &Isometry3<f64>,
+    c: &DigitContact,
+) -> Result<(), Failure> {
+    let (q0, qc) = (c.closure_start, c.closure_contact);
+    // Steps that move the fingertip at most 2 mm: a point could stay between two capsules
+    // 2 mm apart only 0.07 mm inside their swept volume (8 mm radius). The chord bounds the
+    // arc from below; the arc bends little over a closure.
+    let chord =
+        (at.digit_world(wrist, c.digit, qc)[3] - at.digit_world(wrist, c.digit, q0)[3]).norm();
+    let n = ((1.5 * chord / 2e-3).ceil() as usize).clamp(2, 200);
+    (1..n).try_for_each(|k| {
+        let pts = at.digit_world(wrist, c.digit, q0 + (qc - q0) * k as f64 / n as f64);
+        links_clear(at, obs, c, &pts, 0.0, Stage::Closure)
+    })
+}
+
+/// Digit `c.digit` with its joints at `pts`: no link within its radius plus `clear` of the data
+/// (the distal link may touch its own feature).
+fn links_clear(
+    at: &Attempt,
+    obs: &Obstacles,
+    c: &DigitContact,
+    pts: &[P3; 4],
+    clear: f64,
+    stage: Stage,
+) -> Result<(), Failure> {
+    for (i, l) in Link::ALL.into_iter().enumerate() {
+        let own = |patch: u32| l == Link::Distal && patch == c.patch;
+        let r = link_radius(at, l) + clear;
+        if let Some(hit) = obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own) {
+            return Err(collision(stage, HandPart::Link(c.digit, l), hit));
         }
     }
-
-    /// The digit closing from its preshape to its contact: no link touches anything on the
-    /// way, but the distal link its own feature.
-    fn closure_clear(&self, at: &Attempt, obs: &Obstacles) -> Result<(), Failure> {
-        let (_, before) = self.poses.split_last().expect("at least two steps");
-        self.clear_at(at, obs, before, 0.0, Stage::Closure)
-    }
-
-    /// The contact posture: every link keeps `clearance` from everything measured, but the
-    /// distal link from its own feature, which it touches.
-    fn grasp_clear(&self, at: &Attempt, obs: &Obstacles) -> Result<(), Failure> {
-        let last = std::slice::from_ref(self.poses.last().expect("at least two steps"));
-        self.clear_at(at, obs, last, at.params.clearance, Stage::Grasp)
-    }
-
-    fn clear_at(
-        &self,
-        at: &Attempt,
-        obs: &Obstacles,
-        poses: &[[P3; 4]],
-        clear: f64,
-        stage: Stage,
-    ) -> Result<(), Failure> {
-        for pts in poses {
-            for (i, l) in Link::ALL.into_iter().enumerate() {
-                let own = |patch: u32| l == Link::Distal && patch == self.patch;
-                let r = link_radius(at, l) + clear;
-                if let Some(hit) =
-                    obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own)
-                {
-                    return Err(collision(stage, HandPart::Link(self.digit, l), hit));
-                }
-            }
-        }
-        Ok(())
-    }
+    Ok(())
 }
