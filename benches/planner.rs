@@ -159,6 +159,7 @@ fn bench(c: &mut Criterion) {
             );
         }
     }
+    curved(c, &cfg);
     let contacts = [
         PlanarContact {
             point: P2::new(-0.03, 0.0),
@@ -176,6 +177,46 @@ fn bench(c: &mut Criterion) {
     c.bench_function("quality/min_friction (3 contacts)", |b| {
         b.iter(|| min_friction(black_box(&contacts)))
     });
+}
+
+/// One curved candidate set, both strategies, every check: a vertical cylinder (r 30 mm) scanned
+/// by both simulated striper views (0.3 mm noise), the thumb on one view's half, the fingers on
+/// the other's. Target: 0.3 ms for both strategies.
+fn curved(c: &mut Criterion, cfg: &preshape::PlannerConfig) {
+    use preshape::sim::{default_views, scan_views, Scene, StriperConfig};
+    let scene = Scene::cylinder(0.030, 0.080, 128, nalgebra::Vector3::zeros());
+    let striper = StriperConfig {
+        noise: 0.0003,
+        ..Default::default()
+    };
+    let scans = scan_views(&scene, &default_views(), &striper);
+    let views: Vec<preshape::ViewInput> = scans.iter().map(|s| s.view_input()).collect();
+    let segs = preshape::segment_views(&views, &preshape::SegmentationParams::default()).unwrap();
+    let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+    let obstacles = preshape::obstacles_of(&views, &segs);
+    let plan = preshape::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
+    let set = plan.attempts[0].set.clone();
+    let by_id: HashMap<u32, &SurfacePatch> = patches.iter().map(|p| (p.id, p)).collect();
+    let support = patches.iter().find(|p| p.support).and_then(|p| p.plane());
+    c.bench_function(
+        &format!("curved/cylinder r30: one set ({set}), P1 + P2, every check"),
+        |b| {
+            b.iter(|| {
+                Strategy::ALL.map(|s| {
+                    plan_set_among(
+                        black_box(&set),
+                        s,
+                        &by_id,
+                        support.as_ref(),
+                        Some(&obstacles),
+                        &cfg.hand,
+                        &cfg.planner,
+                    )
+                    .unwrap()
+                })
+            })
+        },
+    );
 }
 
 criterion_group! {

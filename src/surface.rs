@@ -6,6 +6,12 @@ use crate::geometry::{
 use nalgebra::Unit;
 use serde::{Deserialize, Serialize};
 
+mod region;
+mod shape;
+
+pub use region::{Chart, SurfaceRegion};
+pub use shape::{Shape, ShapeError};
+
 /// The class of a quadric patch (Besl & Jain's surface types that a grasp can use).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum QuadricClass {

@@ -22,14 +22,9 @@ pub enum MissKind {
 /// Why one candidate set × strategy gave no grasp: specific enough to say which digit, patch or stage.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Failure {
-    /// A feature kind this stage does not plan on.
-    #[error("patch {patch}: {what} features are not supported by the planar preshape stage yet")]
-    Unsupported {
-        /// The patch.
-        patch: u32,
-        /// What kind of feature it is.
-        what: &'static str,
-    },
+    /// A patch whose surface cannot be rebuilt from its parameters.
+    #[error("{0}")]
+    BadSurface(#[from] crate::surface::ShapeError),
     /// A feature the aperture plane does not cut.
     #[error("patch {patch}'s normal is vertical: it has no trace in the aperture plane")]
     NoTrace {

@@ -4,7 +4,7 @@
 use crate::config::PlannerParams;
 use crate::geometry::all_finite;
 use crate::hand::HandModel;
-use crate::surface::{Surface, SurfacePatch};
+use crate::surface::{Shape, Surface, SurfacePatch};
 
 /// Why a patch is or is not a graspable feature.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,7 +29,8 @@ pub enum FeatureVerdict {
         /// The fingertip's diameter, m.
         min: f64,
     },
-    /// Normal more than `max` from horizontal (e.g. the top face).
+    /// Normal more than `max` from horizontal (e.g. the top face); for a curved patch, every
+    /// normal of it.
     TooSteep {
         /// The normal's angle from horizontal, rad.
         tilt: f64,
@@ -162,7 +163,10 @@ pub fn classify(p: &SurfacePatch, hand: &HandModel, params: &PlannerParams) -> F
             };
         }
     }
-    let tilt = p.normal.z.clamp(-1.0, 1.0).asin().abs();
+    let tilt = match reachable_tilt(p) {
+        Ok(t) => t,
+        Err(e) => return FeatureVerdict::Invalid(e.to_string()),
+    };
     if tilt > params.max_normal_tilt {
         return FeatureVerdict::TooSteep {
             tilt,
@@ -170,6 +174,21 @@ pub fn classify(p: &SurfacePatch, hand: &HandModel, params: &PlannerParams) -> F
         };
     }
     FeatureVerdict::Graspable
+}
+
+/// The least angle from horizontal of the patch's normals: a plane's one normal; on a curved
+/// patch, the least over its centroid and boundary, since the aperture plane may cut it where
+/// its surface is steepest (a sphere's equator, a lying cylinder's side).
+pub fn reachable_tilt(p: &SurfacePatch) -> Result<f64, crate::surface::ShapeError> {
+    let tilt = |n: &crate::geometry::V3| n.z.clamp(-1.0, 1.0).asin().abs();
+    if p.is_planar() {
+        return Ok(tilt(&p.normal));
+    }
+    let shape = Shape::of(p)?;
+    Ok(std::iter::once(&p.centroid)
+        .chain(&p.boundary)
+        .map(|q| tilt(&shape.normal_at(q)))
+        .fold(f64::INFINITY, f64::min))
 }
 
 /// The patch's smaller extent in its plane, along the horizontal and the up-slope directions.

@@ -369,16 +369,17 @@ fn plan_set_timed(
     } = *on;
     let thumb = patches[&set.thumb];
     let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
-    let (choice, pre) = timed(&mut times.preshape, || {
+    let (choice, pre, targets) = timed(&mut times.preshape, || {
         let choice = preshape_choice::choose(set, thumb, &fingers, hand)?;
-        let pre = preshape_choice::for_strategy(&choice, strategy, hand)?;
-        Ok::<_, Failure>((choice, pre))
+        let targets = [
+            patches[&set.thumb],
+            patches[&choice.finger_features[0]],
+            patches[&choice.finger_features[1]],
+        ];
+        // On curved finger features the abduction depends on where the fingers meet them.
+        let (choice, pre) = fitting::refine_abduction(hand, strategy, &choice, targets, params)?;
+        Ok::<_, Failure>((choice, pre, targets))
     })?;
-    let targets = [
-        patches[&set.thumb],
-        patches[&choice.finger_features[0]],
-        patches[&choice.finger_features[1]],
-    ];
     let fits = timed(&mut times.fitting, || {
         fitting::fit_ranked(hand, &pre, &choice, targets, params, params.fit_candidates)
     })?;

@@ -74,14 +74,6 @@ pub fn choose(
     fingers: &[&SurfacePatch],
     hand: &HandModel,
 ) -> Result<PreshapeChoice, Failure> {
-    for p in std::iter::once(thumb).chain(fingers.iter().copied()) {
-        if !p.is_planar() {
-            return Err(Failure::Unsupported {
-                patch: p.id,
-                what: "quadric",
-            });
-        }
-    }
     let nt = horizontal_direction(&thumb.normal).ok_or(Failure::NoTrace { patch: thumb.id })?;
     // The thumb closes normal to its feature's trace in the aperture plane.
     let axes = PalmAxes::from_opposition(-nt);

@@ -9,7 +9,7 @@ use crate::hand::Closure;
 use crate::hand::{Digit, HandModel};
 use crate::planning::collision::{HandPart, Hit, Link, Obstacles, Stage};
 use crate::planning::failure::{Failure, MissKind};
-use crate::surface::{PatchRegion, SurfacePatch};
+use crate::surface::{Shape, SurfacePatch, SurfaceRegion};
 use nalgebra::{Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
 
@@ -91,21 +91,7 @@ pub struct Attempt<'a> {
 
 struct Target<'a> {
     patch: &'a SurfacePatch,
-    plane: Plane,
-    region: PatchRegion,
-}
-
-/// Capsule clearance to a plane: (signed distance of the axis point nearest the plane minus the
-/// radius, that axis point, whether the distal joint end is the nearer).
-fn clearance(plane: &Plane, joint: &P3, tip: &P3, r: f64) -> (f64, P3, bool) {
-    let (dj, dt) = (plane.signed_distance(joint), plane.signed_distance(tip));
-    if (dj - dt).abs() < 1e-12 {
-        (dt - r, nalgebra::center(joint, tip), true)
-    } else if dj < dt {
-        (dj - r, *joint, true)
-    } else {
-        (dt - r, *tip, false)
-    }
+    region: SurfaceRegion,
 }
 
 impl Attempt<'_> {
@@ -131,7 +117,7 @@ fn sweep(
     // clearance to the support: one forward kinematics for both.
     let at_q = |q: f64| {
         let p = at.digit_world(wrist, d, q);
-        let g = clearance(&target.plane, &p[2], &p[3], r).0;
+        let g = target.region.shape.segment_clearance(&p[2], &p[3]).0 - r;
         let s = support.map_or(f64::INFINITY, |s| {
             p[1..]
                 .iter()
@@ -198,9 +184,18 @@ fn sweep(
         }
     }
     let pts = at.digit_world(wrist, d, qc);
-    let (_, axis, _) = clearance(&target.plane, &pts[2], &pts[3], r);
-    let n = target.plane.normal.into_inner();
-    let point = target.plane.project(&(axis - n * r));
+    let shape = &target.region.shape;
+    let (_, axis, _) = shape.segment_clearance(&pts[2], &pts[3]);
+    let (point, n) = match shape {
+        Shape::Plane(plane) => {
+            let n = plane.normal.into_inner();
+            (plane.project(&(axis - n * r)), n)
+        }
+        _ => {
+            let point = shape.closest(&axis);
+            (point, shape.normal_at(&point))
+        }
+    };
     let boundary_distance = target.region.boundary_distance(&point);
     if boundary_distance < -1e-9 {
         return Err(MissKind::OutsideBoundary);
@@ -261,17 +256,13 @@ pub fn shifts(params: &PlannerParams) -> Vec<f64> {
     v
 }
 
-fn planar_targets(targets: [&SurfacePatch; 3]) -> Result<Vec<Target<'_>>, Failure> {
+fn targets(targets: [&SurfacePatch; 3]) -> Result<Vec<Target<'_>>, Failure> {
     targets
         .into_iter()
         .map(|p| {
             Ok(Target {
                 patch: p,
-                plane: p.plane().ok_or(Failure::Unsupported {
-                    patch: p.id,
-                    what: "quadric",
-                })?,
-                region: PatchRegion::of(p),
+                region: SurfaceRegion::of(p)?,
             })
         })
         .collect()
@@ -283,7 +274,7 @@ pub fn sweep_each(
     at: &Attempt,
     wrist: &Isometry3<f64>,
 ) -> Result<[Result<DigitContact, MissKind>; 3], Failure> {
-    let tg = planar_targets(at.targets)?;
+    let tg = targets(at.targets)?;
     Ok([0, 1, 2].map(|k| {
         let mut c = sweep(at, wrist, Digit::ALL[k], &tg[k])?;
         complete(at, wrist, &mut c);
@@ -294,7 +285,7 @@ pub fn sweep_each(
 /// Verifies a fitted wrist pose: every digit's sweep must reach its own feature, at the fitted
 /// height or at the first aperture-plane shift where all three do.
 pub fn verify(at: &Attempt, wrist: &Isometry3<f64>) -> Result<Verified, Failure> {
-    let tg = planar_targets(at.targets)?;
+    let tg = targets(at.targets)?;
     let mut first_miss: Option<(Digit, u32, MissKind)> = None;
     let mut first_invalid: Option<Failure> = None;
     // Where the digits reach but the grasp is not valid, a few more heights may clear it (the

@@ -210,6 +210,96 @@ impl Scene {
         Scene::with_table("sphere", mesh, truth, 0.25)
     }
 
+    /// A solid of revolution about the vertical axis through `offset`, standing on the table:
+    /// `profile` lists (radius, height) from the bottom up, each consecutive pair one face (label
+    /// 2, 3, ...): a cylinder where the radius stays, a cap (plane) where the height stays, a
+    /// cone or frustum otherwise. A last point at radius 0 closes the top.
+    pub fn revolution(name: &str, profile: &[(f64, f64)], segments: usize, offset: V3) -> Scene {
+        let mut mesh = Mesh::default();
+        let mut truth = vec![None; FIRST_OBJECT_LABEL as usize];
+        let ring = |r: f64, z: f64| -> Vec<P3> {
+            (0..segments)
+                .map(|k| {
+                    let a = 2.0 * PI * k as f64 / segments as f64;
+                    P3::new(r * a.cos(), r * a.sin(), z) + offset
+                })
+                .collect()
+        };
+        for w in profile.windows(2) {
+            let ((r0, z0), (r1, z1)) = (w[0], w[1]);
+            let label = truth.len() as u32;
+            let (lo, hi) = (ring(r0, z0), ring(r1, z1));
+            if r1 <= 0.0 || r0 <= 0.0 {
+                // A flat cap or a cone closing at the axis.
+                let (rim, z) = if r1 <= 0.0 { (&lo, z1) } else { (&hi, z0) };
+                let apex = P3::new(0.0, 0.0, z) + offset;
+                for k in 0..segments {
+                    mesh.push_polygon(&[rim[k], rim[(k + 1) % segments], apex], label);
+                }
+            } else {
+                for k in 0..segments {
+                    let j = (k + 1) % segments;
+                    mesh.push_polygon(&[lo[k], lo[j], hi[j], hi[k]], label);
+                }
+            }
+            truth.push(Some(if (r1 - r0).abs() < 1e-12 {
+                FaceTruth::Cylinder {
+                    radius: r0,
+                    axis: V3::z(),
+                }
+            } else if (z1 - z0).abs() < 1e-12 {
+                FaceTruth::Plane {
+                    normal: if r1 < r0 { V3::z() } else { -V3::z() },
+                }
+            } else {
+                FaceTruth::Curved
+            }));
+        }
+        Scene::with_table(name, mesh, truth, 0.25)
+    }
+
+    /// A circular cylinder lying on the table, its axis along `yaw` from +x: curved side (label
+    /// 2) and the two end caps (3, 4).
+    pub fn lying_cylinder(radius: f64, length: f64, segments: usize, yaw: f64) -> Scene {
+        let standing = Scene::revolution(
+            "lying cylinder",
+            &[(0.0, 0.0), (radius, 0.0), (radius, length), (0.0, length)],
+            segments,
+            V3::zeros(),
+        );
+        // Built standing: its labels 2 (bottom cap), 3 (side), 4 (top cap), then laid down.
+        let mut object = Mesh::default();
+        let rot = UnitQuaternion::from_axis_angle(&V3::z_axis(), yaw)
+            * UnitQuaternion::from_axis_angle(&V3::y_axis(), PI / 2.0);
+        let pose = Isometry3::from_parts(Translation3::new(0.0, 0.0, radius), rot)
+            * Isometry3::translation(0.0, 0.0, -length / 2.0);
+        let table_tris = 2;
+        let m = standing.mesh.transformed(&pose);
+        let skip = 4; // the table's four vertices
+        object.vertices = m.vertices[skip..].to_vec();
+        object.triangles = m.triangles[table_tris..]
+            .iter()
+            .map(|t| t.map(|i| i - skip as u32))
+            .collect();
+        object.labels = m.labels[table_tris..]
+            .iter()
+            .map(|&l| match l {
+                3 => 2,
+                2 => 3,
+                other => other,
+            })
+            .collect();
+        let axis = rot * V3::z();
+        let truth = vec![
+            None,
+            None,
+            Some(FaceTruth::Cylinder { radius, axis }),
+            Some(FaceTruth::Plane { normal: -axis }),
+            Some(FaceTruth::Plane { normal: axis }),
+        ];
+        Scene::with_table("lying cylinder", object, truth, 0.25)
+    }
+
     /// A mesh (e.g. from an OBJ file) placed on the table: rotated by `rotation`, centred on
     /// the z axis and lowered onto z = 0. Ground-truth faces are the smooth groups of triangles
     /// (edge-adjacent, meeting at under 30°: the creases a segmentation must respect are the

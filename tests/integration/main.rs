@@ -5,6 +5,7 @@
 mod common;
 
 mod bags;
+mod curved;
 mod friction;
 mod hostile;
 mod kinematics;

@@ -96,7 +96,7 @@ fn objects() -> Vec<Scene> {
 }
 
 /// Triangles of the scene's true mesh, with each one's face normal.
-fn triangles(scene: &Scene) -> Vec<([P3; 3], V3)> {
+pub(crate) fn triangles(scene: &Scene) -> Vec<([P3; 3], V3)> {
     scene
         .mesh
         .triangles
@@ -134,7 +134,7 @@ fn capsule_mesh_distance(a: &P3, b: &P3, tris: &[([P3; 3], V3)]) -> f64 {
 }
 
 /// The true surface sampled about every millimetre (for the palm box).
-fn surface_samples(tris: &[([P3; 3], V3)]) -> Vec<P3> {
+pub(crate) fn surface_samples(tris: &[([P3; 3], V3)]) -> Vec<P3> {
     let mut out = Vec::new();
     for ([a, b, c], _) in tris {
         // The table only near the object.
@@ -203,6 +203,18 @@ fn violations(
     surface: &[P3],
     margin: f64,
 ) -> Vec<String> {
+    let mut out = collision_violations(g, tris, surface);
+    out.extend(contact_violations(g, tris, margin));
+    out
+}
+
+/// Where the hand runs into the true mesh: at the approach (links and palm box) and along the
+/// published closure.
+pub(crate) fn collision_violations(
+    g: &PlannedGrasp,
+    tris: &[([P3; 3], V3)],
+    surface: &[P3],
+) -> Vec<String> {
     let mut out = Vec::new();
     let z = g.wrist_pose.rotation * V3::z();
     // Approach: the preshape moving along +z_palm from 0.10 m back, every 2.5 mm.
@@ -236,7 +248,12 @@ fn violations(
             tris,
         ));
     }
-    // Contacts: on the true face they claim, normal right, away from that face's true edges.
+    out
+}
+
+/// Contacts on a true planar face, normal right, away from that face's true edges.
+fn contact_violations(g: &PlannedGrasp, tris: &[([P3; 3], V3)], margin: f64) -> Vec<String> {
+    let mut out = Vec::new();
     for c in &g.contacts {
         let (dist, n) = tris
             .iter()

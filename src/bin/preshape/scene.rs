@@ -10,6 +10,18 @@ use preshape::{Obstacles, SurfacePatch};
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The bottle's profile, (radius, height) in m from the bottom up.
+pub const BOTTLE: [(f64, f64); 6] = [
+    (0.0, 0.0),
+    (0.030, 0.0),
+    (0.030, 0.060),
+    (0.012, 0.085),
+    (0.012, 0.100),
+    (0.0, 0.100),
+];
+/// The frustum's profile.
+pub const FRUSTUM: [(f64, f64); 4] = [(0.0, 0.0), (0.035, 0.0), (0.025, 0.070), (0.0, 0.070)];
+
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Object {
     Cuboid,
@@ -17,6 +29,12 @@ pub enum Object {
     Polyhedron,
     Cylinder,
     Sphere,
+    /// A cylinder (r 22 mm, 120 mm long) lying on the table.
+    LyingCylinder,
+    /// A squat bottle: cylinder body (r 30 mm, 60 mm), conical shoulder, neck (r 12 mm) to 100 mm.
+    Bottle,
+    /// A frustum (r 35 → 25 mm over 70 mm): its side 8° from vertical.
+    Frustum,
 }
 
 impl Object {
@@ -27,7 +45,7 @@ impl Object {
             Object::Cuboid => Some(Solid::cuboid(0.060, 0.040, 0.080)),
             Object::Prism => Some(Solid::triangular_prism(0.060, 0.050)),
             Object::Polyhedron => Some(Solid::six_plane_polyhedron()),
-            Object::Cylinder | Object::Sphere => None,
+            _ => None,
         }
     }
 }
@@ -83,6 +101,13 @@ impl SceneArgs {
         Ok(match (self.object, self.object.solid()) {
             (_, Some(solid)) => Scene::from_solid(&solid, &self.yaw_pose()),
             (Object::Sphere, None) => Scene::sphere(0.040, 64, Vector3::zeros()),
+            (Object::LyingCylinder, None) => {
+                Scene::lying_cylinder(0.022, 0.120, 128, self.yaw.to_radians())
+            }
+            (Object::Bottle, None) => Scene::revolution("bottle", &BOTTLE, 128, Vector3::zeros()),
+            (Object::Frustum, None) => {
+                Scene::revolution("frustum", &FRUSTUM, 128, Vector3::zeros())
+            }
             (_, None) => Scene::cylinder(0.035, 0.080, 128, Vector3::zeros()),
         })
     }

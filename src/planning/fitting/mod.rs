@@ -14,6 +14,9 @@ use crate::planning::preshape_choice::PreshapeChoice;
 use crate::surface::{PatchRegion, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
 
+mod curved;
+pub use curved::refine_abduction;
+
 /// One digit's trajectory at the preshape, in the palm frame.
 #[derive(Debug, Clone, Copy)]
 pub struct DigitTrajectory {
@@ -214,6 +217,40 @@ fn place(
     Ok((dist, var))
 }
 
+/// Puts the best `candidates` of `feasible` first, in order: by the useful-decrease rule, the
+/// position nearest the centre whose variance is within `useful_decrease` of the least found
+/// leads; the others follow by variance, then distance from the centre. `key` gives (squared
+/// distance from the centre, variance).
+fn rank<T>(
+    feasible: &mut [T],
+    key: impl Fn(&T) -> (f64, f64),
+    useful_decrease: f64,
+    candidates: usize,
+) {
+    let best = feasible
+        .iter()
+        .map(|f| key(f).1)
+        .fold(f64::INFINITY, f64::min);
+    let useful = |f: &T| key(f).1 <= best + useful_decrease;
+    let order = |a: &T, b: &T| {
+        let ((da, va), (db, vb)) = (key(a), key(b));
+        useful(b).cmp(&useful(a)).then(if useful(a) {
+            da.total_cmp(&db).then(va.total_cmp(&vb))
+        } else {
+            va.total_cmp(&vb).then(da.total_cmp(&db))
+        })
+    };
+    let n = feasible.len();
+    if n == 0 {
+        return;
+    }
+    let k = candidates.clamp(1, n);
+    if k < n {
+        feasible.select_nth_unstable_by(k - 1, order);
+    }
+    feasible[..k].sort_by(order);
+}
+
 /// Fits `preshape` to the thumb feature and the fingers' features (`targets` = thumb, finger_1,
 /// finger_2; the finger patches may be the same).
 pub fn fit(
@@ -242,10 +279,9 @@ pub fn fit_ranked(
     let traj = trajectories(hand, preshape);
     let band = height_band(&traj, targets).ok_or(Failure::NoVerticalOverlap)?;
     let thumb = targets[0];
-    let thumb_plane = thumb.plane().ok_or(Failure::Unsupported {
-        patch: thumb.id,
-        what: "quadric",
-    })?;
+    let Some(thumb_plane) = thumb.plane() else {
+        return curved::fit_ranked(hand, preshape, choice, targets, params, candidates);
+    };
     let thumb_region = PatchRegion::of(thumb);
     let tb = &thumb_region.basis;
     let d = choice.axes.x;
@@ -255,10 +291,9 @@ pub fn fit_ranked(
     let mut fingers = Vec::with_capacity(2);
     for i in 0..2 {
         let p = targets[i + 1];
-        let plane = p.plane().ok_or(Failure::Unsupported {
-            patch: p.id,
-            what: "quadric",
-        })?;
+        let Some(plane) = p.plane() else {
+            return curved::fit_ranked(hand, preshape, choice, targets, params, candidates);
+        };
         let n = plane.normal.into_inner();
         let closing = rot * traj[i + 1].closing;
         let offset = rot * (traj[i + 1].tip - traj[0].tip);
@@ -385,21 +420,13 @@ pub fn fit_ranked(
     // `useful_decrease` of the least found. The centre itself stays unless moving gains more.
     // The others follow by variance, then distance from the centre: where the chosen one's
     // grasp collides, the planner tries them in turn.
-    let best = feasible.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
-    let useful = |f: &(f64, f64, f64, f64, [f64; 3])| f.1 <= best + params.useful_decrease;
-    let order = |a: &(f64, f64, f64, f64, [f64; 3]), b: &(f64, f64, f64, f64, [f64; 3])| {
-        useful(b).cmp(&useful(a)).then(if useful(a) {
-            a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1))
-        } else {
-            a.1.total_cmp(&b.1).then(a.0.total_cmp(&b.0))
-        })
-    };
     let n_feasible = feasible.len();
-    let k = candidates.clamp(1, n_feasible);
-    if k < n_feasible {
-        feasible.select_nth_unstable_by(k - 1, order);
-    }
-    feasible[..k].sort_by(order);
+    rank(
+        &mut feasible,
+        |f| (f.0, f.1),
+        params.useful_decrease,
+        candidates,
+    );
     let fits = feasible
         .iter()
         .take(candidates.max(1))

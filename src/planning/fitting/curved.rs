@@ -1,0 +1,413 @@
+//! Fitting on curved features (paper §2.2 on curves, §2.3): the same variance-of-projected-
+//! distances metric and useful-decrease rule, with thumb contacts sampled over the curved patch
+//! in its chart and the distances measured to the true curved traces, not to chords. Where the
+//! thumb's feature is curved, the palm turns with each sample, so that the thumb's projected
+//! trajectory stays normal to its trace at its contact.
+//!
+//! Each finger's projected trajectory is a horizontal ray from its fingertip at the preshape;
+//! its distance to the feature is where a sphere of the fingertip's radius moving along it first
+//! touches the surface. That distance is no longer affine in the thumb's, so the least-variance
+//! placement is found by Newton steps on its linearisation (exact in one step on planes).
+
+use super::{height_band, rank, trajectories, DigitTrajectory, Fit, VarianceForm};
+use crate::config::PlannerParams;
+use crate::geometry::{horizontal_direction, P2, P3, V3};
+use crate::hand::{HandModel, Preshape, Strategy};
+use crate::planning::failure::Failure;
+use crate::planning::preshape_choice::{self, PalmAxes, PreshapeChoice};
+use crate::surface::{SurfacePatch, SurfaceRegion};
+use nalgebra::{Isometry3, Translation3};
+
+/// A thumb contact: the surface point, its outward normal, the palm axes it implies and its
+/// chart coordinates (its distance from the patch centre is their length).
+#[derive(Debug, Clone, Copy)]
+struct ThumbSample {
+    s: P3,
+    n: V3,
+    axes: PalmAxes,
+    q: P2,
+}
+
+/// The least-variance placement for one thumb sample.
+#[derive(Debug, Clone, Copy)]
+struct Placement {
+    distances: [f64; 3],
+    variance: f64,
+    thumb_tip: P3,
+    /// Outward normals at the fingers' contacts.
+    normals: [V3; 2],
+}
+
+enum Reject {
+    Interval,
+    Misses(usize),
+    Outside(usize),
+}
+
+/// Newton steps on the thumb's distance; 1e-7 m is far below the sampling.
+const NEWTON_STEPS: usize = 6;
+
+/// The fingers' regions and the per-finger constants of one preshape.
+struct Fingers<'a> {
+    regions: [&'a SurfaceRegion; 2],
+    traj: &'a [DigitTrajectory; 3],
+    r: f64,
+}
+
+impl Fingers<'_> {
+    /// The thumb's distance minimising the variance of the three projected distances, and the
+    /// placement there; fingers' contacts inside their patches by `margin`. With `clearance`,
+    /// every distance at least that and within the digit's travel; without, unbounded.
+    fn place(
+        &self,
+        t: &ThumbSample,
+        clearance: Option<f64>,
+        margin: f64,
+    ) -> Result<Placement, Reject> {
+        let bounded = clearance.is_some();
+        let clearance = clearance.unwrap_or(f64::NEG_INFINITY);
+        let traj = self.traj;
+        let rot = t.axes.rotation();
+        let x = t.axes.x;
+        let c_t = t.s + t.n * self.r;
+        let delta = [1, 2].map(|i| rot * (traj[i].tip - traj[0].tip));
+        let dirs = [1, 2].map(|i| rot * traj[i].closing);
+        let cap = if bounded {
+            [traj[1].capacity, traj[2].capacity]
+        } else {
+            [f64::INFINITY; 2]
+        };
+        let cap_t = if bounded {
+            traj[0].capacity
+        } else {
+            f64::INFINITY
+        };
+        let mut d = 0.5 * traj[0].capacity;
+        let mut a = [0.0; 2];
+        let mut normals = [V3::zeros(); 2];
+        let mut hits = [P3::origin(); 2];
+        let mut converged = false;
+        for step in 0..NEWTON_STEPS {
+            let tip = c_t - x * d;
+            let mut k = [0.0; 2];
+            for i in 0..2 {
+                let o = tip + delta[i];
+                let shape = &self.regions[i].shape;
+                let ti = shape
+                    .offset_hit(&o, &dirs[i], self.r)
+                    .ok_or(Reject::Misses(i))?;
+                let h = o + dirs[i] * ti;
+                let n = shape.normal_at(&h);
+                let den = n.dot(&dirs[i]);
+                if den > -1e-6 {
+                    return Err(Reject::Misses(i));
+                }
+                // Moving the hand back by δ along x moves the touch by δ (n·x)/(n·dir).
+                (a[i], k[i], normals[i], hits[i]) = (ti, n.dot(&x) / den, n, h);
+            }
+            if converged || step == NEWTON_STEPS - 1 {
+                break;
+            }
+            // The linearised distances a_i + k_i (d' − d): feasible d' and the least variance.
+            let form = VarianceForm::new(k);
+            let b = [a[0] - k[0] * d, a[1] - k[1] * d];
+            let (mut lo, mut hi) = (clearance, cap_t);
+            for i in 0..2 {
+                if form.inv_k[i] == 0.0 {
+                    if b[i] < clearance || b[i] > cap[i] {
+                        return Err(Reject::Interval);
+                    }
+                } else {
+                    let (p, q) = (
+                        (clearance - b[i]) * form.inv_k[i],
+                        (cap[i] - b[i]) * form.inv_k[i],
+                    );
+                    lo = lo.max(p.min(q));
+                    hi = hi.min(p.max(q));
+                }
+            }
+            if lo > hi {
+                return Err(Reject::Interval);
+            }
+            let dn = if form.ww > 1e-18 {
+                -(form.wc[0] * b[0] + form.wc[1] * b[1]) * form.inv_ww
+            } else {
+                0.5 * (lo + hi)
+            }
+            .clamp(lo, hi);
+            // Evaluated once more at the new d, so that the distances are the placement's.
+            converged = (dn - d).abs() < 1e-7;
+            d = dn;
+        }
+        let dist = [d, a[0], a[1]];
+        let caps = [cap_t, cap[0], cap[1]];
+        // The placement's own distances, not the linearisation's, must be in range.
+        if dist
+            .iter()
+            .zip(caps)
+            .any(|(v, c)| *v < clearance - 1e-9 || *v > c + 1e-9)
+        {
+            return Err(Reject::Interval);
+        }
+        for (i, (region, hit)) in self.regions.iter().zip(&hits).enumerate() {
+            if !region.inside_by(&region.shape.closest(hit), margin) {
+                return Err(Reject::Outside(i));
+            }
+        }
+        let m = dist.iter().sum::<f64>() / 3.0;
+        let variance = dist.iter().map(|v| (v - m).powi(2)).sum::<f64>() / 3.0;
+        Ok(Placement {
+            distances: dist,
+            variance,
+            thumb_tip: c_t - x * d,
+            normals,
+        })
+    }
+}
+
+/// The thumb contact at chart point `q` of its region, or why none is there: outside its patch
+/// by the margin, too steep for the aperture plane, or not in the height band.
+fn thumb_sample(
+    region: &SurfaceRegion,
+    fixed_axes: Option<&PalmAxes>,
+    q: P2,
+    r: f64,
+    band: (f64, f64),
+    max_tilt: f64,
+) -> Option<ThumbSample> {
+    let s = region.point_at(&q);
+    let n = region.shape.normal_at(&s);
+    let zc = s.z + n.z * r;
+    if zc < band.0 || zc > band.1 {
+        return None;
+    }
+    if n.z.clamp(-1.0, 1.0).asin().abs() > max_tilt {
+        return None;
+    }
+    let axes = match fixed_axes {
+        Some(a) => *a,
+        None => PalmAxes::from_opposition(-horizontal_direction(&n)?),
+    };
+    Some(ThumbSample { s, n, axes, q })
+}
+
+fn regions(targets: [&SurfacePatch; 3]) -> Result<[SurfaceRegion; 3], Failure> {
+    let [a, b, c] = targets.map(SurfaceRegion::of);
+    Ok([a?, b?, c?])
+}
+
+/// The margin fitting keeps inside patches: the contact margin and a quarter millimetre more,
+/// since the 3-D sweep's contacts may lie a little nearer the edge than the projected model's.
+fn fit_margin(params: &PlannerParams) -> f64 {
+    if params.contact_margin() > 0.0 {
+        params.contact_margin() + 2.5e-4
+    } else {
+        0.0
+    }
+}
+
+/// [`super::fit_ranked`] for candidate sets with a curved feature.
+pub(super) fn fit_ranked(
+    hand: &HandModel,
+    preshape: &Preshape,
+    choice: &PreshapeChoice,
+    targets: [&SurfacePatch; 3],
+    params: &PlannerParams,
+    candidates: usize,
+) -> Result<Vec<Fit>, Failure> {
+    let r = hand.fingertip_radius;
+    let traj = trajectories(hand, preshape);
+    let band = height_band(&traj, targets).ok_or(Failure::NoVerticalOverlap)?;
+    let regions = regions(targets)?;
+    let fingers = Fingers {
+        regions: [&regions[1], &regions[2]],
+        traj: &traj,
+        r,
+    };
+    let thumb = &regions[0];
+    let fixed_axes = targets[0].is_planar().then_some(&choice.axes);
+    let res = params.sampling_resolution;
+    let (umin, umax, vmin, vmax) = thumb.polygon.vertices.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, e), q| (a.min(q.x), b.max(q.x), c.min(q.y), e.max(q.y)),
+    );
+    let clearance = hand.leeway * (1.0 - 1e-9);
+    let margin = fit_margin(params);
+    let zband = (band.0 - 0.5 * res, band.1 + 0.5 * res);
+    let (mut samples, mut n_edge, mut n_other, mut n_interval) = (0usize, 0usize, 0usize, 0usize);
+    let (mut n_miss, mut n_outside) = ([0usize; 2], [0usize; 2]);
+    let mut feasible: Vec<(ThumbSample, Placement)> = Vec::new();
+    let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
+    let (j0, j1) = ((vmin / res).ceil() as i64, (vmax / res).floor() as i64);
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let q = P2::new(i as f64 * res, j as f64 * res);
+            if !thumb.polygon.contains(&q, 0.0) {
+                continue;
+            }
+            let Some(t) = thumb_sample(thumb, fixed_axes, q, r, zband, params.max_normal_tilt)
+            else {
+                n_other += 1;
+                continue;
+            };
+            samples += 1;
+            if !thumb.polygon.inside_by(&q, margin) {
+                n_edge += 1;
+                continue;
+            }
+            match fingers.place(&t, Some(clearance), margin) {
+                Ok(p) => feasible.push((t, p)),
+                Err(Reject::Interval) => n_interval += 1,
+                Err(Reject::Misses(f)) => n_miss[f] += 1,
+                Err(Reject::Outside(f)) => n_outside[f] += 1,
+            }
+        }
+    }
+    if feasible.is_empty() {
+        let why = if samples == 0 {
+            format!(
+                "no point of the thumb feature faces the aperture plane within max_normal_tilt at heights {:.4}..{:.4} m ({n_other} outside)",
+                band.0, band.1
+            )
+        } else {
+            format!(
+                "{n_edge} within edge_margin + boundary_overshoot of the thumb feature's edge, {n_interval} out of travel range, {} / {} with finger_1 / finger_2 missing its surface, {} / {} outside its patch or within the margin of its edge",
+                n_miss[0], n_miss[1], n_outside[0], n_outside[1]
+            )
+        };
+        return Err(Failure::NoFeasibleFit {
+            thumb: targets[0].id,
+            samples,
+            resolution: res,
+            why,
+        });
+    }
+    let n_feasible = feasible.len();
+    rank(
+        &mut feasible,
+        |(t, p)| (t.q.coords.norm_squared(), p.variance),
+        params.useful_decrease,
+        candidates,
+    );
+    Ok(feasible
+        .iter()
+        .take(candidates.max(1))
+        .map(|(t, p)| {
+            let origin = p.thumb_tip - t.axes.rotation() * traj[0].tip.coords;
+            Fit {
+                wrist: Isometry3::from_parts(
+                    Translation3::from(origin.coords),
+                    t.axes.quaternion(),
+                ),
+                thumb_contact: t.s,
+                distances: p.distances,
+                variance: p.variance,
+                band,
+                samples,
+                feasible: n_feasible,
+            }
+        })
+        .collect())
+}
+
+/// Abduction for curved finger features (paper §2.2: "the fingers spread around the curve"):
+/// where each finger meets its feature depends on the abduction itself, so the choice's
+/// normal-driven abduction is iterated to a fixed point at the nominal placement (the thumb at
+/// the usable point of its feature nearest the centre, the hand at least variance): each round
+/// takes the mean of the angles at which the fingers would meet their contacts' normals. For
+/// planar finger features it is the choice's unchanged.
+pub fn refine_abduction(
+    hand: &HandModel,
+    strategy: Strategy,
+    choice: &PreshapeChoice,
+    targets: [&SurfacePatch; 3],
+    params: &PlannerParams,
+) -> Result<(PreshapeChoice, Preshape), Failure> {
+    let mut ch = choice.clone();
+    let mut pre = preshape_choice::for_strategy(&ch, strategy, hand)?;
+    if targets[1..].iter().all(|p| p.is_planar()) {
+        return Ok((ch, pre));
+    }
+    let regions = regions(targets)?;
+    let r = hand.fingertip_radius;
+    let fixed_axes = targets[0].is_planar().then_some(&choice.axes);
+    let [lo, hi] = hand.joint_limits.abduction;
+    for _ in 0..8 {
+        let traj = trajectories(hand, &pre);
+        let Some(band) = height_band(&traj, targets) else {
+            break;
+        };
+        let Some(t) = nominal_sample(&regions[0], fixed_axes, r, band, params) else {
+            break;
+        };
+        let fingers = Fingers {
+            regions: [&regions[1], &regions[2]],
+            traj: &traj,
+            r,
+        };
+        // Where the fingers meet their curves, whether or not the preshape's travel suffices
+        // there: fitting decides that.
+        let Ok(p) = fingers.place(&t, None, 0.0) else {
+            break;
+        };
+        let angle =
+            |n: &V3| horizontal_direction(n).map(|h| h.dot(&t.axes.y).atan2(h.dot(&t.axes.x)));
+        let (Some(a1), Some(a2)) = (angle(&p.normals[0]), angle(&p.normals[1])) else {
+            break;
+        };
+        let ideal = [a1, -a2];
+        let target = 0.5 * (ideal[0] + ideal[1]);
+        let next = target.clamp(lo, hi);
+        ch.finger_angle_error = [(ideal[0] - next).abs(), (ideal[1] - next).abs()];
+        if (next - ch.abduction).abs() < 1e-4 {
+            break;
+        }
+        let mut trial = ch.clone();
+        // Half steps: where a finger meets its curve moves with the abduction.
+        trial.abduction = ch.abduction + 0.5 * (next - ch.abduction);
+        match preshape_choice::for_strategy(&trial, strategy, hand) {
+            Ok(p) => (ch, pre) = (trial, p),
+            Err(_) => break,
+        }
+    }
+    Ok((ch, pre))
+}
+
+/// The usable thumb sample nearest the thumb feature's centre, on a 2 mm grid.
+fn nominal_sample(
+    region: &SurfaceRegion,
+    fixed_axes: Option<&PalmAxes>,
+    r: f64,
+    band: (f64, f64),
+    params: &PlannerParams,
+) -> Option<ThumbSample> {
+    const STEP: f64 = 2e-3;
+    let margin = params.contact_margin();
+    let mut best: Option<ThumbSample> = None;
+    let reach = region
+        .polygon
+        .vertices
+        .iter()
+        .map(|v| v.coords.norm())
+        .fold(0.0, f64::max);
+    let n = (reach / STEP).ceil() as i64;
+    for j in -n..=n {
+        for i in -n..=n {
+            let q = P2::new(i as f64 * STEP, j as f64 * STEP);
+            if best.is_some_and(|b| b.q.coords.norm_squared() <= q.coords.norm_squared())
+                || !region.polygon.inside_by(&q, margin)
+            {
+                continue;
+            }
+            if let Some(t) = thumb_sample(region, fixed_axes, q, r, band, params.max_normal_tilt) {
+                best = Some(t);
+            }
+        }
+    }
+    best
+}
