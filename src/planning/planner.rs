@@ -13,7 +13,7 @@ use crate::planning::fitting;
 use crate::planning::preshape_choice::{self, PreshapeChoice};
 use crate::planning::quality::{self, PlanarContact};
 use crate::planning::verification::{self, Attempt, DigitContact};
-use crate::surface::SurfacePatch;
+use crate::surface::{Shape, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
 use std::collections::HashMap;
 use std::time::Instant;
@@ -216,10 +216,16 @@ pub fn plan_among(
     let sets = timed(&mut times.candidate_sets, || {
         candidates::candidate_sets(&graspable, params.max_opposition_angle)
     });
+    let obstacles = obstacles.filter(|_| params.collision_checks);
+    let feature_ids: Vec<u32> = graspable.iter().map(|p| p.id).collect();
     let on = Planning {
         patches: &by_id,
         support: support.as_ref(),
-        obstacles: obstacles.filter(|_| params.collision_checks),
+        obstacles,
+        twins: match obstacles {
+            Some(_) => twins(patches.iter(), &feature_ids),
+            None => Vec::new(),
+        },
         hand,
         params,
     };
@@ -308,6 +314,7 @@ fn reclose_inputs<'a>(
         support,
         params,
         obstacles: None,
+        twins: &[],
     };
     Ok((attempt, fitted))
 }
@@ -334,10 +341,17 @@ pub fn plan_set_among(
     hand: &HandModel,
     params: &PlannerParams,
 ) -> Result<PlannedGrasp, Failure> {
+    let obstacles = obstacles.filter(|_| params.collision_checks);
+    let mut ids = set.fingers.clone();
+    ids.push(set.thumb);
     let on = Planning {
         patches,
         support,
-        obstacles: obstacles.filter(|_| params.collision_checks),
+        obstacles,
+        twins: match obstacles {
+            Some(_) => twins(patches.values().copied(), &ids),
+            None => Vec::new(),
+        },
         hand,
         params,
     };
@@ -350,8 +364,34 @@ struct Planning<'a> {
     patches: &'a HashMap<u32, &'a SurfacePatch>,
     support: Option<&'a Plane>,
     obstacles: Option<&'a Obstacles>,
+    /// Pairs (a, b) and (b, a) of patches that are one surface, a among the features.
+    twins: Vec<(u32, u32)>,
     hand: &'a HandModel,
     params: &'a PlannerParams,
+}
+
+/// Every pair of patches, one of them among `of`, that are one surface ([`Shape::same_surface`]),
+/// both ways round. Only with range data, where the collision checks need them.
+fn twins<'a>(
+    patches: impl Iterator<Item = &'a SurfacePatch> + Clone,
+    of: &[u32],
+) -> Vec<(u32, u32)> {
+    let shapes: Vec<(u32, Shape)> = patches
+        .filter(|p| !p.support)
+        .filter_map(|p| Shape::of(p).ok().map(|s| (p.id, s)))
+        .collect();
+    let mut out = Vec::new();
+    for (a, sa) in shapes.iter().filter(|(id, _)| of.contains(id)) {
+        for (b, sb) in &shapes {
+            if a != b && sa.same_surface(sb) {
+                out.push((*a, *b));
+                out.push((*b, *a));
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 fn plan_set_timed(
@@ -390,6 +430,7 @@ fn plan_set_timed(
         support: support.copied(),
         params,
         obstacles: on.obstacles,
+        twins: &on.twins,
     };
     // The best-fitting thumb position first; where its grasp is not valid (a collision, a
     // contact at an edge or where nothing was measured), the next ones. A miss ends the search

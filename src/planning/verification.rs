@@ -87,6 +87,9 @@ pub struct Attempt<'a> {
     pub params: &'a PlannerParams,
     /// Everything measured, when there is range data: every grasp is checked against it.
     pub obstacles: Option<&'a Obstacles>,
+    /// Pairs of patch ids that are one surface (a cylinder's halves seen by two views): a
+    /// fingertip touching its feature may touch the feature's twin beside the contact.
+    pub twins: &'a [(u32, u32)],
 }
 
 struct Target<'a> {
@@ -475,7 +478,9 @@ fn links_clear(
     stage: Stage,
 ) -> Result<(), Failure> {
     for (i, l) in Link::ALL.into_iter().enumerate() {
-        let own = |patch: u32| l == Link::Distal && patch == c.patch;
+        let own = |patch: u32| {
+            l == Link::Distal && (patch == c.patch || at.twins.contains(&(c.patch, patch)))
+        };
         let r = link_radius(at, l) + clear;
         if let Some(hit) = obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own) {
             return Err(collision(stage, HandPart::Link(c.digit, l), hit));

@@ -406,6 +406,56 @@ impl Shape {
     }
 }
 
+/// Two patches are one surface when their shapes agree within these (the halves of a cylinder
+/// or sphere that two views see, a face seen by both): m, and the cosine of the angle.
+const SAME_SURFACE_DISTANCE: f64 = 2e-3;
+const SAME_SURFACE_COS: f64 = 0.9986; // 3°
+
+impl Shape {
+    /// Whether `self` and `other` are the same surface, within segmentation's accuracy: where
+    /// a fingertip touches one, touching the other beside it is the same contact.
+    pub fn same_surface(&self, other: &Shape) -> bool {
+        let d = SAME_SURFACE_DISTANCE;
+        match (self, other) {
+            (Shape::Plane(a), Shape::Plane(b)) => {
+                a.normal.dot(&b.normal) > SAME_SURFACE_COS && (a.offset - b.offset).abs() < d
+            }
+            (
+                Shape::Cylinder {
+                    point: p,
+                    axis: a,
+                    radius: r,
+                    sense: s,
+                },
+                Shape::Cylinder {
+                    point: q,
+                    axis: b,
+                    radius: t,
+                    sense: u,
+                },
+            ) => {
+                s == u
+                    && a.dot(b).abs() > SAME_SURFACE_COS
+                    && (r - t).abs() < d
+                    && radial(p, a, q).norm() < d
+            }
+            (
+                Shape::Sphere {
+                    centre: p,
+                    radius: r,
+                    sense: s,
+                },
+                Shape::Sphere {
+                    centre: q,
+                    radius: t,
+                    sense: u,
+                },
+            ) => s == u && (p - q).norm() < d && (r - t).abs() < d,
+            _ => false,
+        }
+    }
+}
+
 /// The component of `p − point` normal to the axis.
 fn radial(point: &P3, axis: &Unit<V3>, p: &P3) -> V3 {
     let w = p - point;

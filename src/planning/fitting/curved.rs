@@ -47,6 +47,23 @@ enum Reject {
 /// Newton steps on the thumb's distance; 1e-7 m is far below the sampling.
 const NEWTON_STEPS: usize = 6;
 
+/// About how many samples the coarse grid over a thumb feature has.
+const COARSE_SAMPLES: f64 = 128.0;
+
+/// The coarsest grid spacing, in sampling_resolution steps.
+const MAX_STRIDE: i64 = 16;
+
+/// Why thumb samples were not feasible, for the failure's message.
+#[derive(Debug, Default)]
+struct Tally {
+    samples: usize,
+    edge: usize,
+    other: usize,
+    interval: usize,
+    miss: [usize; 2],
+    outside: [usize; 2],
+}
+
 /// The fingers' regions and the per-finger constants of one preshape.
 struct Fingers<'a> {
     regions: [&'a SurfaceRegion; 2],
@@ -239,35 +256,77 @@ pub(super) fn fit_ranked(
     let clearance = hand.leeway * (1.0 - 1e-9);
     let margin = fit_margin(params);
     let zband = (band.0 - 0.5 * res, band.1 + 0.5 * res);
-    let (mut samples, mut n_edge, mut n_other, mut n_interval) = (0usize, 0usize, 0usize, 0usize);
-    let (mut n_miss, mut n_outside) = ([0usize; 2], [0usize; 2]);
-    let mut feasible: Vec<(ThumbSample, Placement)> = Vec::new();
+    let mut tally = Tally::default();
+    let mut feasible: Vec<((i64, i64), ThumbSample, Placement)> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    let mut try_at = |i: i64, j: i64, tally: &mut Tally, feasible: &mut Vec<_>| {
+        if !seen.insert((i, j)) {
+            return;
+        }
+        let q = P2::new(i as f64 * res, j as f64 * res);
+        if !thumb.polygon.contains(&q, 0.0) {
+            return;
+        }
+        let Some(t) = thumb_sample(thumb, fixed_axes, q, r, zband, params.max_normal_tilt) else {
+            tally.other += 1;
+            return;
+        };
+        tally.samples += 1;
+        if !thumb.polygon.inside_by(&q, margin) {
+            tally.edge += 1;
+            return;
+        }
+        match fingers.place(&t, Some(clearance), margin) {
+            Ok(p) => feasible.push(((i, j), t, p)),
+            Err(Reject::Interval) => tally.interval += 1,
+            Err(Reject::Misses(f)) => tally.miss[f] += 1,
+            Err(Reject::Outside(f)) => tally.outside[f] += 1,
+        }
+    };
+    // Coarse to fine: the grid at a stride that gives about COARSE_SAMPLES samples, halved
+    // until something is feasible (a small patch, a feasible strip narrower than the stride);
+    // then, the stride halving again down to the full grid, the eight neighbours of the best so
+    // far. The variance varies smoothly over a patch, so this finds what the full grid would
+    // at a fraction of the samples.
     let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
     let (j0, j1) = ((vmin / res).ceil() as i64, (vmax / res).floor() as i64);
-    for j in j0..=j1 {
-        for i in i0..=i1 {
-            let q = P2::new(i as f64 * res, j as f64 * res);
-            if !thumb.polygon.contains(&q, 0.0) {
-                continue;
+    let cells = ((i1 - i0 + 1).max(1) * (j1 - j0 + 1).max(1)) as f64;
+    let mut stride: i64 = 1;
+    while stride < MAX_STRIDE && cells / ((stride * stride) as f64) > COARSE_SAMPLES {
+        stride *= 2;
+    }
+    loop {
+        let on = |k: i64| k.rem_euclid(stride) == 0;
+        for j in (j0..=j1).filter(|j| on(*j)) {
+            for i in (i0..=i1).filter(|i| on(*i)) {
+                try_at(i, j, &mut tally, &mut feasible);
             }
-            let Some(t) = thumb_sample(thumb, fixed_axes, q, r, zband, params.max_normal_tilt)
-            else {
-                n_other += 1;
-                continue;
-            };
-            samples += 1;
-            if !thumb.polygon.inside_by(&q, margin) {
-                n_edge += 1;
-                continue;
-            }
-            match fingers.place(&t, Some(clearance), margin) {
-                Ok(p) => feasible.push((t, p)),
-                Err(Reject::Interval) => n_interval += 1,
-                Err(Reject::Misses(f)) => n_miss[f] += 1,
-                Err(Reject::Outside(f)) => n_outside[f] += 1,
+        }
+        if !feasible.is_empty() || stride == 1 {
+            break;
+        }
+        stride /= 2;
+    }
+    let key =
+        |f: &((i64, i64), ThumbSample, Placement)| (f.1.q.coords.norm_squared(), f.2.variance);
+    while stride > 1 && !feasible.is_empty() {
+        stride /= 2;
+        rank(&mut feasible, key, params.useful_decrease, 1);
+        let (ci, cj) = feasible[0].0;
+        for dj in [-stride, 0, stride] {
+            for di in [-stride, 0, stride] {
+                try_at(ci + di, cj + dj, &mut tally, &mut feasible);
             }
         }
     }
+    let Tally {
+        samples,
+        edge: n_edge,
+        other: n_other,
+        interval: n_interval,
+        miss: n_miss,
+        outside: n_outside,
+    } = tally;
     if feasible.is_empty() {
         let why = if samples == 0 {
             format!(
@@ -288,16 +347,11 @@ pub(super) fn fit_ranked(
         });
     }
     let n_feasible = feasible.len();
-    rank(
-        &mut feasible,
-        |(t, p)| (t.q.coords.norm_squared(), p.variance),
-        params.useful_decrease,
-        candidates,
-    );
+    rank(&mut feasible, key, params.useful_decrease, candidates);
     Ok(feasible
         .iter()
         .take(candidates.max(1))
-        .map(|(t, p)| {
+        .map(|(_, t, p)| {
             let origin = p.thumb_tip - t.axes.rotation() * traj[0].tip.coords;
             Fit {
                 wrist: Isometry3::from_parts(
@@ -337,14 +391,17 @@ pub fn refine_abduction(
     let r = hand.fingertip_radius;
     let fixed_axes = targets[0].is_planar().then_some(&choice.axes);
     let [lo, hi] = hand.joint_limits.abduction;
+    // The nominal thumb contact, at the first preshape's height band: the abduction moves the
+    // band little, and where the fingers meet their curves not at all on a vertical surface.
+    let traj = trajectories(hand, &pre);
+    let Some(band) = height_band(&traj, targets) else {
+        return Ok((ch, pre));
+    };
+    let Some(t) = nominal_sample(&regions[0], fixed_axes, r, band, params) else {
+        return Ok((ch, pre));
+    };
     for _ in 0..8 {
         let traj = trajectories(hand, &pre);
-        let Some(band) = height_band(&traj, targets) else {
-            break;
-        };
-        let Some(t) = nominal_sample(&regions[0], fixed_axes, r, band, params) else {
-            break;
-        };
         let fingers = Fingers {
             regions: [&regions[1], &regions[2]],
             traj: &traj,
@@ -378,7 +435,8 @@ pub fn refine_abduction(
     Ok((ch, pre))
 }
 
-/// The usable thumb sample nearest the thumb feature's centre, on a 2 mm grid.
+/// The usable thumb sample nearest the thumb feature's centre, on a 2 mm grid, searched in
+/// square rings outwards until no nearer one can follow.
 fn nominal_sample(
     region: &SurfaceRegion,
     fixed_axes: Option<&PalmAxes>,
@@ -396,16 +454,27 @@ fn nominal_sample(
         .map(|v| v.coords.norm())
         .fold(0.0, f64::max);
     let n = (reach / STEP).ceil() as i64;
-    for j in -n..=n {
-        for i in -n..=n {
-            let q = P2::new(i as f64 * STEP, j as f64 * STEP);
-            if best.is_some_and(|b| b.q.coords.norm_squared() <= q.coords.norm_squared())
-                || !region.polygon.inside_by(&q, margin)
-            {
-                continue;
-            }
-            if let Some(t) = thumb_sample(region, fixed_axes, q, r, band, params.max_normal_tilt) {
-                best = Some(t);
+    for k in 0..=n {
+        // Every point of ring k is at least k steps from the centre.
+        if best.is_some_and(|b| b.q.coords.norm() <= k as f64 * STEP) {
+            break;
+        }
+        for j in -k..=k {
+            for i in -k..=k {
+                if i.abs() != k && j.abs() != k {
+                    continue;
+                }
+                let q = P2::new(i as f64 * STEP, j as f64 * STEP);
+                if best.is_some_and(|b| b.q.coords.norm_squared() <= q.coords.norm_squared())
+                    || !region.polygon.inside_by(&q, margin)
+                {
+                    continue;
+                }
+                if let Some(t) =
+                    thumb_sample(region, fixed_axes, q, r, band, params.max_normal_tilt)
+                {
+                    best = Some(t);
+                }
             }
         }
     }
