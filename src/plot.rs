@@ -330,6 +330,15 @@ impl Figure {
                 stroke: PATCH_STROKE,
                 fill: if used { FEATURE_FILL } else { "none" },
             });
+            // A curved patch's shape: three iso-lines each way across it.
+            for points in crate::surface::iso_lines(p, 3) {
+                shapes.push(Shape::Line {
+                    points,
+                    stroke: PATCH_STROKE,
+                    width: 0.5,
+                    dashed: false,
+                });
+            }
         }
         Figure {
             shapes,

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 mod region;
 mod shape;
 
-pub use region::{Chart, SurfaceRegion};
+pub use region::{iso_lines, Chart, SurfaceRegion};
 pub use shape::{Shape, ShapeError};
 
 /// The class of a quadric patch (Besl & Jain's surface types that a grasp can use).

@@ -265,7 +265,14 @@ pub fn markers(
         } else {
             color(1.0, 0.6, 0.1, 1.0)
         };
-        let mut m = marker(header, "patches", p.id as i32, Marker::LINE_STRIP, 0.001, c);
+        let mut m = marker(
+            header,
+            "patches",
+            p.id as i32,
+            Marker::LINE_STRIP,
+            0.001,
+            c.clone(),
+        );
         m.points = p
             .boundary
             .iter()
@@ -273,6 +280,23 @@ pub fn markers(
             .map(point)
             .collect();
         markers.push(m);
+        // A curved patch's iso-lines, as line segments (one marker per patch).
+        let lines = crate::surface::iso_lines(p, 3);
+        if !lines.is_empty() {
+            let mut m = marker(
+                header,
+                "patch_iso_lines",
+                p.id as i32,
+                Marker::LINE_LIST,
+                0.0005,
+                c,
+            );
+            m.points = lines
+                .iter()
+                .flat_map(|l| l.windows(2).flat_map(|w| [point(&w[0]), point(&w[1])]))
+                .collect();
+            markers.push(m);
+        }
     }
     if let Some(g) = plan.grasps.first() {
         markers.extend(hand_markers(g, hand, header));

@@ -203,6 +203,58 @@ impl SurfaceRegion {
     }
 }
 
+/// A curved patch's iso-parameter lines for drawing: `per_direction` lines of constant chart u
+/// and as many of constant v (a cylinder's rulings and circles, a sphere's chart grid), each
+/// cut into the runs that lie inside the patch. None for a plane or a surface that cannot be
+/// rebuilt.
+pub fn iso_lines(patch: &SurfacePatch, per_direction: usize) -> Vec<Vec<P3>> {
+    const STEPS: usize = 48;
+    if patch.is_planar() || per_direction == 0 {
+        return Vec::new();
+    }
+    let Ok(region) = SurfaceRegion::of(patch) else {
+        return Vec::new();
+    };
+    let vs = &region.polygon.vertices;
+    let lo = vs
+        .iter()
+        .fold(P2::new(f64::INFINITY, f64::INFINITY), |a, q| a.inf(q));
+    let hi = vs
+        .iter()
+        .fold(P2::new(f64::NEG_INFINITY, f64::NEG_INFINITY), |a, q| {
+            a.sup(q)
+        });
+    if !(lo.x.is_finite() && hi.x.is_finite()) {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for axis in 0..2 {
+        for k in 1..=per_direction {
+            let f = k as f64 / (per_direction + 1) as f64;
+            let mut run: Vec<P3> = Vec::new();
+            for s in 0..=STEPS {
+                let g = s as f64 / STEPS as f64;
+                let q = if axis == 0 {
+                    P2::new(lo.x + f * (hi.x - lo.x), lo.y + g * (hi.y - lo.y))
+                } else {
+                    P2::new(lo.x + g * (hi.x - lo.x), lo.y + f * (hi.y - lo.y))
+                };
+                if region.polygon.contains(&q, 0.0) {
+                    run.push(region.point_at(&q));
+                } else if run.len() >= 2 {
+                    out.push(std::mem::take(&mut run));
+                } else {
+                    run.clear();
+                }
+            }
+            if run.len() >= 2 {
+                out.push(run);
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -242,6 +294,40 @@ mod tests {
             let chord = (p - centroid).norm();
             let r = 0.03f64.min(0.032);
             assert!(chord < 0.02 && chord > 0.02 * (1.0 - 0.02 / r));
+        }
+    }
+
+    #[test]
+    fn iso_lines_lie_on_the_surface_inside_the_patch() {
+        // A quarter of a vertical cylinder (r 30 mm, 0..80 mm high) as a patch.
+        let (r, h) = (0.03, 0.08);
+        let arc = |a: f64, z: f64| P3::new(r * a.cos(), r * a.sin(), z);
+        let mut boundary: Vec<P3> = (0..=8).map(|k| arc(k as f64 * 0.2, 0.0)).collect();
+        boundary.extend((0..=8).rev().map(|k| arc(k as f64 * 0.2, h)));
+        let coefficients = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -r * r];
+        let centroid = arc(0.8, h / 2.0);
+        let patch = SurfacePatch {
+            id: 1,
+            view: 0,
+            surface: super::super::Surface::Quadric {
+                class: super::super::QuadricClass::Cylinder,
+                coefficients,
+                radius: r,
+                convex: true,
+            },
+            normal: Unit::new_normalize(centroid.coords - V3::new(0.0, 0.0, centroid.z)),
+            centroid,
+            boundary,
+            area: 0.0,
+            point_count: 0,
+            fit_rms: 0.0,
+            support: false,
+        };
+        let lines = iso_lines(&patch, 3);
+        assert_eq!(lines.len(), 6);
+        for p in lines.iter().flatten() {
+            assert!((p.x.hypot(p.y) - r).abs() < 1e-9);
+            assert!(p.z > 0.0 && p.z < h && p.y.atan2(p.x) > 0.0 && p.y.atan2(p.x) < 1.6);
         }
     }
 }

@@ -6,9 +6,9 @@
 use crate::common::{lp_min_friction, planar};
 use crate::validity::{collision_violations, surface_samples, triangles};
 use nalgebra::Vector3;
-use preshape::geometry::{P3, V3};
+use preshape::geometry::{P2, P3, V3};
 use preshape::hand::Strategy;
-use preshape::sim::{default_views, scan_views, Scene, StriperConfig};
+use preshape::sim::{default_views, scan_views, Scene, Solid, StriperConfig};
 use preshape::{obstacles_of, plan_among, PlannedGrasp, PlannerConfig, SegmentationParams};
 use preshape::{segment_views, ViewInput};
 use std::path::Path;
@@ -276,4 +276,48 @@ fn the_mug_is_grasped_on_its_body_clear_of_its_handle() {
     let grasps = valid_grasps(&scene, &body);
     println!("mug: {}", summary(&grasps));
     assert!(!grasps.is_empty(), "no grasp on the mug");
+}
+
+#[test]
+fn mixed_sets_grasp_a_flat_face_against_a_curved_one() {
+    // A D-shaped block: a half cylinder (r 30 mm, 70 mm tall, x ≥ 0) with its flat face at x = 0.
+    let (r, h) = (0.030, 0.070);
+    let base: Vec<P2> = (0..=64)
+        .map(|k| {
+            let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 64.0;
+            P2::new(r * a.cos(), r * a.sin())
+        })
+        .collect();
+    let d = Solid::vertical_prism("D-block", &base, h);
+    let scene = Scene::from_solid(&d, &nalgebra::Isometry3::identity());
+    let flat = move |p: &P3| (-p.x, -V3::x());
+    let side = move |p: &P3| {
+        let w = V3::new(p.x, p.y, 0.0);
+        (w.norm() - r, w.normalize())
+    };
+    let on_flat = move |p: &P3| flat(p).0.abs() < side(p).0.abs();
+    let truth = Truth {
+        surface: Box::new(move |p| if on_flat(p) { flat(p) } else { side(p) }),
+        inside: Box::new(move |p, m| {
+            p.z >= m && p.z <= h - m && (!on_flat(p) || p.y.abs() <= r - m)
+        }),
+    };
+    let grasps = valid_grasps(&scene, &truth);
+    println!("D-block: {}", summary(&grasps));
+    let mixed = |thumb_flat: bool| {
+        grasps.iter().any(|g| {
+            on_flat(&g.contacts[0].point) == thumb_flat
+                && g.contacts[1..]
+                    .iter()
+                    .all(|c| on_flat(&c.point) != thumb_flat)
+        })
+    };
+    assert!(
+        mixed(true),
+        "no grasp with the thumb on the flat face, fingers on the curve"
+    );
+    assert!(
+        mixed(false),
+        "no grasp with the thumb on the curve, fingers on the flat face"
+    );
 }
