@@ -321,3 +321,87 @@ fn mixed_sets_grasp_a_flat_face_against_a_curved_one() {
         "no grasp with the thumb on the curve, fingers on the flat face"
     );
 }
+
+/// A vertical cylinder's half facing `side` (±1 along x) as an exact patch: r 30 mm, 0..80 mm.
+fn exact_half(id: u32, side: f64, coefficients: [f64; 10]) -> preshape::SurfacePatch {
+    use preshape::surface::{QuadricClass, Surface};
+    let (r, h) = (0.030, 0.080);
+    let arc = |k: usize, z: f64| {
+        let a = (k as f64 / 16.0 - 0.5) * std::f64::consts::PI;
+        P3::new(side * r * a.cos(), r * a.sin(), z)
+    };
+    let mut boundary: Vec<P3> = (0..=16).map(|k| arc(k, 0.0)).collect();
+    boundary.extend((0..=16).rev().map(|k| arc(k, h)));
+    preshape::SurfacePatch {
+        id,
+        view: 0,
+        surface: Surface::Quadric {
+            class: QuadricClass::Cylinder,
+            coefficients,
+            radius: r,
+            convex: true,
+        },
+        boundary,
+        normal: nalgebra::Unit::new_normalize(V3::new(side, 0.0, 0.0)),
+        centroid: P3::new(side * r, 0.0, h / 2.0),
+        area: std::f64::consts::PI * r * h,
+        point_count: 1000,
+        fit_rms: 0.0,
+        support: false,
+    }
+}
+
+#[test]
+fn on_an_exact_cylinder_every_digit_meets_the_curve_normally() {
+    let cyl = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.03f64 * 0.03];
+    let patches = vec![
+        exact_half(1, -1.0, cyl),
+        exact_half(2, 1.0, cyl),
+        preshape::sim::table_patch(3, 0.3),
+    ];
+    let cfg = PlannerConfig::default();
+    let plan = preshape::plan(&patches, &cfg.hand, &cfg.planner).unwrap();
+    assert_eq!(plan.grasps.len(), 4, "{:#?}", plan.attempts);
+    for g in &plan.grasps {
+        for (k, c) in g.contacts.iter().enumerate() {
+            // On the circle, normal radial (worked out here, not read back).
+            let radial = V3::new(c.point.x, c.point.y, 0.0);
+            assert!(
+                (radial.norm() - 0.030).abs() < 1e-6,
+                "{}: off the surface",
+                g.id
+            );
+            assert!(c.normal.dot(&radial.normalize()) > (0.1f64).to_radians().cos());
+            // The digit's plane (base to fingertip, horizontally, by this file's FK) is along
+            // the contact normal: the trajectory meets the curve normally.
+            let j = [
+                g.pre_grasp_posture.thumb,
+                g.pre_grasp_posture.finger_1,
+                g.pre_grasp_posture.finger_2,
+            ][k];
+            let pts = crate::common::digit_points(k, [j.theta, j.phi, j.psi], g.abduction);
+            let dir = g.wrist_pose.rotation * (pts[3] - pts[0]);
+            let dir = V3::new(dir.x, dir.y, 0.0).normalize();
+            let angle = dir.dot(&radial.normalize()).abs().acos().to_degrees();
+            assert!(
+                angle < 1.0,
+                "{}: digit {k} meets the curve {angle:.2}° off normal",
+                g.id
+            );
+        }
+        assert!(g.min_friction_coefficient < 1e-3, "{}", g.id);
+    }
+    // A quadric whose coefficients describe no cylinder: every set with it fails, by name.
+    let mut bad = patches.clone();
+    bad[1] = exact_half(
+        2,
+        1.0,
+        [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.0009],
+    );
+    bad[0] = exact_half(1, -1.0, [f64::NAN; 10]);
+    let plan = preshape::plan(&bad, &cfg.hand, &cfg.planner).unwrap();
+    assert!(plan.grasps.is_empty());
+    let verdicts: Vec<String> = plan.features.iter().map(|(_, v)| v.to_string()).collect();
+    assert!(verdicts[0].contains("not finite"), "{verdicts:?}");
+    assert!(verdicts[1].contains("no axis"), "{verdicts:?}");
+}
