@@ -327,7 +327,12 @@ mod tests {
         assert_eq!(lines.len(), 6);
         for p in lines.iter().flatten() {
             assert!((p.x.hypot(p.y) - r).abs() < 1e-9);
-            assert!(p.z > 0.0 && p.z < h && p.y.atan2(p.x) > 0.0 && p.y.atan2(p.x) < 1.6);
+            // On the patch: its boundary included.
+            let a = p.y.atan2(p.x);
+            assert!(
+                p.z > -1e-9 && p.z < h + 1e-9 && a > -1e-9 && a < 1.6 + 1e-9,
+                "{p:?}"
+            );
         }
     }
 }

@@ -382,8 +382,8 @@ pub fn refine_abduction(
     targets: [&SurfacePatch; 3],
     params: &PlannerParams,
 ) -> Result<(PreshapeChoice, Preshape), Failure> {
-    let mut ch = choice.clone();
-    let mut pre = preshape_choice::for_strategy(&ch, strategy, hand)?;
+    let ch = choice.clone();
+    let pre = preshape_choice::for_strategy(&ch, strategy, hand)?;
     if targets[1..].iter().all(|p| p.is_planar()) {
         return Ok((ch, pre));
     }
@@ -400,8 +400,14 @@ pub fn refine_abduction(
     let Some(t) = nominal_sample(&regions[0], fixed_axes, r, band, params) else {
         return Ok((ch, pre));
     };
-    for _ in 0..8 {
-        let traj = trajectories(hand, &pre);
+    // h(α) = (the abduction at which the fingers would meet their contacts' normals) − α, its
+    // root by secant steps from a first fixed-point step; each evaluation costs a preshape and
+    // one placement (the trajectories' extents are not needed here).
+    let eval = |alpha: f64| -> Option<(f64, [f64; 2], PreshapeChoice, Preshape)> {
+        let mut c = ch.clone();
+        c.abduction = alpha;
+        let p = preshape_choice::for_strategy(&c, strategy, hand).ok()?;
+        let traj = super::trajectories_at_preshape(hand, &p);
         let fingers = Fingers {
             regions: [&regions[1], &regions[2]],
             traj: &traj,
@@ -409,29 +415,44 @@ pub fn refine_abduction(
         };
         // Where the fingers meet their curves, whether or not the preshape's travel suffices
         // there: fitting decides that.
-        let Ok(p) = fingers.place(&t, None, 0.0) else {
-            break;
-        };
+        let pl = fingers.place(&t, None, 0.0).ok()?;
         let angle =
             |n: &V3| horizontal_direction(n).map(|h| h.dot(&t.axes.y).atan2(h.dot(&t.axes.x)));
-        let (Some(a1), Some(a2)) = (angle(&p.normals[0]), angle(&p.normals[1])) else {
+        let ideal = [angle(&pl.normals[0])?, -angle(&pl.normals[1])?];
+        Some((0.5 * (ideal[0] + ideal[1]) - alpha, ideal, c, p))
+    };
+    let Some(mut cur) = eval(ch.abduction) else {
+        return Ok((ch, pre));
+    };
+    let mut prev: Option<(f64, f64)> = None;
+    let mut best = (cur.0.abs(), cur.2.clone(), cur.3, cur.1);
+    for _ in 0..8 {
+        let (h, alpha) = (cur.0, cur.2.abduction);
+        if h.abs() < 1e-4 {
+            break;
+        }
+        let next = match prev {
+            Some((pa, ph)) if (h - ph).abs() > 1e-12 => alpha - h * (alpha - pa) / (h - ph),
+            _ => alpha + h,
+        }
+        .clamp(lo, hi);
+        if (next - alpha).abs() < 1e-6 {
+            break;
+        }
+        let Some(e) = eval(next) else {
             break;
         };
-        let ideal = [a1, -a2];
-        let target = 0.5 * (ideal[0] + ideal[1]);
-        let next = target.clamp(lo, hi);
-        ch.finger_angle_error = [(ideal[0] - next).abs(), (ideal[1] - next).abs()];
-        if (next - ch.abduction).abs() < 1e-4 {
-            break;
-        }
-        let mut trial = ch.clone();
-        // Half steps: where a finger meets its curve moves with the abduction.
-        trial.abduction = ch.abduction + 0.5 * (next - ch.abduction);
-        match preshape_choice::for_strategy(&trial, strategy, hand) {
-            Ok(p) => (ch, pre) = (trial, p),
-            Err(_) => break,
+        prev = Some((alpha, h));
+        cur = e;
+        if cur.0.abs() < best.0 {
+            best = (cur.0.abs(), cur.2.clone(), cur.3, cur.1);
         }
     }
+    let (_, mut ch, pre, ideal) = best;
+    ch.finger_angle_error = [
+        (ideal[0] - ch.abduction).abs(),
+        (ideal[1] - ch.abduction).abs(),
+    ];
     Ok((ch, pre))
 }
 

@@ -56,6 +56,21 @@ pub fn trajectories(hand: &HandModel, preshape: &Preshape) -> [DigitTrajectory; 
     })
 }
 
+/// [`trajectories`] without the vertical extents (zero): where each digit starts and closes
+/// in the aperture plane, and how far it can travel.
+fn trajectories_at_preshape(hand: &HandModel, preshape: &Preshape) -> [DigitTrajectory; 3] {
+    let (q0, q1) = preshape.closure_range();
+    let j0 = preshape.joints_at(q0);
+    let (r0, _) = hand.reach(&j0);
+    let (r1, _) = hand.reach(&preshape.joints_at(q1));
+    Digit::ALL.map(|d| DigitTrajectory {
+        tip: hand.fingertip(d, &j0, preshape.abduction),
+        closing: -HandModel::outward(d, preshape.abduction),
+        capacity: r0 - r1,
+        z_extent: (0.0, 0.0),
+    })
+}
+
 /// The band of aperture-plane heights (fingertip-centre heights at the preshape) that maximises
 /// the summed vertical overlap of each digit's trajectory with its feature.
 pub fn height_band(traj: &[DigitTrajectory; 3], targets: [&SurfacePatch; 3]) -> Option<(f64, f64)> {
