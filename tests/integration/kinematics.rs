@@ -92,3 +92,104 @@ fn closure_moves_fingertips_inward_and_distal_links_start_vertical() {
         psi: 0.0,
     };
 }
+
+/// `preshape urdf`, read by urdf-rs: its joints are the published ones with the hand's limits,
+/// and forward kinematics through its chain (composed here from the URDF's origins and axes)
+/// puts every joint and fingertip where DESIGN.md §2 does (`common::digit_points`).
+#[test]
+fn the_urdf_is_the_hand_model() {
+    use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+    use preshape::hand::JOINT_NAMES;
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_preshape"))
+        .arg("urdf")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let robot = urdf_rs::read_from_string(&String::from_utf8(out.stdout).unwrap()).unwrap();
+    let hand = HandModel::default();
+    let mut revolute: Vec<&str> = robot
+        .joints
+        .iter()
+        .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Revolute))
+        .map(|j| j.name.as_str())
+        .collect();
+    revolute.sort();
+    let mut want = JOINT_NAMES.to_vec();
+    want.sort();
+    assert_eq!(revolute, want);
+    for j in robot
+        .joints
+        .iter()
+        .filter(|j| j.name.ends_with("_abduction"))
+    {
+        assert_eq!([j.limit.lower, j.limit.upper], hand.joint_limits.abduction);
+    }
+    // The chain from the palm to a link, each joint at `value(name)`.
+    let pose_of = |link: &str, value: &dyn Fn(&str) -> f64| -> Isometry3<f64> {
+        let mut chain = Vec::new();
+        let mut at = link.to_string();
+        while at != "palm" {
+            let j = robot.joints.iter().find(|j| j.child.link == at).unwrap();
+            chain.push(j);
+            at = j.parent.link.clone();
+        }
+        chain.iter().rev().fold(Isometry3::identity(), |pose, j| {
+            let [x, y, z] = j.origin.xyz.0;
+            let [r, p, yw] = j.origin.rpy.0;
+            let origin = Isometry3::from_parts(
+                Translation3::new(x, y, z),
+                UnitQuaternion::from_euler_angles(r, p, yw),
+            );
+            let turn = match j.joint_type {
+                urdf_rs::JointType::Revolute => UnitQuaternion::from_axis_angle(
+                    &Unit::new_normalize(Vector3::from(j.axis.xyz.0)),
+                    value(&j.name),
+                ),
+                _ => UnitQuaternion::identity(),
+            };
+            pose * origin * Isometry3::from_parts(Translation3::identity(), turn)
+        })
+    };
+    for (k, posture) in [
+        [0.3, 0.5, 0.7, 0.2],
+        [1.2, 0.1, 1.5, 0.9],
+        [0.0, 0.0, 0.0, 0.0],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let [theta, phi, psi, alpha] = *posture;
+        let value = |name: &str| {
+            if name.ends_with("_abduction") {
+                alpha
+            } else if name.ends_with("_proximal") {
+                theta
+            } else if name.ends_with("_middle") {
+                phi
+            } else {
+                psi
+            }
+        };
+        for (d, digit) in ["thumb", "finger_1", "finger_2"].iter().enumerate() {
+            let want = crate::common::digit_points(d, [theta, phi, psi], alpha);
+            let links = [
+                format!("{digit}_proximal_link"),
+                format!("{digit}_middle_link"),
+                format!("{digit}_distal_link"),
+                format!("{digit}_tip"),
+            ];
+            for (i, l) in links.iter().enumerate() {
+                let got = pose_of(l, &value) * nalgebra::Point3::origin();
+                assert!(
+                    (got - want[i]).norm() < 1e-9,
+                    "posture {k}, {l}: {got:?} vs {:?}",
+                    want[i]
+                );
+            }
+        }
+    }
+}

@@ -122,6 +122,13 @@ enum Command {
     /// Run the pipeline over a recorded MCAP bag without DDS; print a table per pair of views and
     /// write the input plus plans, markers and labelled clouds to --out.
     Replay(replay::ReplayCmd),
+    /// Print the configured hand as a URDF (palm box and link capsules of the collision model,
+    /// joints named and limited as published), for robot_state_publisher and RViz.
+    Urdf {
+        /// Planner configuration whose `hand:` to describe (default: the built-in hand).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
     /// Bag maintenance.
     Bag {
         #[command(subcommand)]
@@ -192,6 +199,10 @@ fn run(cli: Cli) -> Result<()> {
         } => simulate::to_bag(&scene, &bag, frames),
         Command::Simulate { scene, out, .. } => simulate::to_pcd(&scene, &out),
         Command::Replay(c) => c.run(),
+        Command::Urdf { config } => {
+            print!("{}", preshape::hand::urdf(&load_config(config)?.hand));
+            Ok(())
+        }
         Command::Bag {
             command: BagCommand::Recover { input, output },
         } => {
