@@ -7,6 +7,9 @@
     pair_tolerance: 0.05          # s, largest stamp difference within a pair of views
     plan_single_view: false       # plan a view alone when its partner comes too late
     max_points: 1048576           # clouds with more points are refused
+    publish_best_grasp_joints: false  # the best grasp's preshape on ~/best_grasp/joint_states
+    publish_best_grasp_tf: false      # its wrist on /tf as best_grasp_frame
+    best_grasp_frame: preshape/best_grasp
     hand:
       link_lengths: [0.045, 0.028, 0.020]
       thumb_base: [-0.030, 0.0, 0.0]

@@ -30,8 +30,10 @@ fn capsule(out: &mut String, length: f64, radius: f64) {
     }
 }
 
-/// The hand's URDF.
-pub fn urdf(hand: &HandModel) -> String {
+/// The hand's URDF, its root link (the palm frame) named `root`: [`PALM_LINK`], or the TF frame
+/// the node publishes the best grasp's wrist as, so that `robot_state_publisher` hangs the hand
+/// there.
+pub fn urdf(hand: &HandModel, root: &str) -> String {
     let mut out = String::new();
     let _ = writeln!(out, r#"<?xml version="1.0"?>"#);
     let _ = writeln!(
@@ -46,7 +48,7 @@ pub fn urdf(hand: &HandModel) -> String {
         (hi[1] + lo[1]) / 2.0,
         (hi[2] + lo[2]) / 2.0,
     ];
-    let _ = writeln!(out, r#"  <link name="{PALM_LINK}">"#);
+    let _ = writeln!(out, r#"  <link name="{root}">"#);
     for tag in ["visual", "collision"] {
         let _ = writeln!(
             out,
@@ -78,7 +80,7 @@ pub fn urdf(hand: &HandModel) -> String {
             Digit::Thumb => {
                 let _ = writeln!(
                     out,
-                    r#"  <joint name="{digit}_mount" type="fixed"><parent link="{PALM_LINK}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 {yaw}"/></joint>"#,
+                    r#"  <joint name="{digit}_mount" type="fixed"><parent link="{root}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 {yaw}"/></joint>"#,
                     b.x, b.y, b.z
                 );
             }
@@ -86,7 +88,7 @@ pub fn urdf(hand: &HandModel) -> String {
                 let sense = if d == Digit::Finger1 { 1.0 } else { -1.0 };
                 let _ = writeln!(
                     out,
-                    r#"  <joint name="{digit}_abduction" type="revolute"><parent link="{PALM_LINK}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 0"/><axis xyz="0 0 {sense}"/><limit lower="{}" upper="{}" effort="10" velocity="2"/></joint>"#,
+                    r#"  <joint name="{digit}_abduction" type="revolute"><parent link="{root}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 0"/><axis xyz="0 0 {sense}"/><limit lower="{}" upper="{}" effort="10" velocity="2"/></joint>"#,
                     b.x, b.y, b.z, lim.abduction[0], lim.abduction[1]
                 );
             }

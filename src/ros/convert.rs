@@ -380,3 +380,43 @@ fn marker(header: &Header, ns: &str, id: i32, ty: i32, width: f64, c: ColorRGBA)
         ..Default::default()
     }
 }
+
+/// A grasp's preshape as sensor_msgs/JointState (positions only, [`JOINT_NAMES`] order), for
+/// `robot_state_publisher` with `preshape urdf`'s hand.
+pub fn preshape_joint_state(
+    g: &PlannedGrasp,
+    header: &Header,
+) -> crate::ros::msgs::sensor_msgs::msg::JointState {
+    crate::ros::msgs::sensor_msgs::msg::JointState {
+        header: header.clone(),
+        name: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+        position: g.pre_grasp_posture.joint_values().to_vec(),
+        velocity: Vec::new(),
+        effort: Vec::new(),
+    }
+}
+
+/// A grasp's wrist pose as the transform from `header.frame_id` (the planning frame) to
+/// `child` (the palm frame, the URDF's root).
+pub fn wrist_transform(
+    g: &PlannedGrasp,
+    header: &Header,
+    child: &str,
+) -> crate::ros::msgs::tf2_msgs::msg::TFMessage {
+    use crate::ros::msgs::geometry_msgs::msg::{Transform, TransformStamped};
+    let p = pose(&g.wrist_pose);
+    crate::ros::msgs::tf2_msgs::msg::TFMessage {
+        transforms: vec![TransformStamped {
+            header: header.clone(),
+            child_frame_id: child.to_string(),
+            transform: Transform {
+                translation: Vector3 {
+                    x: p.position.x,
+                    y: p.position.y,
+                    z: p.position.z,
+                },
+                rotation: p.orientation,
+            },
+        }],
+    }
+}

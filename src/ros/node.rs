@@ -6,13 +6,13 @@
 use crate::config::PlannerConfig;
 use crate::ros::args::{self, RosArgs};
 use crate::ros::msgs::preshape_msgs::msg::GraspPlan;
-use crate::ros::msgs::sensor_msgs::msg::PointCloud2;
+use crate::ros::msgs::sensor_msgs::msg::{JointState, PointCloud2};
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use crate::ros::msgs::visualization_msgs::msg::MarkerArray;
 use crate::ros::params::{configure, declared_parameters, NodeParams};
 use crate::ros::session::{view_name, Arrival, Job, Refusal, Session};
 use crate::ros::tf::RefusedTransform;
-use crate::ros::{dds, qos, PairOutput, RosError};
+use crate::ros::{convert, dds, qos, PairOutput, RosError};
 use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
 use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Condvar, Mutex};
@@ -73,6 +73,10 @@ struct Endpoints {
     plan: Publisher<GraspPlan>,
     markers: Publisher<MarkerArray>,
     labels: Vec<Publisher<PointCloud2>>,
+    /// `~/best_grasp/joint_states`, when `publish_best_grasp_joints`.
+    best_joints: Option<Publisher<JointState>>,
+    /// `/tf` and the frame name, when `publish_best_grasp_tf`.
+    best_tf: Option<(Publisher<TFMessage>, String)>,
 }
 
 impl Endpoints {
@@ -96,6 +100,21 @@ impl Endpoints {
             tf: dds::subscribe(node, "/tf", qos::transforms())?,
             plan: dds::publisher(node, &resolve("~/grasp_plan"), qos::plans())?,
             markers: dds::publisher(node, &resolve("~/markers"), qos::plans())?,
+            best_joints: match params.publish_best_grasp_joints {
+                true => Some(dds::publisher(
+                    node,
+                    &resolve("~/best_grasp/joint_states"),
+                    qos::plans(),
+                )?),
+                false => None,
+            },
+            best_tf: match params.publish_best_grasp_tf {
+                true => Some((
+                    dds::publisher(node, "/tf", qos::transforms())?,
+                    params.best_grasp_frame.clone(),
+                )),
+                false => None,
+            },
             cloud_topics,
             clouds,
             labels,
@@ -103,6 +122,16 @@ impl Endpoints {
     }
 
     fn publish(&self, out: PairOutput) {
+        // The best grasp's hand for RViz: its preshape and wrist, stamped as its plan.
+        if let Some(g) = out.plan.grasps.first() {
+            let header = &out.grasp_plan.header;
+            if let Some(p) = &self.best_joints {
+                let _ = p.publish(convert::preshape_joint_state(g, header));
+            }
+            if let Some((p, frame)) = &self.best_tf {
+                let _ = p.publish(convert::wrist_transform(g, header, frame));
+            }
+        }
         // A subscriber that went away is no reason to stop serving the others.
         let _ = self.plan.publish(out.grasp_plan);
         let _ = self.markers.publish(out.markers);

@@ -23,6 +23,13 @@ pub struct NodeParams {
     pub plan_single_view: bool,
     /// Clouds with more points are refused.
     pub max_points: u64,
+    /// Publish the best grasp's preshape as sensor_msgs/JointState on `~/best_grasp/joint_states`
+    /// (for `robot_state_publisher` with `preshape urdf`'s hand).
+    pub publish_best_grasp_joints: bool,
+    /// Publish the best grasp's wrist pose on `/tf`, planning frame → `best_grasp_frame`.
+    pub publish_best_grasp_tf: bool,
+    /// The frame the best grasp's palm gets on `/tf` (the URDF's root link goes there).
+    pub best_grasp_frame: String,
     /// `hand.*`.
     pub hand: HandModel,
     /// `planner.*`.
@@ -40,6 +47,9 @@ impl Default for NodeParams {
             pair_tolerance: s.pair_tolerance,
             plan_single_view: s.plan_single_view,
             max_points: s.max_points,
+            publish_best_grasp_joints: false,
+            publish_best_grasp_tf: false,
+            best_grasp_frame: "preshape/best_grasp".into(),
             hand: HandModel::default(),
             planner: PlannerParams::default(),
             segmentation: SegmentationParams::default(),
@@ -90,6 +100,13 @@ pub fn configure(
     if !(t.is_finite() && t > 0.0 && t <= MAX_PAIR_TOLERANCE) {
         return Err(RosError::Params(format!(
             "pair_tolerance = {t}: must be a number of seconds in (0, {MAX_PAIR_TOLERANCE}]"
+        )));
+    }
+    let f = &params.best_grasp_frame;
+    if f.is_empty() || f.len() > super::tf::MAX_FRAME_NAME || f == &params.planning_frame {
+        return Err(RosError::Params(format!(
+            "best_grasp_frame = {f:?}: must be a frame name of 1 to {} bytes other than planning_frame",
+            super::tf::MAX_FRAME_NAME
         )));
     }
     if params.max_points == 0 {

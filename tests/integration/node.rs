@@ -338,3 +338,62 @@ fn a_far_future_pair_and_time_going_back_do_not_blind_the_node() {
     assert!(!log.contains("out of order"), "{log}");
     assert_eq!(yaml_docs(&std::fs::read_to_string(&echo).unwrap()).len(), 6);
 }
+
+#[test]
+fn the_best_grasp_is_published_as_joint_states_and_a_tf_frame_when_asked() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let out = |n: &str| dir.join(format!("best-{n}.yaml"));
+    let script = format!(
+        "B={b}; \
+         $B node --ros-args -p publish_best_grasp_joints:=true -p publish_best_grasp_tf:=true > {log} 2>&1 & N=$!; \
+         $B echo /preshape/grasp_plan --count 1 --timeout 60 > {plan} & P=$!; \
+         $B echo /preshape/best_grasp/joint_states --count 1 --timeout 60 > {joints} & J=$!; \
+         $B echo /tf --count 1 --timeout 60 > {tf} & T=$!; \
+         sleep 2; \
+         $B play bags/cuboid.mcap --delay 1 >/dev/null 2>&1; \
+         wait $P; RP=$?; wait $J; RJ=$?; wait $T; RT=$?; kill -INT $N; wait $N; NR=$?; \
+         echo \"plan=$RP joints=$RJ tf=$RT node=$NR\"",
+        b = bin(),
+        log = out("node").display(),
+        plan = out("plan").display(),
+        joints = out("joints").display(),
+        tf = out("tf").display(),
+    );
+    let (ok, text) = in_netns(&script);
+    let log = std::fs::read_to_string(out("node")).unwrap_or_default();
+    assert!(
+        ok && text.contains("plan=0 joints=0 tf=0 node=0"),
+        "{text}\nnode log:\n{log}"
+    );
+    let plan = &yaml_docs(&std::fs::read_to_string(out("plan")).unwrap())[0];
+    let joints = &yaml_docs(&std::fs::read_to_string(out("joints")).unwrap())[0];
+    let tf = &yaml_docs(&std::fs::read_to_string(out("tf")).unwrap())[0];
+    // The first pair's best grasp: its preshape joint by joint, its wrist as the frame. (Every
+    // pair of the shipped bag plans the same grasps, so the first of each stream agree.)
+    let best = &plan["grasps"][0];
+    let names: Vec<&str> = joints["name"]
+        .as_sequence()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap())
+        .collect();
+    assert_eq!(names, preshape::hand::JOINT_NAMES.to_vec());
+    let want = best["pre_grasp_posture"]["points"][0]["positions"]
+        .as_sequence()
+        .unwrap();
+    let got = joints["position"].as_sequence().unwrap();
+    for (a, b) in want.iter().zip(got) {
+        assert!(
+            (a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-4,
+            "{want:?} vs {got:?}"
+        );
+    }
+    let t = &tf["transforms"][0];
+    assert_eq!(t["child_frame_id"], "preshape/best_grasp");
+    assert_eq!(t["header"]["frame_id"], "world");
+    for k in ["x", "y", "z"] {
+        let a = t["transform"]["translation"][k].as_f64().unwrap();
+        let b = best["wrist_pose"]["pose"]["position"][k].as_f64().unwrap();
+        assert!((a - b).abs() < 1e-4, "{k}: {a} vs {b}");
+    }
+}

@@ -19,8 +19,9 @@ def test_cyclone_peer_gets_the_nodes_grasp_plan(tmp_path):
     log = tmp_path / "node.log"
     script = (
         "ip link set lo up && ip link set lo multicast on && "
-        f"{BIN} node > {log} 2>&1 & N=$!; "
-        f"{sys.executable} {ROOT / 'tests/peers/cyclone_peer.py'} {ROOT / 'bags/cuboid.mcap'} /preshape/grasp_plan; R=$?; "
+        f"{BIN} node --ros-args -p publish_best_grasp_joints:=true > {log} 2>&1 & N=$!; "
+        f"{sys.executable} {ROOT / 'tests/peers/cyclone_peer.py'} {ROOT / 'bags/cuboid.mcap'} /preshape/grasp_plan "
+        "/preshape/best_grasp/joint_states; R=$?; "
         "kill -INT $N; wait $N; exit $R"
     )
     env = dict(os.environ, CYCLONEDDS_URI=CYCLONE, PYTHONPATH=str(ROOT / "tests/peers"), ROS_DISTRO="jazzy",
@@ -39,3 +40,8 @@ def test_cyclone_peer_gets_the_nodes_grasp_plan(tmp_path):
         assert min(abs(g["aperture"] - 0.066), abs(g["aperture"] - 0.086)) < 0.002
         assert g["joints"][0] == "thumb_proximal" and len(g["joints"]) == 11
         assert g["contacts"] == ["thumb", "finger_1", "finger_2"]
+    # sensor_msgs/JointState, as Cyclone decodes it: the best grasp's preshape, joint by joint.
+    js = plan["joint_state"]
+    assert js["name"] == plan["grasps"][0]["joints"]
+    assert len(js["position"]) == 11
+    assert max(abs(a - b) for a, b in zip(js["position"], plan["grasps"][0]["pre"])) < 1e-9

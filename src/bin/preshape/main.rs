@@ -128,6 +128,9 @@ enum Command {
         /// Planner configuration whose `hand:` to describe (default: the built-in hand).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// The root link's name: the palm frame (e.g. the node's best_grasp_frame).
+        #[arg(long, default_value = preshape::hand::PALM_LINK)]
+        root: String,
     },
     /// Bag maintenance.
     Bag {
@@ -199,8 +202,16 @@ fn run(cli: Cli) -> Result<()> {
         } => simulate::to_bag(&scene, &bag, frames),
         Command::Simulate { scene, out, .. } => simulate::to_pcd(&scene, &out),
         Command::Replay(c) => c.run(),
-        Command::Urdf { config } => {
-            print!("{}", preshape::hand::urdf(&load_config(config)?.hand));
+        Command::Urdf { config, root } => {
+            if root.is_empty() || root.len() > 256 || root.contains(['"', '<', '>', '&']) {
+                anyhow::bail!(
+                    "--root {root:?}: must be a link name of 1 to 256 characters without \" < > &"
+                );
+            }
+            print!(
+                "{}",
+                preshape::hand::urdf(&load_config(config)?.hand, &root)
+            );
             Ok(())
         }
         Command::Bag {

@@ -44,6 +44,8 @@ pub fn guess_type(topic: &str) -> &'static str {
         "preshape_msgs/msg/GraspPlan"
     } else if topic.ends_with("markers") {
         "visualization_msgs/msg/MarkerArray"
+    } else if topic.ends_with("joint_states") {
+        "sensor_msgs/msg/JointState"
     } else if topic.starts_with("/tf") {
         "tf2_msgs/msg/TFMessage"
     } else {
