@@ -10,7 +10,7 @@ mod region;
 mod shape;
 
 pub use region::{iso_lines, Chart, SurfaceRegion};
-pub use shape::{Shape, ShapeError};
+pub use shape::{implicit_coefficients, Shape, ShapeError};
 
 /// The class of a quadric patch (Besl & Jain's surface types that a grasp can use).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -136,7 +136,7 @@ pub(super) fn make_patch(
         view: input.view,
         surface: Surface::Quadric {
             class,
-            coefficients: implicit_coefficients(&qw),
+            coefficients: crate::surface::implicit_coefficients(&qw),
             radius,
             convex,
         },
@@ -204,20 +204,4 @@ pub(super) fn graph_q(c: &[f64; 6], o: [f64; 2]) -> Matrix4<f64> {
         0.5,
         j,
     )
-}
-
-/// The ten coefficients a x² + b y² + c z² + d xy + e yz + f zx + g x + h y + i z + j.
-pub(super) fn implicit_coefficients(q: &Matrix4<f64>) -> [f64; 10] {
-    [
-        q[(0, 0)],
-        q[(1, 1)],
-        q[(2, 2)],
-        2.0 * q[(0, 1)],
-        2.0 * q[(1, 2)],
-        2.0 * q[(0, 2)],
-        2.0 * q[(0, 3)],
-        2.0 * q[(1, 3)],
-        2.0 * q[(2, 3)],
-        q[(3, 3)],
-    ]
 }

@@ -13,6 +13,6 @@ pub use mesh::load_obj;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{0}")]
 pub struct FileError(pub String);
-pub use scene::{FaceTruth, Mesh, Scene, FIRST_OBJECT_LABEL, TABLE_LABEL};
+pub use scene::{FaceTruth, Mesh, Scene, BOTTLE, FIRST_OBJECT_LABEL, FRUSTUM, TABLE_LABEL};
 pub use solids::{face_is_consistent, table_patch, Face, Solid};
 pub use striper::{default_views, look_at, scan, scan_views, view_from, RangeScan, StriperConfig};

@@ -11,6 +11,20 @@ pub const TABLE_LABEL: u32 = 1;
 /// The first object face's label.
 pub const FIRST_OBJECT_LABEL: u32 = 2;
 
+/// A squat bottle's profile for [`Scene::revolution`], (radius, height) in m from the bottom up:
+/// a cylinder body (r 30 mm, 60 mm), a conical shoulder, a neck (r 12 mm) to 100 mm.
+pub const BOTTLE: [(f64, f64); 6] = [
+    (0.0, 0.0),
+    (0.030, 0.0),
+    (0.030, 0.060),
+    (0.012, 0.085),
+    (0.012, 0.100),
+    (0.0, 0.100),
+];
+
+/// A frustum's profile: r 35 → 25 mm over 70 mm, its side 8.1° from vertical.
+pub const FRUSTUM: [(f64, f64); 4] = [(0.0, 0.0), (0.035, 0.0), (0.025, 0.070), (0.0, 0.070)];
+
 /// What a ground-truth face is.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FaceTruth {

@@ -75,6 +75,24 @@ fn homogeneous(c: &[f64; 10]) -> Matrix4<f64> {
     )
 }
 
+/// The ten coefficients `a x² + b y² + c z² + d xy + e yz + f zx + g x + h y + i z + j` of a
+/// symmetric homogeneous quadric matrix (`[p 1] Q [p 1]ᵀ`): the inverse of how [`Shape::of`]
+/// reads them.
+pub fn implicit_coefficients(q: &Matrix4<f64>) -> [f64; 10] {
+    [
+        q[(0, 0)],
+        q[(1, 1)],
+        q[(2, 2)],
+        2.0 * q[(0, 1)],
+        2.0 * q[(1, 2)],
+        2.0 * q[(0, 2)],
+        2.0 * q[(0, 3)],
+        2.0 * q[(1, 3)],
+        2.0 * q[(2, 3)],
+        q[(3, 3)],
+    ]
+}
+
 impl Shape {
     /// The shape of a patch: its plane, or its quadric rebuilt from the ten coefficients (a
     /// cylinder's axis and a sphere's centre recovered exactly), the outward sense taken from
@@ -509,18 +527,7 @@ mod tests {
         centroid: P3,
         normal: V3,
     ) -> SurfacePatch {
-        let coefficients = [
-            q[(0, 0)],
-            q[(1, 1)],
-            q[(2, 2)],
-            2.0 * q[(0, 1)],
-            2.0 * q[(1, 2)],
-            2.0 * q[(0, 2)],
-            2.0 * q[(0, 3)],
-            2.0 * q[(1, 3)],
-            2.0 * q[(2, 3)],
-            q[(3, 3)],
-        ];
+        let coefficients = implicit_coefficients(&q);
         SurfacePatch {
             id: 7,
             view: 0,

@@ -4,13 +4,12 @@
 //! normals), and against the true mesh for collisions (`validity::collision_violations`).
 
 use crate::common::{lp_min_friction, planar};
-use crate::validity::{collision_violations, surface_samples, triangles};
+use crate::validity::{collision_violations, plan_on, surface_samples, triangles};
 use nalgebra::Vector3;
 use preshape::geometry::{P2, P3, V3};
 use preshape::hand::Strategy;
-use preshape::sim::{default_views, scan_views, Scene, Solid, StriperConfig};
-use preshape::{obstacles_of, plan_among, PlannedGrasp, PlannerConfig, SegmentationParams};
-use preshape::{segment_views, ViewInput};
+use preshape::sim::{Scene, Solid};
+use preshape::{PlannedGrasp, PlannerConfig};
 use std::path::Path;
 
 const MM: f64 = 1e-3;
@@ -39,19 +38,7 @@ fn vertical_side(cx: f64, cy: f64, r: f64, z0: f64, z1: f64) -> Truth {
 }
 
 fn plan(scene: &Scene) -> Vec<PlannedGrasp> {
-    let striper = StriperConfig {
-        noise: 0.0003,
-        ..Default::default()
-    };
-    let scans = scan_views(scene, &default_views(), &striper);
-    let views: Vec<ViewInput> = scans.iter().map(|s| s.view_input()).collect();
-    let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
-    let obstacles = obstacles_of(&views, &segs);
-    let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
-    let cfg = PlannerConfig::default();
-    plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner)
-        .unwrap()
-        .grasps
+    plan_on(scene, &PlannerConfig::default(), true).grasps
 }
 
 /// Every way `g` is not valid on `truth` and the scene's mesh; empty when it is.
@@ -207,15 +194,7 @@ fn a_sphere_and_a_lying_cylinder_get_valid_grasps() {
 
 #[test]
 fn a_bottle_is_grasped_on_its_body_and_a_frustum_on_its_side() {
-    let profile = [
-        (0.0, 0.0),
-        (0.030, 0.0),
-        (0.030, 0.060),
-        (0.012, 0.085),
-        (0.012, 0.100),
-        (0.0, 0.100),
-    ];
-    let bottle = Scene::revolution("bottle", &profile, 128, Vector3::zeros());
+    let bottle = Scene::revolution("bottle", &preshape::sim::BOTTLE, 128, Vector3::zeros());
     let body = vertical_side(0.0, 0.0, 0.030, 0.0, 0.060);
     let grasps = plan(&bottle);
     println!("bottle: {}", summary(&grasps));
@@ -235,13 +214,8 @@ fn a_bottle_is_grasped_on_its_body_and_a_frustum_on_its_side() {
     assert!(bad.is_empty(), "{bad:#?}");
 
     // r 35 → 25 mm over 70 mm: the side's normal 8.1° above horizontal, inside the tilt limit.
-    let (r0, r1, h) = (0.035, 0.025, 0.070);
-    let frustum = Scene::revolution(
-        "frustum",
-        &[(0.0, 0.0), (r0, 0.0), (r1, h), (0.0, h)],
-        128,
-        Vector3::zeros(),
-    );
+    let [_, (r0, _), (r1, h), _] = preshape::sim::FRUSTUM;
+    let frustum = Scene::revolution("frustum", &preshape::sim::FRUSTUM, 128, Vector3::zeros());
     let slope = (r0 - r1) / h;
     let cone = Truth {
         surface: Box::new(move |p| {

@@ -308,14 +308,14 @@ fn contact_violations(g: &PlannedGrasp, tris: &[([P3; 3], V3)], margin: f64) -> 
     out
 }
 
-struct Planned {
+pub(crate) struct Planned {
     name: String,
-    grasps: Vec<PlannedGrasp>,
+    pub(crate) grasps: Vec<PlannedGrasp>,
     tris: Vec<([P3; 3], V3)>,
     surface: Vec<P3>,
 }
 
-fn plan_on(scene: &Scene, cfg: &PlannerConfig, with_obstacles: bool) -> Planned {
+pub(crate) fn plan_on(scene: &Scene, cfg: &PlannerConfig, with_obstacles: bool) -> Planned {
     let striper = StriperConfig {
         noise: 0.0003,
         ..Default::default()

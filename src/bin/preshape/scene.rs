@@ -10,18 +10,6 @@ use preshape::{Obstacles, SurfacePatch};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// The bottle's profile, (radius, height) in m from the bottom up.
-pub const BOTTLE: [(f64, f64); 6] = [
-    (0.0, 0.0),
-    (0.030, 0.0),
-    (0.030, 0.060),
-    (0.012, 0.085),
-    (0.012, 0.100),
-    (0.0, 0.100),
-];
-/// The frustum's profile.
-pub const FRUSTUM: [(f64, f64); 4] = [(0.0, 0.0), (0.035, 0.0), (0.025, 0.070), (0.0, 0.070)];
-
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Object {
     Cuboid,
@@ -104,9 +92,11 @@ impl SceneArgs {
             (Object::LyingCylinder, None) => {
                 Scene::lying_cylinder(0.022, 0.120, 128, self.yaw.to_radians())
             }
-            (Object::Bottle, None) => Scene::revolution("bottle", &BOTTLE, 128, Vector3::zeros()),
+            (Object::Bottle, None) => {
+                Scene::revolution("bottle", &preshape::sim::BOTTLE, 128, Vector3::zeros())
+            }
             (Object::Frustum, None) => {
-                Scene::revolution("frustum", &FRUSTUM, 128, Vector3::zeros())
+                Scene::revolution("frustum", &preshape::sim::FRUSTUM, 128, Vector3::zeros())
             }
             (_, None) => Scene::cylinder(0.035, 0.080, 128, Vector3::zeros()),
         })

@@ -126,32 +126,10 @@ impl Fingers<'_> {
                 break;
             }
             // The linearised distances a_i + k_i (d' − d): feasible d' and the least variance.
-            let form = VarianceForm::new(k);
             let b = [a[0] - k[0] * d, a[1] - k[1] * d];
-            let (mut lo, mut hi) = (clearance, cap_t);
-            for i in 0..2 {
-                if form.inv_k[i] == 0.0 {
-                    if b[i] < clearance || b[i] > cap[i] {
-                        return Err(Reject::Interval);
-                    }
-                } else {
-                    let (p, q) = (
-                        (clearance - b[i]) * form.inv_k[i],
-                        (cap[i] - b[i]) * form.inv_k[i],
-                    );
-                    lo = lo.max(p.min(q));
-                    hi = hi.min(p.max(q));
-                }
-            }
-            if lo > hi {
-                return Err(Reject::Interval);
-            }
-            let dn = if form.ww > 1e-18 {
-                -(form.wc[0] * b[0] + form.wc[1] * b[1]) * form.inv_ww
-            } else {
-                0.5 * (lo + hi)
-            }
-            .clamp(lo, hi);
+            let dn = VarianceForm::new(k)
+                .least(b, [cap_t, cap[0], cap[1]], clearance)
+                .ok_or(Reject::Interval)?;
             // Evaluated once more at the new d, so that the distances are the placement's.
             converged = (dn - d).abs() < 1e-7;
             d = dn;
@@ -244,15 +222,7 @@ pub(super) fn fit_ranked(
     let thumb = &regions[0];
     let fixed_axes = targets[0].is_planar().then_some(&choice.axes);
     let res = params.sampling_resolution;
-    let (umin, umax, vmin, vmax) = thumb.polygon.vertices.iter().fold(
-        (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ),
-        |(a, b, c, e), q| (a.min(q.x), b.max(q.x), c.min(q.y), e.max(q.y)),
-    );
+    let (umin, umax, vmin, vmax) = super::bounds(&thumb.polygon.vertices);
     let clearance = hand.leeway * (1.0 - 1e-9);
     let margin = fit_margin(params);
     let zband = (band.0 - 0.5 * res, band.1 + 0.5 * res);

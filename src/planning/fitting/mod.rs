@@ -154,6 +154,52 @@ struct VarianceForm {
 }
 
 impl VarianceForm {
+    /// The thumb distance x of least variance of (x, a1 + k1 x, a2 + k2 x) among those where
+    /// every digit keeps at least `clearance` to travel (the hand descends beside the object)
+    /// and no more than its trajectory's in-plane reach: c ≤ x ≤ cap_t, c ≤ a_i + k_i x ≤
+    /// cap_i. `None` when no x is.
+    #[inline]
+    fn least(&self, a: [f64; 2], caps: [f64; 3], clearance: f64) -> Option<f64> {
+        let (mut lo, mut hi) = (clearance, caps[0]);
+        for i in 0..2 {
+            let cap = caps[i + 1];
+            if self.inv_k[i] == 0.0 {
+                if a[i] < clearance || a[i] > cap {
+                    return None;
+                }
+            } else {
+                // Inputs are finite here, so plain comparisons do (f64::max/min also handle NaN).
+                let (p, q) = (
+                    (clearance - a[i]) * self.inv_k[i],
+                    (cap - a[i]) * self.inv_k[i],
+                );
+                let (p, q) = if p < q { (p, q) } else { (q, p) };
+                if p > lo {
+                    lo = p;
+                }
+                if q < hi {
+                    hi = q;
+                }
+            }
+        }
+        if lo > hi {
+            return None;
+        }
+        // A quadratic in x (the thumb's intercept is 0).
+        let x = if self.ww > 1e-18 {
+            -(self.wc[0] * a[0] + self.wc[1] * a[1]) * self.inv_ww
+        } else {
+            0.5 * (lo + hi)
+        };
+        Some(if x < lo {
+            lo
+        } else if x > hi {
+            hi
+        } else {
+            x
+        })
+    }
+
     fn new(k: [f64; 2]) -> Self {
         let w = [1.0, k[0], k[1]];
         let m = (w[0] + w[1] + w[2]) / 3.0;
@@ -180,46 +226,8 @@ fn place(
     (clearance, margin): (f64, f64),
 ) -> Result<([f64; 3], f64), Reject> {
     let a = [0, 1].map(|i| fingers[i].a0 + fingers[i].au * u + fingers[i].av * v);
-    // Feasible x: every digit keeps at least `clearance` to travel (the hand descends beside the
-    // object) and no more than its trajectory's in-plane reach: c ≤ x ≤ cap_t, c ≤ a_i + k_i x ≤ cap_i.
-    let (mut lo, mut hi) = (clearance, cap_t);
-    for i in 0..2 {
-        let cap = fingers[i].capacity;
-        if form.inv_k[i] == 0.0 {
-            if a[i] < clearance || a[i] > cap {
-                return Err(Reject::Interval);
-            }
-        } else {
-            // Inputs are finite here, so plain comparisons do (f64::max/min also handle NaN).
-            let (p, q) = (
-                (clearance - a[i]) * form.inv_k[i],
-                (cap - a[i]) * form.inv_k[i],
-            );
-            let (p, q) = if p < q { (p, q) } else { (q, p) };
-            if p > lo {
-                lo = p;
-            }
-            if q < hi {
-                hi = q;
-            }
-        }
-    }
-    if lo > hi {
-        return Err(Reject::Interval);
-    }
-    // Minimise the variance of (x, a1 + k1 x, a2 + k2 x), a quadratic in x (the thumb's b = 0).
-    let x = if form.ww > 1e-18 {
-        -(form.wc[0] * a[0] + form.wc[1] * a[1]) * form.inv_ww
-    } else {
-        0.5 * (lo + hi)
-    };
-    let x = if x < lo {
-        lo
-    } else if x > hi {
-        hi
-    } else {
-        x
-    };
+    let caps = [cap_t, fingers[0].capacity, fingers[1].capacity];
+    let x = form.least(a, caps, clearance).ok_or(Reject::Interval)?;
     let dist = [x, a[0] + fingers[0].k * x, a[1] + fingers[1].k * x];
     for (i, f) in fingers.iter().enumerate() {
         let q = q_row[i] + f.qu * u + f.qx * x;
@@ -230,6 +238,19 @@ fn place(
     let m = (dist[0] + dist[1] + dist[2]) / 3.0;
     let var = ((dist[0] - m).powi(2) + (dist[1] - m).powi(2) + (dist[2] - m).powi(2)) / 3.0;
     Ok((dist, var))
+}
+
+/// A polygon's (u min, u max, v min, v max).
+fn bounds(vertices: &[P2]) -> (f64, f64, f64, f64) {
+    vertices.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, e), q| (a.min(q.x), b.max(q.x), c.min(q.y), e.max(q.y)),
+    )
 }
 
 /// Puts the best `candidates` of `feasible` first, in order: by the useful-decrease rule, the
@@ -347,15 +368,7 @@ pub fn fit_ranked(
 
     // Grid over the thumb feature in its plane, centred on its centroid.
     let res = params.sampling_resolution;
-    let (umin, umax, vmin, vmax) = thumb_region.polygon.vertices.iter().fold(
-        (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ),
-        |(a, b, c, e), q| (a.min(q.x), b.max(q.x), c.min(q.y), e.max(q.y)),
-    );
+    let (umin, umax, vmin, vmax) = bounds(&thumb_region.polygon.vertices);
     let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
     let (j0, j1) = ((vmin / res).ceil() as i64, (vmax / res).floor() as i64);
     // The leeway, less a hair so that an exactly centred fit (every distance = leeway) stays in.
