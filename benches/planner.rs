@@ -198,43 +198,31 @@ fn curved(c: &mut Criterion, cfg: &preshape::PlannerConfig) {
     let set = plan.attempts[0].set.clone();
     let by_id: HashMap<u32, &SurfacePatch> = patches.iter().map(|p| (p.id, p)).collect();
     let support = patches.iter().find(|p| p.support).and_then(|p| p.plane());
-    c.bench_function(
-        &format!("curved/cylinder r30: one set ({set}), P1 + P2, no collision checks"),
-        |b| {
-            b.iter(|| {
-                Strategy::ALL.map(|s| {
-                    plan_set(
-                        black_box(&set),
-                        s,
-                        &by_id,
-                        support.as_ref(),
-                        &cfg.hand,
-                        &cfg.planner,
-                    )
-                    .unwrap()
+    // plan_set is plan_set_among without obstacles.
+    for (what, obs) in [
+        ("no collision checks", None),
+        ("every check", Some(&obstacles)),
+    ] {
+        c.bench_function(
+            &format!("curved/cylinder r30: one set ({set}), P1 + P2, {what}"),
+            |b| {
+                b.iter(|| {
+                    Strategy::ALL.map(|s| {
+                        plan_set_among(
+                            black_box(&set),
+                            s,
+                            &by_id,
+                            support.as_ref(),
+                            obs,
+                            &cfg.hand,
+                            &cfg.planner,
+                        )
+                        .unwrap()
+                    })
                 })
-            })
-        },
-    );
-    c.bench_function(
-        &format!("curved/cylinder r30: one set ({set}), P1 + P2, every check"),
-        |b| {
-            b.iter(|| {
-                Strategy::ALL.map(|s| {
-                    plan_set_among(
-                        black_box(&set),
-                        s,
-                        &by_id,
-                        support.as_ref(),
-                        Some(&obstacles),
-                        &cfg.hand,
-                        &cfg.planner,
-                    )
-                    .unwrap()
-                })
-            })
-        },
-    );
+            },
+        );
+    }
 }
 
 criterion_group! {

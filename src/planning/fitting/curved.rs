@@ -9,7 +9,7 @@
 //! touches the surface. That distance is no longer affine in the thumb's, so the least-variance
 //! placement is found by Newton steps on its linearisation (exact in one step on planes).
 
-use super::{height_band, rank, trajectories, DigitTrajectory, Fit, VarianceForm};
+use super::{height_band, rank, trajectories, DigitTrajectory, Fit, Reject, Tally, VarianceForm};
 use crate::config::PlannerParams;
 use crate::geometry::{horizontal_direction, P2, P3, V3};
 use crate::hand::{HandModel, Preshape, Strategy};
@@ -38,12 +38,6 @@ struct Placement {
     normals: [V3; 2],
 }
 
-enum Reject {
-    Interval,
-    Misses(usize),
-    Outside(usize),
-}
-
 /// Newton steps on the thumb's distance; 1e-7 m is far below the sampling.
 const NEWTON_STEPS: usize = 6;
 
@@ -52,17 +46,6 @@ const COARSE_SAMPLES: f64 = 128.0;
 
 /// The coarsest grid spacing, in sampling_resolution steps.
 const MAX_STRIDE: i64 = 16;
-
-/// Why thumb samples were not feasible, for the failure's message.
-#[derive(Debug, Default)]
-struct Tally {
-    samples: usize,
-    edge: usize,
-    other: usize,
-    interval: usize,
-    miss: [usize; 2],
-    outside: [usize; 2],
-}
 
 /// The fingers' regions and the per-finger constants of one preshape.
 struct Fingers<'a> {
@@ -248,9 +231,7 @@ pub(super) fn fit_ranked(
         }
         match fingers.place(&t, Some(clearance), margin) {
             Ok(p) => feasible.push(((i, j), t, p)),
-            Err(Reject::Interval) => tally.interval += 1,
-            Err(Reject::Misses(f)) => tally.miss[f] += 1,
-            Err(Reject::Outside(f)) => tally.outside[f] += 1,
+            Err(r) => tally.count(r),
         }
     };
     // Coarse to fine: the grid at a stride that gives about COARSE_SAMPLES samples, halved
@@ -289,33 +270,14 @@ pub(super) fn fit_ranked(
             }
         }
     }
-    let Tally {
-        samples,
-        edge: n_edge,
-        other: n_other,
-        interval: n_interval,
-        miss: n_miss,
-        outside: n_outside,
-    } = tally;
     if feasible.is_empty() {
-        let why = if samples == 0 {
-            format!(
-                "no point of the thumb feature faces the aperture plane within max_normal_tilt at heights {:.4}..{:.4} m ({n_other} outside)",
-                band.0, band.1
-            )
-        } else {
-            format!(
-                "{n_edge} within edge_margin + boundary_overshoot of the thumb feature's edge, {n_interval} out of travel range, {} / {} with finger_1 / finger_2 missing its surface, {} / {} outside its patch or within the margin of its edge",
-                n_miss[0], n_miss[1], n_outside[0], n_outside[1]
-            )
-        };
-        return Err(Failure::NoFeasibleFit {
-            thumb: targets[0].id,
-            samples,
-            resolution: res,
-            why,
-        });
+        let no_samples = format!(
+            "no point of the thumb feature faces the aperture plane within max_normal_tilt at heights {:.4}..{:.4} m ({} outside)",
+            band.0, band.1, tally.other
+        );
+        return Err(tally.failure(targets[0].id, res, no_samples));
     }
+    let samples = tally.samples;
     let n_feasible = feasible.len();
     rank(&mut feasible, key, params.useful_decrease, candidates);
     Ok(feasible

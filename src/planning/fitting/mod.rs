@@ -137,9 +137,64 @@ struct FingerLine<'a> {
     capacity: f64,
 }
 
+/// Why a thumb sample gives no placement.
 enum Reject {
+    /// No thumb distance keeps every digit within its travel.
     Interval,
+    /// A finger's projected trajectory misses its (curved) surface.
+    Misses(usize),
+    /// A finger's contact lies outside its patch or within the margin of its edge.
     Outside(usize),
+}
+
+/// How the thumb samples fared, for the failure's message.
+#[derive(Debug, Default)]
+struct Tally {
+    /// Samples in the thumb feature at a usable height (and, curved, tilt).
+    samples: usize,
+    /// Of those, within the margin of the thumb feature's edge.
+    edge: usize,
+    /// Curved thumb features: grid points outside the height band or the tilt limit.
+    other: usize,
+    interval: usize,
+    miss: [usize; 2],
+    outside: [usize; 2],
+}
+
+impl Tally {
+    fn count(&mut self, r: Reject) {
+        match r {
+            Reject::Interval => self.interval += 1,
+            Reject::Misses(f) => self.miss[f] += 1,
+            Reject::Outside(f) => self.outside[f] += 1,
+        }
+    }
+
+    /// The failure when no sample was feasible; `no_samples` says why when none was usable.
+    fn failure(&self, thumb: u32, resolution: f64, no_samples: String) -> Failure {
+        let why = if self.samples == 0 {
+            no_samples
+        } else {
+            let miss = if self.miss == [0, 0] {
+                String::new()
+            } else {
+                format!(
+                    "{} / {} with finger_1 / finger_2 missing its surface, ",
+                    self.miss[0], self.miss[1]
+                )
+            };
+            format!(
+                "{} within edge_margin + boundary_overshoot of the thumb feature's edge, {} out of travel range, {miss}{} / {} with finger_1 / finger_2 outside its patch or within the margin of its edge",
+                self.edge, self.interval, self.outside[0], self.outside[1]
+            )
+        };
+        Failure::NoFeasibleFit {
+            thumb,
+            samples: self.samples,
+            resolution,
+            why,
+        }
+    }
 }
 
 /// Constants of the variance minimisation over the thumb distance x: the three distances are
@@ -374,10 +429,9 @@ pub fn fit_ranked(
     // The leeway, less a hair so that an exactly centred fit (every distance = leeway) stays in.
     let clearance = hand.leeway * (1.0 - 1e-9);
     let (zlo, zhi) = (band.0 - 0.5 * res, band.1 + 0.5 * res);
-    let mut samples = 0usize;
+    let mut tally = Tally::default();
     // (distance² from the centre, variance, u, v, distances)
     let mut feasible: Vec<(f64, f64, f64, f64, [f64; 3])> = Vec::with_capacity(4096);
-    let (mut n_interval, mut n_outside, mut n_edge) = (0usize, [0usize; 2], 0usize);
     // Contacts keep the edge margin inside their patches. The fitted contacts are the projected
     // model's; the 3-D sweep's may lie a little nearer the edge, so fitting keeps a quarter
     // millimetre more (verification checks the margin itself).
@@ -404,8 +458,8 @@ pub fn fit_ranked(
         let kept = thumb_region.polygon.row_spans_inside_by(v, margin);
         let n_row: usize = row.iter().map(|s| in_span(s).count()).sum();
         let n_kept: usize = kept.iter().map(|s| in_span(s).count()).sum();
-        samples += n_row;
-        n_edge += n_row.saturating_sub(n_kept);
+        tally.samples += n_row;
+        tally.edge += n_row.saturating_sub(n_kept);
         for span in &kept {
             for i in in_span(span) {
                 let u = i as f64 * res;
@@ -419,31 +473,19 @@ pub fn fit_ranked(
                     (clearance, margin),
                 ) {
                     Ok((dist, var)) => feasible.push((u * u + v * v, var, u, v, dist)),
-                    Err(Reject::Interval) => n_interval += 1,
-                    Err(Reject::Outside(f)) => n_outside[f] += 1,
+                    Err(r) => tally.count(r),
                 }
             }
         }
     }
     if feasible.is_empty() {
-        let why = if samples == 0 {
-            format!(
-                "the thumb feature has no point at heights {:.4}..{:.4} m",
-                band.0, band.1
-            )
-        } else {
-            format!(
-                "{n_edge} within edge_margin + boundary_overshoot of the thumb feature's edge, {n_interval} out of travel range, {} / {} with finger_1 / finger_2 outside its patch or within the margin of its edge",
-                n_outside[0], n_outside[1]
-            )
-        };
-        return Err(Failure::NoFeasibleFit {
-            thumb: thumb.id,
-            samples,
-            resolution: res,
-            why,
-        });
+        let no_samples = format!(
+            "the thumb feature has no point at heights {:.4}..{:.4} m",
+            band.0, band.1
+        );
+        return Err(tally.failure(thumb.id, res, no_samples));
     }
+    let samples = tally.samples;
     // The useful-decrease rule: the position nearest the centre whose variance is within
     // `useful_decrease` of the least found. The centre itself stays unless moving gains more.
     // The others follow by variance, then distance from the centre: where the chosen one's
