@@ -4,6 +4,7 @@
 
 use crate::bag::{BagError, BagMessage, BagWriter};
 use crate::config::PlannerConfig;
+use crate::ros::moveit::{self, GraspExport};
 use crate::ros::msgs::sensor_msgs::msg::PointCloud2;
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use crate::ros::msgs::{decode, RosMessage};
@@ -18,8 +19,11 @@ use std::io::{Seek, Write};
 pub struct ReplayOptions {
     /// Topics, planning frame, pairing tolerance and size limit, as the node has them.
     pub session: SessionConfig,
-    /// Output topics are `<prefix>/grasp_plan`, `<prefix>/markers`, `<prefix>/labels/<view>`.
+    /// Output topics are `<prefix>/grasp_plan`, `<prefix>/grasps`, `<prefix>/markers`,
+    /// `<prefix>/labels/<view>`.
     pub output_prefix: String,
+    /// What each moveit_msgs/Grasp on `<prefix>/grasps` says beyond the plan.
+    pub grasp_export: GraspExport,
 }
 
 impl Default for ReplayOptions {
@@ -27,6 +31,7 @@ impl Default for ReplayOptions {
         ReplayOptions {
             session: SessionConfig::default(),
             output_prefix: "/preshape".into(),
+            grasp_export: GraspExport::default(),
         }
     }
 }
@@ -135,7 +140,7 @@ pub fn replay_stream<W: Write + Seek, M: std::borrow::Borrow<BagMessage>>(
             Ok(res) => {
                 stats.pairs += 1;
                 if let Some(o) = out.as_deref_mut() {
-                    write_outputs(o, &opts.output_prefix, topics, job.received, &res)?;
+                    write_outputs(o, opts, job.received, &res)?;
                 }
                 on_pair(&res, job.received);
             }
@@ -166,12 +171,14 @@ fn cloud_of(m: &BagMessage, stats: &mut ReplayStats) -> Option<PointCloud2> {
 /// A pair's plan, markers and labelled clouds, at the pair's log time.
 fn write_outputs<W: Write + Seek>(
     o: &mut BagWriter<W>,
-    prefix: &str,
-    topics: &[String],
+    opts: &ReplayOptions,
     log_time: u64,
     res: &PairOutput,
 ) -> Result<(), BagError> {
+    let (prefix, topics) = (&opts.output_prefix, &opts.session.cloud_topics);
     o.write(&format!("{prefix}/grasp_plan"), log_time, &res.grasp_plan)?;
+    let grasps = moveit::grasp_list(&res.grasp_plan, &opts.grasp_export);
+    o.write(&format!("{prefix}/grasps"), log_time, &grasps)?;
     o.write(&format!("{prefix}/markers"), log_time, &res.markers)?;
     for (topic, l) in topics.iter().zip(&res.labels) {
         o.write(

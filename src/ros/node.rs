@@ -1,21 +1,41 @@
 //! The ROS 2 node (shell): subscribes to the views' clouds and to `/tf_static` and `/tf`, runs
-//! a [`Session`] over them, plans each pair on a worker thread, and publishes `~/grasp_plan`,
-//! `~/markers` and `~/labels/<view>`. While the worker is busy a newer pair replaces the waiting
-//! one (counted), so memory stays bounded: one pair planning, at most one waiting.
+//! a [`Session`] over them, plans on a [`Worker`] thread, and publishes `~/grasp_plan`,
+//! `~/grasps` (moveit_msgs/Grasp), `~/markers` and `~/labels/<view>`. It serves planning on
+//! request: the `~/plan_grasps` service (moveit_msgs/srv/GraspPlanning) and the
+//! `~/grasp_planning` action (grasping_msgs/action/GraspPlanning), in either `mode`.
 
-use crate::config::PlannerConfig;
 use crate::ros::args::{self, RosArgs};
-use crate::ros::msgs::preshape_msgs::msg::GraspPlan;
+use crate::ros::moveit::{Answer, GraspExport, OBJECT_ID};
+use crate::ros::msgs::grasping_msgs::action::{
+    GraspPlanningFeedback, GraspPlanningGoal, GraspPlanningResult,
+};
+use crate::ros::msgs::moveit_msgs::msg::MoveItErrorCodes;
+use crate::ros::msgs::moveit_msgs::srv::{GraspPlanningRequest, GraspPlanningResponse};
+use crate::ros::msgs::preshape_msgs::msg::{GraspList, GraspPlan};
 use crate::ros::msgs::sensor_msgs::msg::{JointState, PointCloud2};
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use crate::ros::msgs::visualization_msgs::msg::MarkerArray;
-use crate::ros::params::{configure, declared_parameters, NodeParams};
+use crate::ros::params::{configure, declared_parameters, Mode, NodeParams};
+use crate::ros::requests::{
+    CancelOutcome, GoalState, GoalTable, ResultNow, Source, Waiters, MAX_WAITING,
+};
 use crate::ros::session::{view_name, Arrival, Job, Refusal, Session};
 use crate::ros::tf::RefusedTransform;
+use crate::ros::worker::{JobResult, Worker};
 use crate::ros::{convert, dds, qos, PairOutput, RosError};
-use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
+use ros2_client::action::{
+    ActionServer, CancelGoalResponse, GetResultResponse, GoalId, GoalInfo, GoalStatusEnum,
+    SendGoalResponse,
+};
+use ros2_client::action_msgs::{CancelGoalResponseEnum, GoalStatus, GoalStatusArray};
+use ros2_client::builtin_interfaces::Time;
+use ros2_client::service::{Server, ServiceMapping};
+use ros2_client::{
+    ActionTypeName, Name, NodeName, NodeOptions, Publisher, RmwRequestId, ServiceTypeName,
+    Subscription,
+};
 use std::collections::{HashMap, HashSet};
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::Arc;
 
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(ros: &RosArgs) -> Result<(), RosError> {
@@ -24,11 +44,18 @@ pub fn run(ros: &RosArgs) -> Result<(), RosError> {
     let resolve = |t: &str| args::resolve(t, &ns, &name, &ros.remaps);
     let io = Endpoints::new(&mut node, &params, &resolve)?;
     eprintln!(
-        "[preshape] node {ns}{}{name} on DDS; clouds {:?} -> {}, {}",
+        "[preshape] node {ns}{}{name} on DDS ({} mode); clouds {:?} -> {}, {}, {}; service {}, action {}",
         if ns.ends_with('/') { "" } else { "/" },
+        match params.mode {
+            Mode::Continuous => "continuous",
+            Mode::OnRequest => "on_request",
+        },
         io.cloud_topics,
         resolve("~/grasp_plan"),
+        resolve("~/grasps"),
         resolve("~/markers"),
+        resolve("~/plan_grasps"),
+        resolve("~/grasp_planning"),
     );
     let (worker, results) = Worker::spawn(params.clone());
     let rt = dds::runtime(2)?;
@@ -64,20 +91,32 @@ fn ros_node(ns: &str, name: &str, params: &NodeParams) -> Result<ros2_client::No
         .map_err(|e| RosError::dds("node", e))
 }
 
-/// Every topic the node subscribes to and publishes on.
+type PlanningServer = Server<GraspPlanningRequest, GraspPlanningResponse>;
+type PlanningAction = ActionServer<GraspPlanningGoal, GraspPlanningResult, GraspPlanningFeedback>;
+
+/// Every topic, service and action the node serves.
 struct Endpoints {
     cloud_topics: Vec<String>,
     clouds: Vec<Subscription<PointCloud2>>,
     tf_static: Subscription<TFMessage>,
     tf: Subscription<TFMessage>,
     plan: Publisher<GraspPlan>,
+    grasps: Publisher<GraspList>,
     markers: Publisher<MarkerArray>,
     labels: Vec<Publisher<PointCloud2>>,
     /// `~/best_grasp/joint_states`, when `publish_best_grasp_joints`.
     best_joints: Option<Publisher<JointState>>,
     /// `/tf` and the frame name, when `publish_best_grasp_tf`.
     best_tf: Option<(Publisher<TFMessage>, String)>,
+    /// `~/plan_grasps`.
+    service: PlanningServer,
+    /// `~/grasp_planning`.
+    action: PlanningAction,
 }
+
+/// Services and actions use the "enhanced" RPC-over-DDS mapping, as rmw_fastrtps (Jazzy's
+/// default RMW) does: the request id travels as the sample's identity, not in the payload.
+const SERVICE_MAPPING: ServiceMapping = ServiceMapping::Enhanced;
 
 impl Endpoints {
     fn new(
@@ -95,10 +134,38 @@ impl Endpoints {
             let topic = resolve(&format!("~/labels/{}", view_name(t)));
             labels.push(dds::publisher(node, &topic, qos::clouds())?);
         }
+        let name = |t: &str| {
+            let full = resolve(t);
+            Name::parse(&full).map_err(|e| RosError::topic(&full, e))
+        };
+        let service = node
+            .create_server(
+                SERVICE_MAPPING,
+                &name("~/plan_grasps")?,
+                &ServiceTypeName::new("moveit_msgs", "GraspPlanning"),
+                qos::services(),
+                qos::services(),
+            )
+            .map_err(|e| RosError::dds("service ~/plan_grasps", e))?;
+        let action = node
+            .create_action_server(
+                SERVICE_MAPPING,
+                &name("~/grasp_planning")?,
+                &ActionTypeName::new("grasping_msgs", "GraspPlanning"),
+                ros2_client::action::ActionServerQosPolicies {
+                    goal_service: qos::services(),
+                    result_service: qos::services(),
+                    cancel_service: qos::services(),
+                    feedback_publisher: qos::services(),
+                    status_publisher: qos::action_status(),
+                },
+            )
+            .map_err(|e| RosError::dds("action ~/grasp_planning", e))?;
         Ok(Endpoints {
             tf_static: dds::subscribe(node, "/tf_static", qos::latched())?,
             tf: dds::subscribe(node, "/tf", qos::transforms())?,
             plan: dds::publisher(node, &resolve("~/grasp_plan"), qos::plans())?,
+            grasps: dds::publisher(node, &resolve("~/grasps"), qos::plans())?,
             markers: dds::publisher(node, &resolve("~/markers"), qos::plans())?,
             best_joints: match params.publish_best_grasp_joints {
                 true => Some(dds::publisher(
@@ -118,12 +185,16 @@ impl Endpoints {
             cloud_topics,
             clouds,
             labels,
+            service,
+            action,
         })
     }
 
-    fn publish(&self, out: PairOutput) {
+    /// Publishes a plan: GraspPlan, its grasps as moveit_msgs/Grasp, markers; for a pair of the
+    /// stream also the labelled views and the best grasp's hand.
+    fn publish(&self, out: PairOutput, grasps: GraspList, stream: bool) {
         // The best grasp's hand for RViz: its preshape and wrist, stamped as its plan.
-        if let Some(g) = out.plan.grasps.first() {
+        if let (true, Some(g)) = (stream, out.plan.grasps.first()) {
             let header = &out.grasp_plan.header;
             if let Some(p) = &self.best_joints {
                 let _ = p.publish(convert::preshape_joint_state(g, header));
@@ -134,85 +205,258 @@ impl Endpoints {
         }
         // A subscriber that went away is no reason to stop serving the others.
         let _ = self.plan.publish(out.grasp_plan);
+        let _ = self.grasps.publish(grasps);
         let _ = self.markers.publish(out.markers);
-        for (p, l) in self.labels.iter().zip(out.labels) {
-            let _ = p.publish(l);
-        }
-    }
-}
-
-/// The worker thread's one slot: the pair waiting to be planned; a newer pair replaces it.
-#[derive(Default)]
-struct Slot {
-    pending: Option<Job>,
-    replaced: u64,
-    stop: bool,
-}
-
-type PairResult = Result<PairOutput, String>;
-
-/// Segmentation and planning off the DDS event loop, one pair at a time.
-struct Worker {
-    slot: Arc<(Mutex<Slot>, Condvar)>,
-    thread: std::thread::JoinHandle<()>,
-}
-
-impl Worker {
-    fn spawn(params: NodeParams) -> (Self, tokio::sync::mpsc::Receiver<PairResult>) {
-        let slot = Arc::new((Mutex::new(Slot::default()), Condvar::new()));
-        let (tx, rx) = tokio::sync::mpsc::channel::<PairResult>(4);
-        let shared = slot.clone();
-        let cfg: PlannerConfig = params.planner_config();
-        let thread = std::thread::spawn(move || {
-            while let Some(job) = Self::next(&shared) {
-                let res = job
-                    .plan(
-                        &params.planning_frame,
-                        &cfg,
-                        &params.segmentation,
-                        params.max_points,
-                    )
-                    .map_err(|e| e.to_string());
-                if tx.blocking_send(res).is_err() {
-                    return;
-                }
+        if stream {
+            for (p, l) in self.labels.iter().zip(out.labels) {
+                let _ = p.publish(l);
             }
+        }
+    }
+}
+
+/// Who waits for a plan.
+#[derive(Debug, Clone, Copy)]
+enum Caller {
+    /// A `~/plan_grasps` call.
+    Service(RmwRequestId),
+    /// A `~/grasp_planning` goal.
+    Goal(GoalId),
+}
+
+/// Planning on request: the stream's pairs by number, the latest plan's answer, who waits for
+/// which plan, and the action's goals.
+struct Requests {
+    mode: Mode,
+    export: GraspExport,
+    /// The newest pair's number (0: none yet), and the newest handed to the worker.
+    newest: u64,
+    offered: u64,
+    /// The newest pair, kept in `on_request` mode until a request plans it.
+    latest: Option<Arc<Job>>,
+    /// The answer of the newest stream plan, with its pair's number.
+    last: Option<(u64, Arc<Answer>)>,
+    /// Request numbers for goals' clouds, and the object name each goal gave.
+    next_request: u64,
+    names: HashMap<u64, String>,
+    waiters: Waiters<Caller>,
+    goals: GoalTable<GoalId, RmwRequestId>,
+}
+
+/// Goals, cancels and result requests read per poll of the action, at most.
+const ACTION_READS_PER_POLL: usize = 64;
+
+impl Requests {
+    fn new(params: &NodeParams) -> Self {
+        Requests {
+            mode: params.mode,
+            export: params.grasp_export(),
+            newest: 0,
+            offered: 0,
+            latest: None,
+            last: None,
+            next_request: 0,
+            names: HashMap::new(),
+            waiters: Waiters::default(),
+            goals: GoalTable::default(),
+        }
+    }
+
+    /// A new pair of the stream: planned now (continuous) or kept for a request (on_request).
+    /// Gives how many waiting pairs have been replaced when this one replaced another.
+    fn pair(&mut self, job: Job, worker: &Worker) -> Option<u64> {
+        self.newest += 1;
+        let job = Arc::new(job);
+        match self.mode {
+            Mode::Continuous => {
+                self.offered = self.newest;
+                worker.offer_pair(self.newest, job)
+            }
+            Mode::OnRequest => {
+                self.latest = Some(job);
+                None
+            }
+        }
+    }
+
+    /// A caller wants the latest pair's plan: the answer now if there is one (or there can be
+    /// none), else it waits for the plan.
+    fn ask_latest(&mut self, caller: Caller, worker: &Worker) -> Option<Arc<Answer>> {
+        if self.newest == 0 {
+            return Some(Arc::new(Answer::failed(
+                MoveItErrorCodes::UNABLE_TO_AQUIRE_SENSOR_DATA,
+                "no pair of clouds has arrived yet".into(),
+            )));
+        }
+        if let Some((n, a)) = &self.last {
+            if *n == self.newest {
+                return Some(a.clone());
+            }
+        }
+        if self
+            .waiters
+            .wait(Source::Stream(self.newest), caller)
+            .is_err()
+        {
+            return Some(Arc::new(busy()));
+        }
+        if self.offered < self.newest {
+            if let Some(job) = self.latest.clone() {
+                self.offered = self.newest;
+                worker.offer_pair(self.newest, job);
+            }
+        }
+        None
+    }
+
+    /// A `~/plan_grasps` call; the response now, or `None` while it waits.
+    fn service(
+        &mut self,
+        req: &GraspPlanningRequest,
+        id: RmwRequestId,
+        worker: &Worker,
+    ) -> Option<Arc<Answer>> {
+        let target = &req.target.id;
+        if !target.is_empty() && target != OBJECT_ID {
+            return Some(Arc::new(Answer::failed(
+                MoveItErrorCodes::INVALID_OBJECT_NAME,
+                format!("no object {target:?}: the node's objects are [{OBJECT_ID:?}] (empty: the only one)"),
+            )));
+        }
+        self.ask_latest(Caller::Service(id), worker)
+    }
+
+    /// A goal: accepted (and planned on its own cloud, or on the latest pair) or refused with
+    /// the reason. Gives the answer when it is there at once.
+    fn goal(
+        &mut self,
+        id: GoalId,
+        goal: GraspPlanningGoal,
+        session: &Session,
+        worker: &Worker,
+    ) -> Result<Option<Arc<Answer>>, String> {
+        if self.waiters.len() >= MAX_WAITING {
+            return Err(busy().error.message);
+        }
+        let now = std::time::Instant::now();
+        let stamp = Time::now().to_nanos();
+        let mut cloud = goal.object.point_cluster;
+        if cloud.width as u64 * cloud.height as u64 == 0 {
+            // No cloud: the latest pair.
+            self.goals
+                .accept(id, stamp, now)
+                .map_err(|e| e.to_string())?;
+            return Ok(self.ask_latest(Caller::Goal(id), worker));
+        }
+        if cloud.header.frame_id.is_empty() {
+            cloud.header.frame_id = goal.object.header.frame_id.clone();
+        }
+        let job = session
+            .job_for_cloud(cloud, wall_ns())
+            .map_err(|r| format!("its object's point_cluster: {r}"))?;
+        self.goals
+            .accept(id, stamp, now)
+            .map_err(|e| e.to_string())?;
+        self.next_request += 1;
+        let n = self.next_request;
+        if worker.offer_request(n, job).is_err() {
+            self.goals.cancel(Some(id), 0);
+            let busy = Arc::new(busy());
+            self.goals.finish(id, busy, now);
+            return Err("the planner's queue of clouds is full".into());
+        }
+        if !goal.object.name.is_empty() {
+            self.names.insert(n, goal.object.name.clone());
+        }
+        // Room was checked above.
+        let _ = self.waiters.wait(Source::Request(n), Caller::Goal(id));
+        Ok(None)
+    }
+
+    /// A plan came back: its answer, and who it answers.
+    fn done(
+        &mut self,
+        source: Source,
+        res: &Result<PairOutput, String>,
+    ) -> (Arc<Answer>, Vec<Caller>) {
+        let mut export = self.export.clone();
+        if let Source::Request(n) = source {
+            if let Some(name) = self.names.remove(&n) {
+                export.object_id = name;
+            }
+        }
+        let answer = Arc::new(match res {
+            Ok(out) => Answer::of_plan(&out.grasp_plan, &export),
+            Err(e) => Answer::failed(MoveItErrorCodes::PLANNING_FAILED, e.clone()),
         });
-        (Worker { slot, thread }, rx)
+        if let Source::Stream(n) = source {
+            if self.last.as_ref().is_none_or(|(m, _)| n >= *m) {
+                self.last = Some((n, answer.clone()));
+            }
+        }
+        (answer.clone(), self.waiters.answered_by(source))
     }
 
-    /// The next pair to plan, or `None` once stopped.
-    fn next(slot: &(Mutex<Slot>, Condvar)) -> Option<Job> {
-        let (m, cv) = slot;
-        let mut s = m.lock().unwrap_or_else(|p| p.into_inner());
-        while s.pending.is_none() && !s.stop {
-            s = cv.wait(s).unwrap_or_else(|p| p.into_inner());
-        }
-        if s.stop {
-            None
-        } else {
-            s.pending.take()
+    fn statuses(&self) -> GoalStatusArray {
+        GoalStatusArray {
+            status_list: self
+                .goals
+                .goals()
+                .map(|g| GoalStatus {
+                    goal_info: GoalInfo {
+                        goal_id: g.id,
+                        stamp: Time::from_nanos(g.stamp),
+                    },
+                    status: status_enum(g.state),
+                })
+                .collect(),
         }
     }
+}
 
-    /// Hands a pair to the worker; returns how many waiting pairs have been replaced so far when
-    /// this one replaced another.
-    fn offer(&self, job: Job) -> Option<u64> {
-        let (m, cv) = &*self.slot;
-        let mut s = m.lock().unwrap_or_else(|p| p.into_inner());
-        let replaced = s.pending.replace(job).is_some();
-        if replaced {
-            s.replaced += 1;
-        }
-        cv.notify_one();
-        replaced.then_some(s.replaced)
+/// The goal info of a cancel request. ros2-client keeps the field private and offers no
+/// accessor; the request is plain data, so it is read back through its own serde form.
+fn cancel_info(c: &ros2_client::action::CancelGoalRequest) -> Option<GoalInfo> {
+    #[derive(serde::Deserialize)]
+    struct Request {
+        goal_info: GoalInfo,
     }
+    let v = serde_json::to_value(c).ok()?;
+    serde_json::from_value::<Request>(v)
+        .ok()
+        .map(|r| r.goal_info)
+}
 
-    fn stop(self) {
-        let (m, cv) = &*self.slot;
-        m.lock().unwrap_or_else(|p| p.into_inner()).stop = true;
-        cv.notify_all();
-        let _ = self.thread.join();
+fn busy() -> Answer {
+    Answer::failed(
+        MoveItErrorCodes::FAILURE,
+        format!("busy: {MAX_WAITING} requests are waiting for plans"),
+    )
+}
+
+fn status_enum(s: GoalState) -> GoalStatusEnum {
+    match s {
+        GoalState::Executing => GoalStatusEnum::Executing,
+        GoalState::Canceling => GoalStatusEnum::Canceling,
+        GoalState::Succeeded => GoalStatusEnum::Succeeded,
+        GoalState::Canceled => GoalStatusEnum::Canceled,
+        GoalState::Aborted => GoalStatusEnum::Aborted,
+    }
+}
+
+fn service_response(a: &Answer) -> GraspPlanningResponse {
+    GraspPlanningResponse {
+        grasps: a.grasps.clone(),
+        error_code: a.error.clone(),
+    }
+}
+
+fn result_response(state: GoalStatusEnum, a: &Answer) -> GetResultResponse<GraspPlanningResult> {
+    GetResultResponse {
+        status: state,
+        result: GraspPlanningResult {
+            grasps: a.grasps.clone(),
+        },
     }
 }
 
@@ -236,13 +480,14 @@ fn first_refusals(
 /// How many refused transforms are logged one by one.
 const MAX_WARNED_TRANSFORMS: usize = 100;
 
-/// The event loop: transforms and clouds into the session, pairs to the worker, results out.
+/// The event loop: transforms and clouds into the session, pairs to the worker, requests
+/// served, results out.
 async fn serve(
     mut node: ros2_client::Node,
     io: &Endpoints,
     params: &NodeParams,
     worker: &Worker,
-    mut results: tokio::sync::mpsc::Receiver<PairResult>,
+    mut results: tokio::sync::mpsc::Receiver<JobResult>,
 ) -> Result<(), RosError> {
     let spinner = node.spinner().map_err(|e| RosError::dds("spinner", e))?;
     let spin = tokio::spawn(spinner.spin());
@@ -255,6 +500,7 @@ async fn serve(
         }};
     }
     let mut session = Session::new(&params.session());
+    let mut requests = Requests::new(params);
     let mut tf_warned = HashSet::new();
     let mut limit = LogLimit::default();
     // A line of kind `key` at most once a second, saying how many like it were not logged.
@@ -269,6 +515,32 @@ async fn serve(
     };
     let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
     let mut sigterm = dds::sigterm()?;
+    // ros2-client's action server reads without waiting (its async wrapper waits on result
+    // requests without bound and keeps unknown ones): poll it, 100 times a second.
+    let mut action_tick = tokio::time::interval(std::time::Duration::from_millis(10));
+    action_tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let answer_goal = |requests: &mut Requests, id: GoalId, a: Arc<Answer>| {
+        if !a.grasps.is_empty() {
+            let _ = io.action.send_feedback(
+                id,
+                GraspPlanningFeedback {
+                    grasps: a.grasps.clone(),
+                },
+            );
+        }
+        if let Some((state, waiting)) =
+            requests
+                .goals
+                .finish(id, a.clone(), std::time::Instant::now())
+        {
+            for r in waiting {
+                let _ = io
+                    .action
+                    .send_result(r, result_response(status_enum(state), &a));
+            }
+        }
+        let _ = io.action.send_goal_statuses(requests.statuses());
+    };
     loop {
         let take_any = async {
             // Whichever view's cloud arrives first.
@@ -309,7 +581,7 @@ async fn serve(
                     },
                     Arrival::Job(job) => {
                         pairs += 1;
-                        if let Some(n) = worker.offer(job) {
+                        if let Some(n) = requests.pair(job, worker) {
                             if let Some(more) = once_a_second("replaced") {
                                 say!(Info, "worker busy: a newer pair replaced the waiting one [{n} replaced]{more}");
                             }
@@ -317,19 +589,105 @@ async fn serve(
                     }
                 }
             }
-            r = results.recv() => match r {
-                Some(Ok(out)) => {
-                    published += 1;
-                    let n = out.grasp_plan.grasps.len();
-                    io.publish(out);
-                    if let Some(more) = once_a_second("plan") {
-                        say!(Info, "plan {published} of {pairs} pairs: {n} grasps{more}");
+            r = io.service.async_receive_request() => match r {
+                Ok((id, req)) => {
+                    if let Some(a) = requests.service(&req, id, worker) {
+                        if let Some(more) = once_a_second("service") {
+                            say!(Info, "~/plan_grasps: {} ({}){more}", a.error.message, a.error.val);
+                        }
+                        let _ = io.service.send_response(id, service_response(&a));
                     }
                 }
-                Some(Err(e)) => {
-                    rejected += 1;
-                    if let Some(more) = once_a_second("not planned") {
-                        say!(Warn, "pair not planned: {e}{more}");
+                Err(e) => if let Some(more) = once_a_second("bad request") {
+                    say!(Warn, "~/plan_grasps: unreadable request: {e:?}{more}");
+                },
+            },
+            _ = action_tick.tick() => {
+                for _ in 0..ACTION_READS_PER_POLL {
+                    let Ok(Some((req, g))) = io.action.receive_goal() else { break };
+                    let reply = |accepted: bool| SendGoalResponse { accepted, stamp: Time::now() };
+                    match requests.goal(g.goal_id, g.goal, &session, worker) {
+                        Ok(now) => {
+                            let _ = io.action.send_goal_response(req, reply(true));
+                            let _ = io.action.send_goal_statuses(requests.statuses());
+                            if let Some(a) = now {
+                                answer_goal(&mut requests, g.goal_id, a);
+                            }
+                        }
+                        Err(why) => {
+                            let _ = io.action.send_goal_response(req, reply(false));
+                            if let Some(more) = once_a_second("goal refused") {
+                                say!(Warn, "~/grasp_planning: goal refused: {why}{more}");
+                            }
+                        }
+                    }
+                }
+                for _ in 0..ACTION_READS_PER_POLL {
+                    let Ok(Some((req, c))) = io.action.receive_cancel_request() else { break };
+                    let Some(c) = cancel_info(&c) else { continue };
+                    let id = (c.goal_id != GoalId::ZERO).then_some(c.goal_id);
+                    let (outcome, canceling) = requests.goals.cancel(id, c.stamp.to_nanos());
+                    let _ = io.action.send_cancel_response(req, CancelGoalResponse {
+                        return_code: match outcome {
+                            CancelOutcome::Canceling => CancelGoalResponseEnum::None,
+                            CancelOutcome::Rejected => CancelGoalResponseEnum::Rejected,
+                            CancelOutcome::UnknownGoal => CancelGoalResponseEnum::UnknownGoal,
+                            CancelOutcome::GoalTerminated => CancelGoalResponseEnum::GoalTerminated,
+                        },
+                        goals_canceling: canceling
+                            .iter()
+                            .map(|(goal_id, stamp)| GoalInfo { goal_id: *goal_id, stamp: Time::from_nanos(*stamp) })
+                            .collect(),
+                    });
+                    if !canceling.is_empty() {
+                        let _ = io.action.send_goal_statuses(requests.statuses());
+                    }
+                }
+                for _ in 0..ACTION_READS_PER_POLL {
+                    let Ok(Some((req, r))) = io.action.receive_result_request() else { break };
+                    match requests.goals.result_request(r.goal_id, req, std::time::Instant::now()) {
+                        ResultNow::Ended(state, a) => {
+                            let _ = io.action.send_result(req, result_response(status_enum(state), &a));
+                        }
+                        ResultNow::Unknown => {
+                            let none = Answer::failed(MoveItErrorCodes::FAILURE, String::new());
+                            let _ = io.action.send_result(req, result_response(GoalStatusEnum::Unknown, &none));
+                        }
+                        ResultNow::Later => {}
+                    }
+                }
+            }
+            r = results.recv() => match r {
+                Some((source, res)) => {
+                    let (answer, callers) = requests.done(source, &res);
+                    for c in callers {
+                        match c {
+                            Caller::Service(id) => {
+                                let _ = io.service.send_response(id, service_response(&answer));
+                            }
+                            Caller::Goal(id) => answer_goal(&mut requests, id, answer.clone()),
+                        }
+                    }
+                    match res {
+                        Ok(out) => {
+                            published += 1;
+                            let n = out.grasp_plan.grasps.len();
+                            let list = GraspList { header: out.grasp_plan.header.clone(), grasps: answer.grasps.clone() };
+                            let stream = matches!(source, Source::Stream(_));
+                            io.publish(out, list, stream);
+                            if let Some(more) = once_a_second("plan") {
+                                match source {
+                                    Source::Stream(_) => say!(Info, "plan {published} of {pairs} pairs: {n} grasps{more}"),
+                                    Source::Request(_) => say!(Info, "plan of a goal's cloud: {n} grasps{more}"),
+                                }
+                            }
+                        }
+                        Err(e) => {
+                            rejected += 1;
+                            if let Some(more) = once_a_second("not planned") {
+                                say!(Warn, "pair not planned: {e}{more}");
+                            }
+                        }
                     }
                 }
                 None => break,

@@ -4,6 +4,7 @@
 use crate::config::{PlannerConfig, PlannerParams};
 use crate::hand::HandModel;
 use crate::ros::args::{self, RosArgs};
+use crate::ros::moveit::GraspExport;
 use crate::ros::session::SessionConfig;
 use crate::ros::RosError;
 use crate::segmentation::SegmentationParams;
@@ -30,6 +31,14 @@ pub struct NodeParams {
     pub publish_best_grasp_tf: bool,
     /// The frame the best grasp's palm gets on `/tf` (the URDF's root link goes there).
     pub best_grasp_frame: String,
+    /// When to plan: every pair as it comes, or only for a service call or an action goal.
+    pub mode: Mode,
+    /// `moveit_msgs/Grasp.post_grasp_retreat.desired_distance`: the lift off the support, m.
+    pub retreat_distance: f64,
+    /// `post_grasp_retreat.min_distance`, m.
+    pub retreat_min_distance: f64,
+    /// `moveit_msgs/Grasp.max_contact_force`, N (0: no limit).
+    pub max_contact_force: f64,
     /// `hand.*`.
     pub hand: HandModel,
     /// `planner.*`.
@@ -50,11 +59,27 @@ impl Default for NodeParams {
             publish_best_grasp_joints: false,
             publish_best_grasp_tf: false,
             best_grasp_frame: "preshape/best_grasp".into(),
+            mode: Mode::Continuous,
+            retreat_distance: GraspExport::default().retreat_distance,
+            retreat_min_distance: GraspExport::default().retreat_min_distance,
+            max_contact_force: GraspExport::default().max_contact_force,
             hand: HandModel::default(),
             planner: PlannerParams::default(),
             segmentation: SegmentationParams::default(),
         }
     }
+}
+
+/// When the node plans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Every pair as it arrives (a newer pair replaces one waiting); requests get the plan of
+    /// the latest pair.
+    Continuous,
+    /// Only for a planning service call or action goal, on the latest pair (or the goal's
+    /// cloud): the robot stack decides when CPU is spent.
+    OnRequest,
 }
 
 /// Node name, namespace and parameters from `--ros-args` and parameter files.
@@ -107,6 +132,21 @@ pub fn configure(
         return Err(RosError::Params(format!(
             "best_grasp_frame = {f:?}: must be a frame name of 1 to {} bytes other than planning_frame",
             super::tf::MAX_FRAME_NAME
+        )));
+    }
+    let (r, rmin, f) = (
+        params.retreat_distance,
+        params.retreat_min_distance,
+        params.max_contact_force,
+    );
+    if !(r.is_finite() && r > 0.0 && r <= 1.0 && rmin.is_finite() && rmin >= 0.0 && rmin <= r) {
+        return Err(RosError::Params(format!(
+            "retreat_distance = {r}, retreat_min_distance = {rmin}: must be 0 <= min <= distance <= 1 m, distance > 0"
+        )));
+    }
+    if !(f.is_finite() && (0.0..=1e4).contains(&f)) {
+        return Err(RosError::Params(format!(
+            "max_contact_force = {f}: must be a force in [0, 10000] N (0: no limit)"
         )));
     }
     if params.max_points == 0 {
@@ -173,6 +213,16 @@ impl NodeParams {
             pair_tolerance: self.pair_tolerance,
             max_points: self.max_points,
             plan_single_view: self.plan_single_view,
+        }
+    }
+
+    /// What each moveit_msgs/Grasp says beyond the plan.
+    pub fn grasp_export(&self) -> GraspExport {
+        GraspExport {
+            retreat_distance: self.retreat_distance,
+            retreat_min_distance: self.retreat_min_distance,
+            max_contact_force: self.max_contact_force,
+            ..GraspExport::default()
         }
     }
 

@@ -43,6 +43,25 @@ pub fn plans() -> QosProfile {
     reliable(10)
 }
 
+/// Service requests and replies, and action feedback: rmw's services default (reliable,
+/// volatile, keep last 10).
+pub fn services() -> QosProfile {
+    reliable(10)
+}
+
+/// Action goal status: as rcl_action publishes it (reliable, transient local, keep last 1), so
+/// a client that joins late still sees where its goal is.
+pub fn action_status() -> QosProfile {
+    let q = QosPolicyBuilder::new()
+        .reliability(policy::Reliability::Reliable {
+            max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
+        })
+        .history(policy::History::KeepLast { depth: 1 })
+        .durability(policy::Durability::TransientLocal)
+        .build();
+    (&q).into()
+}
+
 /// What the command-line tools (play, echo, record) use on a topic: latched for `/tf_static`,
 /// as tf2's static broadcaster publishes it, reliable with a short history elsewhere.
 pub fn for_tool(topic: &str) -> QosProfile {

@@ -60,7 +60,7 @@ pub fn view_name(topic: &str) -> String {
         .to_string()
 }
 
-/// A pair of views ready to plan.
+/// A pair of views (or one cloud a request brought) ready to plan.
 pub struct Job {
     /// One cloud per view, in view order, with its sensor pose in the planning frame.
     pub clouds: Vec<(PointCloud2, Isometry3<f64>)>,
@@ -172,5 +172,20 @@ impl Session {
             return Arrival::Refused(refused);
         }
         Arrival::Job(Job { clouds, received })
+    }
+
+    /// A job of one cloud that came with a request (not paired, not checked against the
+    /// stream's stamps): placed by the transforms received so far.
+    pub fn job_for_cloud(&self, cloud: PointCloud2, received: u64) -> Result<Job, Refusal> {
+        match self.tf.lookup(&cloud.header.frame_id, &self.planning_frame) {
+            Some(p) => Ok(Job {
+                clouds: vec![(cloud, p)],
+                received,
+            }),
+            None => Err(Refusal::NoTransform {
+                frame: cloud.header.frame_id.clone(),
+                target: self.planning_frame.clone(),
+            }),
+        }
     }
 }
