@@ -10,6 +10,10 @@
     publish_best_grasp_joints: false  # the best grasp's preshape on ~/best_grasp/joint_states
     publish_best_grasp_tf: false      # its wrist on /tf as best_grasp_frame
     best_grasp_frame: preshape/best_grasp
+    mode: continuous              # or on_request: plan only for ~/plan_grasps and ~/grasp_planning
+    retreat_distance: 0.10        # m, moveit_msgs/Grasp.post_grasp_retreat: the lift off the support
+    retreat_min_distance: 0.02    # m
+    max_contact_force: 0.0        # N, moveit_msgs/Grasp.max_contact_force (0: no limit)
     hand:
       link_lengths: [0.045, 0.028, 0.020]
       thumb_base: [-0.030, 0.0, 0.0]

@@ -56,14 +56,34 @@ pub(crate) fn runtime(workers: usize) -> Result<tokio::runtime::Runtime, RosErro
         })
 }
 
-/// SIGTERM as a stream (SIGINT comes from tokio's ctrl_c).
-pub(crate) fn sigterm() -> Result<tokio::signal::unix::Signal, RosError> {
-    tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).map_err(|source| {
-        RosError::Io {
-            what: "SIGTERM handler",
-            source,
+/// SIGINT and SIGTERM, listened to from the moment this is made. (A `tokio::signal::ctrl_c()`
+/// made afresh on each turn of an event loop misses a signal that comes between two turns: a
+/// node polling 100 times a second then ignores a SIGINT now and then.)
+pub(crate) struct Shutdown {
+    int: tokio::signal::unix::Signal,
+    term: tokio::signal::unix::Signal,
+}
+
+impl Shutdown {
+    /// Starts listening.
+    pub(crate) fn listen() -> Result<Self, RosError> {
+        use tokio::signal::unix::{signal, SignalKind};
+        let on = |kind: SignalKind, what: &'static str| {
+            signal(kind).map_err(|source| RosError::Io { what, source })
+        };
+        Ok(Shutdown {
+            int: on(SignalKind::interrupt(), "SIGINT handler")?,
+            term: on(SignalKind::terminate(), "SIGTERM handler")?,
+        })
+    }
+
+    /// Waits for either signal.
+    pub(crate) async fn recv(&mut self) {
+        tokio::select! {
+            _ = self.int.recv() => {}
+            _ = self.term.recv() => {}
         }
-    })
+    }
 }
 
 /// The DDS type name of a ROS 2 type name (`pkg/msg/Type`).

@@ -514,7 +514,7 @@ async fn serve(
         })
     };
     let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
-    let mut sigterm = dds::sigterm()?;
+    let mut shutdown = dds::Shutdown::listen()?;
     // ros2-client's action server reads without waiting (its async wrapper waits on result
     // requests without bound and keeps unknown ones): poll it, 100 times a second.
     let mut action_tick = tokio::time::interval(std::time::Duration::from_millis(10));
@@ -550,8 +550,7 @@ async fn serve(
             select_all(futs).await
         };
         tokio::select! {
-            _ = tokio::signal::ctrl_c() => break,
-            _ = sigterm.recv() => break,
+            _ = shutdown.recv() => break,
             m = io.tf_static.async_take() => if let Ok((m, _)) = m {
                 for why in first_refusals(&mut tf_warned, session.add_transforms(&m)) {
                     say!(Warn, "/tf_static: {why} (each pair of frames logged once, the first 100 pairs)");
@@ -678,6 +677,7 @@ async fn serve(
                             if let Some(more) = once_a_second("plan") {
                                 match source {
                                     Source::Stream(_) => say!(Info, "plan {published} of {pairs} pairs: {n} grasps{more}"),
+                                    Source::Request(_) if n == 0 => say!(Info, "plan of a goal's cloud: no grasp: {}{more}", answer.error.message),
                                     Source::Request(_) => say!(Info, "plan of a goal's cloud: {n} grasps{more}"),
                                 }
                             }
@@ -685,7 +685,10 @@ async fn serve(
                         Err(e) => {
                             rejected += 1;
                             if let Some(more) = once_a_second("not planned") {
-                                say!(Warn, "pair not planned: {e}{more}");
+                                match source {
+                                    Source::Stream(_) => say!(Warn, "pair not planned: {e}{more}"),
+                                    Source::Request(_) => say!(Warn, "a goal's cloud not planned: {e}{more}"),
+                                }
                             }
                         }
                     }

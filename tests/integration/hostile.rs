@@ -146,3 +146,18 @@ fn a_few_points_spread_wide_are_refused_at_once() {
     );
     assert!(err.to_string().contains("for its 49 points"), "{err}");
 }
+
+#[test]
+fn planning_request_parameters_are_checked_at_start() {
+    for (p, why) in [
+        ("mode:=sometimes", "unknown variant `sometimes`"),
+        ("retreat_distance:=.nan", "retreat_distance"),
+        ("retreat_distance:=-0.1", "retreat_distance"),
+        ("retreat_min_distance:=0.5", "retreat_min_distance"),
+        ("max_contact_force:=-1.0", "max_contact_force"),
+        ("max_contact_force:=.inf", "max_contact_force"),
+    ] {
+        let args = ["node", "--ros-args", "-p", p];
+        refused_by(preshape_in_netns(&args), &args, why);
+    }
+}

@@ -198,6 +198,13 @@ fn shipped_node_parameter_file_is_valid_and_applies() {
     assert_eq!(p.hand.leeway, 0.004);
     assert_eq!(p.hand.fingertip_radius, 0.008);
     assert_eq!(p.segmentation.window, 7);
+    let mut d = preshape::ros::NodeParams::default();
+    d.hand.leeway = 0.004;
+    assert_eq!(
+        serde_json::to_value(&p).unwrap(),
+        serde_json::to_value(&d).unwrap(),
+        "config/node.yaml lists the defaults"
+    );
 }
 
 #[test]

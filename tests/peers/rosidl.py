@@ -1,6 +1,8 @@
-"""Cyclone DDS types generated at import from Preshape's .msg files (msg/msg for preshape_msgs,
-msg/standard/<pkg> for the standard ones): one IdlStruct dataclass per message, named as ROS 2
-names its DDS types (pkg::msg::dds_::Type_)."""
+"""Cyclone DDS types generated at import from Preshape's .msg, .srv and .action files (msg/msg
+for preshape_msgs, msg/standard/<pkg> for the standard ones): one IdlStruct dataclass per
+message, named as ROS 2 names its DDS types (pkg::msg::dds_::Type_, pkg::srv::dds_::Type_Request_,
+pkg::action::dds_::Type_Goal_...). An action's wrapper types (SendGoal, GetResult,
+FeedbackMessage) and action_msgs' are written out here from the ROS 2 action design."""
 
 import pathlib
 import types
@@ -19,13 +21,41 @@ PRIM = {
 DEFAULTS = {bool: False, str: ""}
 
 
+PARTS = {".msg": ("msg", [""]), ".srv": ("srv", ["_Request", "_Response"]),
+         ".action": ("action", ["_Goal", "_Result", "_Feedback"])}
+# The action machinery's own types (action_msgs, unique_identifier_msgs), as ROS 2 defines them.
+BUILTIN = {
+    ("unique_identifier_msgs", "UUID"): ("msg", "uint8[16] uuid"),
+    ("action_msgs", "GoalInfo"): ("msg", "unique_identifier_msgs/UUID goal_id\nbuiltin_interfaces/Time stamp"),
+    ("action_msgs", "GoalStatus"): ("msg", "action_msgs/GoalInfo goal_info\nint8 status"),
+    ("action_msgs", "GoalStatusArray"): ("msg", "action_msgs/GoalStatus[] status_list"),
+    ("action_msgs", "CancelGoal_Request"): ("srv", "action_msgs/GoalInfo goal_info"),
+    ("action_msgs", "CancelGoal_Response"): ("srv", "int8 return_code\naction_msgs/GoalInfo[] goals_canceling"),
+}
+
+
 def _files():
     for f in sorted((ROOT / "msg").glob("*.msg")):
-        yield "preshape_msgs", f.stem, f.read_text()
+        yield "preshape_msgs", "msg", f.stem, f.read_text()
     for d in sorted((ROOT / "standard").iterdir()):
         if d.is_dir():
-            for f in sorted(d.glob("*.msg")):
-                yield d.name, f.stem, f.read_text()
+            for f in sorted(d.iterdir()):
+                if f.suffix not in PARTS:
+                    continue
+                kind, parts = PARTS[f.suffix]
+                sections = f.read_text().split("\n---\n")
+                for part, text in zip(parts, sections):
+                    yield d.name, kind, f.stem + part, text
+                if kind == "action":
+                    # The wrappers rcl_action builds around the goal, result and feedback.
+                    n = f"{d.name}/{f.stem}"
+                    yield d.name, "action", f.stem + "_SendGoal_Request", f"unique_identifier_msgs/UUID goal_id\n{n}_Goal goal"
+                    yield d.name, "action", f.stem + "_SendGoal_Response", "bool accepted\nbuiltin_interfaces/Time stamp"
+                    yield d.name, "action", f.stem + "_GetResult_Request", "unique_identifier_msgs/UUID goal_id"
+                    yield d.name, "action", f.stem + "_GetResult_Response", f"int8 status\n{n}_Result result"
+                    yield d.name, "action", f.stem + "_FeedbackMessage", f"unique_identifier_msgs/UUID goal_id\n{n}_Feedback feedback"
+    for (pkg, name), (kind, text) in BUILTIN.items():
+        yield pkg, kind, name, text
 
 
 def _fields(pkg, text):
@@ -38,8 +68,13 @@ def _fields(pkg, text):
         if "=" in rest:
             continue  # a constant
         name = rest.split()[0]
-        array = ty.endswith("]")
-        base = ty[: ty.index("[")] if array else ty
+        # None: not an array; 0: a sequence (bounded ones are sequences on the wire); n: fixed.
+        array = None
+        base = ty
+        if ty.endswith("]"):
+            base, inner = ty[:-1].split("[", 1)
+            array = int(inner) if inner and not inner.startswith("<=") else 0
+        base = base.split("<=")[0]
         if base not in PRIM and "/" not in base:
             base = ("std_msgs/Header" if base == "Header" and pkg != "std_msgs" else f"{pkg}/{base}")
         out.append((name, base, array))
@@ -47,7 +82,11 @@ def _fields(pkg, text):
 
 
 TYPES = {}
-_SOURCES = {(p, n): _fields(p, text) for p, n, text in _files()}
+_SOURCES = {}
+_KINDS = {}
+for _p, _k, _n, _text in _files():
+    _SOURCES[(_p, _n)] = _fields(_p, _text)
+    _KINDS[(_p, _n)] = _k
 
 
 def get(key):
@@ -58,9 +97,15 @@ def get(key):
     ann, defaults = {}, {}
     for fname, base, array in _SOURCES[(pkg, name)]:
         inner = PRIM[base] if base in PRIM else get(base)
-        ann[fname] = t.sequence[inner] if array else inner
-        if array:
-            defaults[fname] = field(default_factory=list)
+        if array is None:
+            ann[fname] = inner
+        elif array == 0:
+            ann[fname] = t.sequence[inner]
+        else:
+            ann[fname] = t.array[inner, array]
+        if array is not None:
+            zero = DEFAULTS.get(inner, 0) if base in PRIM else None
+            defaults[fname] = field(default_factory=(lambda n=array, z=zero, c=inner: [z if z is not None else c() for _ in range(n)]) if array else list)
         elif base in PRIM:
             defaults[fname] = DEFAULTS.get(inner, 0)
         else:
@@ -70,6 +115,7 @@ def get(key):
         ns["__annotations__"] = ann
         ns.update(defaults)
 
-    cls = types.new_class(name, (IdlStruct,), {"typename": f"{pkg}::msg::dds_::{name}_"}, body)
+    kind = _KINDS[(pkg, name)]
+    cls = types.new_class(name, (IdlStruct,), {"typename": f"{pkg}::{kind}::dds_::{name}_"}, body)
     TYPES[key] = dataclass(cls)
     return TYPES[key]

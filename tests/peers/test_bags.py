@@ -6,7 +6,6 @@ computed here and against the Rust side's own summary of what it published.
 """
 
 import json
-import math
 import pathlib
 import subprocess
 
@@ -20,40 +19,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "preshape"
 BAGS = sorted((ROOT / "bags").glob("*.mcap"))
 
-# DESIGN.md section 2, written out again here: the hand model the published angles must satisfy.
-LINKS = (0.045, 0.028, 0.020)
-BASES = {"thumb": (-0.030, 0.0, 0.0), "finger_1": (0.030, 0.012, 0.0), "finger_2": (0.030, -0.012, 0.0)}
-TIP_RADIUS = 0.008
-JOINTS = [
-    "thumb_proximal", "thumb_middle", "thumb_distal",
-    "finger_1_abduction", "finger_1_proximal", "finger_1_middle", "finger_1_distal",
-    "finger_2_abduction", "finger_2_proximal", "finger_2_middle", "finger_2_distal",
-]
-
-
-def quat_matrix(x, y, z, w):
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def fingertip(digit, theta, phi, psi, alpha):
-    """Fingertip centre in the palm frame."""
-    if digit == "thumb":
-        o = np.array([-1.0, 0.0, 0.0])
-    elif digit == "finger_1":
-        o = np.array([math.cos(alpha), math.sin(alpha), 0.0])
-    else:
-        o = np.array([math.cos(alpha), -math.sin(alpha), 0.0])
-    z = np.array([0.0, 0.0, 1.0])
-    p = np.array(BASES[digit])
-    beta = 0.0
-    for length, angle in zip(LINKS, (theta, phi, psi)):
-        beta += angle
-        p = p + length * (math.cos(beta) * o + math.sin(beta) * z)
-    return p
+from hand import JOINTS, TIP_RADIUS, fingertips, quat_matrix
 
 
 def read_rosbags(path):
@@ -116,7 +82,16 @@ def test_replay_output_decodes_and_matches_the_planner():
     b = read_mcap_ros2(out)
     assert len(a) == len(b)
     topics = {t for t, _, _ in a}
-    assert {"/preshape/grasp_plan", "/preshape/markers", "/preshape/labels/view_a", "/preshape/labels/view_b", "/tf_static"} <= topics
+    assert {"/preshape/grasp_plan", "/preshape/grasps", "/preshape/markers", "/preshape/labels/view_a",
+            "/preshape/labels/view_b", "/tf_static"} <= topics
+    # moveit_msgs/Grasp lists, decoded from the bag's own schema: one per plan, the same grasps.
+    lists = [m for t, _, m in a if t == "/preshape/grasps"]
+    for gl, plan in zip(lists, [m for t, _, m in a if t == "/preshape/grasp_plan"]):
+        assert gl.header.stamp == plan.header.stamp
+        assert [g.id for g in gl.grasps] == [g.id for g in plan.grasps]
+        for g, pg in zip(gl.grasps, plan.grasps):
+            assert list(g.grasp_posture.points[-1].positions) == list(pg.grasp_posture.points[-1].positions)
+            assert g.allowed_touch_objects == ["object_0"]
     plans = [m for t, _, m in a if t == "/preshape/grasp_plan"]
     plans_b = [m for t, _, m, _ in b if t == "/preshape/grasp_plan"]
     assert len(plans) == len(expected) == 3
@@ -137,12 +112,11 @@ def test_replay_output_decodes_and_matches_the_planner():
             # The published contact posture through the published wrist pose, by the hand model
             # written out above: its fingertip centres end the published paths, one fingertip
             # radius (or more, for a contact on the distal pad) from the contact points.
-            rot = quat_matrix(p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)
-            pos = np.array([p.position.x, p.position.y, p.position.z])
-            q = list(g.grasp_posture.points[-1].positions)
-            angles = {"thumb": (q[0], q[1], q[2], 0.0), "finger_1": (q[4], q[5], q[6], q[3]), "finger_2": (q[8], q[9], q[10], q[7])}
+            tips = fingertips([p.position.x, p.position.y, p.position.z],
+                              [p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w],
+                              list(g.grasp_posture.points[-1].positions))
             for c, cw in zip(g.contacts, w["contacts"]):
-                tip = rot @ fingertip(c.digit, *angles[c.digit]) + pos
+                tip = tips[c.digit]
                 end = c.path[-1]
                 assert np.linalg.norm(tip - [end.x, end.y, end.z]) < 1e-9
                 gap = np.linalg.norm(tip - [c.point.x, c.point.y, c.point.z])

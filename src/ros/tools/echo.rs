@@ -49,6 +49,7 @@ fn echo_as<T: serde::de::DeserializeOwned + serde::Serialize + 'static>(
     let spinner = node.spinner().map_err(|e| RosError::dds("spinner", e))?;
     rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
+        let mut shutdown = dds::Shutdown::listen()?;
         let mut seen = 0usize;
         let res = loop {
             let next = tokio::time::timeout(
@@ -56,7 +57,7 @@ fn echo_as<T: serde::de::DeserializeOwned + serde::Serialize + 'static>(
                 sub.async_take(),
             );
             tokio::select! {
-                _ = tokio::signal::ctrl_c() => break Ok(()),
+                _ = shutdown.recv() => break Ok(()),
                 r = next => match r {
                     Err(_) => break Err(RosError::Timeout(format!("no message on {topic} within {timeout} s"))),
                     Ok(Err(e)) => eprintln!("[echo] {e:?}"),

@@ -47,7 +47,7 @@ pub fn record(
     let spinner = node.spinner().map_err(|e| RosError::dds("spinner", e))?;
     let n = rt.block_on(async {
         let spin = tokio::spawn(spinner.spin());
-        let mut sigterm = dds::sigterm()?;
+        let mut shutdown = dds::Shutdown::listen()?;
         // No --duration: until interrupted.
         let stop = async {
             match duration {
@@ -59,8 +59,7 @@ pub fn record(
         let mut n = 0usize;
         loop {
             tokio::select! {
-                _ = tokio::signal::ctrl_c() => break,
-                _ = sigterm.recv() => break,
+                _ = shutdown.recv() => break,
                 _ = &mut stop => break,
                 m = rx.recv() => match m {
                     Some(m) => { w.write_raw(&m)?; n += 1; }
