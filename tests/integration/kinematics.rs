@@ -192,4 +192,66 @@ fn the_urdf_is_the_hand_model() {
             }
         }
     }
+    // At the published joint angles: replay the cuboid bag, and for every moveit_msgs/Grasp the
+    // URDF's chain at its grasp_posture's last point, placed at its grasp_pose, puts each
+    // fingertip on the end of the GraspPlan's path for that digit, a fingertip radius from a
+    // tip contact; at its pre_grasp_posture, on the path's start.
+    let msgs = preshape::bag::read(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/bags/cuboid.mcap"
+    )))
+    .unwrap();
+    let mut checked = 0;
+    preshape::bag::replay::<std::io::Cursor<Vec<u8>>>(
+        &msgs,
+        &Default::default(),
+        &Default::default(),
+        &Default::default(),
+        None,
+        |out, _| {
+            let list = preshape::ros::moveit::grasp_list(&out.grasp_plan, &Default::default());
+            for (g, pg) in list.grasps.iter().zip(&out.grasp_plan.grasps) {
+                assert_eq!(g.id, pg.id);
+                let p = &g.grasp_pose.pose;
+                let wrist = Isometry3::from_parts(
+                    Translation3::new(p.position.x, p.position.y, p.position.z),
+                    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                        p.orientation.w,
+                        p.orientation.x,
+                        p.orientation.y,
+                        p.orientation.z,
+                    )),
+                );
+                for (traj, end) in [(&g.grasp_posture, true), (&g.pre_grasp_posture, false)] {
+                    let point = if end {
+                        traj.points.last()
+                    } else {
+                        traj.points.first()
+                    };
+                    let q = &point.unwrap().positions;
+                    let value = |name: &str| {
+                        let i = traj.joint_names.iter().position(|n| n == name).unwrap();
+                        q[i]
+                    };
+                    for c in &pg.contacts {
+                        let tip = wrist
+                            * pose_of(&format!("{}_tip", c.digit), &value)
+                            * nalgebra::Point3::origin();
+                        let on_path = if end { c.path.last() } else { c.path.first() }.unwrap();
+                        let want = nalgebra::Point3::new(on_path.x, on_path.y, on_path.z);
+                        assert!((tip - want).norm() < 1e-6, "{} {}", g.id, c.digit);
+                        if end && c.kind == 1 {
+                            let contact = nalgebra::Point3::new(c.point.x, c.point.y, c.point.z);
+                            let gap = (tip - contact).norm();
+                            assert!((gap - hand.fingertip_radius).abs() < 5e-4, "{gap}");
+                        }
+                    }
+                }
+                checked += 1;
+            }
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(checked, 3 * 8);
 }
