@@ -14,6 +14,7 @@
     retreat_distance: 0.10        # m, moveit_msgs/Grasp.post_grasp_retreat: the lift off the support
     retreat_min_distance: 0.02    # m
     max_contact_force: 0.0        # N, moveit_msgs/Grasp.max_contact_force (0: no limit)
+    service_mapping: enhanced     # or cyclone: how clients put request ids on the wire (their RMW)
     hand:
       link_lengths: [0.045, 0.028, 0.020]
       thumb_base: [-0.030, 0.0, 0.0]

@@ -27,6 +27,8 @@ pub use error::RosError;
 pub use job::{plan_pair, PairError, PairOutput};
 pub use node::run;
 pub use pairing::{Pairer, Push};
-pub use params::{configure, declared_parameters, Mode, NodeParams, MAX_PAIR_TOLERANCE};
+pub use params::{
+    configure, declared_parameters, Mode, NodeParams, WireMapping, MAX_PAIR_TOLERANCE,
+};
 pub use session::{Session, SessionConfig};
 pub use tf::{RefusedTransform, TfBuffer, TfRefusal};

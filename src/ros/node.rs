@@ -15,7 +15,7 @@ use crate::ros::msgs::preshape_msgs::msg::{GraspList, GraspPlan};
 use crate::ros::msgs::sensor_msgs::msg::{JointState, PointCloud2};
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use crate::ros::msgs::visualization_msgs::msg::MarkerArray;
-use crate::ros::params::{configure, declared_parameters, Mode, NodeParams};
+use crate::ros::params::{configure, declared_parameters, Mode, NodeParams, WireMapping};
 use crate::ros::requests::{
     CancelOutcome, GoalState, GoalTable, ResultNow, Source, Waiters, MAX_WAITING,
 };
@@ -114,9 +114,13 @@ struct Endpoints {
     action: PlanningAction,
 }
 
-/// Services and actions use the "enhanced" RPC-over-DDS mapping, as rmw_fastrtps (Jazzy's
-/// default RMW) does: the request id travels as the sample's identity, not in the payload.
-const SERVICE_MAPPING: ServiceMapping = ServiceMapping::Enhanced;
+/// The RPC-over-DDS mapping the service and the action speak (`service_mapping`).
+fn service_mapping(params: &NodeParams) -> ServiceMapping {
+    match params.service_mapping {
+        WireMapping::Enhanced => ServiceMapping::Enhanced,
+        WireMapping::Cyclone => ServiceMapping::Cyclone,
+    }
+}
 
 impl Endpoints {
     fn new(
@@ -140,7 +144,7 @@ impl Endpoints {
         };
         let service = node
             .create_server(
-                SERVICE_MAPPING,
+                service_mapping(params),
                 &name("~/plan_grasps")?,
                 &ServiceTypeName::new("moveit_msgs", "GraspPlanning"),
                 qos::services(),
@@ -149,7 +153,7 @@ impl Endpoints {
             .map_err(|e| RosError::dds("service ~/plan_grasps", e))?;
         let action = node
             .create_action_server(
-                SERVICE_MAPPING,
+                service_mapping(params),
                 &name("~/grasp_planning")?,
                 &ActionTypeName::new("grasping_msgs", "GraspPlanning"),
                 ros2_client::action::ActionServerQosPolicies {

@@ -39,6 +39,9 @@ pub struct NodeParams {
     pub retreat_min_distance: f64,
     /// `moveit_msgs/Grasp.max_contact_force`, N (0: no limit).
     pub max_contact_force: f64,
+    /// How the planning service and action put request ids on the wire: as the clients of the
+    /// RMW the robot stack runs do.
+    pub service_mapping: WireMapping,
     /// `hand.*`.
     pub hand: HandModel,
     /// `planner.*`.
@@ -63,6 +66,7 @@ impl Default for NodeParams {
             retreat_distance: GraspExport::default().retreat_distance,
             retreat_min_distance: GraspExport::default().retreat_min_distance,
             max_contact_force: GraspExport::default().max_contact_force,
+            service_mapping: WireMapping::Enhanced,
             hand: HandModel::default(),
             planner: PlannerParams::default(),
             segmentation: SegmentationParams::default(),
@@ -80,6 +84,17 @@ pub enum Mode {
     /// Only for a planning service call or action goal, on the latest pair (or the goal's
     /// cloud): the robot stack decides when CPU is spent.
     OnRequest,
+}
+
+/// The RPC-over-DDS mapping of services and actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WireMapping {
+    /// The request id is the request sample's identity (rmw_fastrtps, Jazzy's default RMW;
+    /// rmw_connextdds).
+    Enhanced,
+    /// A 16-byte request header in the payload (rmw_cyclonedds).
+    Cyclone,
 }
 
 /// Node name, namespace and parameters from `--ros-args` and parameter files.

@@ -56,8 +56,8 @@ fn shipped_bag_replays_and_carries_everything_through() {
     // The cuboid's four opposed face pairs (one face of each from each view), both strategies.
     assert_eq!(grasps, vec![8, 8, 8]);
     let out = bag::read(&out_path).unwrap();
-    // Inputs, then per pair: plan, markers and one labelled cloud per view.
-    assert_eq!(out.len(), 7 + 3 * 4);
+    // Inputs, then per pair: plan, grasp list, markers and one labelled cloud per view.
+    assert_eq!(out.len(), 7 + 3 * 5);
     for m in &msgs {
         assert!(out
             .iter()
@@ -201,10 +201,10 @@ fn a_truncated_bag_replays_up_to_the_break() {
     })
     .unwrap();
     assert_eq!(grasps[..], whole[..grasps.len()]);
-    // The output is a whole bag: the inputs read, then plan, markers and two labelled clouds
-    // per pair.
+    // The output is a whole bag: the inputs read, then plan, grasp list, markers and two
+    // labelled clouds per pair.
     let written = bag::read(&out_path).unwrap();
-    assert_eq!(written.len(), stats.messages + 4 * stats.pairs);
+    assert_eq!(written.len(), stats.messages + 5 * stats.pairs);
 }
 
 /// The file offsets of a bag's chunk records, by walking the records (opcode, u64 length).

@@ -20,7 +20,13 @@ from cyclonedds.util import duration
 
 import rosidl
 
-bag, node, mode = sys.argv[1], sys.argv[2], sys.argv[3]
+bag, node, mode, mapping = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
+# rmw_cyclonedds puts a request header (client guid, sequence number) in front of every request
+# and reply; the "enhanced" mapping (rmw_fastrtps) carries the request id out of band.
+CYCLONE = mapping == "cyclone"
+CLIENT_GUID = 0x1122334455667788
+sequence = [0]
+echoes = []
 XCDR1 = Policy.DataRepresentation(use_cdrv0_representation=True)
 reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10), XCDR1)
 latched = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal,
@@ -38,17 +44,29 @@ def writer(name, ty, qos=reliable):
     return DataWriter(dp, Topic(dp, name, rosidl.get(ty), qos=qos), qos=qos)
 
 
+def rpc_type(ty):
+    return rosidl.with_request_header(ty) if CYCLONE else rosidl.get(ty)
+
+
+def rpc_reader(name, ty):
+    return DataReader(dp, Topic(dp, name, rpc_type(ty), qos=reliable), qos=reliable)
+
+
+def rpc_writer(name, ty):
+    return DataWriter(dp, Topic(dp, name, rpc_type(ty), qos=reliable), qos=reliable)
+
+
 plans = reader(f"rt{node}/grasp_plan", "preshape_msgs/GraspPlan")
 lists = reader(f"rt{node}/grasps", "preshape_msgs/GraspList")
-srv_rq = writer(f"rq{node}/plan_graspsRequest", "moveit_msgs/GraspPlanning_Request")
-srv_rr = reader(f"rr{node}/plan_graspsReply", "moveit_msgs/GraspPlanning_Response")
+srv_rq = rpc_writer(f"rq{node}/plan_graspsRequest", "moveit_msgs/GraspPlanning_Request")
+srv_rr = rpc_reader(f"rr{node}/plan_graspsReply", "moveit_msgs/GraspPlanning_Response")
 act = f"{node}/grasp_planning/_action"
-goal_rq = writer(f"rq{act}/send_goalRequest", "grasping_msgs/GraspPlanning_SendGoal_Request")
-goal_rr = reader(f"rr{act}/send_goalReply", "grasping_msgs/GraspPlanning_SendGoal_Response")
-result_rq = writer(f"rq{act}/get_resultRequest", "grasping_msgs/GraspPlanning_GetResult_Request")
-result_rr = reader(f"rr{act}/get_resultReply", "grasping_msgs/GraspPlanning_GetResult_Response")
-cancel_rq = writer(f"rq{act}/cancel_goalRequest", "action_msgs/CancelGoal_Request")
-cancel_rr = reader(f"rr{act}/cancel_goalReply", "action_msgs/CancelGoal_Response")
+goal_rq = rpc_writer(f"rq{act}/send_goalRequest", "grasping_msgs/GraspPlanning_SendGoal_Request")
+goal_rr = rpc_reader(f"rr{act}/send_goalReply", "grasping_msgs/GraspPlanning_SendGoal_Response")
+result_rq = rpc_writer(f"rq{act}/get_resultRequest", "grasping_msgs/GraspPlanning_GetResult_Request")
+result_rr = rpc_reader(f"rr{act}/get_resultReply", "grasping_msgs/GraspPlanning_GetResult_Response")
+cancel_rq = rpc_writer(f"rq{act}/cancel_goalRequest", "action_msgs/CancelGoal_Request")
+cancel_rr = rpc_reader(f"rr{act}/cancel_goalReply", "action_msgs/CancelGoal_Response")
 feedback = reader(f"rt{act}/feedback", "grasping_msgs/GraspPlanning_FeedbackMessage")
 status = reader(f"rt{act}/status", "action_msgs/GoalStatusArray", status_qos)
 
@@ -82,9 +100,24 @@ def take_one(r, timeout=30.0):
     raise SystemExit(f"nothing on {r.topic.name} in {timeout} s")
 
 
-def call(w, r, req):
+def send(w, req):
+    """Writes a request (numbered, in the cyclone mapping)."""
+    if CYCLONE:
+        sequence[0] += 1
+        req.rmw_client_guid, req.rmw_sequence = CLIENT_GUID, sequence[0]
     w.write(req)
-    return take_one(r)
+
+
+def reply(r):
+    got = take_one(r)
+    if CYCLONE:
+        echoes.append([got.rmw_client_guid == CLIENT_GUID, got.rmw_sequence])
+    return got
+
+
+def call(w, r, req):
+    send(w, req)
+    return reply(r)
 
 
 def grasp(g):
@@ -108,7 +141,7 @@ def grasp(g):
     }
 
 
-Req = rosidl.get("moveit_msgs/GraspPlanning_Request")
+Req = rpc_type("moveit_msgs/GraspPlanning_Request")
 CollisionObject = rosidl.get("moveit_msgs/CollisionObject")
 resp = call(srv_rq, srv_rr, Req(group_name="hand", target=CollisionObject(id="")))
 out["service"] = {"code": resp.error_code.val, "message": resp.error_code.message,
@@ -131,9 +164,9 @@ out["invalid"] = {"code": resp.error_code.val, "message": resp.error_code.messag
 UUID = rosidl.get("unique_identifier_msgs/UUID")
 Goal = rosidl.get("grasping_msgs/GraspPlanning_Goal")
 Object = rosidl.get("grasping_msgs/Object")
-SendGoal = rosidl.get("grasping_msgs/GraspPlanning_SendGoal_Request")
-GetResult = rosidl.get("grasping_msgs/GraspPlanning_GetResult_Request")
-Cancel = rosidl.get("action_msgs/CancelGoal_Request")
+SendGoal = rpc_type("grasping_msgs/GraspPlanning_SendGoal_Request")
+GetResult = rpc_type("grasping_msgs/GraspPlanning_GetResult_Request")
+Cancel = rpc_type("action_msgs/CancelGoal_Request")
 GoalInfo = rosidl.get("action_msgs/GoalInfo")
 
 
@@ -143,13 +176,13 @@ def new_id():
 
 def goal(obj, cancel_at_once=False):
     gid = new_id()
-    goal_rq.write(SendGoal(goal_id=gid, goal=Goal(object=obj, group_name="hand")))
+    send(goal_rq, SendGoal(goal_id=gid, goal=Goal(object=obj, group_name="hand")))
     c = None
     if cancel_at_once:
-        cancel_rq.write(Cancel(goal_info=GoalInfo(goal_id=gid)))
-    accepted = take_one(goal_rr).accepted
+        send(cancel_rq, Cancel(goal_info=GoalInfo(goal_id=gid)))
+    accepted = reply(goal_rr).accepted
     if cancel_at_once:
-        r = take_one(cancel_rr)
+        r = reply(cancel_rr)
         c = {"code": r.return_code, "canceling": [list(i.goal_id.uuid) for i in r.goals_canceling]}
     res = call(result_rq, result_rr, GetResult(goal_id=gid)) if accepted else None
     return {"id": list(gid.uuid), "accepted": accepted, "cancel": c,
@@ -182,4 +215,5 @@ out["plans_total"] = len(before) + (mode != "continuous") + 1 + len(plans.take(N
 # Still serving after all that.
 resp = call(srv_rq, srv_rr, Req())
 out["service_after"] = {"code": resp.error_code.val, "grasps": len(resp.grasps)}
+out["echoes"] = echoes
 print(json.dumps(out))

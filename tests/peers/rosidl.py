@@ -119,3 +119,33 @@ def get(key):
     cls = types.new_class(name, (IdlStruct,), {"typename": f"{pkg}::{kind}::dds_::{name}_"}, body)
     TYPES[key] = dataclass(cls)
     return TYPES[key]
+
+
+HEADERED = {}
+
+
+def with_request_header(key):
+    """'pkg/Type' with rmw_cyclonedds' request header in front (uint64 client guid, int64
+    sequence number): how a client on rmw_cyclonedds writes a request, and reads a reply."""
+    if key in HEADERED:
+        return HEADERED[key]
+    base = get(key)
+    pkg, name = key.split("/")
+    ann = {"rmw_client_guid": t.uint64, "rmw_sequence": t.int64, **base.__annotations__}
+
+    def body(ns):
+        ns["__annotations__"] = ann
+        ns["rmw_client_guid"] = 0
+        ns["rmw_sequence"] = 0
+        for fname, f in base.__dataclass_fields__.items():
+            ns[fname] = field(default_factory=f.default_factory) if f.default_factory is not dataclasses_missing() else f.default
+
+    kind = _KINDS[(pkg, name)]
+    cls = types.new_class(name, (IdlStruct,), {"typename": f"{pkg}::{kind}::dds_::{name}_"}, body)
+    HEADERED[key] = dataclass(cls)
+    return HEADERED[key]
+
+
+def dataclasses_missing():
+    import dataclasses
+    return dataclasses.MISSING

@@ -25,13 +25,13 @@ SUCCESS, INVALID_OBJECT_NAME = 1, -19
 SUCCEEDED, CANCELED, ABORTED = 4, 5, 6
 
 
-def run_peer(tmp_path, mode):
+def run_peer(tmp_path, mode, mapping="enhanced"):
     assert BIN.exists(), "build with cargo build --release first"
     log = tmp_path / "node.log"
     script = (
         "ip link set lo up && ip link set lo multicast on && "
-        f"{BIN} node --ros-args -p mode:={mode} -p max_contact_force:=12.5 > {log} 2>&1 & N=$!; "
-        f"{sys.executable} {ROOT / 'tests/peers/planning_peer.py'} {ROOT / 'bags/cuboid.mcap'} /preshape {mode}; R=$?; "
+        f"{BIN} node --ros-args -p mode:={mode} -p service_mapping:={mapping} -p max_contact_force:=12.5 > {log} 2>&1 & N=$!; "
+        f"{sys.executable} {ROOT / 'tests/peers/planning_peer.py'} {ROOT / 'bags/cuboid.mcap'} /preshape {mode} {mapping}; R=$?; "
         "kill -INT $N; wait $N; exit $R"
     )
     env = dict(os.environ, CYCLONEDDS_URI=CYCLONE, PYTHONPATH=str(ROOT / "tests/peers"), ROS_DISTRO="jazzy",
@@ -81,9 +81,16 @@ def check_grasps(grasps, plan, touch):
         assert 0 < g["quality"] <= 1
 
 
-@pytest.mark.parametrize("mode", ["continuous", "on_request"])
-def test_moveit_planning_service_and_action(tmp_path, mode):
-    out, log = run_peer(tmp_path, mode)
+@pytest.mark.parametrize("mode,mapping", [("continuous", "enhanced"), ("on_request", "enhanced"),
+                                          ("on_request", "cyclone")])
+def test_moveit_planning_service_and_action(tmp_path, mode, mapping):
+    """Each mode; and the on_request case again as a client on rmw_cyclonedds would speak: every
+    reply must echo that client's request header (its guid and the request's number)."""
+    out, log = run_peer(tmp_path, mode, mapping)
+    if mapping == "cyclone":
+        assert out["echoes"] and all(ok for ok, _ in out["echoes"])
+        seqs = [n for _, n in out["echoes"]]
+        assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
     if mode == "on_request":
         assert out["plans_before_request"] == 0, "on_request must not plan before a request"
     else:
