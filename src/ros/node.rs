@@ -21,7 +21,7 @@ use crate::ros::requests::{
 };
 use crate::ros::session::{view_name, Arrival, Job, Refusal, Session};
 use crate::ros::tf::RefusedTransform;
-use crate::ros::worker::{JobResult, Worker};
+use crate::ros::worker::{JobResult, Worker, MAX_REQUEST_JOBS};
 use crate::ros::{convert, dds, qos, PairOutput, RosError};
 use ros2_client::action::{
     ActionServer, CancelGoalResponse, GetResultResponse, GoalId, GoalInfo, GoalStatusEnum,
@@ -364,10 +364,10 @@ impl Requests {
         self.next_request += 1;
         let n = self.next_request;
         if worker.offer_request(n, job).is_err() {
-            self.goals.cancel(Some(id), 0);
-            let busy = Arc::new(busy());
-            self.goals.finish(id, busy, now);
-            return Err("the planner's queue of clouds is full".into());
+            self.goals.forget(id);
+            return Err(format!(
+                "{MAX_REQUEST_JOBS} goals' clouds are waiting to be planned"
+            ));
         }
         if !goal.object.name.is_empty() {
             self.names.insert(n, goal.object.name.clone());

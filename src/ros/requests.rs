@@ -267,6 +267,11 @@ impl<Id: PartialEq + Copy, R> GoalTable<Id, R> {
         ResultNow::Later
     }
 
+    /// Forgets a goal just accepted that could not be queued after all (it is refused instead).
+    pub fn forget(&mut self, id: Id) {
+        self.goals.retain(|g| g.id != id || g.state.is_terminal());
+    }
+
     /// Every goal held, for action_msgs/GoalStatusArray.
     pub fn goals(&self) -> impl Iterator<Item = &Goal<Id, R>> {
         self.goals.iter()
@@ -371,6 +376,9 @@ mod tests {
         let (o, c) = t.cancel(None, 0);
         assert_eq!((o, c), (CancelOutcome::Canceling, vec![(3, 300)]));
         assert_eq!(t.cancel(None, 0).0, CancelOutcome::Rejected);
+        t.accept(4, 400, t0).unwrap();
+        t.forget(4);
+        assert_eq!(t.result_request(4, (), t0), ResultNow::Unknown);
     }
 
     #[test]

@@ -81,15 +81,6 @@ with open(bag, "rb") as f:
             bag_writers[channel.topic] = DataWriter(dp, Topic(dp, "rt" + channel.topic, cls, qos=q), qos=q)
         messages.append((channel.topic, cls.deserialize(message.data)))
 
-time.sleep(2.5)  # discovery of every endpoint
-for topic, msg in messages:
-    bag_writers[topic].write(msg)
-    time.sleep(0.3)
-time.sleep(1.5)
-before, lists_before = plans.take(N=100), lists.take(N=100)
-out = {"plans_before_request": len(before)}
-
-
 def take_one(r, timeout=30.0):
     deadline = time.time() + timeout
     while time.time() < deadline:
@@ -143,24 +134,6 @@ def grasp(g):
 
 Req = rpc_type("moveit_msgs/GraspPlanning_Request")
 CollisionObject = rosidl.get("moveit_msgs/CollisionObject")
-resp = call(srv_rq, srv_rr, Req(group_name="hand", target=CollisionObject(id="")))
-out["service"] = {"code": resp.error_code.val, "message": resp.error_code.message,
-                  "grasps": [grasp(g) for g in resp.grasps]}
-# The plan the answer came from, as published: in continuous mode the latest pair's, in
-# on_request mode the one planned for this call.
-p = before[-1] if mode == "continuous" else take_one(plans)
-out["plan"] = {"ids": [g.id for g in p.grasps], "frame": p.header.frame_id, "grasps": [
-    {"id": g.id, "contacts": [{"digit": c.digit, "kind": c.kind, "point": [c.point.x, c.point.y, c.point.z],
-                               "start": [c.path[0].x, c.path[0].y, c.path[0].z],
-                               "end": [c.path[-1].x, c.path[-1].y, c.path[-1].z]} for c in g.contacts],
-     "approach": [g.approach_direction.x, g.approach_direction.y, g.approach_direction.z],
-     "approach_distance": g.approach_distance} for g in p.grasps]}
-gl = lists_before[-1] if mode == "continuous" else take_one(lists)
-out["list_ids"] = [g.id for g in gl.grasps]
-
-resp = call(srv_rq, srv_rr, Req(target=CollisionObject(id="nope")))
-out["invalid"] = {"code": resp.error_code.val, "message": resp.error_code.message, "grasps": len(resp.grasps)}
-
 UUID = rosidl.get("unique_identifier_msgs/UUID")
 Goal = rosidl.get("grasping_msgs/GraspPlanning_Goal")
 Object = rosidl.get("grasping_msgs/Object")
@@ -190,6 +163,37 @@ def goal(obj, cancel_at_once=False):
             "grasps": [grasp(g) for g in res.result.grasps] if res else []}
 
 
+time.sleep(2.5)  # discovery of every endpoint
+# Before any data: the service says so, and a goal on the latest pair ends aborted.
+resp = call(srv_rq, srv_rr, Req())
+out = {"no_data": {"code": resp.error_code.val, "message": resp.error_code.message}}
+out["goal_no_data"] = goal(Object())
+for topic, msg in messages:
+    bag_writers[topic].write(msg)
+    time.sleep(0.3)
+time.sleep(1.5)
+before, lists_before = plans.take(N=100), lists.take(N=100)
+out["plans_before_request"] = len(before)
+
+
+resp = call(srv_rq, srv_rr, Req(group_name="hand", target=CollisionObject(id="")))
+out["service"] = {"code": resp.error_code.val, "message": resp.error_code.message,
+                  "grasps": [grasp(g) for g in resp.grasps]}
+# The plan the answer came from, as published: in continuous mode the latest pair's, in
+# on_request mode the one planned for this call.
+p = before[-1] if mode == "continuous" else take_one(plans)
+out["plan"] = {"ids": [g.id for g in p.grasps], "frame": p.header.frame_id, "grasps": [
+    {"id": g.id, "contacts": [{"digit": c.digit, "kind": c.kind, "point": [c.point.x, c.point.y, c.point.z],
+                               "start": [c.path[0].x, c.path[0].y, c.path[0].z],
+                               "end": [c.path[-1].x, c.path[-1].y, c.path[-1].z]} for c in g.contacts],
+     "approach": [g.approach_direction.x, g.approach_direction.y, g.approach_direction.z],
+     "approach_distance": g.approach_distance} for g in p.grasps]}
+gl = lists_before[-1] if mode == "continuous" else take_one(lists)
+out["list_ids"] = [g.id for g in gl.grasps]
+
+resp = call(srv_rq, srv_rr, Req(target=CollisionObject(id="nope")))
+out["invalid"] = {"code": resp.error_code.val, "message": resp.error_code.message, "grasps": len(resp.grasps)}
+
 out["goal_latest"] = goal(Object())
 view_a = [m for t, m in messages if t.endswith("view_a/points")][-1]
 out["goal_cloud"] = goal(Object(name="box", header=view_a.header, point_cluster=view_a))
@@ -205,13 +209,24 @@ out["goal_unknown_frame"] = goal(Object(point_cluster=lost))
 broken = PointCloud2(**{k: getattr(view_a, k) for k in view_a.__annotations__})
 broken.data = list(view_a.data[:100])
 out["goal_broken_cloud"] = goal(Object(point_cluster=broken))
+time.sleep(0.3)
+out["plans_total"] = len(before) + (mode != "continuous") + 1 + len(plans.take(N=100))
+# A burst of goals with clouds, none waited for: each is accepted (queued) or rejected, none
+# dropped; each accepted one gets its result.
+burst = [new_id() for _ in range(10)]
+for gid in burst:
+    send(goal_rq, SendGoal(goal_id=gid, goal=Goal(object=Object(name="box", header=view_a.header, point_cluster=view_a))))
+answers = [reply(goal_rr).accepted for _ in burst]
+results = [call(result_rq, result_rr, GetResult(goal_id=gid)).status
+           for gid, ok in zip(burst, answers) if ok]
+out["burst"] = {"accepted": answers, "statuses": results}
+plans.take(N=100)
 r = call(cancel_rq, cancel_rr, Cancel(goal_info=GoalInfo(goal_id=new_id())))
 out["cancel_unknown"] = r.return_code
 time.sleep(0.5)
 out["feedback"] = [{"id": list(f.goal_id.uuid), "grasps": len(f.feedback.grasps)} for f in feedback.take(N=100)]
 st = status.take(N=10)
 out["status"] = [{"id": list(s.goal_info.goal_id.uuid), "status": s.status} for s in st[-1].status_list] if st else []
-out["plans_total"] = len(before) + (mode != "continuous") + 1 + len(plans.take(N=100))
 # Still serving after all that.
 resp = call(srv_rq, srv_rr, Req())
 out["service_after"] = {"code": resp.error_code.val, "grasps": len(resp.grasps)}

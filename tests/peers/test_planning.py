@@ -21,7 +21,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "preshape"
 CYCLONE = """<CycloneDDS><Domain><General><Interfaces><NetworkInterface name="lo"/></Interfaces></General>
 <Internal><SocketReceiveBufferSize min="8MB"/></Internal></Domain></CycloneDDS>"""
-SUCCESS, INVALID_OBJECT_NAME = 1, -19
+SUCCESS, INVALID_OBJECT_NAME, UNABLE_TO_AQUIRE_SENSOR_DATA = 1, -19, -5
 SUCCEEDED, CANCELED, ABORTED = 4, 5, 6
 
 
@@ -87,6 +87,11 @@ def test_moveit_planning_service_and_action(tmp_path, mode, mapping):
     """Each mode; and the on_request case again as a client on rmw_cyclonedds would speak: every
     reply must echo that client's request header (its guid and the request's number)."""
     out, log = run_peer(tmp_path, mode, mapping)
+    # No data yet: the service says so; a goal on the latest pair is accepted and ends aborted.
+    assert out["no_data"]["code"] == UNABLE_TO_AQUIRE_SENSOR_DATA, out["no_data"]
+    assert "no pair of clouds" in out["no_data"]["message"]
+    nd = out["goal_no_data"]
+    assert nd["accepted"] and nd["status"] == ABORTED and nd["grasps"] == []
     if mapping == "cyclone":
         assert out["echoes"] and all(ok for ok, _ in out["echoes"])
         seqs = [n for _, n in out["echoes"]]
@@ -136,6 +141,14 @@ def test_moveit_planning_service_and_action(tmp_path, mode, mapping):
     assert "goal refused: its object's point_cluster: no transform from nowhere to world" in log
     assert "a goal's cloud not planned: view 0" in log and "data holds 100 bytes" in log
     assert out["service_after"] == {"code": SUCCESS, "grasps": 8}
+    # A burst of ten goals with clouds (within the services' DDS history of 10): every one
+    # answered, at least the queue's four accepted, any beyond refused with the reason logged,
+    # and every accepted one ended with a result.
+    b = out["burst"]
+    assert len(b["accepted"]) == 10 and sum(b["accepted"]) >= 4
+    assert len(b["statuses"]) == sum(b["accepted"]) and set(b["statuses"]) <= {SUCCEEDED, ABORTED}
+    if not all(b["accepted"]):
+        assert "goals' clouds are waiting to be planned" in log
     # The status topic lists the goals with their end states.
     st = {tuple(s["id"]): s["status"] for s in out["status"]}
     assert st.get(tuple(gl["id"])) == SUCCEEDED
