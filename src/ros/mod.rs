@@ -12,6 +12,7 @@ mod job;
 pub mod moveit;
 pub mod msgs;
 mod node;
+mod on_request;
 mod pairing;
 mod params;
 pub mod pointcloud;

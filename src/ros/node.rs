@@ -5,7 +5,7 @@
 //! `~/grasp_planning` action (grasping_msgs/action/GraspPlanning), in either `mode`.
 
 use crate::ros::args::{self, RosArgs};
-use crate::ros::moveit::{Answer, GraspExport, OBJECT_ID};
+use crate::ros::moveit::Answer;
 use crate::ros::msgs::grasping_msgs::action::{
     GraspPlanningFeedback, GraspPlanningGoal, GraspPlanningResult,
 };
@@ -15,24 +15,24 @@ use crate::ros::msgs::preshape_msgs::msg::{GraspList, GraspPlan};
 use crate::ros::msgs::sensor_msgs::msg::{JointState, PointCloud2};
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use crate::ros::msgs::visualization_msgs::msg::MarkerArray;
-use crate::ros::params::{configure, declared_parameters, Mode, NodeParams, WireMapping};
-use crate::ros::requests::{
-    CancelOutcome, GoalState, GoalTable, ResultNow, Source, Waiters, MAX_WAITING,
+use crate::ros::on_request::{
+    cancel_info, result_response, service_response, status_enum, Caller, Requests,
+    ACTION_READS_PER_POLL,
 };
-use crate::ros::session::{view_name, Arrival, Job, Refusal, Session};
+use crate::ros::params::{configure, declared_parameters, Mode, NodeParams, WireMapping};
+use crate::ros::requests::{CancelOutcome, ResultNow, Source};
+use crate::ros::session::{view_name, Arrival, Refusal, Session};
 use crate::ros::tf::RefusedTransform;
-use crate::ros::worker::{JobResult, Worker, MAX_REQUEST_JOBS};
+use crate::ros::worker::{JobResult, Worker};
 use crate::ros::{convert, dds, qos, PairOutput, RosError};
 use ros2_client::action::{
-    ActionServer, CancelGoalResponse, GetResultResponse, GoalId, GoalInfo, GoalStatusEnum,
-    SendGoalResponse,
+    ActionServer, CancelGoalResponse, GoalId, GoalInfo, GoalStatusEnum, SendGoalResponse,
 };
-use ros2_client::action_msgs::{CancelGoalResponseEnum, GoalStatus, GoalStatusArray};
+use ros2_client::action_msgs::CancelGoalResponseEnum;
 use ros2_client::builtin_interfaces::Time;
 use ros2_client::service::{Server, ServiceMapping};
 use ros2_client::{
-    ActionTypeName, Name, NodeName, NodeOptions, Publisher, RmwRequestId, ServiceTypeName,
-    Subscription,
+    ActionTypeName, Name, NodeName, NodeOptions, Publisher, ServiceTypeName, Subscription,
 };
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
@@ -216,251 +216,6 @@ impl Endpoints {
                 let _ = p.publish(l);
             }
         }
-    }
-}
-
-/// Who waits for a plan.
-#[derive(Debug, Clone, Copy)]
-enum Caller {
-    /// A `~/plan_grasps` call.
-    Service(RmwRequestId),
-    /// A `~/grasp_planning` goal.
-    Goal(GoalId),
-}
-
-/// Planning on request: the stream's pairs by number, the latest plan's answer, who waits for
-/// which plan, and the action's goals.
-struct Requests {
-    mode: Mode,
-    export: GraspExport,
-    /// The newest pair's number (0: none yet), and the newest handed to the worker.
-    newest: u64,
-    offered: u64,
-    /// The newest pair, kept in `on_request` mode until a request plans it.
-    latest: Option<Arc<Job>>,
-    /// The answer of the newest stream plan, with its pair's number.
-    last: Option<(u64, Arc<Answer>)>,
-    /// Request numbers for goals' clouds, and the object name each goal gave.
-    next_request: u64,
-    names: HashMap<u64, String>,
-    waiters: Waiters<Caller>,
-    goals: GoalTable<GoalId, RmwRequestId>,
-}
-
-/// Goals, cancels and result requests read per poll of the action, at most.
-const ACTION_READS_PER_POLL: usize = 64;
-
-impl Requests {
-    fn new(params: &NodeParams) -> Self {
-        Requests {
-            mode: params.mode,
-            export: params.grasp_export(),
-            newest: 0,
-            offered: 0,
-            latest: None,
-            last: None,
-            next_request: 0,
-            names: HashMap::new(),
-            waiters: Waiters::default(),
-            goals: GoalTable::default(),
-        }
-    }
-
-    /// A new pair of the stream: planned now (continuous) or kept for a request (on_request).
-    /// Gives how many waiting pairs have been replaced when this one replaced another.
-    fn pair(&mut self, job: Job, worker: &Worker) -> Option<u64> {
-        self.newest += 1;
-        let job = Arc::new(job);
-        match self.mode {
-            Mode::Continuous => {
-                self.offered = self.newest;
-                worker.offer_pair(self.newest, job)
-            }
-            Mode::OnRequest => {
-                self.latest = Some(job);
-                None
-            }
-        }
-    }
-
-    /// A caller wants the latest pair's plan: the answer now if there is one (or there can be
-    /// none), else it waits for the plan.
-    fn ask_latest(&mut self, caller: Caller, worker: &Worker) -> Option<Arc<Answer>> {
-        if self.newest == 0 {
-            return Some(Arc::new(Answer::failed(
-                MoveItErrorCodes::UNABLE_TO_AQUIRE_SENSOR_DATA,
-                "no pair of clouds has arrived yet".into(),
-            )));
-        }
-        if let Some((n, a)) = &self.last {
-            if *n == self.newest {
-                return Some(a.clone());
-            }
-        }
-        if self
-            .waiters
-            .wait(Source::Stream(self.newest), caller)
-            .is_err()
-        {
-            return Some(Arc::new(busy()));
-        }
-        if self.offered < self.newest {
-            if let Some(job) = self.latest.clone() {
-                self.offered = self.newest;
-                worker.offer_pair(self.newest, job);
-            }
-        }
-        None
-    }
-
-    /// A `~/plan_grasps` call; the response now, or `None` while it waits.
-    fn service(
-        &mut self,
-        req: &GraspPlanningRequest,
-        id: RmwRequestId,
-        worker: &Worker,
-    ) -> Option<Arc<Answer>> {
-        let target = &req.target.id;
-        if !target.is_empty() && target != OBJECT_ID {
-            return Some(Arc::new(Answer::failed(
-                MoveItErrorCodes::INVALID_OBJECT_NAME,
-                format!("no object {target:?}: the node's objects are [{OBJECT_ID:?}] (empty: the only one)"),
-            )));
-        }
-        self.ask_latest(Caller::Service(id), worker)
-    }
-
-    /// A goal: accepted (and planned on its own cloud, or on the latest pair) or refused with
-    /// the reason. Gives the answer when it is there at once.
-    fn goal(
-        &mut self,
-        id: GoalId,
-        goal: GraspPlanningGoal,
-        session: &Session,
-        worker: &Worker,
-    ) -> Result<Option<Arc<Answer>>, String> {
-        if self.waiters.len() >= MAX_WAITING {
-            return Err(busy().error.message);
-        }
-        let now = std::time::Instant::now();
-        let stamp = Time::now().to_nanos();
-        let mut cloud = goal.object.point_cluster;
-        if cloud.width as u64 * cloud.height as u64 == 0 {
-            // No cloud: the latest pair.
-            self.goals
-                .accept(id, stamp, now)
-                .map_err(|e| e.to_string())?;
-            return Ok(self.ask_latest(Caller::Goal(id), worker));
-        }
-        if cloud.header.frame_id.is_empty() {
-            cloud.header.frame_id = goal.object.header.frame_id.clone();
-        }
-        let job = session
-            .job_for_cloud(cloud, wall_ns())
-            .map_err(|r| format!("its object's point_cluster: {r}"))?;
-        self.goals
-            .accept(id, stamp, now)
-            .map_err(|e| e.to_string())?;
-        self.next_request += 1;
-        let n = self.next_request;
-        if worker.offer_request(n, job).is_err() {
-            self.goals.forget(id);
-            return Err(format!(
-                "{MAX_REQUEST_JOBS} goals' clouds are waiting to be planned"
-            ));
-        }
-        if !goal.object.name.is_empty() {
-            self.names.insert(n, goal.object.name.clone());
-        }
-        // Room was checked above.
-        let _ = self.waiters.wait(Source::Request(n), Caller::Goal(id));
-        Ok(None)
-    }
-
-    /// A plan came back: its answer, and who it answers.
-    fn done(
-        &mut self,
-        source: Source,
-        res: &Result<PairOutput, String>,
-    ) -> (Arc<Answer>, Vec<Caller>) {
-        let mut export = self.export.clone();
-        if let Source::Request(n) = source {
-            if let Some(name) = self.names.remove(&n) {
-                export.object_id = name;
-            }
-        }
-        let answer = Arc::new(match res {
-            Ok(out) => Answer::of_plan(&out.grasp_plan, &export),
-            Err(e) => Answer::failed(MoveItErrorCodes::PLANNING_FAILED, e.clone()),
-        });
-        if let Source::Stream(n) = source {
-            if self.last.as_ref().is_none_or(|(m, _)| n >= *m) {
-                self.last = Some((n, answer.clone()));
-            }
-        }
-        (answer.clone(), self.waiters.answered_by(source))
-    }
-
-    fn statuses(&self) -> GoalStatusArray {
-        GoalStatusArray {
-            status_list: self
-                .goals
-                .goals()
-                .map(|g| GoalStatus {
-                    goal_info: GoalInfo {
-                        goal_id: g.id,
-                        stamp: Time::from_nanos(g.stamp),
-                    },
-                    status: status_enum(g.state),
-                })
-                .collect(),
-        }
-    }
-}
-
-/// The goal info of a cancel request. ros2-client keeps the field private and offers no
-/// accessor; the request is plain data, so it is read back through its own serde form.
-fn cancel_info(c: &ros2_client::action::CancelGoalRequest) -> Option<GoalInfo> {
-    #[derive(serde::Deserialize)]
-    struct Request {
-        goal_info: GoalInfo,
-    }
-    let v = serde_json::to_value(c).ok()?;
-    serde_json::from_value::<Request>(v)
-        .ok()
-        .map(|r| r.goal_info)
-}
-
-fn busy() -> Answer {
-    Answer::failed(
-        MoveItErrorCodes::FAILURE,
-        format!("busy: {MAX_WAITING} requests are waiting for plans"),
-    )
-}
-
-fn status_enum(s: GoalState) -> GoalStatusEnum {
-    match s {
-        GoalState::Executing => GoalStatusEnum::Executing,
-        GoalState::Canceling => GoalStatusEnum::Canceling,
-        GoalState::Succeeded => GoalStatusEnum::Succeeded,
-        GoalState::Canceled => GoalStatusEnum::Canceled,
-        GoalState::Aborted => GoalStatusEnum::Aborted,
-    }
-}
-
-fn service_response(a: &Answer) -> GraspPlanningResponse {
-    GraspPlanningResponse {
-        grasps: a.grasps.clone(),
-        error_code: a.error.clone(),
-    }
-}
-
-fn result_response(state: GoalStatusEnum, a: &Answer) -> GetResultResponse<GraspPlanningResult> {
-    GetResultResponse {
-        status: state,
-        result: GraspPlanningResult {
-            grasps: a.grasps.clone(),
-        },
     }
 }
 
@@ -747,7 +502,7 @@ async fn select_all<F: std::future::Future + Unpin>(mut futs: Vec<F>) -> F::Outp
 }
 
 /// The wall clock, ns since the epoch (0 before 1970): what a cloud's stamp is checked against.
-fn wall_ns() -> u64 {
+pub(super) fn wall_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)

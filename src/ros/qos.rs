@@ -15,17 +15,22 @@ pub fn reliable(depth: i32) -> QosProfile {
     (&q).into()
 }
 
-/// Reliable and transient local: what tf2's static broadcaster publishes `/tf_static` with, so a
-/// late subscriber still gets every static transform.
-pub fn latched() -> QosProfile {
+/// Reliable and transient local, keeping the last `depth` samples for late joiners.
+fn transient_local(depth: i32) -> QosProfile {
     let q = QosPolicyBuilder::new()
         .reliability(policy::Reliability::Reliable {
             max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
         })
-        .history(policy::History::KeepLast { depth: 100 })
+        .history(policy::History::KeepLast { depth })
         .durability(policy::Durability::TransientLocal)
         .build();
     (&q).into()
+}
+
+/// What tf2's static broadcaster publishes `/tf_static` with, so a late subscriber still gets
+/// every static transform.
+pub fn latched() -> QosProfile {
+    transient_local(100)
 }
 
 /// Input clouds and the labelled clouds out: two per view, as a newer pair replaces an older one.
@@ -52,14 +57,7 @@ pub fn services() -> QosProfile {
 /// Action goal status: as rcl_action publishes it (reliable, transient local, keep last 1), so
 /// a client that joins late still sees where its goal is.
 pub fn action_status() -> QosProfile {
-    let q = QosPolicyBuilder::new()
-        .reliability(policy::Reliability::Reliable {
-            max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
-        })
-        .history(policy::History::KeepLast { depth: 1 })
-        .durability(policy::Durability::TransientLocal)
-        .build();
-    (&q).into()
+    transient_local(1)
 }
 
 /// What the command-line tools (play, echo, record) use on a topic: latched for `/tf_static`,

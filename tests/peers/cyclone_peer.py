@@ -7,24 +7,18 @@ import json
 import sys
 import time
 
-from mcap.reader import make_reader
-from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
-from cyclonedds.util import duration
 
+import peer
 import rosidl
 
 bag, plan_topic = sys.argv[1], sys.argv[2]
 joints_topic = sys.argv[3] if len(sys.argv) > 3 else None
-XCDR1 = Policy.DataRepresentation(use_cdrv0_representation=True)
-reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10), XCDR1)
-latched = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal, Policy.History.KeepLast(10), XCDR1)
+reliable = peer.reliable
 
 dp = DomainParticipant(0)
-types = {"sensor_msgs/msg/PointCloud2": rosidl.get("sensor_msgs/PointCloud2"), "tf2_msgs/msg/TFMessage": rosidl.get("tf2_msgs/TFMessage")}
 GraspPlan = rosidl.get("preshape_msgs/GraspPlan")
 reader = DataReader(dp, Topic(dp, "rt" + plan_topic, GraspPlan, qos=reliable), qos=reliable)
 joints_reader = None
@@ -32,14 +26,7 @@ if joints_topic:
     JointState = rosidl.get("sensor_msgs/JointState")
     joints_reader = DataReader(dp, Topic(dp, "rt" + joints_topic, JointState, qos=reliable), qos=reliable)
 
-writers, messages = {}, []
-with open(bag, "rb") as f:
-    for schema, channel, message in make_reader(f).iter_messages():
-        cls = types[schema.name]
-        if channel.topic not in writers:
-            q = latched if channel.topic == "/tf_static" else reliable
-            writers[channel.topic] = DataWriter(dp, Topic(dp, "rt" + channel.topic, cls, qos=q), qos=q)
-        messages.append((channel.topic, cls.deserialize(message.data)))
+writers, messages = peer.bag_writers(dp, bag)
 
 time.sleep(2.0)  # discovery
 for topic, msg in messages:

@@ -10,7 +10,6 @@ import sys
 import time
 import uuid
 
-from mcap.reader import make_reader
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.pub import DataWriter
@@ -18,6 +17,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
+import peer
 import rosidl
 
 bag, node, mode, mapping = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
@@ -27,10 +27,7 @@ CYCLONE = mapping == "cyclone"
 CLIENT_GUID = 0x1122334455667788
 sequence = [0]
 echoes = []
-XCDR1 = Policy.DataRepresentation(use_cdrv0_representation=True)
-reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10), XCDR1)
-latched = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal,
-              Policy.History.KeepLast(10), XCDR1)
+reliable, XCDR1 = peer.reliable, peer.XCDR1
 status_qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal,
                  Policy.History.KeepLast(1), XCDR1)
 dp = DomainParticipant(0)
@@ -70,16 +67,7 @@ cancel_rr = rpc_reader(f"rr{act}/cancel_goalReply", "action_msgs/CancelGoal_Resp
 feedback = reader(f"rt{act}/feedback", "grasping_msgs/GraspPlanning_FeedbackMessage")
 status = reader(f"rt{act}/status", "action_msgs/GoalStatusArray", status_qos)
 
-types = {"sensor_msgs/msg/PointCloud2": rosidl.get("sensor_msgs/PointCloud2"),
-         "tf2_msgs/msg/TFMessage": rosidl.get("tf2_msgs/TFMessage")}
-bag_writers, messages = {}, []
-with open(bag, "rb") as f:
-    for schema, channel, message in make_reader(f).iter_messages():
-        cls = types[schema.name]
-        if channel.topic not in bag_writers:
-            q = latched if channel.topic == "/tf_static" else reliable
-            bag_writers[channel.topic] = DataWriter(dp, Topic(dp, "rt" + channel.topic, cls, qos=q), qos=q)
-        messages.append((channel.topic, cls.deserialize(message.data)))
+bag_writers, messages = peer.bag_writers(dp, bag)
 
 def take_one(r, timeout=30.0):
     deadline = time.time() + timeout
