@@ -64,6 +64,15 @@ fn bench(c: &mut Criterion) {
     c.bench_function("plan/six_plane_polyhedron (12 sets x 2 strategies)", |b| {
         b.iter(|| plan(black_box(&poly), &hand, &params).unwrap())
     });
+    // The paper's abduction only: what the search over abductions costs where sets fail.
+    let paper_abduction = PlannerParams {
+        accessible_abduction: false,
+        ..params
+    };
+    c.bench_function(
+        "plan/six_plane_polyhedron (12 sets x 2 strategies), paper's abduction",
+        |b| b.iter(|| plan(black_box(&poly), &hand, &paper_abduction).unwrap()),
+    );
     // Range data: the first pair of each shipped bag (both striper views, 0.3 mm noise),
     // segmented once; what is timed is the job's planning stage, the obstacle index included.
     let cfg = preshape::PlannerConfig::default();
@@ -115,6 +124,19 @@ fn bench(c: &mut Criterion) {
                 preshape::plan_among(&patches, Some(&o), &cfg.hand, &cfg.planner).unwrap()
             })
         });
+        if name == "polyhedron" {
+            let mut paper = cfg.planner;
+            paper.accessible_abduction = false;
+            c.bench_function(
+                &format!("{label}: planning stage, paper's abduction"),
+                |b| {
+                    b.iter(|| {
+                        let o = preshape::obstacles_of(black_box(&views), &segs);
+                        preshape::plan_among(&patches, Some(&o), &cfg.hand, &paper).unwrap()
+                    })
+                },
+            );
+        }
         c.bench_function(&format!("{label}: obstacle index"), |b| {
             b.iter(|| preshape::obstacles_of(black_box(&views), &segs))
         });

@@ -34,6 +34,7 @@
       edge_margin: 0.00175
       boundary_overshoot: 0.00125
       collision_checks: true
+      accessible_abduction: true      # false: only the abduction the finger normals ask for (the paper's)
     segmentation:
       window: 7
       residual_sigmas: 3.0

@@ -34,3 +34,4 @@ planner:
   contact_footprint: 0.004              # ... within this radius (m)
   fit_candidates: 8                     # thumb positions tried, best first, when a grasp collides
   collision_checks: true                # false, edge_margin and boundary_overshoot 0: the paper's
+  accessible_abduction: true            # false: only the abduction the finger normals ask for (the paper's)

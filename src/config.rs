@@ -54,6 +54,9 @@ pub struct PlannerParams {
     /// backed by points). Off, with `edge_margin` and `boundary_overshoot` 0, the planner makes
     /// the paper's assumptions: no collision checking and exact positioning.
     pub collision_checks: bool,
+    /// Where the abduction the finger features' normals ask for leaves a finger off its patch
+    /// (or out of reach), try others, nearest first (issue 16). Off: the paper's abduction only.
+    pub accessible_abduction: bool,
 }
 
 impl Default for PlannerParams {
@@ -78,6 +81,7 @@ impl Default for PlannerParams {
             contact_footprint: 0.004,
             fit_candidates: 8,
             collision_checks: true,
+            accessible_abduction: true,
         }
     }
 }

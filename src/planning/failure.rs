@@ -143,6 +143,20 @@ impl Failure {
             Failure::Collision { .. } | Failure::NearEdge { .. } | Failure::NoDataAtContact { .. }
         )
     }
+
+    /// Whether the preshape could not be placed at all, so that another abduction might place it
+    /// (issue 16): no thumb position keeps every finger on its patch within its travel, an
+    /// aperture or abduction out of the hand's range. Not what verification finds once a
+    /// placement exists (a miss, an edge, a collision: searching abductions for those costs the
+    /// most and gained nothing on the shipped objects), nor friction or an unusable surface.
+    pub fn is_inaccessible(&self) -> bool {
+        matches!(
+            self,
+            Failure::NoFeasibleFit { .. }
+                | Failure::Aperture(_)
+                | Failure::AbductionOutOfRange { .. }
+        )
+    }
 }
 
 fn patch_text(patch: u32) -> String {

@@ -402,15 +402,105 @@ fn plan_set_timed(
 ) -> Result<PlannedGrasp, Failure> {
     let Planning {
         patches,
-        support,
         hand,
         params,
         ..
     } = *on;
     let thumb = patches[&set.thumb];
     let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
+    let normal = timed(&mut times.preshape, || {
+        preshape_choice::choose(set, thumb, &fingers, hand)
+    })?;
+    let first = plan_choice(
+        set,
+        strategy,
+        on,
+        times,
+        normal.clone(),
+        params.fit_candidates,
+    );
+    let Err(why) = first else { return first };
+    if !params.accessible_abduction || !why.is_inaccessible() {
+        return Err(why);
+    }
+    // The nearest abduction on a coarse grid that works, then halving steps back toward the
+    // normals' own: the accessible abduction that deviates least from them, to within a degree.
+    // The search samples thumb positions at twice the spacing (a quarter of the fits' cost); the
+    // abduction it finds is planned again at the full resolution.
+    let coarse_params = PlannerParams {
+        sampling_resolution: SEARCH_SAMPLING_FACTOR * params.sampling_resolution,
+        ..*params
+    };
+    let coarse = Planning {
+        patches: on.patches,
+        support: on.support,
+        obstacles: on.obstacles,
+        twins: on.twins.clone(),
+        hand,
+        params: &coarse_params,
+    };
+    let try_at = |a: f64, times: &mut StageTimes| {
+        let choice = preshape_choice::with_abduction(&normal, a);
+        plan_choice(set, strategy, &coarse, times, choice, RETRY_FIT_CANDIDATES)
+    };
+    // Verification is what costs (the collision checks): abductions that place the preshape but
+    // whose grasps verification refuses count against a budget.
+    let mut refused = 0;
+    for a in preshape_choice::other_abductions(&normal, hand) {
+        let mut best = match try_at(a, times) {
+            Ok(g) => g,
+            Err(f) if f.is_inaccessible() => continue,
+            Err(_) => {
+                refused += 1;
+                if refused >= MAX_REFUSED_ABDUCTIONS {
+                    break;
+                }
+                continue;
+            }
+        };
+        let (mut works, mut fails) = (a, normal.abduction);
+        for _ in 0..preshape_choice::ABDUCTION_REFINEMENTS {
+            let mid = 0.5 * (works + fails);
+            match try_at(mid, times) {
+                Ok(g) => (best, works) = (g, mid),
+                Err(_) => fails = mid,
+            }
+        }
+        let full = preshape_choice::with_abduction(&normal, best.abduction);
+        return Ok(
+            plan_choice(set, strategy, on, times, full, params.fit_candidates).unwrap_or(best),
+        );
+    }
+    Err(why)
+}
+
+/// How much coarser the abduction search samples thumb positions than `sampling_resolution`.
+const SEARCH_SAMPLING_FACTOR: f64 = 2.0;
+
+/// Abductions whose placements verification refuses before the search gives up on a set.
+const MAX_REFUSED_ABDUCTIONS: usize = 2;
+
+/// Fitted thumb positions verified at each abduction the search tries (the normals' own gets
+/// `fit_candidates`): a collision there is more often the abduction's fault than the position's.
+const RETRY_FIT_CANDIDATES: usize = 2;
+
+/// [`plan_set_timed`] at one preshape choice, verifying up to `candidates` fitted positions.
+fn plan_choice(
+    set: &CandidateSet,
+    strategy: Strategy,
+    on: &Planning,
+    times: &mut StageTimes,
+    choice: PreshapeChoice,
+    candidates: usize,
+) -> Result<PlannedGrasp, Failure> {
+    let Planning {
+        patches,
+        support,
+        hand,
+        params,
+        ..
+    } = *on;
     let (choice, pre, targets) = timed(&mut times.preshape, || {
-        let choice = preshape_choice::choose(set, thumb, &fingers, hand)?;
         let targets = [
             patches[&set.thumb],
             patches[&choice.finger_features[0]],
@@ -421,7 +511,7 @@ fn plan_set_timed(
         Ok::<_, Failure>((choice, pre, targets))
     })?;
     let fits = timed(&mut times.fitting, || {
-        fitting::fit_ranked(hand, &pre, &choice, targets, params, params.fit_candidates)
+        fitting::fit_ranked(hand, &pre, &choice, targets, params, candidates)
     })?;
     let attempt = Attempt {
         hand,

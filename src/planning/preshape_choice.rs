@@ -58,6 +58,8 @@ pub struct PreshapeChoice {
     /// Angle between each finger's closing direction and its feature's reversed normal, in the
     /// aperture plane, rad.
     pub finger_angle_error: [f64; 2],
+    /// The abduction each finger alone would take to meet its feature normally, rad.
+    pub ideal_abduction: [f64; 2],
 }
 
 /// The angle of a finger feature's horizontal normal from the palm's x axis, towards +y.
@@ -116,7 +118,43 @@ pub fn choose(
         abduction,
         finger_features: [f1.id, f2.id],
         finger_angle_error: [(ideal[0] - abduction).abs(), (ideal[1] - abduction).abs()],
+        ideal_abduction: ideal,
     })
+}
+
+/// Step between the abductions tried first when the normals' own fails, rad; the first that
+/// works is then refined toward the normals' by halving this [`ABDUCTION_REFINEMENTS`] times.
+pub const ABDUCTION_STEP: f64 = 15.0 * std::f64::consts::PI / 180.0;
+/// Halvings of [`ABDUCTION_STEP`] toward the normals' abduction (to 0.94°).
+pub const ABDUCTION_REFINEMENTS: usize = 4;
+
+/// The choice at abduction `a`, its fingers' angle errors following.
+pub fn with_abduction(normal: &PreshapeChoice, a: f64) -> PreshapeChoice {
+    PreshapeChoice {
+        abduction: a,
+        finger_angle_error: normal.ideal_abduction.map(|i| (i - a).abs()),
+        ..normal.clone()
+    }
+}
+
+/// The abductions to try when the one the normals ask for fails (a finger off its small patch,
+/// out of reach): every [`ABDUCTION_STEP`] over the joint's range, nearest to the normals' first.
+/// The criterion: accessibility is a constraint (every contact inside its patch by the margin, the
+/// grasp valid), stability the order among the abductions that meet it (the least deviation
+/// from the normals needs the least friction).
+pub fn other_abductions(normal: &PreshapeChoice, hand: &HandModel) -> Vec<f64> {
+    let [lo, hi] = hand.joint_limits.abduction;
+    let n = ((hi - lo) / ABDUCTION_STEP).floor() as usize;
+    let mut alphas: Vec<f64> = (0..=n)
+        .map(|i| lo + i as f64 * ABDUCTION_STEP)
+        .filter(|a| (a - normal.abduction).abs() > 1e-9)
+        .collect();
+    alphas.sort_by(|a, b| {
+        (a - normal.abduction)
+            .abs()
+            .total_cmp(&(b - normal.abduction).abs())
+    });
+    alphas
 }
 
 /// The strategy's preshape for a choice: θ0 follows uniquely from the aperture.

@@ -4,6 +4,7 @@
 
 mod common;
 
+mod abduction;
 mod bags;
 mod curved;
 mod friction;

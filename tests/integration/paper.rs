@@ -35,6 +35,8 @@ fn paper_config() -> PlannerConfig {
     cfg.planner.edge_margin = 0.0;
     cfg.planner.boundary_overshoot = 0.0;
     cfg.planner.collision_checks = false;
+    // The paper's abduction: from the finger features' normals only.
+    cfg.planner.accessible_abduction = false;
     cfg
 }
 
@@ -371,7 +373,10 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
     // With the defaults (3 mm edge margin inside the segmented boundary, collision checks;
     // README, Validity) the marginal sets are lost: every set graspable above but not now
     // fails for the margin or because a fingertip meets the neighbouring face.
-    let valid = pipeline(&scene, &[90.0, 270.0]).grasp_plan;
+    // (With the paper's abduction: the gains of accessible abduction are tests/abduction.rs's.)
+    let mut margins_only = PlannerConfig::default();
+    margins_only.planner.accessible_abduction = false;
+    let valid = pipeline_with(&scene, &[90.0, 270.0], &margins_only).grasp_plan;
     let (two_v, three_v) = (graspable_sets(&valid, 1), graspable_sets(&valid, 2));
     println!(
         "default edge margin: {} and {} graspable",

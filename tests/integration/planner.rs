@@ -234,6 +234,7 @@ fn six_plane_polyhedron_sets_and_strategies() {
     let paper = PlannerParams {
         edge_margin: 0.0,
         boundary_overshoot: 0.0,
+        accessible_abduction: false,
         ..Default::default()
     };
     let plan = plan(&patches, &HandModel::default(), &paper).unwrap();
@@ -354,7 +355,12 @@ fn six_plane_polyhedron_sets_and_strategies() {
     // loses has a contact nearer than that to its face's true edge, measured here on the exact
     // polygon (the planner searched every thumb position, so no farther one fits).
     let margin = PlannerParams::default().contact_margin();
-    let valid = plan_default(&patches);
+    // (With the paper's abduction: the gains of accessible abduction are tests/abduction.rs's.)
+    let margins_only = PlannerParams {
+        accessible_abduction: false,
+        ..Default::default()
+    };
+    let valid = preshape::plan(&patches, &HandModel::default(), &margins_only).unwrap();
     assert_eq!((valid.graspable_sets(1), valid.graspable_sets(2)), (0, 1));
     let faces = solid.faces.clone();
     for g in &plan.grasps {

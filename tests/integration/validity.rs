@@ -197,7 +197,7 @@ fn penetrations(
 }
 
 /// Why a grasp is not physically valid, by the checks here; empty when it is.
-fn violations(
+pub(crate) fn violations(
     g: &PlannedGrasp,
     tris: &[([P3; 3], V3)],
     surface: &[P3],
@@ -311,8 +311,8 @@ fn contact_violations(g: &PlannedGrasp, tris: &[([P3; 3], V3)], margin: f64) -> 
 pub(crate) struct Planned {
     name: String,
     pub(crate) grasps: Vec<PlannedGrasp>,
-    tris: Vec<([P3; 3], V3)>,
-    surface: Vec<P3>,
+    pub(crate) tris: Vec<([P3; 3], V3)>,
+    pub(crate) surface: Vec<P3>,
 }
 
 pub(crate) fn plan_on(scene: &Scene, cfg: &PlannerConfig, with_obstacles: bool) -> Planned {

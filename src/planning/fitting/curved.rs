@@ -385,6 +385,7 @@ pub fn refine_abduction(
         (ideal[0] - ch.abduction).abs(),
         (ideal[1] - ch.abduction).abs(),
     ];
+    ch.ideal_abduction = ideal;
     Ok((ch, pre))
 }
 
