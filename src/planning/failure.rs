@@ -42,6 +42,17 @@ pub enum Failure {
     /// An aperture the strategy cannot open to.
     #[error("{0}")]
     Aperture(#[from] ApertureOutOfRange),
+    /// The preshape could not be placed at the normals' abduction, nor at any other the search
+    /// tried (`planner.accessible_abduction`).
+    #[error(
+        "{normal}; no other abduction places it either ({tried} tried over the joint's range)"
+    )]
+    AtNoAbduction {
+        /// Why not at the normals' abduction.
+        normal: Box<Failure>,
+        /// Other abductions tried.
+        tried: usize,
+    },
     /// No height band where every trajectory meets its feature.
     #[error("no aperture-plane height lets the fingertip trajectories overlap their features vertically")]
     NoVerticalOverlap,
@@ -144,11 +155,12 @@ impl Failure {
         )
     }
 
-    /// Whether the preshape could not be placed at all, so that another abduction might place it
+    /// Whether the preshape could not be placed, so that another abduction might place it
     /// (issue 16): no thumb position keeps every finger on its patch within its travel, an
-    /// aperture or abduction out of the hand's range. Not what verification finds once a
-    /// placement exists (a miss, an edge, a collision: searching abductions for those costs the
-    /// most and gained nothing on the shipped objects), nor friction or an unusable surface.
+    /// aperture or abduction out of the hand's range there (the aperture range moves with the
+    /// abduction). Not what verification finds once a placement exists (a miss, an edge, a
+    /// collision: searching abductions for those costs the most and gained nothing on the shipped
+    /// objects), nor friction or an unusable surface.
     pub fn is_inaccessible(&self) -> bool {
         matches!(
             self,

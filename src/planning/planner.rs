@@ -446,7 +446,9 @@ fn plan_set_timed(
     // Verification is what costs (the collision checks): abductions that place the preshape but
     // whose grasps verification refuses count against a budget.
     let mut refused = 0;
+    let mut tried = 0;
     for a in preshape_choice::other_abductions(&normal, hand) {
+        tried += 1;
         let mut best = match try_at(a, times) {
             Ok(g) => g,
             Err(f) if f.is_inaccessible() => continue,
@@ -471,7 +473,10 @@ fn plan_set_timed(
             plan_choice(set, strategy, on, times, full, params.fit_candidates).unwrap_or(best),
         );
     }
-    Err(why)
+    Err(Failure::AtNoAbduction {
+        normal: Box::new(why),
+        tried,
+    })
 }
 
 /// How much coarser the abduction search samples thumb positions than `sampling_resolution`.

@@ -129,6 +129,27 @@ fn polyhedron_two_feature_sets_beyond_the_papers_one_each_grasp_valid() {
     for g in with.grasps.iter().filter(|g| g.set.fingers.len() == 1) {
         assert!(g.abduction > 0.05, "{}: α {}", g.id, g.abduction);
     }
+    // A set no abduction places says so, with the normals' own reason first.
+    let failed = with
+        .attempts
+        .iter()
+        .find(|a| a.set.thumb == 5 && a.set.fingers == [2] && a.strategy == preshape::Strategy::P1)
+        .unwrap();
+    match &failed.result {
+        Err(preshape::details::failure::Failure::AtNoAbduction { normal, tried }) => {
+            assert!(*tried >= 5, "{tried}");
+            assert!(matches!(
+                **normal,
+                preshape::details::failure::Failure::NoFeasibleFit { .. }
+            ));
+            let text = failed.result.as_ref().unwrap_err().to_string();
+            assert!(
+                text.contains("no other abduction places it either"),
+                "{text}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
     // The same checker finds the paper's own edge-hugging grasps (no margin): it is not vacuous.
     let edge = PlannerParams {
         edge_margin: 0.0,

@@ -195,7 +195,13 @@ fn unreachable_and_unopposed_sets_fail_for_the_right_reason() {
     let plan = plan_default(&scene(&Solid::cuboid(0.2, 0.2, 0.1)));
     assert!(plan.grasps.is_empty());
     for a in &plan.attempts {
-        match &a.result {
+        // Too wide at the normals' abduction (0) and, abducting only shortening the reach, at
+        // every other the search tries.
+        let at_normals = match &a.result {
+            Err(Failure::AtNoAbduction { normal, .. }) => Err(normal.as_ref().clone()),
+            other => other.clone(),
+        };
+        match &at_normals {
             Err(Failure::Aperture(e)) => {
                 let max = if a.strategy == Strategy::P1 {
                     0.174_935
