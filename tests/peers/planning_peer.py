@@ -159,8 +159,15 @@ out["goal_no_data"] = goal(Object())
 for topic, msg in messages:
     bag_writers[topic].write(msg)
     time.sleep(0.3)
-time.sleep(1.5)
-before, lists_before = plans.take(N=100), lists.take(N=100)
+if mode == "continuous":
+    # Every pair of the bag planned (however long that takes here), then its GraspLists.
+    pairs = sum(1 for t, _ in messages if t.endswith("view_a/points"))
+    before = [take_one(plans) for _ in range(pairs)]
+    lists_before = [take_one(lists) for _ in range(pairs)]
+else:
+    # on_request: nothing may be planned, however long one waits; 1.5 s is what is checked.
+    time.sleep(1.5)
+    before, lists_before = plans.take(N=100), lists.take(N=100)
 out["plans_before_request"] = len(before)
 
 
