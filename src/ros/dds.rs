@@ -3,6 +3,9 @@
 
 use crate::ros::msgs::RosMessage;
 use crate::ros::RosError;
+use ros2_client::dds::rustdds::{DomainParticipant, Topic, TopicKind};
+use ros2_client::qos::History;
+use ros2_client::ros2::{policy, QosPolicies, QosPolicyBuilder};
 use ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 
 /// ROS_DOMAIN_ID and whether discovery stays on this host (ROS_LOCALHOST_ONLY=1 or
@@ -34,14 +37,48 @@ pub fn context() -> Result<Context, RosError> {
     Context::from_domain_participant(dp).map_err(|e| RosError::dds("ROS 2 context", e))
 }
 
+/// A ROS 2 node with the DDS participant under it. Topics are made on the participant itself
+/// ([`topic`]), so they carry the resource limits that ros2-client's QoS profiles cannot express.
+pub(crate) struct DdsNode {
+    node: ros2_client::Node,
+    name: NodeName,
+    participant: DomainParticipant,
+}
+
+impl DdsNode {
+    /// Node `name` with `options` on a new participant ([`context`]).
+    pub(crate) fn new(name: NodeName, options: NodeOptions) -> Result<Self, RosError> {
+        let ctx = context()?;
+        let participant = ctx.domain_participant();
+        let node = ctx
+            .new_node(name.clone(), options)
+            .map_err(|e| RosError::dds(format!("node {}", name.base_name()), e))?;
+        Ok(Self {
+            node,
+            name,
+            participant,
+        })
+    }
+}
+
+impl std::ops::Deref for DdsNode {
+    type Target = ros2_client::Node;
+    fn deref(&self) -> &Self::Target {
+        &self.node
+    }
+}
+
+impl std::ops::DerefMut for DdsNode {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.node
+    }
+}
+
 /// A plain node named `/name` for a command-line tool, on its own DDS participant.
-pub(crate) fn tool_node(name: &str) -> Result<ros2_client::Node, RosError> {
-    context()?
-        .new_node(
-            NodeName::new("/", name).map_err(|e| RosError::dds(format!("node name {name}"), e))?,
-            NodeOptions::new(),
-        )
-        .map_err(|e| RosError::dds(format!("node {name}"), e))
+pub(crate) fn tool_node(name: &str) -> Result<DdsNode, RosError> {
+    let node_name =
+        NodeName::new("/", name).map_err(|e| RosError::dds(format!("node name {name}"), e))?;
+    DdsNode::new(node_name, NodeOptions::new())
 }
 
 /// A multi-threaded tokio runtime with `workers` threads.
@@ -93,36 +130,92 @@ pub fn type_name(full: &str) -> MessageTypeName {
     MessageTypeName::new(pkg, name)
 }
 
-/// A topic of ROS 2 type `ty` on `node`.
+/// Which end of a topic an endpoint is: the two are bounded differently ([`topic`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum End {
+    Reader,
+    Writer,
+}
+
+/// Unacknowledged samples a reliable writer of keep-last `depth` may hold before a write waits
+/// (or fails, with no blocking time): room for a few periods of acknowledgement delay.
+pub(crate) fn writer_window(depth: usize) -> usize {
+    (4 * depth).max(8)
+}
+
+/// A topic of ROS 2 type `ty` on `node`, for the `end` that will be made on it.
+///
+/// Made on the participant, not through ros2-client, whose QoS profile has no resource limits,
+/// and readers and writers made on the topic with no QoS of their own take its limits. Without
+/// them RustDDS 0.15 lets a reliable writer hold 8192 samples no reader has acknowledged (one
+/// stalled subscriber of `~/labels/*` grew the node by 1.5 GB in a minute, and `play` grew by
+/// gigabytes when the node fell behind), and keeps 64 samples in every topic cache whatever the
+/// depth. So a reader's topic keeps `depth` samples and a writer's holds
+/// [`writer_window`]`(depth)`. RustDDS makes a full window wait for acknowledgements rather
+/// than drop the oldest sample as DDS's keep-last writers do, which is why the node's outputs
+/// are published without blocking ([`crate::ros::qos`]).
 pub(crate) fn topic(
-    node: &mut ros2_client::Node,
+    node: &mut DdsNode,
     name: &str,
     ty: &str,
     qos: &QosProfile,
-) -> Result<ros2_client::dds::rustdds::Topic, RosError> {
+    end: End,
+) -> Result<Topic, RosError> {
     let parsed = Name::parse(name).map_err(|e| RosError::topic(name, e))?;
-    node.create_topic(&parsed, type_name(ty), qos)
+    let dds_name = parsed.to_dds_name("rt", &node.name, "");
+    node.participant
+        .create_topic(
+            dds_name,
+            type_name(ty).dds_msg_type(),
+            &bounded(qos, end),
+            TopicKind::NoKey,
+        )
         .map_err(|e| RosError::topic(name, e))
+}
+
+/// `qos` as DDS policies, with the resource limits of its keep-last depth at `end`.
+pub(crate) fn bounded(qos: &QosProfile, end: End) -> QosPolicies {
+    let base = QosPolicies::from(qos);
+    let History::KeepLast { depth } = qos.history else {
+        return base;
+    };
+    let depth = depth.max(1);
+    let samples = match end {
+        End::Reader => depth,
+        End::Writer => writer_window(depth),
+    };
+    let samples = i32::try_from(samples).unwrap_or(i32::MAX);
+    base.modify_by(
+        &QosPolicyBuilder::new()
+            .resource_limits(policy::ResourceLimits {
+                max_samples: samples,
+                max_instances: 1,
+                max_samples_per_instance: samples,
+            })
+            .build(),
+    )
 }
 
 /// A subscription on `name` for messages of type `T` (its DDS type name from the .msg).
 pub(crate) fn subscribe<T: RosMessage + 'static>(
-    node: &mut ros2_client::Node,
+    node: &mut DdsNode,
     name: &str,
     qos: QosProfile,
 ) -> Result<ros2_client::Subscription<T>, RosError> {
-    let t = topic(node, name, T::TYPE_NAME, &qos)?;
+    let t = topic(node, name, T::TYPE_NAME, &qos, End::Reader)?;
     let made = node.create_subscription::<T>(&t, None);
     made.map_err(|e| endpoint_error(name, "subscribing", e))
 }
 
-/// A publisher on `name` for messages of type `T`.
+/// A publisher of one of the node's outputs on `name`, for messages of type `T`: it never waits
+/// for a subscriber ([`crate::ros::qos::never_waiting`]).
 pub(crate) fn publisher<T: RosMessage>(
-    node: &mut ros2_client::Node,
+    node: &mut DdsNode,
     name: &str,
     qos: QosProfile,
 ) -> Result<ros2_client::Publisher<T>, RosError> {
-    let t = topic(node, name, T::TYPE_NAME, &qos)?;
+    let qos = crate::ros::qos::never_waiting(qos);
+    let t = topic(node, name, T::TYPE_NAME, &qos, End::Writer)?;
     let made = node.create_publisher::<T>(&t, None);
     made.map_err(|e| endpoint_error(name, "publishing", e))
 }

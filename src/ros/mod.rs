@@ -14,6 +14,7 @@ pub mod msgs;
 mod node;
 mod on_request;
 mod pairing;
+mod parameters;
 mod params;
 pub mod pointcloud;
 pub mod qos;

@@ -19,6 +19,7 @@ use crate::ros::on_request::{
     cancel_info, result_response, service_response, status_enum, Caller, Requests,
     ACTION_READS_PER_POLL,
 };
+use crate::ros::parameters::{self, Parameters};
 use crate::ros::params::{configure, declared_parameters, Mode, NodeParams, WireMapping};
 use crate::ros::requests::{CancelOutcome, ResultNow, Source};
 use crate::ros::session::{view_name, Arrival, Refusal, Session};
@@ -65,30 +66,18 @@ pub fn run(ros: &RosArgs) -> Result<(), RosError> {
     result
 }
 
-/// The node with rosout and the parameter services. Parameters are fixed while it runs: the
-/// validator accepts only the values the node started with.
-fn ros_node(ns: &str, name: &str, params: &NodeParams) -> Result<ros2_client::Node, RosError> {
-    let declared = declared_parameters(params);
-    let fixed = declared.clone();
+/// The node with rosout. Its parameters are declared for the graph and served by
+/// [`parameters::Services`], not by ros2-client, which would let any peer set `use_sim_time`
+/// and answer requests of any size.
+fn ros_node(ns: &str, name: &str, params: &NodeParams) -> Result<dds::DdsNode, RosError> {
     let mut options = NodeOptions::new()
         .enable_rosout(true)
-        .start_parameter_services(true)
-        .parameter_validator(Box::new(move |n: &str, v: &ros2_client::ParameterValue| {
-            if fixed.iter().any(|(fname, fv)| fname == n && fv == v) {
-                Ok(())
-            } else {
-                Err(format!(
-                    "{n} is fixed while the node runs: restart it with -p {n}:=VALUE"
-                ))
-            }
-        }));
-    for (n, v) in declared {
+        .start_parameter_services(false);
+    for (n, v) in declared_parameters(params) {
         options = options.declare_parameter(&n, v);
     }
     let node_name = NodeName::new(ns, name).map_err(|e| RosError::dds("node name", e))?;
-    dds::context()?
-        .new_node(node_name, options)
-        .map_err(|e| RosError::dds("node", e))
+    dds::DdsNode::new(node_name, options)
 }
 
 type PlanningServer = Server<GraspPlanningRequest, GraspPlanningResponse>;
@@ -112,6 +101,8 @@ struct Endpoints {
     service: PlanningServer,
     /// `~/grasp_planning`.
     action: PlanningAction,
+    /// `~/get_parameters`, `~/set_parameters`, …
+    parameter_services: parameters::Services,
 }
 
 /// The RPC-over-DDS mapping the service and the action speak (`service_mapping`).
@@ -124,7 +115,7 @@ fn service_mapping(params: &NodeParams) -> ServiceMapping {
 
 impl Endpoints {
     fn new(
-        node: &mut ros2_client::Node,
+        node: &mut dds::DdsNode,
         params: &NodeParams,
         resolve: &dyn Fn(&str) -> String,
     ) -> Result<Self, RosError> {
@@ -165,6 +156,9 @@ impl Endpoints {
                 },
             )
             .map_err(|e| RosError::dds("action ~/grasp_planning", e))?;
+        // rclcpp's parameter services QoS (rmw_qos_profile_parameters: reliable, keep last 1000).
+        let parameter_services =
+            parameters::Services::new(node, ServiceMapping::Enhanced, qos::reliable(1000))?;
         Ok(Endpoints {
             tf_static: dds::subscribe(node, "/tf_static", qos::latched())?,
             tf: dds::subscribe(node, "/tf", qos::transforms())?,
@@ -191,31 +185,47 @@ impl Endpoints {
             labels,
             service,
             action,
+            parameter_services,
         })
     }
 
     /// Publishes a plan: GraspPlan, its grasps as moveit_msgs/Grasp, markers; for a pair of the
-    /// stream also the labelled views and the best grasp's hand.
-    fn publish(&self, out: PairOutput, grasps: GraspList, stream: bool) {
+    /// stream also the labelled views and the best grasp's hand. Returns the outputs a write
+    /// failed on: a subscriber that left the writer's window unacknowledged (stalled, or gone
+    /// without a word) costs it that sample, never the others their plans.
+    fn publish(&self, out: PairOutput, grasps: GraspList, stream: bool) -> Vec<&'static str> {
+        let mut failed = Vec::new();
+        let mut check = |what: &'static str, sent: bool| {
+            if !sent {
+                failed.push(what);
+            }
+        };
         // The best grasp's hand for RViz: its preshape and wrist, stamped as its plan.
         if let (true, Some(g)) = (stream, out.plan.grasps.first()) {
             let header = &out.grasp_plan.header;
             if let Some(p) = &self.best_joints {
-                let _ = p.publish(convert::preshape_joint_state(g, header));
+                check(
+                    "~/best_grasp/joint_states",
+                    p.publish(convert::preshape_joint_state(g, header)).is_ok(),
+                );
             }
             if let Some((p, frame)) = &self.best_tf {
-                let _ = p.publish(convert::wrist_transform(g, header, frame));
+                check(
+                    "/tf",
+                    p.publish(convert::wrist_transform(g, header, frame))
+                        .is_ok(),
+                );
             }
         }
-        // A subscriber that went away is no reason to stop serving the others.
-        let _ = self.plan.publish(out.grasp_plan);
-        let _ = self.grasps.publish(grasps);
-        let _ = self.markers.publish(out.markers);
+        check("~/grasp_plan", self.plan.publish(out.grasp_plan).is_ok());
+        check("~/grasps", self.grasps.publish(grasps).is_ok());
+        check("~/markers", self.markers.publish(out.markers).is_ok());
         if stream {
             for (p, l) in self.labels.iter().zip(out.labels) {
-                let _ = p.publish(l);
+                check("~/labels/*", p.publish(l).is_ok());
             }
         }
+        failed
     }
 }
 
@@ -242,7 +252,7 @@ const MAX_WARNED_TRANSFORMS: usize = 100;
 /// The event loop: transforms and clouds into the session, pairs to the worker, requests
 /// served, results out.
 async fn serve(
-    mut node: ros2_client::Node,
+    mut node: dds::DdsNode,
     io: &Endpoints,
     params: &NodeParams,
     worker: &Worker,
@@ -255,11 +265,12 @@ async fn serve(
         ($lvl:ident, $($arg:tt)+) => {{
             let text = format!($($arg)+);
             eprintln!("[preshape] {text}");
-            ros2_client::rosout!(node, ros2_client::ros2::LogLevel::$lvl, "{}", text);
+            ros2_client::rosout!(*node, ros2_client::ros2::LogLevel::$lvl, "{}", text);
         }};
     }
     let mut session = Session::new(&params.session());
     let mut requests = Requests::new(params);
+    let parameters = Parameters::new(declared_parameters(params));
     let mut tf_warned = HashSet::new();
     let mut limit = LogLimit::default();
     // A line of kind `key` at most once a second, saying how many like it were not logged.
@@ -275,7 +286,8 @@ async fn serve(
     let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
     let mut shutdown = dds::Shutdown::listen()?;
     // ros2-client's action server reads without waiting (its async wrapper waits on result
-    // requests without bound and keeps unknown ones): poll it, 100 times a second.
+    // requests without bound and keeps unknown ones): poll it, and the parameter services,
+    // 100 times a second.
     let mut action_tick = tokio::time::interval(std::time::Duration::from_millis(10));
     action_tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let answer_goal = |requests: &mut Requests, id: GoalId, a: Arc<Answer>| {
@@ -361,6 +373,11 @@ async fn serve(
                 },
             },
             _ = action_tick.tick() => {
+                for why in io.parameter_services.serve(&parameters) {
+                    if let Some(more) = once_a_second("parameters") {
+                        say!(Warn, "{why}{more}");
+                    }
+                }
                 for _ in 0..ACTION_READS_PER_POLL {
                     let Ok(Some((req, g))) = io.action.receive_goal() else { break };
                     let reply = |accepted: bool| SendGoalResponse { accepted, stamp: Time::now() };
@@ -432,7 +449,10 @@ async fn serve(
                             let n = out.grasp_plan.grasps.len();
                             let list = GraspList { header: out.grasp_plan.header.clone(), grasps: answer.grasps.clone() };
                             let stream = matches!(source, Source::Stream(_));
-                            io.publish(out, list, stream);
+                            let failed = io.publish(out, list, stream);
+                            if let (Some(what), Some(more)) = (failed.first(), once_a_second("unsent")) {
+                                say!(Warn, "{what} not sent ({} of this plan's outputs): a subscriber acknowledges nothing (stalled?){more}", failed.len());
+                            }
                             if let Some(more) = once_a_second("plan") {
                                 match source {
                                     Source::Stream(_) => say!(Info, "plan {published} of {pairs} pairs: {n} grasps{more}"),

@@ -5,26 +5,33 @@ use ros2_client::QosProfile;
 
 /// Reliable, volatile, keeping the last `depth` samples.
 pub fn reliable(depth: i32) -> QosProfile {
-    let q = QosPolicyBuilder::new()
-        .reliability(policy::Reliability::Reliable {
-            max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
-        })
-        .history(policy::History::KeepLast { depth })
-        .durability(policy::Durability::Volatile)
-        .build();
-    (&q).into()
+    keep_last(depth, policy::Durability::Volatile)
 }
 
 /// Reliable and transient local, keeping the last `depth` samples for late joiners.
 fn transient_local(depth: i32) -> QosProfile {
+    keep_last(depth, policy::Durability::TransientLocal)
+}
+
+/// Reliable, keeping the last `depth` samples; a write waits up to 100 ms for room.
+/// [`crate::ros::dds::topic`] adds the resource limits that bound what each end holds.
+fn keep_last(depth: i32, durability: policy::Durability) -> QosProfile {
     let q = QosPolicyBuilder::new()
         .reliability(policy::Reliability::Reliable {
             max_blocking_time: ros2_client::ros2::Duration::from_millis(100),
         })
         .history(policy::History::KeepLast { depth })
-        .durability(policy::Durability::TransientLocal)
+        .durability(durability)
         .build();
     (&q).into()
+}
+
+/// `q` for one of the node's outputs: a write that finds the writer's window full of samples
+/// some subscriber has not acknowledged fails at once instead of waiting. A stalled subscriber
+/// then costs the node lost outputs, logged, never a stalled event loop; RustDDS 0.15 has no
+/// keep-last writer that would drop the oldest sample instead.
+pub fn never_waiting(q: QosProfile) -> QosProfile {
+    q.reliability_reliable(ros2_client::qos::WhenFull::Fail)
 }
 
 /// What tf2's static broadcaster publishes `/tf_static` with, so a late subscriber still gets

@@ -31,6 +31,17 @@ BUILTIN = {
     ("action_msgs", "GoalStatusArray"): ("msg", "action_msgs/GoalStatus[] status_list"),
     ("action_msgs", "CancelGoal_Request"): ("srv", "action_msgs/GoalInfo goal_info"),
     ("action_msgs", "CancelGoal_Response"): ("srv", "int8 return_code\naction_msgs/GoalInfo[] goals_canceling"),
+    # The parameter services every ROS 2 node serves (rcl_interfaces, Jazzy).
+    ("rcl_interfaces", "ParameterValue"): ("msg", "uint8 type\nbool bool_value\nint64 integer_value\n"
+                                           "float64 double_value\nstring string_value\nbyte[] byte_array_value\n"
+                                           "bool[] bool_array_value\nint64[] integer_array_value\n"
+                                           "float64[] double_array_value\nstring[] string_array_value"),
+    ("rcl_interfaces", "Parameter"): ("msg", "string name\nrcl_interfaces/ParameterValue value"),
+    ("rcl_interfaces", "SetParametersResult"): ("msg", "bool successful\nstring reason"),
+    ("rcl_interfaces", "SetParameters_Request"): ("srv", "rcl_interfaces/Parameter[] parameters"),
+    ("rcl_interfaces", "SetParameters_Response"): ("srv", "rcl_interfaces/SetParametersResult[] results"),
+    ("rcl_interfaces", "GetParameters_Request"): ("srv", "string[] names"),
+    ("rcl_interfaces", "GetParameters_Response"): ("srv", "rcl_interfaces/ParameterValue[] values"),
 }
 
 

@@ -35,14 +35,20 @@ pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), Ros
 }
 
 fn echo_as<T: serde::de::DeserializeOwned + serde::Serialize + 'static>(
-    mut node: ros2_client::Node,
+    mut node: dds::DdsNode,
     ty: &str,
     rt: tokio::runtime::Runtime,
     topic: &str,
     count: usize,
     timeout: f64,
 ) -> Result<(), RosError> {
-    let t = dds::topic(&mut node, topic, ty, &qos::for_tool(topic))?;
+    let t = dds::topic(
+        &mut node,
+        topic,
+        ty,
+        &qos::for_tool(topic),
+        dds::End::Reader,
+    )?;
     let sub = node
         .create_subscription::<T>(&t, None)
         .map_err(|e| RosError::topic(topic, e))?;

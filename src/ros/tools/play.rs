@@ -36,7 +36,13 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
     let mut node = dds::tool_node("preshape_play")?;
     let mut senders: std::collections::HashMap<String, Sender> = std::collections::HashMap::new();
     for (name, schema_name) in &channels {
-        let topic = dds::topic(&mut node, name, schema_name, &qos::for_tool(name))?;
+        let topic = dds::topic(
+            &mut node,
+            name,
+            schema_name,
+            &qos::for_tool(name),
+            dds::End::Writer,
+        )?;
         let sender: Option<Sender> = with_known_type!(schema_name.as_str(), T => {
             let p = node.create_publisher::<T>(&topic, None).map_err(|e| RosError::topic(name, e))?;
             Some(Box::new(move |data: &[u8]| {

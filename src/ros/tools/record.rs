@@ -18,7 +18,13 @@ pub fn record(
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<BagMessage>();
     let _guard = rt.enter();
     for (topic, ty) in topics {
-        let t = dds::topic(&mut node, topic, ty, &qos::for_tool(topic))?;
+        let t = dds::topic(
+            &mut node,
+            topic,
+            ty,
+            &qos::for_tool(topic),
+            dds::End::Reader,
+        )?;
         with_known_type!(ty.as_str(), T => {
             let sub = node.create_subscription::<T>(&t, None).map_err(|e| RosError::topic(topic, e))?;
             let (tx, topic) = (tx.clone(), topic.clone());

@@ -1,0 +1,69 @@
+"""Peers that are not friendly, from an independent DDS implementation (Cyclone DDS), each in a
+private network namespace with the node:
+- a subscriber that stops reading must neither grow the node nor stop it (issue 14, item 3): a
+  Cyclone peer feeds the cuboid's pair at 10 Hz (stamped now) and counts the plans, a second one
+  subscribes reliably to ~/labels/* and never reads (a reliable reader with a full history
+  acknowledges nothing). Before the fix the node's writers kept every unacknowledged labelled
+  cloud: 20 MB to 778 MB in 30 s;
+- the parameter services (item 6): use_sim_time set by a peer is refused like every other
+  parameter (it used to be accepted and read back true), and one SetParameters request of
+  100 000 parameters gets an empty answer, a reason in the log, and bounded memory."""
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = ROOT / "target" / "release" / "preshape"
+CYCLONE = """<CycloneDDS><Domain><General><Interfaces><NetworkInterface name="lo"/></Interfaces></General>
+<Internal><SocketReceiveBufferSize min="8MB"/></Internal></Domain></CycloneDDS>"""
+RATE, SECONDS = 10, 20
+# The node plans 256 x 256 pairs in ~55 MB; what a stalled subscriber may add is its writers'
+# windows (8 labelled clouds of ~1.3 MB per view) and the heap's slack.
+MAX_RSS_KIB = 150 * 1024
+
+
+def in_namespace(tmp_path, peer_commands):
+    """Runs the node and `peer_commands` (shell, $N the node's pid) in a private network
+    namespace; returns the last peer's JSON line and the node's log."""
+    log = tmp_path / "node.log"
+    script = (
+        "ip link set lo up && ip link set lo multicast on && "
+        f"{BIN} node > {log} 2>&1 & N=$!; {peer_commands}; R=$?; "
+        "kill -INT $N; wait $N; exit $R"
+    )
+    env = dict(os.environ, CYCLONEDDS_URI=CYCLONE, PYTHONPATH=str(ROOT / "tests/peers"), ROS_DISTRO="jazzy",
+               RUST_LOG="error")
+    env.pop("ROS_DOMAIN_ID", None)
+    out = subprocess.run(["unshare", "-n", "sh", "-c", script], capture_output=True, text=True, env=env, timeout=180)
+    text = log.read_text()
+    assert out.returncode == 0, out.stderr[-3000:] + text
+    return json.loads(out.stdout.strip().splitlines()[-1]), text
+
+
+def test_a_stalled_subscriber_neither_grows_nor_stops_the_node(tmp_path):
+    assert BIN.exists(), "build with cargo build --release first"
+    peer = f"{sys.executable} {ROOT / 'tests/peers/load_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
+    run, text = in_namespace(tmp_path, f"{peer} $N {RATE} {SECONDS} --stall & S=$!; "
+                                       f"{peer} $N {RATE} {SECONDS}; R=$?; kill $S; (exit $R)")
+    assert run["sent"] >= RATE * SECONDS * 0.8, run
+    # Every pair planned and its plan delivered: the stalled reader holds up only its own topic.
+    assert run["plans"] >= run["sent"] * 0.95, run
+    assert max(run["rss_kib"]) < MAX_RSS_KIB, run["rss_kib"]
+    # The node says why the labelled clouds stop.
+    assert "~/labels/* not sent" in text and "acknowledges nothing" in text, text
+
+
+def test_parameter_services_refuse_use_sim_time_and_bound_a_flood(tmp_path):
+    assert BIN.exists(), "build with cargo build --release first"
+    run, text = in_namespace(tmp_path, f"{sys.executable} {ROOT / 'tests/peers/param_peer.py'} $N 100000")
+    (ok, reason), = run["use_sim_time_set"]
+    assert not ok and "use_sim_time is refused" in reason, run
+    # Read back: still false (type 1, bool), and the node's own parameters answer.
+    assert run["read_back"] == [[1, False, ""], [4, False, "continuous"]], run
+    assert run["flood_results"] == 0, run
+    assert "set_parameters request of 100000 names refused" in text, text
+    assert max(run["rss_after_kib"]) < MAX_RSS_KIB, run
+    assert run["still_serving"] == ["continuous"], run
