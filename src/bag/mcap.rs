@@ -181,10 +181,16 @@ impl BagWriter<std::io::BufWriter<std::fs::File>> {
     }
 }
 
+/// Bytes of messages per chunk. The writer keeps an index entry per chunk for the summary, so
+/// its memory grows with the chunk count: at the mcap crate's 1 MiB a 256 × 256 cloud filled a
+/// chunk, and a 6000-pair replay held 10 MB more than a 600-pair one. 8 MiB holds a few pairs.
+const CHUNK_SIZE: u64 = 8 << 20;
+
 impl<W: Write + Seek> BagWriter<W> {
     /// A new bag written to `w`.
     pub fn new(w: W) -> Result<Self, BagError> {
         let w = mcap::WriteOptions::new()
+            .chunk_size(Some(CHUNK_SIZE))
             .profile("ros2")
             .library("preshape")
             .create(w)?;

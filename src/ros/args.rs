@@ -16,6 +16,8 @@ pub struct RosArgs {
     pub params: Vec<(String, Value)>,
     /// `--params-file FILE`s, in order.
     pub params_files: Vec<String>,
+    /// `--enclave NAME`: the SROS2 enclave (ROS_SECURITY_ENCLAVE_OVERRIDE wins).
+    pub enclave: Option<String>,
 }
 
 /// ROS arguments or a parameter file that do not say what they must, with the reason.
@@ -66,7 +68,10 @@ pub fn parse(args: &[String]) -> Result<RosArgs, ArgsError> {
             "--params-file" => r
                 .params_files
                 .push(it.next().ok_or("--params-file needs a file")?.clone()),
-            "--log-level" | "--enclave" => {
+            "--enclave" | "-e" => {
+                r.enclave = Some(it.next().ok_or("--enclave needs a name")?.clone());
+            }
+            "--log-level" => {
                 it.next();
             }
             other => return Err(format!("unknown ROS argument {other:?}").into()),

@@ -26,12 +26,80 @@ pub fn dds_environment() -> Result<(u16, bool), RosError> {
     Ok((domain, local))
 }
 
+/// The files of an SROS2 enclave, as `ros2 security create_enclave` writes them.
+const ENCLAVE_FILES: [&str; 6] = [
+    "identity_ca.cert.pem",
+    "cert.pem",
+    "key.pem",
+    "permissions_ca.cert.pem",
+    "governance.p7s",
+    "permissions.p7s",
+];
+
+/// SROS2 as rcl reads it: with `ROS_SECURITY_ENABLE=true`, the enclave directory
+/// `$ROS_SECURITY_KEYSTORE/enclaves/<enclave>`, the enclave from
+/// `ROS_SECURITY_ENCLAVE_OVERRIDE`, else `--enclave`, else `/`. With
+/// `ROS_SECURITY_STRATEGY=Enforce` a missing keystore or file is an error; otherwise
+/// (Permissive, rcl's default) the participant runs without security and says so.
+pub fn security_enclave(enclave: Option<&str>) -> Result<Option<std::path::PathBuf>, RosError> {
+    let var = |n: &str| std::env::var(n).ok().filter(|v| !v.is_empty());
+    if var("ROS_SECURITY_ENABLE").as_deref() != Some("true") {
+        return Ok(None);
+    }
+    let enforce = var("ROS_SECURITY_STRATEGY").as_deref() == Some("Enforce");
+    let missing = |why: String| match enforce {
+        true => Err(RosError::Security(why)),
+        false => {
+            eprintln!("[preshape] SROS2 (Permissive): {why}; running without security");
+            Ok(None)
+        }
+    };
+    let Some(keystore) = var("ROS_SECURITY_KEYSTORE") else {
+        return missing("ROS_SECURITY_KEYSTORE is not set".into());
+    };
+    let enclave = var("ROS_SECURITY_ENCLAVE_OVERRIDE")
+        .or(enclave.map(str::to_string))
+        .unwrap_or_else(|| "/".into());
+    if !enclave.starts_with('/') || enclave.split('/').any(|p| p == "..") {
+        return Err(RosError::Security(format!(
+            "enclave {enclave:?} is not an absolute name"
+        )));
+    }
+    let dir = std::path::Path::new(&keystore)
+        .join("enclaves")
+        .join(enclave.trim_start_matches('/'));
+    let absent: Vec<&str> = ENCLAVE_FILES
+        .iter()
+        .copied()
+        .filter(|f| !dir.join(f).is_file())
+        .collect();
+    if !absent.is_empty() {
+        return missing(format!(
+            "enclave {enclave} ({}) lacks {}",
+            dir.display(),
+            absent.join(", ")
+        ));
+    }
+    Ok(Some(dir))
+}
+
 /// A ROS 2 context on a new DDS participant in the environment's domain.
 pub fn context() -> Result<Context, RosError> {
+    context_in(None)
+}
+
+/// A ROS 2 context on a new DDS participant in the environment's domain, an authenticated
+/// one in `enclave` (or the environment's) when SROS2 is enabled ([`security_enclave`]).
+pub fn context_in(enclave: Option<&str>) -> Result<Context, RosError> {
     let (domain, local) = dds_environment()?;
     let mut b = ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain);
     if local {
         b = b.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+    }
+    if let Some(dir) = security_enclave(enclave)? {
+        use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles as Files;
+        // sros2 writes the enclave's key unencrypted.
+        b = b.builtin_security(Files::with_ros_default_names(dir, String::new()));
     }
     let dp = b.build().map_err(|e| RosError::dds("DDS participant", e))?;
     Context::from_domain_participant(dp).map_err(|e| RosError::dds("ROS 2 context", e))
@@ -46,9 +114,13 @@ pub(crate) struct DdsNode {
 }
 
 impl DdsNode {
-    /// Node `name` with `options` on a new participant ([`context`]).
-    pub(crate) fn new(name: NodeName, options: NodeOptions) -> Result<Self, RosError> {
-        let ctx = context()?;
+    /// Node `name` with `options` on a new participant ([`context_in`] `enclave`).
+    pub(crate) fn new(
+        name: NodeName,
+        options: NodeOptions,
+        enclave: Option<&str>,
+    ) -> Result<Self, RosError> {
+        let ctx = context_in(enclave)?;
         let participant = ctx.domain_participant();
         let node = ctx
             .new_node(name.clone(), options)
@@ -78,7 +150,7 @@ impl std::ops::DerefMut for DdsNode {
 pub(crate) fn tool_node(name: &str) -> Result<DdsNode, RosError> {
     let node_name =
         NodeName::new("/", name).map_err(|e| RosError::dds(format!("node name {name}"), e))?;
-    DdsNode::new(node_name, NodeOptions::new())
+    DdsNode::new(node_name, NodeOptions::new(), None)
 }
 
 /// A multi-threaded tokio runtime with `workers` threads.
@@ -138,9 +210,10 @@ pub(crate) enum End {
 }
 
 /// Unacknowledged samples a reliable writer of keep-last `depth` may hold before a write waits
-/// (or fails, with no blocking time): room for a few periods of acknowledgement delay.
+/// (or fails, with no blocking time): its depth, as a DDS keep-last history holds, but at least
+/// 8, room for a few periods of acknowledgement delay on the two-deep cloud topics.
 pub(crate) fn writer_window(depth: usize) -> usize {
-    (4 * depth).max(8)
+    depth.max(8)
 }
 
 /// A topic of ROS 2 type `ty` on `node`, for the `end` that will be made on it.
@@ -150,7 +223,7 @@ pub(crate) fn writer_window(depth: usize) -> usize {
 /// them RustDDS 0.15 lets a reliable writer hold 8192 samples no reader has acknowledged (one
 /// stalled subscriber of `~/labels/*` grew the node by 1.5 GB in a minute, and `play` grew by
 /// gigabytes when the node fell behind), and keeps 64 samples in every topic cache whatever the
-/// depth. So a reader's topic keeps `depth` samples and a writer's holds
+/// depth. So a reader's topic keeps `depth` samples and a writer's window is
 /// [`writer_window`]`(depth)`. RustDDS makes a full window wait for acknowledgements rather
 /// than drop the oldest sample as DDS's keep-last writers do, which is why the node's outputs
 /// are published without blocking ([`crate::ros::qos`]).

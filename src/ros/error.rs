@@ -31,6 +31,10 @@ pub enum RosError {
     /// `ROS_DOMAIN_ID` that is not a domain id.
     #[error("ROS_DOMAIN_ID={0} is not a domain id (0..=232)")]
     DomainId(String),
+    /// SROS2 asked for (`ROS_SECURITY_ENABLE=true`) with `ROS_SECURITY_STRATEGY=Enforce`, and
+    /// the keystore or the enclave's files are not there.
+    #[error("SROS2 (ROS_SECURITY_STRATEGY=Enforce): {0}")]
+    Security(String),
     /// The DDS layer refused something: the participant, a node, the spinner.
     #[error("{what}: {reason}")]
     Dds {

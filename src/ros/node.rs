@@ -41,7 +41,7 @@ use std::sync::Arc;
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(ros: &RosArgs) -> Result<(), RosError> {
     let (name, ns, params) = configure(ros, "preshape")?;
-    let mut node = ros_node(&ns, &name, &params)?;
+    let mut node = ros_node(&ns, &name, &params, ros.enclave.as_deref())?;
     let resolve = |t: &str| args::resolve(t, &ns, &name, &ros.remaps);
     let io = Endpoints::new(&mut node, &params, &resolve)?;
     eprintln!(
@@ -69,7 +69,12 @@ pub fn run(ros: &RosArgs) -> Result<(), RosError> {
 /// The node with rosout. Its parameters are declared for the graph and served by
 /// [`parameters::Services`], not by ros2-client, which would let any peer set `use_sim_time`
 /// and answer requests of any size.
-fn ros_node(ns: &str, name: &str, params: &NodeParams) -> Result<dds::DdsNode, RosError> {
+fn ros_node(
+    ns: &str,
+    name: &str,
+    params: &NodeParams,
+    enclave: Option<&str>,
+) -> Result<dds::DdsNode, RosError> {
     let mut options = NodeOptions::new()
         .enable_rosout(true)
         .start_parameter_services(false);
@@ -77,7 +82,7 @@ fn ros_node(ns: &str, name: &str, params: &NodeParams) -> Result<dds::DdsNode, R
         options = options.declare_parameter(&n, v);
     }
     let node_name = NodeName::new(ns, name).map_err(|e| RosError::dds("node name", e))?;
-    dds::DdsNode::new(node_name, options)
+    dds::DdsNode::new(node_name, options, enclave)
 }
 
 type PlanningServer = Server<GraspPlanningRequest, GraspPlanningResponse>;

@@ -161,3 +161,45 @@ fn planning_request_parameters_are_checked_at_start() {
         refused_by(preshape_in_netns(&args), &args, why);
     }
 }
+
+/// SROS2 with `ROS_SECURITY_STRATEGY=Enforce`: the node and the tools refuse to start without
+/// their enclave's files, saying which are missing, rather than join the domain unauthenticated.
+#[test]
+fn enforced_security_without_an_enclave_is_refused() {
+    let dir = std::env::temp_dir().join(format!("preshape-sros2-{}", std::process::id()));
+    // A keystore with the enclave's directory but only its certificate.
+    std::fs::create_dir_all(dir.join("enclaves/preshape")).unwrap();
+    std::fs::write(dir.join("enclaves/preshape/cert.pem"), "not a certificate").unwrap();
+    let run = |args: &[&str], keystore: &std::path::Path| {
+        Command::new("unshare")
+            .args(["-n", "timeout", "20", env!("CARGO_BIN_EXE_preshape")])
+            .args(args)
+            .env("ROS_SECURITY_ENABLE", "true")
+            .env("ROS_SECURITY_STRATEGY", "Enforce")
+            .env("ROS_SECURITY_KEYSTORE", keystore)
+            .output()
+            .expect("unshare runs (root, util-linux)")
+    };
+    let node = ["node", "--ros-args", "--enclave", "/preshape"];
+    refused_by(
+        run(&node, &dir),
+        &node,
+        "lacks identity_ca.cert.pem, key.pem",
+    );
+    let echo = [
+        "echo",
+        "/preshape/grasp_plan",
+        "--count",
+        "1",
+        "--timeout",
+        "1",
+    ];
+    refused_by(run(&echo, &dir), &echo, "enclave / (");
+    let away = dir.join("nowhere");
+    refused_by(
+        run(&node, &away),
+        &node,
+        "SROS2 (ROS_SECURITY_STRATEGY=Enforce)",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

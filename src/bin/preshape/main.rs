@@ -148,6 +148,11 @@ enum BagCommand {
 
 fn main() -> std::process::ExitCode {
     keep_freed_memory();
+    // The DDS layer's log (authentication, discovery, malformed packets), only when asked for:
+    // its error lines would otherwise follow every odd packet a peer sends.
+    if std::env::var_os("RUST_LOG").is_some() {
+        env_logger::Builder::from_default_env().init();
+    }
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
