@@ -62,6 +62,8 @@ struct Run {
     node_after_warm_up_kib: u64,
     node_end_kib: u64,
     play_peak_anon_kib: u64,
+    /// The node's RSS every 10 s from the first plan, MB.
+    node_by_10s: Vec<u64>,
 }
 
 fn run(rate: f64, seconds: f64) -> Run {
@@ -158,6 +160,11 @@ fn run(rate: f64, seconds: f64) -> Run {
         node_after_warm_up_kib: after_warm_up,
         node_end_kib: at_end,
         play_peak_anon_kib: play_peak,
+        node_by_10s: (0..)
+            .map(|k| first + 10.0 * k as f64)
+            .take_while(|t| *t <= end)
+            .filter_map(|t| rss.iter().find(|(s, _)| *s >= t).map(|r| r.1 / 1024))
+            .collect(),
     }
 }
 
@@ -235,6 +242,10 @@ fn main() {
             r.node_end_kib as f64 / 1024.0,
             (r.node_end_kib as f64 / r.node_after_warm_up_kib.max(1) as f64 - 1.0) * 100.0,
             r.play_peak_anon_kib as f64 / 1024.0,
+        );
+        println!(
+            "          node RSS every 10 s from the first plan: {:?} MB",
+            r.node_by_10s
         );
     }
     println!("replay (no DDS), writing its output bag: peak anonymous memory by bag length");

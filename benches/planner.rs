@@ -84,7 +84,7 @@ fn bench(c: &mut Criterion) {
         .unwrap();
         let mut tf = preshape::ros::TfBuffer::default();
         for m in bag.iter().filter(|m| m.topic == "/tf_static") {
-            tf.add(&decode::<TFMessage>(&m.data).unwrap());
+            tf.add(&decode::<TFMessage>(&m.data).unwrap(), m.log_time, true);
         }
         let clouds: Vec<(CloudPoints, nalgebra::Isometry3<f64>)> =
             ["/striper/view_a/points", "/striper/view_b/points"]

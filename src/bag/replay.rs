@@ -105,7 +105,7 @@ pub fn replay_stream<W: Write + Seek, M: std::borrow::Borrow<BagMessage>>(
         if m.topic == "/tf_static" || m.topic == "/tf" {
             match decode::<TFMessage>(&m.data) {
                 Ok(t) => {
-                    for why in session.add_transforms(&t) {
+                    for why in session.add_transforms(&t, m.log_time, m.topic == "/tf_static") {
                         stats.reject(format!("{}: {why}", m.topic));
                     }
                 }

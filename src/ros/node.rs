@@ -328,12 +328,12 @@ async fn serve(
         tokio::select! {
             _ = shutdown.recv() => break,
             m = io.tf_static.async_take() => if let Ok((m, _)) = m {
-                for why in first_refusals(&mut tf_warned, session.add_transforms(&m)) {
+                for why in first_refusals(&mut tf_warned, session.add_transforms(&m, wall_ns(), true)) {
                     say!(Warn, "/tf_static: {why} (each pair of frames logged once, the first 100 pairs)");
                 }
             },
             m = io.tf.async_take() => if let Ok((m, _)) = m {
-                for why in first_refusals(&mut tf_warned, session.add_transforms(&m)) {
+                for why in first_refusals(&mut tf_warned, session.add_transforms(&m, wall_ns(), false)) {
                     say!(Warn, "/tf: {why} (each pair of frames logged once, the first 100 pairs)");
                 }
             },

@@ -137,9 +137,15 @@ impl Session {
         }
     }
 
-    /// Takes a `/tf_static` or `/tf` message; returns the transforms it refused.
-    pub fn add_transforms(&mut self, m: &TFMessage) -> Vec<RefusedTransform> {
-        self.tf.add(m)
+    /// Takes a `/tf_static` (`fixed`) or `/tf` message received at `received` (ns since the
+    /// epoch; the bag's log time in replay); returns the transforms it refused.
+    pub fn add_transforms(
+        &mut self,
+        m: &TFMessage,
+        received: u64,
+        fixed: bool,
+    ) -> Vec<RefusedTransform> {
+        self.tf.add(m, received, fixed)
     }
 
     /// The jumps back in time since the last call, (last pair's stamp, new cloud's) ns: each

@@ -1,16 +1,23 @@
 //! The transforms of `/tf_static` and `/tf`, kept as tf2 keeps them: child → parent, the latest
 //! wins, and transforms that are not poses refused with the reason. The buffer is bounded: at
-//! most [`MAX_FRAMES`] frames, names of at most [`MAX_FRAME_NAME`] bytes; a flood of new frame
-//! names is refused, not stored.
+//! most [`MAX_FRAMES`] frames, names of at most [`MAX_FRAME_NAME`] bytes. When it is full, a
+//! new frame takes the place of the `/tf` frame longest without an update if that one has had
+//! none for [`STALE_NS`] (tf2's cache time: its transform could no longer be looked up there
+//! either), and is refused otherwise. So a flood of new frame names is never stored beyond the
+//! bound, and keeps new frames out for at most 10 s after it stops; `/tf_static` frames are
+//! never displaced.
 
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 
 /// The most frames the buffer holds (a robot has hundreds).
 pub const MAX_FRAMES: usize = 10_000;
 /// The longest frame name kept, bytes.
 pub const MAX_FRAME_NAME: usize = 256;
+/// How long a `/tf` frame may go without an update before a new frame may take its place in a
+/// full buffer, ns: tf2's default cache time.
+pub const STALE_NS: u64 = 10_000_000_000;
 
 /// Why a transform was left out.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,7 +58,8 @@ impl std::fmt::Display for RefusedTransform {
             ),
             TfRefusal::TooManyFrames => write!(
                 f,
-                "transform {parent} -> {child} refused: already {MAX_FRAMES} frames"
+                "transform {parent} -> {child} refused: already {MAX_FRAMES} frames, \
+                 each updated within 10 s or static"
             ),
             TfRefusal::NameTooLong => write!(
                 f,
@@ -61,17 +69,31 @@ impl std::fmt::Display for RefusedTransform {
     }
 }
 
+/// A frame's latest transform to its parent.
+struct Link {
+    parent: String,
+    pose: Isometry3<f64>,
+    /// When it arrived, ns (the caller's clock).
+    received: u64,
+    /// From `/tf_static`.
+    fixed: bool,
+}
+
 /// Transforms child → parent, latest wins.
 #[derive(Default)]
 pub struct TfBuffer {
-    parent: HashMap<String, (String, Isometry3<f64>)>,
+    links: HashMap<String, Link>,
+    /// The `/tf` frames by arrival of their latest transform, oldest first.
+    by_arrival: BTreeSet<(u64, String)>,
 }
 
 impl TfBuffer {
-    /// Takes the message's transforms. Those that are not a pose (a non-finite number, or a
-    /// rotation quaternion that is not unit) are left out, and a reason for each is returned:
-    /// planning with them would give NaN patches and no grasp. tf2 ignores the same ones.
-    pub fn add(&mut self, m: &TFMessage) -> Vec<RefusedTransform> {
+    /// Takes the message's transforms, received at `received` (ns, any clock that does not go
+    /// back; the bag's log time in replay), from `/tf_static` when `fixed`. Those that are not a
+    /// pose (a non-finite number, or a rotation quaternion that is not unit) are left out, and a
+    /// reason for each is returned: planning with them would give NaN patches and no grasp.
+    /// tf2 ignores the same ones.
+    pub fn add(&mut self, m: &TFMessage, received: u64, fixed: bool) -> Vec<RefusedTransform> {
         let mut refused = Vec::new();
         for t in &m.transforms {
             let (tr, q) = (&t.transform.translation, &t.transform.rotation);
@@ -88,10 +110,6 @@ impl TfBuffer {
                 refused.push(refuse(TfRefusal::NameTooLong));
                 continue;
             }
-            if self.parent.len() >= MAX_FRAMES && !self.parent.contains_key(&child) {
-                refused.push(refuse(TfRefusal::TooManyFrames));
-                continue;
-            }
             let quat = Quaternion::new(q.w, q.x, q.y, q.z);
             let finite = [tr.x, tr.y, tr.z, q.w, q.x, q.y, q.z]
                 .iter()
@@ -106,9 +124,40 @@ impl TfBuffer {
                 Translation3::new(tr.x, tr.y, tr.z),
                 UnitQuaternion::from_quaternion(quat),
             );
-            self.parent.insert(child, (parent, iso));
+            if self.links.len() >= MAX_FRAMES && !self.links.contains_key(&child) {
+                match self.by_arrival.first() {
+                    Some((t, _)) if received.saturating_sub(*t) > STALE_NS => {
+                        if let Some((_, stale)) = self.by_arrival.pop_first() {
+                            self.links.remove(&stale);
+                        }
+                    }
+                    _ => {
+                        refused.push(refuse(TfRefusal::TooManyFrames));
+                        continue;
+                    }
+                }
+            }
+            if let Some(old) = self.links.get(&child) {
+                self.by_arrival.remove(&(old.received, child.clone()));
+            }
+            if !fixed {
+                self.by_arrival.insert((received, child.clone()));
+            }
+            let link = Link {
+                parent,
+                pose: iso,
+                received,
+                fixed,
+            };
+            self.links.insert(child, link);
         }
         refused
+    }
+
+    /// Frames held, and how many of them came from `/tf_static`.
+    pub fn frames(&self) -> (usize, usize) {
+        let fixed = self.links.values().filter(|l| l.fixed).count();
+        (self.links.len(), fixed)
     }
 
     /// The pose of `frame` in `target` (T_target_frame), following parents.
@@ -121,9 +170,9 @@ impl TfBuffer {
             if f == target {
                 return Some(acc);
             }
-            let (p, iso) = self.parent.get(&f)?;
-            acc = iso * acc;
-            f = p.clone();
+            let link = self.links.get(&f)?;
+            acc = link.pose * acc;
+            f = link.parent.clone();
         }
         None
     }
@@ -164,17 +213,21 @@ mod tests {
     fn transforms_that_are_not_poses_are_refused_with_reasons_and_chains_compose() {
         let h = std::f64::consts::FRAC_1_SQRT_2;
         let mut b = TfBuffer::default();
-        let refused = b.add(&TFMessage {
-            transforms: vec![
-                // base in world: 90° about z, then up 1 m.
-                tf("world", "/base", [0.0, 0.0, 1.0], [0.0, 0.0, h, h]),
-                // sensor in base: 0.5 m along base x; |q|² = 1.008, inside tf2's tolerance.
-                tf("base", "sensor", [0.5, 0.0, 0.0], [0.0, 0.0, 0.0, 1.004]),
-                tf("world", "zero", [0.0; 3], [0.0; 4]),
-                tf("world", "nan", [f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]),
-                tf("world", "long", [0.0; 3], [0.0, 0.0, 0.0, 1.02]),
-            ],
-        });
+        let refused = b.add(
+            &TFMessage {
+                transforms: vec![
+                    // base in world: 90° about z, then up 1 m.
+                    tf("world", "/base", [0.0, 0.0, 1.0], [0.0, 0.0, h, h]),
+                    // sensor in base: 0.5 m along base x; |q|² = 1.008, inside tf2's tolerance.
+                    tf("base", "sensor", [0.5, 0.0, 0.0], [0.0, 0.0, 0.0, 1.004]),
+                    tf("world", "zero", [0.0; 3], [0.0; 4]),
+                    tf("world", "nan", [f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]),
+                    tf("world", "long", [0.0; 3], [0.0, 0.0, 0.0, 1.02]),
+                ],
+            },
+            0,
+            false,
+        );
         assert_eq!(refused.len(), 3, "{refused:?}");
         for (why, frame) in refused.iter().zip(["zero", "nan", "long"]) {
             assert_eq!((why.parent.as_str(), why.child.as_str()), ("world", frame));
@@ -205,22 +258,66 @@ mod tests {
                 .map(|k| tf("world", &format!("f{k}"), [0.0; 3], one))
                 .collect(),
         };
-        let refused = b.add(&flood);
+        let refused = b.add(&flood, 0, false);
         assert_eq!(refused.len(), 50);
         assert!(refused.iter().all(|r| r.why == TfRefusal::TooManyFrames));
         assert!(refused[0].to_string().contains("already 10000 frames"));
         // Known frames still update; f0 now 1 m up.
-        assert!(b
-            .add(&TFMessage {
-                transforms: vec![tf("world", "f0", [0.0, 0.0, 1.0], one)],
-            })
-            .is_empty());
+        let up = |t| TFMessage {
+            transforms: vec![tf("world", "f0", [0.0, 0.0, t], one)],
+        };
+        assert!(b.add(&up(1.0), 0, false).is_empty());
         assert_eq!(b.lookup("f0", "world").unwrap().translation.z, 1.0);
         let long = "x".repeat(MAX_FRAME_NAME + 1);
-        let r = b.add(&TFMessage {
-            transforms: vec![tf("world", &long, [0.0; 3], one)],
-        });
+        let r = b.add(
+            &TFMessage {
+                transforms: vec![tf("world", &long, [0.0; 3], one)],
+            },
+            0,
+            false,
+        );
         assert_eq!(r[0].why, TfRefusal::NameTooLong);
         assert!(r[0].to_string().len() < 200);
+    }
+
+    #[test]
+    fn a_full_buffer_makes_room_from_tf_frames_gone_stale_never_from_static_ones() {
+        let one = [0.0, 0.0, 0.0, 1.0];
+        let frames = |from: usize, n: usize| TFMessage {
+            transforms: (from..from + n)
+                .map(|k| tf("world", &format!("f{k}"), [0.0; 3], one))
+                .collect(),
+        };
+        let camera = TFMessage {
+            transforms: vec![tf("world", "camera", [0.0, 0.0, 2.0], one)],
+        };
+        let s = 1_000_000_000u64;
+        // A flood of /tf names at t = 0 fills the buffer; the static camera frame is still
+        // kept, since it came first.
+        let mut b = TfBuffer::default();
+        assert!(b.add(&camera, 0, true).is_empty());
+        assert_eq!(b.add(&frames(0, MAX_FRAMES), 0, false).len(), 1);
+        assert_eq!(b.frames(), (MAX_FRAMES, 1));
+        // 5 s later a new frame is refused (the flood's are fresh), 11 s later it displaces the
+        // oldest flood frame, and a flood frame updated at 8 s is kept.
+        assert!(b.add(&frames(1, 1), 8 * s, false).is_empty());
+        let robot = TFMessage {
+            transforms: vec![tf("world", "robot", [1.0, 0.0, 0.0], one)],
+        };
+        assert_eq!(b.add(&robot, 5 * s, false)[0].why, TfRefusal::TooManyFrames);
+        assert!(b.add(&robot, 11 * s, false).is_empty());
+        assert_eq!(b.lookup("robot", "world").unwrap().translation.x, 1.0);
+        assert!(b.lookup("f0", "world").is_none());
+        assert!(b.lookup("f1", "world").is_some());
+        assert_eq!(b.lookup("camera", "world").unwrap().translation.z, 2.0);
+        assert_eq!(b.frames().0, MAX_FRAMES);
+        // A buffer full of static frames displaces none of them, however late.
+        let mut b = TfBuffer::default();
+        assert!(b.add(&frames(0, MAX_FRAMES), 0, true).is_empty());
+        assert_eq!(
+            b.add(&robot, 1000 * s, false)[0].why,
+            TfRefusal::TooManyFrames
+        );
+        assert_eq!(b.frames(), (MAX_FRAMES, MAX_FRAMES));
     }
 }

@@ -67,3 +67,17 @@ def test_parameter_services_refuse_use_sim_time_and_bound_a_flood(tmp_path):
     assert "set_parameters request of 100000 names refused" in text, text
     assert max(run["rss_after_kib"]) < MAX_RSS_KIB, run
     assert run["still_serving"] == ["continuous"], run
+
+
+def test_a_tf_flood_neither_grows_the_node_nor_blinds_it_for_long(tmp_path):
+    """Item 5: 20 000 new frame names on /tf, then 20 000 NaN transforms with new names. The
+    buffer keeps at most 10 000 frames, the NaN ones are refused and logged for the first 100
+    pairs of frames only; 11 s later (the flood's frames stale by tf2's cache time) the cuboid
+    bag's static frames displace them and its pair is planned."""
+    assert BIN.exists(), "build with cargo build --release first"
+    peer = f"{sys.executable} {ROOT / 'tests/peers/tf_flood_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
+    run, text = in_namespace(tmp_path, f"{peer} $N 20000 11")
+    assert max(run["rss_kib"] + [run["rss_after_kib"]]) < MAX_RSS_KIB, run
+    assert run["plan_grasps"] == 8, (run, text[-3000:])
+    refusals = [l for l in text.splitlines() if l.startswith("[preshape] /tf:")]
+    assert 0 < len(refusals) <= 110, len(refusals)
