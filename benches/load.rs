@@ -7,6 +7,9 @@
 //! Runs itself inside a private network namespace (`unshare -n`, as root), so no DDS packet
 //! leaves the machine.
 
+#[path = "support/netns.rs"]
+mod netns;
+
 use preshape::ros::msgs::preshape_msgs::msg::GraspPlan;
 use preshape::ros::msgs::RosMessage;
 use ros2_client::{NodeName, NodeOptions};
@@ -194,26 +197,7 @@ fn replay(frames: usize) -> (u64, f64) {
 }
 
 fn main() {
-    if std::env::args().any(|a| a == "--list") {
-        return; // cargo bench's discovery probe
-    }
-    if std::env::var("PRESHAPE_BENCH_NETNS").is_err() {
-        let me = std::env::current_exe().unwrap();
-        let status = Command::new("unshare")
-            .args([
-                "-n",
-                "sh",
-                "-c",
-                &format!(
-                    "ip link set lo up && ip link set lo multicast on && PRESHAPE_BENCH_NETNS=1 {}",
-                    me.display()
-                ),
-            ])
-            .env("RUST_LOG", "error")
-            .status()
-            .expect("unshare (root) runs the benchmark in a private network namespace");
-        std::process::exit(status.code().unwrap_or(1));
-    }
+    netns::run_inside_private_namespace();
     let rates: Vec<f64> = std::env::var("PRESHAPE_LOAD_RATES")
         .unwrap_or_else(|_| "10,30,100".into())
         .split(',')

@@ -3,6 +3,9 @@
 //! timings it reports). Runs itself inside a private network namespace (`unshare -n`, as root),
 //! so no DDS packet leaves the machine.
 
+#[path = "support/netns.rs"]
+mod netns;
+
 use preshape::ros::msgs::builtin_interfaces::msg::Time;
 use preshape::ros::msgs::preshape_msgs::msg::GraspPlan;
 use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
@@ -21,26 +24,7 @@ fn now() -> f64 {
 }
 
 fn main() {
-    if std::env::args().any(|a| a == "--list") {
-        return; // cargo bench's discovery probe
-    }
-    if std::env::var("PRESHAPE_BENCH_NETNS").is_err() {
-        let me = std::env::current_exe().unwrap();
-        let status = std::process::Command::new("unshare")
-            .args([
-                "-n",
-                "sh",
-                "-c",
-                &format!(
-                    "ip link set lo up && ip link set lo multicast on && PRESHAPE_BENCH_NETNS=1 {}",
-                    me.display()
-                ),
-            ])
-            .env("RUST_LOG", "error")
-            .status()
-            .expect("unshare (root) runs the benchmark in a private network namespace");
-        std::process::exit(status.code().unwrap_or(1));
-    }
+    netns::run_inside_private_namespace();
     let bag = preshape::bag::read(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/bags/cuboid.mcap"

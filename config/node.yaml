@@ -4,6 +4,9 @@
   ros__parameters:
     planning_frame: world
     cloud_topics: [/striper/view_a/points, /striper/view_b/points]
+    # Depth cameras' sensor_msgs/Image topics (16UC1 mm or 32FC1 m), views after the clouds,
+    # each with its CameraInfo on the sibling camera_info topic, e.g. [/camera/depth/image_rect_raw]
+    depth_topics: []
     pair_tolerance: 0.05          # s, largest stamp difference within a pair of views
     plan_single_view: false       # plan a view alone when its partner comes too late
     max_points: 1048576           # clouds with more points are refused

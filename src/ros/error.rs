@@ -25,8 +25,8 @@ pub enum RosError {
     /// Planner parameters out of their range.
     #[error("{0}")]
     Planner(#[from] ParamError),
-    /// `cloud_topics` set to an empty list.
-    #[error("parameter cloud_topics: at least one cloud topic")]
+    /// `cloud_topics` and `depth_topics` both empty.
+    #[error("parameters cloud_topics and depth_topics: at least one view")]
     NoCloudTopics,
     /// `ROS_DOMAIN_ID` that is not a domain id.
     #[error("ROS_DOMAIN_ID={0} is not a domain id (0..=232)")]

@@ -7,6 +7,7 @@
 pub mod args;
 pub mod convert;
 mod dds;
+pub mod depth;
 mod error;
 mod job;
 pub mod moveit;

@@ -5,6 +5,7 @@
 //! `~/grasp_planning` action (grasping_msgs/action/GraspPlanning), in either `mode`.
 
 use crate::ros::args::{self, RosArgs};
+use crate::ros::depth;
 use crate::ros::moveit::Answer;
 use crate::ros::msgs::grasping_msgs::action::{
     GraspPlanningFeedback, GraspPlanningGoal, GraspPlanningResult,
@@ -12,7 +13,7 @@ use crate::ros::msgs::grasping_msgs::action::{
 use crate::ros::msgs::moveit_msgs::msg::MoveItErrorCodes;
 use crate::ros::msgs::moveit_msgs::srv::{GraspPlanningRequest, GraspPlanningResponse};
 use crate::ros::msgs::preshape_msgs::msg::{GraspList, GraspPlan};
-use crate::ros::msgs::sensor_msgs::msg::{JointState, PointCloud2};
+use crate::ros::msgs::sensor_msgs::msg::{CameraInfo, Image, JointState, PointCloud2};
 use crate::ros::msgs::tf2_msgs::msg::TFMessage;
 use crate::ros::msgs::visualization_msgs::msg::MarkerArray;
 use crate::ros::on_request::{
@@ -90,8 +91,11 @@ type PlanningAction = ActionServer<GraspPlanningGoal, GraspPlanningResult, Grasp
 
 /// Every topic, service and action the node serves.
 struct Endpoints {
+    /// Every view's topic, the cloud topics first.
     cloud_topics: Vec<String>,
     clouds: Vec<Subscription<PointCloud2>>,
+    /// The depth views' images and camera infos, after the cloud views.
+    depths: Vec<(Subscription<Image>, Subscription<CameraInfo>)>,
     tf_static: Subscription<TFMessage>,
     tf: Subscription<TFMessage>,
     plan: Publisher<GraspPlan>,
@@ -124,13 +128,21 @@ impl Endpoints {
         params: &NodeParams,
         resolve: &dyn Fn(&str) -> String,
     ) -> Result<Self, RosError> {
-        let cloud_topics: Vec<String> = params.cloud_topics.iter().map(|t| resolve(t)).collect();
+        let cloud_topics: Vec<String> = params.view_topics().iter().map(|t| resolve(t)).collect();
         let mut clouds = Vec::new();
-        for t in &cloud_topics {
+        for t in &cloud_topics[..params.cloud_topics.len()] {
             clouds.push(dds::subscribe(node, t, qos::clouds())?);
         }
+        let mut depths = Vec::new();
+        for t in &cloud_topics[params.cloud_topics.len()..] {
+            let info = camera_info_topic(t);
+            depths.push((
+                dds::subscribe(node, t, qos::depth_images())?,
+                dds::subscribe(node, &info, qos::depth_images())?,
+            ));
+        }
         let mut labels = Vec::new();
-        for t in &params.cloud_topics {
+        for t in &params.view_topics() {
             let topic = resolve(&format!("~/labels/{}", view_name(t)));
             labels.push(dds::publisher(node, &topic, qos::clouds())?);
         }
@@ -187,6 +199,7 @@ impl Endpoints {
             },
             cloud_topics,
             clouds,
+            depths,
             labels,
             service,
             action,
@@ -289,6 +302,7 @@ async fn serve(
         })
     };
     let (mut pairs, mut rejected, mut published) = (0u64, 0u64, 0u64);
+    let mut camera_infos: Vec<Option<CameraInfo>> = vec![None; io.depths.len()];
     let mut shutdown = dds::Shutdown::listen()?;
     // ros2-client's action server reads without waiting (its async wrapper waits on result
     // requests without bound and keeps unknown ones): poll it, and the parameter services,
@@ -319,10 +333,34 @@ async fn serve(
     };
     loop {
         let take_any = async {
-            // Whichever view's cloud arrives first.
-            let futs: Vec<_> = (0..io.clouds.len())
-                .map(|i| Box::pin(async move { (i, io.clouds[i].async_take().await) }))
-                .collect();
+            // Whichever view's cloud or depth image arrives first.
+            type Next<'a> = std::pin::Pin<
+                Box<dyn std::future::Future<Output = (usize, Option<ViewMessage>)> + Send + 'a>,
+            >;
+            let n = io.clouds.len();
+            let mut futs: Vec<Next> = Vec::new();
+            for (i, c) in io.clouds.iter().enumerate() {
+                futs.push(Box::pin(async move {
+                    (
+                        i,
+                        c.async_take()
+                            .await
+                            .ok()
+                            .map(|(m, _)| ViewMessage::Cloud(m)),
+                    )
+                }));
+            }
+            for (k, (d, _)) in io.depths.iter().enumerate() {
+                futs.push(Box::pin(async move {
+                    (
+                        n + k,
+                        d.async_take()
+                            .await
+                            .ok()
+                            .map(|(m, _)| ViewMessage::Depth(m)),
+                    )
+                }));
+            }
             select_all(futs).await
         };
         tokio::select! {
@@ -338,7 +376,32 @@ async fn serve(
                 }
             },
             (view, m) = take_any => {
-                let Ok((cloud, _)) = m else { continue };
+                let cloud = match m {
+                    None => continue,
+                    Some(ViewMessage::Cloud(c)) => c,
+                    Some(ViewMessage::Depth(image)) => {
+                        let (_, infos) = &io.depths[view - io.clouds.len()];
+                        let info = &mut camera_infos[view - io.clouds.len()];
+                        // The latest camera info; drivers send one per image, or latched.
+                        while let Ok(Some((i, _))) = infos.take() {
+                            *info = Some(i);
+                        }
+                        let converted = match info {
+                            Some(i) => depth::cloud(&image, i, params.max_points).map_err(|e| e.to_string()),
+                            None => Err(format!("no sensor_msgs/CameraInfo yet on {}", camera_info_topic(&io.cloud_topics[view]))),
+                        };
+                        match converted {
+                            Ok(c) => c,
+                            Err(why) => {
+                                rejected += 1;
+                                if let Some(more) = once_a_second("refused") {
+                                    say!(Warn, "{} ({}): {why} [{rejected} rejected]{more}", io.cloud_topics[view], image.header.frame_id);
+                                }
+                                continue;
+                            }
+                        }
+                    }
+                };
                 let frame = cloud.header.frame_id.clone();
                 let arrival = session.add_cloud(view, cloud, wall_ns());
                 for (from, to) in session.take_time_jumps() {
@@ -511,6 +574,21 @@ impl LogLimit {
             }
         }
     }
+}
+
+/// A depth image topic's camera info, as image_transport pairs them: the sibling `camera_info`
+/// (`/camera/depth/image_rect_raw` → `/camera/depth/camera_info`).
+fn camera_info_topic(image: &str) -> String {
+    match image.rsplit_once('/') {
+        Some((ns, _)) => format!("{ns}/camera_info"),
+        None => "camera_info".into(),
+    }
+}
+
+/// What a view brought: a cloud, or a depth image still to be turned into one.
+enum ViewMessage {
+    Cloud(PointCloud2),
+    Depth(Image),
 }
 
 /// The first of several futures to finish (a small select_all, to avoid another dependency).

@@ -18,6 +18,9 @@ pub struct NodeParams {
     pub planning_frame: String,
     /// The striper views' cloud topics (remappable like any topic).
     pub cloud_topics: Vec<String>,
+    /// Depth cameras' sensor_msgs/Image topics (16UC1 mm or 32FC1 m), views after the cloud
+    /// topics; each with its sensor_msgs/CameraInfo on the sibling `camera_info` topic.
+    pub depth_topics: Vec<String>,
     /// Largest stamp difference within a pair, s.
     pub pair_tolerance: f64,
     /// Plan from one view when the other view's cloud comes too late to pair with it.
@@ -56,6 +59,7 @@ impl Default for NodeParams {
         NodeParams {
             planning_frame: s.planning_frame,
             cloud_topics: s.cloud_topics,
+            depth_topics: Vec::new(),
             pair_tolerance: s.pair_tolerance,
             plan_single_view: s.plan_single_view,
             max_points: s.max_points,
@@ -133,7 +137,7 @@ pub fn configure(
         .segmentation
         .validate()
         .map_err(|e| RosError::Params(e.to_string()))?;
-    if params.cloud_topics.is_empty() {
+    if params.cloud_topics.is_empty() && params.depth_topics.is_empty() {
         return Err(RosError::NoCloudTopics);
     }
     let t = params.pair_tolerance;
@@ -220,10 +224,19 @@ pub fn declared_parameters(params: &NodeParams) -> Vec<(String, ros2_client::Par
 }
 
 impl NodeParams {
+    /// Every view's topic: the cloud topics, then the depth image topics.
+    pub fn view_topics(&self) -> Vec<String> {
+        self.cloud_topics
+            .iter()
+            .chain(&self.depth_topics)
+            .cloned()
+            .collect()
+    }
+
     /// The session part: topics, frame, pairing and size limit.
     pub fn session(&self) -> SessionConfig {
         SessionConfig {
-            cloud_topics: self.cloud_topics.clone(),
+            cloud_topics: self.view_topics(),
             planning_frame: self.planning_frame.clone(),
             pair_tolerance: self.pair_tolerance,
             max_points: self.max_points,

@@ -45,6 +45,18 @@ pub fn clouds() -> QosProfile {
     reliable(2)
 }
 
+/// Depth images and their camera infos in: best effort, keeping the latest two, as
+/// rclcpp's sensor-data profile. A best-effort reader matches the reliable publishers some
+/// drivers have as well as the best-effort ones most use (a reliable reader would miss those).
+pub fn depth_images() -> QosProfile {
+    let q = QosPolicyBuilder::new()
+        .reliability(policy::Reliability::BestEffort)
+        .history(policy::History::KeepLast { depth: 2 })
+        .durability(policy::Durability::Volatile)
+        .build();
+    (&q).into()
+}
+
 /// `/tf`: transforms come fast and in bursts.
 pub fn transforms() -> QosProfile {
     reliable(100)

@@ -51,11 +51,13 @@ impl Default for SessionConfig {
 /// A view's short name from its topic: `/striper/view_a/points` → `view_a` (the labelled cloud
 /// goes out on `labels/<view>`).
 pub fn view_name(topic: &str) -> String {
+    // `/striper/view_a/points` → view_a; `/camera/depth/image_rect_raw` → camera.
+    let generic = |s: &str| s == "points" || s.starts_with("depth") || s.starts_with("image");
     topic
         .trim_matches('/')
         .split('/')
         .rev()
-        .find(|s| *s != "points")
+        .find(|s| !generic(s))
         .unwrap_or("view")
         .to_string()
 }

@@ -7,6 +7,7 @@ mod common;
 mod abduction;
 mod bags;
 mod curved;
+mod depth;
 mod friction;
 mod hostile;
 mod kinematics;

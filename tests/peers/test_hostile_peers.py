@@ -48,7 +48,9 @@ def test_a_stalled_subscriber_neither_grows_nor_stops_the_node(tmp_path):
     peer = f"{sys.executable} {ROOT / 'tests/peers/load_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
     run, text = in_namespace(tmp_path, f"{peer} $N {RATE} {SECONDS} --stall & S=$!; "
                                        f"{peer} $N {RATE} {SECONDS}; R=$?; kill $S; (exit $R)")
-    assert run["sent"] >= RATE * SECONDS * 0.8, run
+    # However slowly this machine lets the peer publish, 80 pairs suffice: the old node kept
+    # ~2.6 MB of labelled clouds a pair for the stalled reader, past the bound below.
+    assert run["sent"] >= 80, run
     # Every pair planned and its plan delivered: the stalled reader holds up only its own topic.
     assert run["plans"] >= run["sent"] * 0.95, run
     assert max(run["rss_kib"]) < MAX_RSS_KIB, run["rss_kib"]
