@@ -128,7 +128,8 @@ impl Endpoints {
         params: &NodeParams,
         resolve: &dyn Fn(&str) -> String,
     ) -> Result<Self, RosError> {
-        let cloud_topics: Vec<String> = params.view_topics().iter().map(|t| resolve(t)).collect();
+        let views = params.view_topics();
+        let cloud_topics: Vec<String> = views.iter().map(|t| resolve(t)).collect();
         let mut clouds = Vec::new();
         for t in &cloud_topics[..params.cloud_topics.len()] {
             clouds.push(dds::subscribe(node, t, qos::clouds())?);
@@ -142,7 +143,7 @@ impl Endpoints {
             ));
         }
         let mut labels = Vec::new();
-        for t in &params.view_topics() {
+        for t in &views {
             let topic = resolve(&format!("~/labels/{}", view_name(t)));
             labels.push(dds::publisher(node, &topic, qos::clouds())?);
         }

@@ -181,16 +181,14 @@ impl Parameters {
     }
 }
 
-type Srv<Q, A> = Server<Q, A>;
-
 /// The six parameter services on DDS.
 pub struct Services {
-    get: Srv<GetParametersRequest, GetParametersResponse>,
-    types: Srv<GetParameterTypesRequest, GetParameterTypesResponse>,
-    describe: Srv<DescribeParametersRequest, DescribeParametersResponse>,
-    list: Srv<ListParametersRequest, ListParametersResponse>,
-    set: Srv<SetParametersRequest, SetParametersResponse>,
-    set_atomically: Srv<SetParametersRequest, SetParametersAtomicallyResponse>,
+    get: Server<GetParametersRequest, GetParametersResponse>,
+    types: Server<GetParameterTypesRequest, GetParameterTypesResponse>,
+    describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
+    list: Server<ListParametersRequest, ListParametersResponse>,
+    set: Server<SetParametersRequest, SetParametersResponse>,
+    set_atomically: Server<SetParametersRequest, SetParametersAtomicallyResponse>,
 }
 
 impl Services {

@@ -75,15 +75,14 @@ struct Link {
     pose: Isometry3<f64>,
     /// When it arrived, ns (the caller's clock).
     received: u64,
-    /// From `/tf_static`.
-    fixed: bool,
 }
 
 /// Transforms child → parent, latest wins.
 #[derive(Default)]
 pub struct TfBuffer {
     links: HashMap<String, Link>,
-    /// The `/tf` frames by arrival of their latest transform, oldest first.
+    /// The `/tf` frames by arrival of their latest transform, oldest first; the frames not in
+    /// it came from `/tf_static`.
     by_arrival: BTreeSet<(u64, String)>,
 }
 
@@ -147,17 +146,10 @@ impl TfBuffer {
                 parent,
                 pose: iso,
                 received,
-                fixed,
             };
             self.links.insert(child, link);
         }
         refused
-    }
-
-    /// Frames held, and how many of them came from `/tf_static`.
-    pub fn frames(&self) -> (usize, usize) {
-        let fixed = self.links.values().filter(|l| l.fixed).count();
-        (self.links.len(), fixed)
     }
 
     /// The pose of `frame` in `target` (T_target_frame), following parents.
@@ -280,6 +272,11 @@ mod tests {
         assert!(r[0].to_string().len() < 200);
     }
 
+    /// Frames held, and how many of them came from `/tf_static`.
+    fn held(b: &TfBuffer) -> (usize, usize) {
+        (b.links.len(), b.links.len() - b.by_arrival.len())
+    }
+
     #[test]
     fn a_full_buffer_makes_room_from_tf_frames_gone_stale_never_from_static_ones() {
         let one = [0.0, 0.0, 0.0, 1.0];
@@ -297,7 +294,7 @@ mod tests {
         let mut b = TfBuffer::default();
         assert!(b.add(&camera, 0, true).is_empty());
         assert_eq!(b.add(&frames(0, MAX_FRAMES), 0, false).len(), 1);
-        assert_eq!(b.frames(), (MAX_FRAMES, 1));
+        assert_eq!(held(&b), (MAX_FRAMES, 1));
         // 5 s later a new frame is refused (the flood's are fresh), 11 s later it displaces the
         // oldest flood frame, and a flood frame updated at 8 s is kept.
         assert!(b.add(&frames(1, 1), 8 * s, false).is_empty());
@@ -310,7 +307,7 @@ mod tests {
         assert!(b.lookup("f0", "world").is_none());
         assert!(b.lookup("f1", "world").is_some());
         assert_eq!(b.lookup("camera", "world").unwrap().translation.z, 2.0);
-        assert_eq!(b.frames().0, MAX_FRAMES);
+        assert_eq!(held(&b).0, MAX_FRAMES);
         // A buffer full of static frames displaces none of them, however late.
         let mut b = TfBuffer::default();
         assert!(b.add(&frames(0, MAX_FRAMES), 0, true).is_empty());
@@ -318,6 +315,6 @@ mod tests {
             b.add(&robot, 1000 * s, false)[0].why,
             TfRefusal::TooManyFrames
         );
-        assert_eq!(b.frames(), (MAX_FRAMES, MAX_FRAMES));
+        assert_eq!(held(&b), (MAX_FRAMES, MAX_FRAMES));
     }
 }

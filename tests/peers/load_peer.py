@@ -1,13 +1,14 @@
-"""A Cyclone DDS peer that loads the Preshape node: it publishes a bag's pair of clouds again and
-again, stamped now, at RATE Hz for SECONDS, counts the GraspPlans that come back, and samples the
-node's memory (its /proc status) once a second. With --stall it is instead a stalled subscriber:
-it subscribes reliably to the node's labelled clouds for SECONDS and never reads them; a reliable
-reader whose history is full acknowledges nothing more, so every labelled cloud stays
-unacknowledged in the node's writer.
+"""A Cyclone DDS peer that feeds the Preshape node: it publishes a bag's pair of clouds PAIRS times,
+stamped now, at most RATE a second, counts the GraspPlans that come back, and samples the node's
+memory (its /proc status) after every pair. With --lockstep it waits for each pair's plan before
+the next (30 s at most: a liveness bound), so what is counted does not depend on how fast this
+machine runs. With --stall it is instead a stalled subscriber: it subscribes reliably to the
+node's labelled clouds and never reads them until it is killed; a reliable reader whose history
+is full acknowledges nothing more, so every labelled cloud stays unacknowledged in the node's
+writer.
 
-Usage: load_peer.py BAG NODE_PID RATE SECONDS [--stall | --labels] (--labels: also count the
-labelled clouds that come back). Prints a JSON summary. Run it where
-the node runs, inside a private network namespace."""
+Usage: load_peer.py BAG NODE_PID RATE PAIRS [--stall | --lockstep]. Prints a JSON summary. Run
+it where the node runs, inside a private network namespace."""
 
 import json
 import sys
@@ -22,8 +23,8 @@ from cyclonedds.util import duration
 import peer
 import rosidl
 
-bag, pid, rate, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
-stall = "--stall" in sys.argv[5:]
+bag, pid, rate, pairs = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
+stall, lockstep = "--stall" in sys.argv[5:], "--lockstep" in sys.argv[5:]
 
 
 def rss_kib(pid):
@@ -42,15 +43,10 @@ if stall:
                Policy.ResourceLimits(max_samples=1, max_instances=1, max_samples_per_instance=1), peer.XCDR1)
     stalled = [DataReader(dp, Topic(dp, f"rt/preshape/labels/{view}", PointCloud2, qos=full), qos=full)
                for view in ("view_a", "view_b")]
-    time.sleep(seconds + 3.0)
-    sys.exit(0)
+    while True:
+        time.sleep(1.0)
 GraspPlan = rosidl.get("preshape_msgs/GraspPlan")
 plans = DataReader(dp, Topic(dp, "rt/preshape/grasp_plan", GraspPlan, qos=peer.reliable), qos=peer.reliable)
-labels = []
-if "--labels" in sys.argv[5:]:
-    PointCloud2 = rosidl.get("sensor_msgs/PointCloud2")
-    labels = [DataReader(dp, Topic(dp, f"rt/preshape/labels/{view}", PointCloud2, qos=peer.reliable), qos=peer.reliable)
-              for view in ("view_a", "view_b")]
 writers, messages = peer.bag_writers(dp, bag)
 tf = [m for t, m in messages if t == "/tf_static"]
 clouds = [(t, m) for t, m in messages if t != "/tf_static"][:2]
@@ -58,28 +54,22 @@ time.sleep(2.0)  # discovery
 for m in tf:
     writers["/tf_static"].write(m)
 
-received, labelled, stamps, samples = 0, 0, [], []
-start = time.time()
-next_pair, next_sample, n = start, start, 0
-while time.time() < start + seconds:
-    now = time.time()
-    if now >= next_pair:
-        sec, nsec = int(now), int((now % 1) * 1e9)
-        for topic, m in clouds:
-            m.header = type(m.header)(stamp=type(m.header.stamp)(sec=sec, nanosec=nsec), frame_id=m.header.frame_id)
-            writers[topic].write(m)
-        n += 1
-        next_pair = start + n / rate
-    if now >= next_sample:
-        samples.append(rss_kib(pid))
-        next_sample += 1.0
-    for r in labels:
-        labelled += len(r.take(N=10))
-    for p in plans.take(N=100):
-        received += 1
-        stamps.append(time.time())
-    time.sleep(min(0.002, max(0.0, next_pair - time.time())))
+received, samples = 0, []
+for n in range(pairs):
+    started = time.time()
+    sec, nsec = int(started), int((started % 1) * 1e9)
+    for topic, m in clouds:
+        m.header = type(m.header)(stamp=type(m.header.stamp)(sec=sec, nanosec=nsec), frame_id=m.header.frame_id)
+        writers[topic].write(m)
+    deadline = started + (30.0 if lockstep else 0.0)
+    while True:
+        got = len(plans.take(N=100))
+        received += got
+        if not lockstep or got or time.time() > deadline:
+            break
+        time.sleep(0.005)
+    samples.append(rss_kib(pid))
+    time.sleep(max(0.0, started + 1.0 / rate - time.time()))
 time.sleep(1.0)
 received += len(plans.take(N=100))
-gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-print(json.dumps({"sent": n, "plans": received, "labels": labelled, "rss_kib": samples, "longest_gap": max(gaps, default=None)}))
+print(json.dumps({"sent": pairs, "plans": received, "rss_kib": samples}))

@@ -19,7 +19,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN = ROOT / "target" / "release" / "preshape"
 CYCLONE = """<CycloneDDS><Domain><General><Interfaces><NetworkInterface name="lo"/></Interfaces></General>
 <Internal><SocketReceiveBufferSize min="8MB"/></Internal></Domain></CycloneDDS>"""
-RATE, SECONDS = 10, 20
+RATE, PAIRS = 10, 200
 # The node plans 256 x 256 pairs in ~55 MB; what a stalled subscriber may add is its writers'
 # windows (8 labelled clouds of ~1.3 MB per view) and the heap's slack.
 MAX_RSS_KIB = 150 * 1024
@@ -46,13 +46,11 @@ def in_namespace(tmp_path, peer_commands):
 def test_a_stalled_subscriber_neither_grows_nor_stops_the_node(tmp_path):
     assert BIN.exists(), "build with cargo build --release first"
     peer = f"{sys.executable} {ROOT / 'tests/peers/load_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
-    run, text = in_namespace(tmp_path, f"{peer} $N {RATE} {SECONDS} --stall & S=$!; "
-                                       f"{peer} $N {RATE} {SECONDS}; R=$?; kill $S; (exit $R)")
-    # However slowly this machine lets the peer publish, 80 pairs suffice: the old node kept
-    # ~2.6 MB of labelled clouds a pair for the stalled reader, past the bound below.
-    assert run["sent"] >= 80, run
-    # Every pair planned and its plan delivered: the stalled reader holds up only its own topic.
-    assert run["plans"] >= run["sent"] * 0.95, run
+    run, text = in_namespace(tmp_path, f"{peer} $N {RATE} {PAIRS} --stall & S=$!; "
+                                       f"{peer} $N {RATE} {PAIRS} --lockstep; R=$?; kill $S; (exit $R)")
+    # Every pair planned and its plan delivered (the peer waits for each): the stalled reader
+    # holds up only its own topic.
+    assert run["plans"] == run["sent"] == PAIRS, run
     assert max(run["rss_kib"]) < MAX_RSS_KIB, run["rss_kib"]
     # The node says why the labelled clouds stop.
     assert "~/labels/* not sent" in text and "acknowledges nothing" in text, text

@@ -1,7 +1,7 @@
 """SROS2 (issue 14): with ROS_SECURITY_ENABLE=true, ROS_SECURITY_STRATEGY=Enforce and a keystore
 made here with openssl as `ros2 security` lays one out (sros2_keystore.py), the node joins only
 as an authenticated participant. In a private network namespace, first the peers without
-credentials: a Cyclone DDS peer publishing the cuboid's clouds and waiting for plans, and
+credentials: a Cyclone DDS peer publishing the cuboid's clouds 20 times and counting plans, and
 `preshape echo` without security; neither gets anything and the node plans nothing. Then the
 peers with credentials (enclave /tools): `preshape play` of the cuboid bag and `preshape echo`
 of ~/grasp_plan, which gets the plan. The node still shuts down cleanly."""
@@ -30,9 +30,9 @@ def test_only_authenticated_peers_reach_the_node(tmp_path):
     script = (
         "ip link set lo up && ip link set lo multicast on && "
         f"{secure} ROS_SECURITY_ENCLAVE_OVERRIDE=/preshape {BIN} node > {log} 2>&1 & N=$!; "
-        # Without credentials: clouds at 2 Hz for 10 s from Cyclone, and a plain echo.
+        # Without credentials: 20 pairs of clouds at 2 Hz from Cyclone, and a plain echo.
         f"{BIN} echo /preshape/grasp_plan --count 1 --timeout 12 > {tmp_path}/plain.txt 2>&1; echo $? > {tmp_path}/plain.rc & P=$!; "
-        f"{peer} $N 2 10 > {tmp_path}/cyclone.json; "
+        f"{peer} $N 2 20 > {tmp_path}/cyclone.json; "
         f"wait $P; cp {log} {before}; "
         # With credentials.
         f"{secure} ROS_SECURITY_ENCLAVE_OVERRIDE=/tools {BIN} echo /preshape/grasp_plan --count 1 --timeout 60 "
@@ -48,7 +48,7 @@ def test_only_authenticated_peers_reach_the_node(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:] + text + (tmp_path / "secure.txt").read_text()[-2000:]
     # Without credentials: no plan reached either peer, and none of their clouds was planned.
     cyclone = json.loads((tmp_path / "cyclone.json").read_text().strip().splitlines()[-1])
-    assert cyclone["sent"] >= 15 and cyclone["plans"] == 0, cyclone
+    assert cyclone["sent"] == 20 and cyclone["plans"] == 0, cyclone
     assert (tmp_path / "plain.rc").read_text().strip() == "1"
     assert "no message on /preshape/grasp_plan" in (tmp_path / "plain.txt").read_text()
     assert "plan" not in before.read_text().split("action /preshape/grasp_planning", 1)[1], before.read_text()
