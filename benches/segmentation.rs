@@ -1,12 +1,15 @@
-//! Segmentation speed: one 256 × 256 view and a pair. Target (issue 3): under 10 ms per view on
-//! one core.
+//! Segmentation speed: one 256 × 256 striper view and a pair (target, issue 3: under 10 ms per
+//! view on one core); one 640 × 480 depth-camera view (issue 13: under 20 ms on one core) and a
+//! two-camera pair through the whole pipeline, segmentation to ranked grasps (under 40 ms).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Isometry3;
 use preshape::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
 use preshape::sim::Scene;
 use preshape::sim::Solid;
+use preshape::sim::{capture, default_camera_views, CameraConfig};
 use preshape::sim::{default_views, scan, RangeScan, StriperConfig};
+use preshape::{obstacles_of, plan_among, PlannerConfig};
 
 fn bench(c: &mut Criterion) {
     let params = SegmentationParams::default();
@@ -35,6 +38,37 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("segment_views/pair/{name}"), |b| {
             b.iter(|| segment_views(black_box(&inputs), &params).unwrap())
+        });
+    }
+    // A depth camera's 640 × 480 views (1.5 mm σ at 0.5 m, 1 mm unit, 1% dropout).
+    let cam = CameraConfig::default();
+    let planner = PlannerConfig::default();
+    for (name, scene) in [
+        (
+            "cuboid",
+            Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity()),
+        ),
+        (
+            "prism",
+            Scene::from_solid(&Solid::triangular_prism(0.06, 0.05), &Isometry3::identity()),
+        ),
+    ] {
+        let scans: Vec<_> = default_camera_views()
+            .iter()
+            .enumerate()
+            .map(|(v, p)| capture(&scene, p, v as u32, &cam))
+            .collect();
+        let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
+        c.bench_function(&format!("segment_view/camera_640x480/{name}"), |b| {
+            b.iter(|| segment_view(black_box(&inputs[0]), 1, &params).unwrap())
+        });
+        c.bench_function(&format!("pipeline/camera_pair_640x480/{name}"), |b| {
+            b.iter(|| {
+                let segs = segment_views(black_box(&inputs), &params).unwrap();
+                let obstacles = obstacles_of(&inputs, &segs);
+                let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
+                plan_among(&patches, Some(&obstacles), &planner.hand, &planner.planner).unwrap()
+            })
         });
     }
     let scene = Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity());

@@ -6,7 +6,8 @@
 //! convolution (Savitzky–Golay), so five derivative images cost three row passes and five column
 //! passes. A window with any missing pixel gives no derivative.
 
-use super::grid::DepthGrid;
+use super::grid::{DepthGrid, Projection};
+use nalgebra::Vector3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SurfaceType {
@@ -45,6 +46,40 @@ impl LocalFit {
             * (0.5 * inv_g * inv_g.sqrt());
         (hh, kk)
     }
+
+    /// The surface normal (unit, towards the sensor) and H, K at pixel coordinates (`a`, `b`)
+    /// with measured depth `z`, for a fit over a grid seen through `projection`. Orthographic:
+    /// the graph z(x, y) of [`LocalFit::hk`]. Pinhole: the fit is z(s, t) over normalised image
+    /// coordinates, the surface r(s, t) = z (s, t, 1), and H, K come from its first and second
+    /// fundamental forms, so they are metric, whatever the depth and the pixel's ray.
+    pub fn geometry(&self, projection: Projection, a: f64, b: f64, z: f64) -> ([f64; 3], f64, f64) {
+        if let Projection::Orthographic { .. } = projection {
+            let (hh, kk) = self.hk();
+            let n = slope_normal(self.zx, self.zy).unwrap_or([f64::NAN; 3]);
+            return (n, hh, kk);
+        }
+        let (s, t) = (a, b);
+        let (zs, zt) = (self.zx, self.zy);
+        let rs = Vector3::new(zs * s + z, zs * t, zs);
+        let rt = Vector3::new(zt * s, zt * t + z, zt);
+        let rss = Vector3::new(self.zxx * s + 2.0 * zs, self.zxx * t, self.zxx);
+        let rst = Vector3::new(self.zxy * s + zt, self.zxy * t + zs, self.zxy);
+        let rtt = Vector3::new(self.zyy * s, self.zyy * t + 2.0 * zt, self.zyy);
+        let cross = rs.cross(&rt);
+        let len = cross.norm();
+        // Towards the sensor: against the ray (s, t, 1).
+        let n = if cross.dot(&Vector3::new(s, t, 1.0)) > 0.0 {
+            -cross / len
+        } else {
+            cross / len
+        };
+        let (e, f, g) = (rs.dot(&rs), rs.dot(&rt), rt.dot(&rt));
+        let (l, m, nn) = (rss.dot(&n), rst.dot(&n), rtt.dot(&n));
+        let det = e * g - f * f;
+        let kk = (l * nn - m * m) / det;
+        let hh = (e * nn - 2.0 * f * m + g * l) / (2.0 * det);
+        ([n.x, n.y, n.z], hh, kk)
+    }
 }
 
 /// Per-pixel first and second derivatives of depth z(x, y) (sensor frame, z away from the
@@ -53,8 +88,9 @@ impl LocalFit {
 #[cfg(test)]
 #[derive(Debug, Clone)]
 pub struct Derivatives {
-    /// zx and zy, and the normals.
-    pub slopes: Slopes,
+    /// ∂z/∂x and ∂z/∂y (∂z/∂s, ∂z/∂t for a pinhole).
+    pub zx: Vec<f64>,
+    pub zy: Vec<f64>,
     pub zxx: Vec<f64>,
     pub zxy: Vec<f64>,
     pub zyy: Vec<f64>,
@@ -62,30 +98,37 @@ pub struct Derivatives {
     pub fit_rms: Vec<f64>,
 }
 
-/// The first derivatives alone, per pixel: all that region growing needs of the local fits
-/// (the surface normal). NaN where there is none.
+/// Each pixel's surface normal from its local fit, unit, towards the sensor: all that region
+/// growing needs of the local fits. NaN where there is none.
 #[derive(Debug, Clone)]
-pub struct Slopes {
-    pub zx: Vec<f64>,
-    pub zy: Vec<f64>,
+pub struct Normals {
+    n: Vec<[f64; 3]>,
 }
 
-impl Slopes {
-    /// NaN everywhere, for `len` pixels.
-    pub fn none(len: usize) -> Slopes {
-        Slopes {
-            zx: vec![f64::NAN; len],
-            zy: vec![f64::NAN; len],
+impl Normals {
+    /// None anywhere, for `len` pixels.
+    pub fn none(len: usize) -> Normals {
+        Normals {
+            n: vec![[f64::NAN; 3]; len],
         }
     }
 
-    pub fn is_valid(&self, k: usize) -> bool {
-        self.zx[k].is_finite()
+    pub fn set(&mut self, k: usize, n: [f64; 3]) {
+        self.n[k] = n;
     }
 
-    /// Unit normal towards the sensor (negative z).
+    pub fn is_valid(&self, k: usize) -> bool {
+        self.n[k][0].is_finite()
+    }
+
+    /// The normal, NaN where there is none (every test against it then fails).
+    #[inline(always)]
+    pub fn raw(&self, k: usize) -> [f64; 3] {
+        self.n[k]
+    }
+
     pub fn normal(&self, k: usize) -> Option<[f64; 3]> {
-        slope_normal(self.zx[k], self.zy[k])
+        self.is_valid(k).then_some(self.n[k])
     }
 }
 
@@ -114,18 +157,19 @@ pub fn second_noise_gain(window: usize, spacing: f64) -> f64 {
 pub fn derivatives(g: &DepthGrid, window: usize) -> Derivatives {
     let len = g.width() * g.height();
     let nan = || vec![f64::NAN; len];
-    let mut slopes = Slopes::none(len);
+    let (mut zx, mut zy) = (nan(), nan());
     let (mut zxx, mut zxy, mut zyy, mut fit_rms) = (nan(), nan(), nan(), nan());
     local_fits(g, window, |k, f| {
-        slopes.zx[k] = f.zx;
-        slopes.zy[k] = f.zy;
+        zx[k] = f.zx;
+        zy[k] = f.zy;
         zxx[k] = f.zxx;
         zxy[k] = f.zxy;
         zyy[k] = f.zyy;
         fit_rms[k] = f.mean_square.sqrt();
     });
     Derivatives {
-        slopes,
+        zx,
+        zy,
         zxx,
         zxy,
         zyy,
@@ -154,16 +198,24 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
     let (w, h) = (g.width(), g.height());
     let k = (N / 2) as isize;
     let n = N as f64;
-    let dx = g.spacing;
-    let t: [f64; N] = std::array::from_fn(|i| (i as isize - k) as f64 * dx);
-    let st2: f64 = t.iter().map(|v| v * v).sum();
-    let mean_t2 = st2 / n;
-    let p2: [f64; N] = t.map(|v| v * v - mean_t2);
-    let sp2: f64 = p2.iter().map(|v| v * v).sum();
+    // Taps along rows (x, columns) and along columns (y, rows): a pinhole's steps differ
+    // when fx ≠ fy.
+    let [dx, dy] = g.steps();
+    let taps = |d: f64| {
+        let t: [f64; N] = std::array::from_fn(|i| (i as isize - k) as f64 * d);
+        let st2: f64 = t.iter().map(|v| v * v).sum();
+        let mean_t2 = st2 / n;
+        let p2: [f64; N] = t.map(|v| v * v - mean_t2);
+        let sp2: f64 = p2.iter().map(|v| v * v).sum();
+        (t, p2, st2, sp2)
+    };
+    let (t, p2, st2, sp2) = taps(dx);
+    let (ty, p2y, st2y, sp2y) = taps(dy);
     // The projections' normalisations, as factors: a division per pixel and coefficient would
     // cost more than the sums.
     let (inv_n2, inv_nst2, inv_nsp2) = (1.0 / (n * n), 1.0 / (n * st2), 1.0 / (n * sp2));
-    let (inv_st2st2, inv_dof) = (1.0 / (st2 * st2), 1.0 / (n * n - 6.0));
+    let (inv_nst2y, inv_nsp2y) = (1.0 / (n * st2y), 1.0 / (n * sp2y));
+    let (inv_st2st2, inv_dof) = (1.0 / (st2 * st2y), 1.0 / (n * n - 6.0));
 
     // Windows with a missing pixel give nothing: the valid pixels in each column of the last N
     // rows, summed over N columns, must number N².
@@ -233,25 +285,27 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
             for j in 0..N {
                 let [q0, q1, q2, q3] = rows[j][x];
                 s1 += q1;
-                sy0 += t[j] * q0;
+                sy0 += ty[j] * q0;
                 s2 += q2;
-                sp0 += p2[j] * q0;
-                sy1 += t[j] * q1;
+                sp0 += p2y[j] * q0;
+                sy1 += ty[j] * q1;
                 s0 += q0;
                 szz += q3;
             }
             // Residual sum of squares: Σz² less the energy in the six orthogonal basis functions.
             let explained = s0 * s0 * inv_n2
-                + (s1 * s1 + sy0 * sy0) * inv_nst2
-                + (s2 * s2 + sp0 * sp0) * inv_nsp2
+                + s1 * s1 * inv_nst2
+                + sy0 * sy0 * inv_nst2y
+                + s2 * s2 * inv_nsp2
+                + sp0 * sp0 * inv_nsp2y
                 + sy1 * sy1 * inv_st2st2;
             visit(
                 y * w + x,
                 &LocalFit {
                     zx: s1 * inv_nst2,
-                    zy: sy0 * inv_nst2,
+                    zy: sy0 * inv_nst2y,
                     zxx: 2.0 * s2 * inv_nsp2,
-                    zyy: 2.0 * sp0 * inv_nsp2,
+                    zyy: 2.0 * sp0 * inv_nsp2y,
                     zxy: sy1 * inv_st2st2,
                     mean_square: (szz - explained).max(0.0) * inv_dof,
                 },
@@ -263,12 +317,12 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
 /// Mean and Gaussian curvature at pixel k (see [`LocalFit::hk`]); None without derivatives.
 #[cfg(test)]
 pub fn hk(d: &Derivatives, k: usize) -> Option<(f64, f64)> {
-    if !d.slopes.is_valid(k) {
+    if !d.zx[k].is_finite() {
         return None;
     }
     let f = LocalFit {
-        zx: d.slopes.zx[k],
-        zy: d.slopes.zy[k],
+        zx: d.zx[k],
+        zy: d.zy[k],
         zxx: d.zxx[k],
         zxy: d.zxy[k],
         zyy: d.zyy[k],
@@ -308,9 +362,55 @@ pub fn classify(h: f64, k: f64, eps_h: f64, eps_k: f64) -> SurfaceType {
     }
 }
 
-/// Depth noise σ from second differences along rows and columns, where all three depths exist
-/// (trimmed of the largest 10%, which straddle edges).
-pub fn estimate_noise(g: &DepthGrid) -> f64 {
+/// The smallest depth noise σ any model gives, m.
+const MIN_SIGMA: f64 = 1e-5;
+
+/// Depth noise σ as a function of depth, estimated per view. A striper's (and a projected
+/// cloud's) is one σ: its range noise does not grow over a 0.2 m depth range. A depth camera's
+/// grows as z²: stereo and structured light measure disparity, and σ_z = z² σ_d / (f b).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// σ (constant), or c in σ = c z² (m⁻¹).
+    scale: f64,
+    quadratic: bool,
+}
+
+impl Noise {
+    /// One σ at every depth.
+    pub fn constant(sigma: f64) -> Noise {
+        Noise {
+            scale: sigma.max(MIN_SIGMA),
+            quadratic: false,
+        }
+    }
+
+    /// σ = c z².
+    pub fn quadratic(c: f64) -> Noise {
+        Noise {
+            scale: c,
+            quadratic: true,
+        }
+    }
+
+    /// σ at depth z, m.
+    #[inline(always)]
+    pub fn sigma(&self, z: f64) -> f64 {
+        if self.quadratic {
+            (self.scale * z * z).max(MIN_SIGMA)
+        } else {
+            self.scale
+        }
+    }
+}
+
+/// Depth noise from second differences along rows and columns, where all three depths exist
+/// (trimmed of the largest 10%, which straddle edges): one σ on an orthographic grid, σ = c z²
+/// for a pinhole's, c from the differences scaled by 1/z².
+pub fn estimate_noise(g: &DepthGrid) -> Noise {
+    let pinhole = g.is_pinhole();
+    // A second difference of z over z² is c's; along a pinhole's rows a plane's z is not linear,
+    // but its second difference is microns at a metre.
+    let scaled = |d2: f64, z: f64| if pinhole { d2 / (z * z * z * z) } else { d2 };
     let (w, h) = (g.width(), g.height());
     // Every second row and column is plenty for one number.
     let mut r2: Vec<f64> = Vec::with_capacity(w * h);
@@ -319,7 +419,7 @@ pub fn estimate_noise(g: &DepthGrid) -> f64 {
             let k = y * w + x;
             let (a, b, c) = (g.depth()[k - 1], g.depth()[k], g.depth()[k + 1]);
             if a.is_finite() && b.is_finite() && c.is_finite() {
-                r2.push((a - 2.0 * b + c).powi(2));
+                r2.push(scaled((a - 2.0 * b + c).powi(2), b));
             }
         }
     }
@@ -328,18 +428,27 @@ pub fn estimate_noise(g: &DepthGrid) -> f64 {
             let k = y * w + x;
             let (a, b, c) = (g.depth()[k - w], g.depth()[k], g.depth()[k + w]);
             if a.is_finite() && b.is_finite() && c.is_finite() {
-                r2.push((a - 2.0 * b + c).powi(2));
+                r2.push(scaled((a - 2.0 * b + c).powi(2), b));
             }
         }
     }
     if r2.is_empty() {
-        return 1e-4;
+        return if pinhole {
+            Noise::quadratic(4e-4)
+        } else {
+            Noise::constant(1e-4)
+        };
     }
     let keep = (r2.len() * 9 / 10).max(1);
     r2.select_nth_unstable_by(keep - 1, f64::total_cmp);
     let mean = r2[..keep].iter().sum::<f64>() / keep as f64;
     // Var(z[i−1] − 2 z[i] + z[i+1]) = 6σ² for independent noise; the trim removes ~0.15 of it.
-    (mean / 6.0 * 1.2).sqrt().max(1e-5)
+    let scale = (mean / 6.0 * 1.2).sqrt();
+    if pinhole {
+        Noise::quadratic(scale)
+    } else {
+        Noise::constant(scale)
+    }
 }
 
 #[cfg(test)]
@@ -360,7 +469,7 @@ mod tests {
         let g = grid(|x, y| 0.3 + 0.2 * x - 0.1 * y + 4.0 * x * x + 3.0 * x * y - 2.0 * y * y);
         let d = derivatives(&g, 7);
         let c = 15 * 31 + 15; // the origin
-        assert!((d.slopes.zx[c] - 0.2).abs() < 1e-9 && (d.slopes.zy[c] + 0.1).abs() < 1e-9);
+        assert!((d.zx[c] - 0.2).abs() < 1e-9 && (d.zy[c] + 0.1).abs() < 1e-9);
         assert!(
             (d.zxx[c] - 8.0).abs() < 1e-6
                 && (d.zyy[c] + 4.0).abs() < 1e-6
@@ -393,5 +502,84 @@ mod tests {
         assert_eq!(classify(h, k, 2.0, 50.0), SurfaceType::Ridge);
         assert_eq!(classify(0.1, 0.0, 2.0, 50.0), SurfaceType::Flat);
         assert_eq!(classify(-20.0, 400.0, 2.0, 50.0), SurfaceType::Peak);
+    }
+
+    /// A pinhole grid of `w` × `h` pixels (f = 600 px, centred) with depth z(s, t).
+    fn pinhole(w: usize, h: usize, z: impl Fn(f64, f64) -> f64) -> DepthGrid {
+        let (f, cx, cy) = (600.0, (w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+        let depth = (0..w * h)
+            .map(|k| z(((k % w) as f64 - cx) / f, ((k / w) as f64 - cy) / f))
+            .collect();
+        let p = Projection::Pinhole {
+            fx: f,
+            fy: f,
+            cx,
+            cy,
+        };
+        DepthGrid::with_projection(w, h, p, depth)
+    }
+
+    /// The fit's normal, H and K at pixel (x, y) of a pinhole grid.
+    fn pinhole_geometry(g: &DepthGrid, x: usize, y: usize) -> ([f64; 3], f64, f64) {
+        let k = y * g.width() + x;
+        let mut out = None;
+        local_fits(g, 7, |q, f| {
+            if q == k {
+                let (a, b) = g.coords(x as f64, y as f64);
+                out = Some(f.geometry(g.projection(), a, b, g.depth()[k]));
+            }
+        });
+        out.unwrap()
+    }
+
+    #[test]
+    fn a_pinhole_sees_a_tilted_plane_flat_and_a_sphere_with_its_curvature() {
+        // The plane n · p = d with n = (0.3, −0.5, −0.81) (towards the camera), d = −0.4: along
+        // the ray (s, t, 1), z = d / (n · (s, t, 1)). Off-centre pixels, where the ray is 20°
+        // off the axis.
+        let n = Vector3::new(0.3, -0.5, -0.81).normalize();
+        let d = -0.4;
+        let g = pinhole(301, 201, |s, t| d / n.dot(&Vector3::new(s, t, 1.0)));
+        for (x, y) in [(150, 100), (40, 30), (260, 170)] {
+            let (m, hh, kk) = pinhole_geometry(&g, x, y);
+            let err = Vector3::from(m).angle(&n).to_degrees();
+            assert!(err < 0.01, "normal off by {err}° at ({x}, {y})");
+            assert!(hh.abs() < 0.05 && kk.abs() < 0.05, "H {hh} K {kk}");
+        }
+        // A sphere of radius 40 mm, centre 0.45 m along a ray 10° off the axis: its front
+        // (towards the camera) has H = −1/r (convex towards the sensor) and K = 1/r².
+        let (r, c) = (0.04, Vector3::new(0.08, 0.0, 0.45));
+        let g = pinhole(301, 201, |s, t| {
+            // The nearer root of |z (s, t, 1) − c| = r.
+            let v = Vector3::new(s, t, 1.0);
+            let (a, b, cc) = (v.dot(&v), -2.0 * v.dot(&c), c.dot(&c) - r * r);
+            let disc = b * b - 4.0 * a * cc;
+            if disc < 0.0 {
+                f64::NAN
+            } else {
+                (-b - disc.sqrt()) / (2.0 * a)
+            }
+        });
+        // The pixel of the sphere's point nearest the camera.
+        let near = c - c.normalize() * r;
+        let (x, y) = (
+            (600.0 * near.x / near.z + 150.0).round() as usize,
+            (600.0 * near.y / near.z + 100.0).round() as usize,
+        );
+        let (m, hh, kk) = pinhole_geometry(&g, x, y);
+        let p = Vector3::new((x as f64 - 150.0) / 600.0, (y as f64 - 100.0) / 600.0, 1.0)
+            * g.depth()[y * 301 + x];
+        let outward = (p - c).normalize();
+        assert!(Vector3::from(m).angle(&outward).to_degrees() < 0.5);
+        assert!(
+            (hh + 1.0 / r).abs() < 0.02 / r,
+            "H = {hh}, want {}",
+            -1.0 / r
+        );
+        assert!(
+            (kk - 1.0 / (r * r)).abs() < 0.04 / (r * r),
+            "K = {kk}, want {}",
+            1.0 / (r * r)
+        );
     }
 }

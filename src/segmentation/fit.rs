@@ -44,14 +44,13 @@ impl Model {
         }
     }
 
-    /// The residual along the sensor's ray (depth), where range noise lives: the geometric
-    /// residual over |n_z|. A surface seen nearly edge-on is thereby not credited with points
-    /// that lie close to it only because they are displaced along the ray.
-    pub fn depth_residual(&self, p: &P) -> f64 {
-        match self {
-            Model::Graph { .. } => self.residual(p),
-            _ => self.residual(p) / self.normal(p).z.abs().max(0.1),
-        }
+    /// The residual in depth along the sensor's ray through p, where range noise lives: the
+    /// geometric residual over |n · ray|, `ray` scaled to unit depth ((0, 0, 1) for an
+    /// orthographic grid, (x/z, y/z, 1) for a pinhole). A surface seen nearly edge-on is
+    /// thereby not credited with points that lie close to it only because they are displaced
+    /// along the ray.
+    pub fn depth_residual(&self, p: &P, ray: &P) -> f64 {
+        self.depth_residual_and_normal(p, ray).0
     }
 
     /// The geometric residual at p and the surface normal there, towards the sensor: unit,
@@ -91,35 +90,36 @@ impl Model {
     }
 
     /// [`Model::depth_residual`] and [`Model::normal`] at p together, sharing their work.
-    pub fn depth_residual_and_normal(&self, p: &P) -> (f64, Vector3<f64>) {
+    pub fn depth_residual_and_normal(&self, p: &P, ray: &P) -> (f64, Vector3<f64>) {
         let (r, m, m2) = self.residual_and_raw_normal(p);
+        let along = m.x * ray[0] + m.y * ray[1] + m.z * ray[2];
         match self {
-            Model::Graph { .. } => (r, m / m2.sqrt()),
-            _ => (r / m.z.abs().max(0.1), m),
+            // A graph's residual is in z already, per unit (fx, fy, −1).
+            Model::Graph { .. } => (r / along.abs(), m / m2.sqrt()),
+            _ => (r / along.abs().max(0.1), m),
         }
     }
 
     /// Region growing's test of one point: its depth residual (as [`Model::depth_residual`])
-    /// within `tau`, and the normal of the point's local fit, from its depth slopes
-    /// (∂z/∂x, ∂z/∂y), within acos(`cos_tol`) of the surface's (as [`Model::normal`]). The same
-    /// test, with the divisions and square roots the two would repeat left out; NaN slopes
-    /// fail.
-    pub fn admits(&self, p: &P, tau: f64, slopes: [f64; 2], cos_tol: f64) -> bool {
+    /// within `tau`, and the unit `normal` of the point's local fit within acos(`cos_tol`) of
+    /// the surface's (as [`Model::normal`]). The same test, with the divisions and square roots
+    /// the two would repeat left out; a NaN normal fails.
+    #[inline(always)]
+    pub fn admits(&self, p: &P, ray: &P, tau: f64, normal: [f64; 3], cos_tol: f64) -> bool {
         let (r, m, m2) = self.residual_and_raw_normal(p);
+        let along = (m.x * ray[0] + m.y * ray[1] + m.z * ray[2]).abs();
         let limit = match self {
-            Model::Graph { .. } => tau,
-            _ => tau * m.z.abs().max(0.1),
+            Model::Graph { .. } => tau * along,
+            _ => tau * along.max(0.1),
         };
         if r.abs() > limit {
             return false;
         }
-        let [a, b] = slopes;
-        let dot = a * m.x + b * m.y - m.z;
-        let norms2 = (1.0 + a * a + b * b) * m2;
+        let dot = normal[0] * m.x + normal[1] * m.y + normal[2] * m.z;
         if cos_tol >= 0.0 {
-            dot >= 0.0 && dot * dot >= cos_tol * cos_tol * norms2
+            dot >= 0.0 && dot * dot >= cos_tol * cos_tol * m2
         } else {
-            dot >= cos_tol * norms2.sqrt()
+            dot >= cos_tol * m2.sqrt()
         }
     }
 
@@ -173,6 +173,22 @@ pub fn fit_plane(pts: &[P]) -> Option<Model> {
         n = -n;
     }
     Some(Model::Plane { n, d: n.dot(&c) })
+}
+
+/// [`fit_plane`] with the normal towards the sensor along the ray to the points' centroid: for
+/// a pinhole that is not always −z (a face near the image's edge, nearly along the optical
+/// axis, can face the camera with n.z > 0).
+pub fn fit_plane_facing(pts: &[P], g: &super::grid::DepthGrid) -> Option<Model> {
+    let Model::Plane { n, d } = fit_plane(pts)? else {
+        return None;
+    };
+    let c = centroid(pts);
+    let ray = g.ray(&[c.x, c.y, c.z]);
+    if n.x * ray[0] + n.y * ray[1] + n.z * ray[2] > 0.0 {
+        Some(Model::Plane { n: -n, d: -d })
+    } else {
+        Some(Model::Plane { n, d })
+    }
 }
 
 /// Least-squares graph quadric.
@@ -416,29 +432,44 @@ mod tests {
                     -n.y / n.z + rng.random_range(-0.4..0.4),
                 ];
                 let (tau, cos_tol) = (0.02, 15f64.to_radians().cos());
-                // The plain definition: depth residual, and the angle between unit normals.
                 let pixel = Vector3::new(slopes[0], slopes[1], -1.0).normalize();
-                let res = m.depth_residual(&p).abs();
-                let cos = pixel.dot(&n);
-                if (res - tau).abs() < 1e-9 || (cos - cos_tol).abs() < 1e-9 {
-                    continue; // a knife edge: rounding may fall either way
-                }
-                let want = res <= tau && cos >= cos_tol;
-                assert_eq!(m.admits(&p, tau, slopes, cos_tol), want, "{m:?} at {p:?}");
-                // An obtuse tolerance takes the other branch.
-                let wide = (100f64).to_radians().cos();
-                assert_eq!(m.admits(&p, tau, slopes, wide), res <= tau && cos >= wide);
-                let (r2, n2) = m.depth_residual_and_normal(&p);
-                assert!((r2.abs() - res).abs() < 1e-12 && (n2 - n).norm() < 1e-12);
-                if want {
-                    seen_yes += 1;
-                } else {
-                    seen_no += 1;
+                // An orthographic grid's ray and a pinhole's.
+                for ray in [[0.0, 0.0, 1.0], [p[0] / p[2], p[1] / p[2], 1.0]] {
+                    // The plain definition: the residual in depth along the ray (a graph's
+                    // is in z, per unit (fx, fy, −1); the others' is geometric, along a unit
+                    // normal, the normal's component along the ray kept from 0), and the angle
+                    // between unit normals.
+                    let r = Vector3::from(ray);
+                    let res = match m {
+                        Model::Graph { .. } => {
+                            let raw = n / -n.z;
+                            m.residual(&p).abs() / raw.dot(&r).abs()
+                        }
+                        _ => m.residual(&p).abs() / n.dot(&r).abs().max(0.1),
+                    };
+                    let cos = pixel.dot(&n);
+                    if (res - tau).abs() < 1e-9 || (cos - cos_tol).abs() < 1e-9 {
+                        continue; // a knife edge: rounding may fall either way
+                    }
+                    let want = res <= tau && cos >= cos_tol;
+                    let px = [pixel.x, pixel.y, pixel.z];
+                    assert_eq!(m.admits(&p, &ray, tau, px, cos_tol), want, "{m:?} at {p:?}");
+                    // An obtuse tolerance takes the other branch.
+                    let wide = (100f64).to_radians().cos();
+                    assert_eq!(m.admits(&p, &ray, tau, px, wide), res <= tau && cos >= wide);
+                    let (r2, n2) = m.depth_residual_and_normal(&p, &ray);
+                    assert!((r2.abs() - res).abs() < 1e-9 && (n2 - n).norm() < 1e-12);
+                    if want {
+                        seen_yes += 1;
+                    } else {
+                        seen_no += 1;
+                    }
                 }
             }
         }
-        assert!(seen_yes > 500 && seen_no > 500, "{seen_yes} / {seen_no}");
-        // No slopes (a pixel without a local fit) never pass.
-        assert!(!models[0].admits(&[0.0, 0.0, 0.27], 1.0, [f64::NAN; 2], 0.5));
+        assert!(seen_yes > 1000 && seen_no > 1000, "{seen_yes} / {seen_no}");
+        // No normal (a pixel without a local fit) never passes.
+        let ray = [0.0, 0.0, 1.0];
+        assert!(!models[0].admits(&[0.0, 0.0, 0.27], &ray, 1.0, [f64::NAN; 3], 0.5));
     }
 }

@@ -1,8 +1,8 @@
 //! Region growing under a surface model, and the variable-order choice of that model (paper
 //! §2.1): a plane first, a quadric when the plane does not explain the points.
 
-use super::derivatives::Slopes;
-use super::fit::{fit_cylinder, fit_graph, fit_plane, fit_sphere, rms, Model, P};
+use super::derivatives::{Noise, Normals};
+use super::fit::{fit_cylinder, fit_graph, fit_plane_facing, fit_sphere, rms, Model, P};
 use super::grid::DepthGrid;
 use super::{fit, SegmentationParams};
 use nalgebra::Vector3;
@@ -63,25 +63,40 @@ fn curved_limit(quad_rms: f64, tau: f64) -> f64 {
     tau.max(quad_rms)
 }
 
+/// Region growing's residual tolerance: so many noise σ at the point's depth.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Tolerance {
+    pub sigmas: f64,
+    pub noise: Noise,
+}
+
+impl Tolerance {
+    #[inline(always)]
+    pub fn at(&self, z: f64) -> f64 {
+        self.sigmas * self.noise.sigma(z)
+    }
+}
+
 /// Region growing over one view: each seed's model grown over unclaimed pixels and refitted.
 pub(super) struct Grower<'a> {
     g: &'a DepthGrid,
-    d: &'a Slopes,
+    d: &'a Normals,
     /// Each pixel's region (0: unclaimed); regions index `models`.
     pub(super) region: Vec<u32>,
     /// Index 0 unused.
     pub(super) models: Vec<Model>,
     stamp: Vec<u32>,
     mark: u32,
-    tau: f64,
+    /// Growth's tolerance at depth z is `tau.at(z)`.
+    tau: Tolerance,
     params: &'a SegmentationParams,
 }
 
 impl<'a> Grower<'a> {
     pub(super) fn new(
         g: &'a DepthGrid,
-        d: &'a Slopes,
-        tau: f64,
+        d: &'a Normals,
+        tau: Tolerance,
         params: &'a SegmentationParams,
     ) -> Self {
         let n = g.width() * g.height();
@@ -109,7 +124,7 @@ impl<'a> Grower<'a> {
         let stride = pix.len().div_ceil(3000).max(1);
         let pix: Vec<usize> = pix.iter().copied().step_by(stride).collect();
         let pts: Vec<P> = pix.iter().map(|&k| self.g.point(k)).collect();
-        let plane = fit_plane(&pts)?;
+        let plane = fit_plane_facing(&pts, self.g)?;
         if pts.len() < 50 {
             return Some(plane);
         }
@@ -125,7 +140,8 @@ impl<'a> Grower<'a> {
             .filter_map(|&k| self.d.normal(k))
             .map(Vector3::from)
             .collect();
-        Some(curved_model(&pts, &normals, quad, quad_rms, self.tau).0)
+        let tau = self.tau.at(fit::centroid(&pts).z);
+        Some(curved_model(&pts, &normals, quad, quad_rms, tau).0)
     }
 
     /// Grows from `seed` under `model` over unclaimed pixels; returns the region.
@@ -140,7 +156,11 @@ impl<'a> Grower<'a> {
         let lat = self.g.lattice();
         let (g, d, region, tau) = (self.g, self.d, &self.region, self.tau);
         let accepts = |k: usize| -> bool {
-            region[k] == 0 && g.valid(k) && model.admits(&g.point(k), tau, [d.zx[k], d.zy[k]], tol)
+            if region[k] != 0 || !g.valid(k) {
+                return false;
+            }
+            let p = g.point(k);
+            model.admits(&p, &g.ray(&p), tau.at(p[2]), d.raw(k), tol)
         };
         let mut out = Vec::new();
         for &k in seed {
@@ -168,10 +188,11 @@ impl<'a> Grower<'a> {
     pub(super) fn grow_all(&mut self, seeds: &[Vec<usize>]) {
         let (min_seed, tau) = (self.params.min_seed, self.tau);
         for seed in seeds {
+            // A seed may hold pixels without a return whose derivatives came from filled holes.
             let free: Vec<usize> = seed
                 .iter()
                 .copied()
-                .filter(|&k| self.region[k] == 0)
+                .filter(|&k| self.region[k] == 0 && self.g.valid(k))
                 .collect();
             if free.len() * 2 < seed.len() || free.len() < min_seed {
                 continue;
@@ -195,7 +216,9 @@ impl<'a> Grower<'a> {
                 let step = reg.len().div_ceil(200).max(1);
                 let moved = reg.iter().step_by(step).any(|&k| {
                     let p = self.g.point(k);
-                    (m.depth_residual(&p) - model.depth_residual(&p)).abs() > 0.1 * tau
+                    let ray = self.g.ray(&p);
+                    (m.depth_residual(&p, &ray) - model.depth_residual(&p, &ray)).abs()
+                        > 0.1 * tau.at(p[2])
                 });
                 model = m;
                 if !changed || !moved {

@@ -1,8 +1,9 @@
 //! What growth leaves unclaimed: the edge margins the derivative window could not classify,
 //! filled by residual, and faces seen nearly edge-on, each given a RANSAC plane.
 
-use super::fit::{fit_plane, rms, Model, P};
+use super::fit::{fit_plane_facing, rms, Model, P};
 use super::grid::DepthGrid;
+use super::grow::Tolerance;
 use super::seeds::flood;
 use super::SegmentationParams;
 use std::collections::BinaryHeap;
@@ -14,9 +15,11 @@ pub(super) fn leftover_planes(
     g: &DepthGrid,
     region: &mut [u32],
     models: &mut Vec<Model>,
-    tau: f64,
+    tau: Tolerance,
     params: &SegmentationParams,
 ) {
+    // A point is an inlier within τ at its depth, along its ray.
+    let inlier = |m: &Model, p: &P| m.depth_residual(p, &g.ray(p)).abs() <= tau.at(p[2]);
     use rand::{rngs::StdRng, Rng, SeedableRng};
     let (w, h, lat) = (g.width(), g.height(), g.lattice());
     let mut seen = vec![false; w * h];
@@ -34,26 +37,21 @@ pub(super) fn leftover_planes(
         let mut best: Option<(usize, Model)> = None;
         for _ in 0..64 {
             let tri = [0, 1, 2].map(|_| pts[rng.random_range(0..pts.len())]);
-            let Some(m) = fit_plane(&tri) else { continue };
-            let count = pts
-                .iter()
-                .filter(|p| m.depth_residual(p).abs() <= tau)
-                .count();
+            let Some(m) = fit_plane_facing(&tri, g) else {
+                continue;
+            };
+            let count = pts.iter().filter(|p| inlier(&m, p)).count();
             if best.as_ref().is_none_or(|(c, _)| count > *c) {
                 best = Some((count, m));
             }
         }
         let Some((_, m)) = best else { continue };
-        let inliers: Vec<P> = pts
-            .iter()
-            .copied()
-            .filter(|p| m.depth_residual(p).abs() <= tau)
-            .collect();
-        let Some(m) = fit_plane(&inliers) else {
+        let inliers: Vec<P> = pts.iter().copied().filter(|p| inlier(&m, p)).collect();
+        let Some(m) = fit_plane_facing(&inliers, g) else {
             continue;
         };
         // The largest connected set of inliers.
-        let is_in = |k: usize| m.depth_residual(&g.point(k)).abs() <= tau;
+        let is_in = |k: usize| inlier(&m, &g.point(k));
         // Within this piece (its pixels are exactly the unclaimed valid ones connected to it).
         let mut best_set: Vec<usize> = Vec::new();
         for &k0 in &comp {
@@ -68,7 +66,8 @@ pub(super) fn leftover_planes(
             }
         }
         let set_pts: Vec<P> = best_set.iter().map(|&k| g.point(k)).collect();
-        if best_set.len() >= params.min_region && rms(&m, &set_pts) <= 0.6 * tau {
+        let z = super::fit::centroid(&set_pts).z;
+        if best_set.len() >= params.min_region && rms(&m, &set_pts) <= 0.6 * tau.at(z) {
             let id = models.len() as u32;
             for &k in &best_set {
                 region[k] = id;
@@ -80,25 +79,31 @@ pub(super) fn leftover_planes(
 
 /// cos 35°: 3 × 3 central-difference normals on quantised depth scatter by about 10°.
 pub(super) const FILL_NORMAL_COS: f64 = 0.819_152;
+/// Depth noise over the pixel footprint below which those normals are worth testing (a
+/// striper's 0.3 mm at 1 mm pixels).
+const RELIABLE_NOISE: f64 = 0.5;
 
-/// Depth slopes (∂z/∂x, ∂z/∂y) from central differences over a pixel's 3 × 3 neighbourhood.
-pub(super) fn local_slopes(g: &DepthGrid, k: usize) -> Option<[f64; 2]> {
+/// A pixel's normal (unit, towards the sensor) from central differences of its 4-neighbours'
+/// points.
+pub(super) fn local_normal(g: &DepthGrid, k: usize) -> Option<[f64; 3]> {
     let (w, h) = (g.width(), g.height());
     let (x, y) = g.lattice().xy(k);
     if x == 0 || y == 0 || x + 1 >= w || y + 1 >= h {
         return None;
     }
-    let (l, r, u, d) = (
-        g.depth()[k - 1],
-        g.depth()[k + 1],
-        g.depth()[k - w],
-        g.depth()[k + w],
-    );
-    if !(l.is_finite() && r.is_finite() && u.is_finite() && d.is_finite()) {
+    let ok = [k - 1, k + 1, k - w, k + w].iter().all(|&q| g.valid(q));
+    if !ok {
         return None;
     }
-    let s = 2.0 * g.spacing;
-    Some([(r - l) / s, (d - u) / s])
+    let v = |a: usize, b: usize| {
+        let (p, q) = (g.point(a), g.point(b));
+        nalgebra::Vector3::new(q[0] - p[0], q[1] - p[1], q[2] - p[2])
+    };
+    let c = v(k - 1, k + 1).cross(&v(k - w, k + w));
+    let ray = nalgebra::Vector3::from(g.ray(&g.point(k)));
+    let n = c.try_normalize(0.0)?;
+    let n = if n.dot(&ray) > 0.0 { -n } else { n };
+    Some([n.x, n.y, n.z])
 }
 
 /// Grows the regions numbered `first` and up into unclaimed neighbours by residual, best first.
@@ -108,7 +113,7 @@ pub(super) fn fill_margins(
     g: &DepthGrid,
     region: &mut [u32],
     models: &[Model],
-    tau: f64,
+    tau: Tolerance,
     first: u32,
 ) {
     let (w, h, lat) = (g.width(), g.height(), g.lattice());
@@ -124,17 +129,19 @@ pub(super) fn fill_margins(
                 }
                 offered[q] = r;
                 let p = g.point(q);
-                let (res, n) = models[r as usize].depth_residual_and_normal(&p);
+                let (res, n) = models[r as usize].depth_residual_and_normal(&p, &g.ray(&p));
                 let res = res.abs();
-                // Where the pixel's own small-scale normal exists, it must roughly agree: this
-                // stops the fill at sharp creases (the angle test without the square root).
+                // Where the pixel's own small-scale normal exists and means something (depth
+                // noise well under the pixel's footprint: a striper's, not a depth camera's,
+                // whose 3 × 3 normals scatter by tens of degrees), it must roughly agree: this
+                // stops the fill at sharp creases. Elsewhere the fill's best-first order does.
                 let agrees = || {
-                    local_slopes(g, q).is_none_or(|[a, b]| {
-                        let dot = a * n.x + b * n.y - n.z;
-                        dot >= 0.0 && dot * dot >= FILL_NORMAL_COS.powi(2) * (1.0 + a * a + b * b)
-                    })
+                    let [fx, fy] = g.footprint(q);
+                    tau.noise.sigma(p[2]) > RELIABLE_NOISE * fx.min(fy)
+                        || local_normal(g, q)
+                            .is_none_or(|[a, b, c]| a * n.x + b * n.y + c * n.z >= FILL_NORMAL_COS)
                 };
-                if res <= tau && agrees() {
+                if res <= tau.at(p[2]) && agrees() {
                     heap.push((std::cmp::Reverse(res.to_bits()), q, r));
                 }
             }

@@ -13,6 +13,7 @@
 mod boundary;
 mod derivatives;
 mod fit;
+mod flying;
 mod grid;
 mod grow;
 mod margins;
@@ -22,8 +23,9 @@ mod seeds;
 mod support;
 
 use crate::surface::SurfacePatch;
-use derivatives::{classify, estimate_noise, local_fits, second_noise_gain, Slopes, SurfaceType};
-use grow::Grower;
+use derivatives::{classify, estimate_noise, local_fits, second_noise_gain, Normals, SurfaceType};
+use flying::{reject_flying_pixels, with_small_holes_filled};
+use grow::{Grower, Tolerance};
 use margins::{fill_margins, leftover_planes};
 use nalgebra::Isometry3;
 use patch::make_patch;
@@ -165,7 +167,7 @@ pub struct ViewSegmentation {
     pub patches: Vec<SurfacePatch>,
     /// Patch id per input point (0: unlabelled).
     pub labels: Vec<u32>,
-    /// Estimated depth noise σ, m.
+    /// Estimated depth noise σ, m (at the view's median depth: a depth camera's grows as z²).
     pub noise: f64,
     /// How many seeds region growing started from.
     pub seeds: usize,
@@ -205,31 +207,55 @@ pub fn segment_view(
     params: &SegmentationParams,
 ) -> Result<ViewSegmentation, SegmentationError> {
     params.validate()?;
-    let (g, cells) = to_grid(input, params)?;
+    let (mut g, cells) = to_grid(input, params)?;
     let (w, h) = (g.width(), g.height());
-    let sigma = estimate_noise(&g);
-    let sigma_c = second_noise_gain(params.window, g.spacing) * sigma;
-    let (eps_h, k_sig) = (
-        params.curvature_sigmas * sigma_c / 2f64.sqrt(),
-        params.curvature_sigmas * sigma_c,
-    );
+    // A depth camera's mixed pixels at depth steps lie on no surface: they go first.
+    if g.is_pinhole() {
+        reject_flying_pixels(&mut g);
+    }
+    let noise = estimate_noise(&g);
+    let window = derivative_window(&g, noise, params.window);
+    // The curvature estimate's noise per unit depth σ over the footprint² (∝ 1 / spacing²).
+    let gain = second_noise_gain(window, 1.0);
+    let projection = g.projection();
     // One pass over the local fits keeps the normal and the HK type of each pixel.
-    let mut d = Slopes::none(w * h);
+    let mut d = Normals::none(w * h);
     let mut types: Vec<Option<SurfaceType>> = vec![None; w * h];
-    let crease_ms = (2.5 * sigma).powi(2);
-    local_fits(&g, params.window, |k, f| {
+    let lattice = g.lattice();
+    // A camera's scattered dropouts would leave few complete windows.
+    let filled = g
+        .is_pinhole()
+        .then(|| with_small_holes_filled(&g))
+        .flatten();
+    let fit_grid = filled.as_ref().unwrap_or(&g);
+    local_fits(fit_grid, window, |k, f| {
+        let z = fit_grid.depth()[k];
+        let sigma = noise.sigma(z);
         // Windows a quadratic does not fit span a crease or a step: no curvature, no normal
         // there (the competitive fill assigns those pixels by residual alone).
-        if f.mean_square > crease_ms {
+        if f.mean_square > (2.5 * sigma).powi(2) {
             return;
         }
-        d.zx[k] = f.zx;
-        d.zy[k] = f.zy;
-        let (hh, kk) = f.hk();
+        let [fx, fy] = fit_grid.footprint(k);
+        let sigma_c = gain * sigma / (fx * fy);
+        let (eps_h, k_sig) = (
+            params.curvature_sigmas * sigma_c / 2f64.sqrt(),
+            params.curvature_sigmas * sigma_c,
+        );
+        let (col, row) = lattice.xy(k);
+        let (a, b) = g.coords(col as f64, row as f64);
+        let (n, hh, kk) = f.geometry(projection, a, b, z);
+        if !(n[0].is_finite() && hh.is_finite() && kk.is_finite()) {
+            return;
+        }
+        d.set(k, n);
         types[k] = Some(classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)));
     });
     let seeds = seeds(&types, g.lattice(), params);
-    let tau = params.residual_sigmas * sigma;
+    let tau = Tolerance {
+        sigmas: params.residual_sigmas,
+        noise,
+    };
     let mut gr = Grower::new(&g, &d, tau, params);
     gr.grow_all(&seeds);
     // Curvature near the noise threshold leaves a smooth surface with no same-type interior:
@@ -245,11 +271,15 @@ pub fn segment_view(
     // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
     // is still unclaimed gets a RANSAC plane per connected piece.
     let (mut region, mut models) = (gr.region, gr.models);
-    fill_margins(&g, &mut region, &models, 1.5 * tau, 1);
+    let fill_tau = Tolerance {
+        sigmas: 1.5 * params.residual_sigmas,
+        noise,
+    };
+    fill_margins(&g, &mut region, &models, fill_tau, 1);
     let before = models.len();
     leftover_planes(&g, &mut region, &mut models, tau, params);
     if models.len() > before {
-        fill_margins(&g, &mut region, &models, 1.5 * tau, before as u32);
+        fill_margins(&g, &mut region, &models, fill_tau, before as u32);
     }
 
     // Patches, in the planning frame.
@@ -277,7 +307,7 @@ pub fn segment_view(
         }
         let id = first_id + patches.len() as u32;
         let made = make_patch(
-            &g, &d, &region, r as u32, pix, &mut pts, id, input, params, sigma,
+            &g, &d, &region, r as u32, pix, &mut pts, id, input, params, noise,
         );
         if let Some(p) = made {
             relabel[r] = id;
@@ -294,8 +324,9 @@ pub fn segment_view(
                 // An unorganized point shares its cell's label if it lies on that surface.
                 Some(k) => {
                     let r = relabel[region[*k] as usize];
-                    let near = (input.points[i][2] as f64 - g.depth()[*k]).abs()
-                        <= 2.0 * tau.max(g.spacing);
+                    let z = g.depth()[*k];
+                    let near =
+                        (input.points[i][2] as f64 - z).abs() <= 2.0 * tau.at(z).max(g.steps()[0]);
                     if r != 0 && near {
                         r
                     } else {
@@ -310,9 +341,42 @@ pub fn segment_view(
         view: input.view,
         patches,
         labels,
-        noise: sigma,
+        noise: noise.sigma(median_depth(&g)),
         seeds: seeds.len(),
     })
+}
+
+/// Normals from a window's fit should scatter by no more than this (rad): region growing
+/// tests them against a 10° tolerance.
+const NORMAL_SCATTER: f64 = 0.035;
+
+/// The derivative window for a view: `min` (the parameter), or wider where the depth noise is
+/// large against the pixel footprint (a depth camera's 1.5 mm at 0.8 mm pixels) so that the
+/// fits' normals scatter by under 2°. A least-squares slope over an N × N window has σ / (f
+/// √(N Σt²)) ≈ σ √12 / (f N²) for footprint f; N stays odd and at most 15.
+fn derivative_window(g: &grid::DepthGrid, noise: derivatives::Noise, min: usize) -> usize {
+    let z = median_depth(g);
+    let k = g.depth().iter().position(|d| *d == z).unwrap_or_default();
+    let [fx, fy] = g.footprint(k);
+    let ratio = noise.sigma(z) / fx.max(fy).max(1e-9);
+    let n = (12f64.sqrt() * ratio / NORMAL_SCATTER).sqrt().ceil() as usize;
+    let n = n.clamp(min, 15);
+    n | 1
+}
+
+/// The median depth of a grid's returns (0 without any).
+fn median_depth(g: &grid::DepthGrid) -> f64 {
+    let mut z: Vec<f64> = g
+        .depth()
+        .iter()
+        .copied()
+        .filter(|z| z.is_finite())
+        .collect();
+    if z.is_empty() {
+        return 0.0;
+    }
+    let m = z.len() / 2;
+    *z.select_nth_unstable_by(m, f64::total_cmp).1
 }
 
 /// Segments several views; patch ids run on across views from 1. The views are independent, so

@@ -1,8 +1,8 @@
 //! A grown region as a surface patch in the planning frame: its plane or quadric, boundary,
 //! area and fit.
 
-use super::derivatives::Slopes;
-use super::fit::{fit_graph, fit_plane, rms, Model, P};
+use super::derivatives::{Noise, Normals};
+use super::fit::{fit_graph, fit_plane_facing, rms, Model, P};
 use super::grid::DepthGrid;
 use super::grow::{curved_model, prefers_quadric};
 use super::{boundary, fit, SegmentationParams, ViewInput};
@@ -13,7 +13,7 @@ use nalgebra::{Matrix4, Vector3};
 #[allow(clippy::too_many_arguments)]
 pub(super) fn make_patch(
     g: &DepthGrid,
-    d: &Slopes,
+    d: &Normals,
     region: &[u32],
     r: u32,
     pix: &[usize],
@@ -21,14 +21,14 @@ pub(super) fn make_patch(
     id: u32,
     input: &ViewInput,
     params: &SegmentationParams,
-    sigma: f64,
+    noise: Noise,
 ) -> Option<SurfacePatch> {
     let pose = &input.sensor_pose;
     // The caller's buffer, reused from patch to patch.
     pts.clear();
     pts.extend(pix.iter().map(|&k| g.point(k)));
     let pts = &pts[..];
-    let plane = fit_plane(pts)?;
+    let plane = fit_plane_facing(pts, g)?;
     let plane_rms = rms(&plane, pts);
     // Boundary pixels, traced from the top-most, left-most one.
     let (w, h) = (g.width() as isize, g.height() as isize);
@@ -46,13 +46,12 @@ pub(super) fn make_patch(
     if keep.len() < 3 {
         return None;
     }
-    let xy = |(x, y): (isize, isize)| (g.x0 + x as f64 * g.spacing, g.y0 + y as f64 * g.spacing);
     let to_world = |p: P| pose * P3::new(p[0], p[1], p[2]);
     let with_normal = pix.iter().filter(|&&k| d.is_valid(k)).count();
     // Plane or quadric is decided on a sample (a large table need not be fitted twice in full).
     let stride = pts.len().div_ceil(5000).max(1);
     let sample: Vec<P> = pts.iter().copied().step_by(stride).collect();
-    let sample_plane = fit_plane(&sample)?;
+    let sample_plane = fit_plane_facing(&sample, g)?;
     let graph = fit_graph(&sample);
     let flat = with_normal < 10
         || graph
@@ -65,8 +64,9 @@ pub(super) fn make_patch(
         let boundary: Vec<P3> = keep
             .iter()
             .map(|&i| {
-                let (x, y) = xy(contour[i]);
-                to_world([x, y, (off - n.x * x - n.y * y) / n.z])
+                // Where the boundary pixel's ray meets the plane.
+                let (x, y) = contour[i];
+                to_world(g.on_plane(x as f64, y as f64, &[n.x, n.y, n.z], off))
             })
             .collect();
         let outward = pose.rotation * n;
@@ -84,7 +84,7 @@ pub(super) fn make_patch(
     let centroid_s = fit::centroid(pts);
     let graph = fit_graph(pts)?;
     let graph_rms = rms(&graph, pts);
-    let tau = params.residual_sigmas * sigma;
+    let tau = params.residual_sigmas * noise.sigma(centroid_s.z);
     let n_c = graph.normal(&[centroid_s.x, centroid_s.y, centroid_s.z]);
     let (model, fit_rms) = curved_model(pts, &normals, graph, graph_rms, tau);
     let (class, q4, radius, convex) = match model {
@@ -124,11 +124,19 @@ pub(super) fn make_patch(
             to_world(g.point((y * w + x) as usize))
         })
         .collect();
+    // Each pixel's footprint over the cosine of its incidence (n · ray, the ray at unit depth:
+    // a pinhole pixel's solid angle times its range² comes to the same).
     let area = pix
         .iter()
-        .map(|&k| match d.normal(k) {
-            Some(n) => g.spacing * g.spacing / n[2].abs().max(0.1),
-            None => g.spacing * g.spacing,
+        .map(|&k| {
+            let [fx, fy] = g.footprint(k);
+            match d.normal(k) {
+                Some(n) => {
+                    let r = g.ray(&g.point(k));
+                    fx * fy / (n[0] * r[0] + n[1] * r[1] + n[2] * r[2]).abs().max(0.1)
+                }
+                None => fx * fy,
+            }
         })
         .sum();
     Some(SurfacePatch {

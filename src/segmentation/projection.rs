@@ -1,7 +1,7 @@
 //! Range data onto a regular depth grid: organized clouds on a regular x/y grid as they are,
 //! anything else projected along the sensor's optical axis (the nearest point per cell).
 
-use super::grid::DepthGrid;
+use super::grid::{DepthGrid, Projection};
 use super::{SegmentationError, SegmentationParams, ViewInput};
 
 pub(super) const MAX_CELLS: usize = 4096 * 4096;
@@ -52,7 +52,7 @@ pub(super) fn to_grid(
         });
     }
     if input.height > 1 {
-        if let Some(g) = organized_grid(input) {
+        if let Some(g) = organized_grid(input).or_else(|| pinhole_grid(input)) {
             return Ok((g, Cells::Identity));
         }
     }
@@ -149,6 +149,54 @@ pub(super) fn organized_grid(input: &ViewInput) -> Option<DepthGrid> {
             .map(|p| if ok_point(p) { p[2] as f64 } else { f64::NAN })
             .collect();
         DepthGrid::new(w, h, s, x0, y0, depth)
+    })
+}
+
+/// An organized cloud seen through a pinhole: every point's x/z and y/z are its pixel's
+/// normalised coordinates (u − cx)/fx and (v − cy)/fy, within half a pixel, fx and fy positive
+/// (an optical frame: x right, y down, z forward). The intrinsics are fitted by least squares
+/// over every point, so the cloud needs no CameraInfo. Then segmentation works in the camera's
+/// own pixels.
+pub(super) fn pinhole_grid(input: &ViewInput) -> Option<DepthGrid> {
+    let (w, h) = (input.width, input.height);
+    let pts = input.points;
+    let ok = |p: &[f32; 3]| ok_point(p) && p[2] > 0.0;
+    // s = x/z against u, and t = y/z against v: slope 1/f, intercept −c/f.
+    let fit = |axis: usize| -> Option<(f64, f64)> {
+        let (mut n, mut su, mut suu, mut ss, mut sus) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (k, p) in pts.iter().enumerate().filter(|(_, p)| ok(p)) {
+            let u = if axis == 0 { k % w } else { k / w } as f64;
+            let s = p[axis] as f64 / p[2] as f64;
+            n += 1.0;
+            su += u;
+            suu += u * u;
+            ss += s;
+            sus += u * s;
+        }
+        let var = n * suu - su * su;
+        if n < 10.0 || var <= 0.0 {
+            return None;
+        }
+        let slope = (n * sus - su * ss) / var;
+        let intercept = (ss - slope * su) / n;
+        let f = 1.0 / slope;
+        (f.is_finite() && (1.0..1e6).contains(&f)).then_some((f, -intercept * f))
+    };
+    let (fx, cx) = fit(0)?;
+    let (fy, cy) = fit(1)?;
+    let on_rays = pts.iter().enumerate().all(|(k, p)| {
+        !ok_point(p)
+            || (p[2] > 0.0
+                && ((p[0] / p[2]) as f64 * fx + cx - (k % w) as f64).abs() < 0.5
+                && ((p[1] / p[2]) as f64 * fy + cy - (k / w) as f64).abs() < 0.5)
+    });
+    on_rays.then(|| {
+        let depth = pts
+            .iter()
+            .map(|p| if ok_point(p) { p[2] as f64 } else { f64::NAN })
+            .collect();
+        let projection = Projection::Pinhole { fx, fy, cx, cy };
+        DepthGrid::with_projection(w, h, projection, depth)
     })
 }
 

@@ -1,12 +1,15 @@
-//! The laser-striper simulator (shell): primitive solids and mesh files on a table, labelled
-//! with ground truth, scanned into orthographic range images; PCD files of the scans.
+//! The range-sensor simulators (shell): primitive solids and mesh files on a table, labelled
+//! with ground truth, scanned by the laser striper into orthographic range images or by a
+//! pinhole depth camera into perspective ones; PCD files of the scans.
 
+mod camera;
 mod mesh;
 pub mod pcd;
 mod scene;
 mod solids;
 mod striper;
 
+pub use camera::{camera_view_from, capture, default_camera_views, CameraConfig};
 pub use mesh::load_obj;
 
 /// A mesh or PCD file the simulator cannot read, with the reason (and the file, where known).

@@ -69,7 +69,7 @@ pub struct RangeScan {
     pub width: usize,
     /// Rows.
     pub height: usize,
-    /// Grid spacing, m.
+    /// Grid spacing, m (a camera's: its pixel's footprint at 1 m, 1/fx).
     pub resolution: f64,
     /// Row-major points (x, y, z) in the sensor frame, NaN where there is no return.
     pub points: Vec<[f32; 3]>,
@@ -77,7 +77,7 @@ pub struct RangeScan {
     pub labels: Vec<u32>,
     /// The sensor frame's pose in the planning frame.
     pub sensor_pose: Isometry3<f64>,
-    /// Quantisation step of the depth, m.
+    /// Quantisation step of the depth, m (0: none).
     pub depth_step: f64,
 }
 

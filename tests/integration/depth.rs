@@ -1,12 +1,8 @@
 //! Depth images (issue 13, part): a pinhole camera's sensor_msgs/Image + CameraInfo, made here by
 //! ray casting the cuboid (60 × 40 × 80 mm) on a table, gives the same cloud as the camera's
 //! points computed from the hits themselves, and so the same patches; and the node, given depth
-//! topics, plans from them as from that cloud.
-//!
-//! What this does not show: good patches from perspective views. Segmentation takes a
-//! perspective cloud through the unorganized path (projected along the optical axis onto a
-//! regular grid), and on these views that splits the table into strips and loses box faces;
-//! segmenting in the camera's own pixel grid is the rest of issue 13.
+//! topics, plans from them as from that cloud. Both are segmented in the camera's own pixels:
+//! every visible face of the box is a patch.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use preshape::ros::depth;
@@ -175,7 +171,21 @@ fn a_depth_image_gives_the_cameras_points_and_the_same_patches() {
             .collect()
     };
     let (na, nb) = (normals(&a), normals(&b));
-    assert!(na.len() > 1);
+    // The box's top and its four sides (two from each camera) and the table, each a patch
+    // (hand-worked normals: the box is axis-aligned).
+    for (want, z) in [
+        (Vector3::z(), Some(0.08)),
+        (Vector3::x(), None),
+        (-Vector3::x(), None),
+        (Vector3::y(), None),
+        (-Vector3::y(), None),
+        (Vector3::z(), Some(0.0)),
+    ] {
+        let found = na.iter().any(|(n, c)| {
+            n.angle(&want).to_degrees() < 2.0 && z.is_none_or(|z| (c - z).abs() < 0.002)
+        });
+        assert!(found, "no patch with normal {want:?} at {z:?}: {na:?}");
+    }
     assert_eq!(na.len(), nb.len(), "{na:?}\n{nb:?}");
     for ((n1, z1), (n2, z2)) in na.iter().zip(&nb) {
         assert!(n1.angle(n2).to_degrees() < 0.5 && (z1 - z2).abs() < 1e-3);

@@ -6,6 +6,7 @@ mod common;
 
 mod abduction;
 mod bags;
+mod camera;
 mod curved;
 mod depth;
 mod friction;
