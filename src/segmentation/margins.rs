@@ -83,6 +83,23 @@ pub(super) const FILL_NORMAL_COS: f64 = 0.819_152;
 /// striper's 0.3 mm at 1 mm pixels).
 const RELIABLE_NOISE: f64 = 0.5;
 
+/// Depth slopes (∂z/∂x, ∂z/∂y) from central differences over a pixel's 3 × 3 neighbourhood,
+/// on an orthographic grid.
+pub(super) fn local_slopes(g: &DepthGrid, k: usize) -> Option<[f64; 2]> {
+    let (w, h) = (g.width(), g.height());
+    let (x, y) = g.lattice().xy(k);
+    if x == 0 || y == 0 || x + 1 >= w || y + 1 >= h {
+        return None;
+    }
+    let z = g.depth();
+    let (l, r, u, d) = (z[k - 1], z[k + 1], z[k - w], z[k + w]);
+    if !(l.is_finite() && r.is_finite() && u.is_finite() && d.is_finite()) {
+        return None;
+    }
+    let s = 2.0 * g.steps()[0];
+    Some([(r - l) / s, (d - u) / s])
+}
+
 /// A pixel's normal (unit, towards the sensor) from central differences of its 4-neighbours'
 /// points.
 pub(super) fn local_normal(g: &DepthGrid, k: usize) -> Option<[f64; 3]> {
@@ -120,32 +137,40 @@ pub(super) fn fill_margins(
     let mut heap = BinaryHeap::new();
     // The region that last offered each pixel: the same offer again would be the same entry.
     let mut offered = vec![0u32; w * h];
-    let mut push =
-        |heap: &mut BinaryHeap<(std::cmp::Reverse<u64>, usize, u32)>, region: &[u32], k: usize| {
-            let r = region[k];
-            for q in lat.neighbours4(k) {
-                if region[q] != 0 || offered[q] == r || !g.valid(q) {
-                    continue;
-                }
-                offered[q] = r;
-                let p = g.point(q);
-                let (res, n) = models[r as usize].depth_residual_and_normal(&p, &g.ray(&p));
-                let res = res.abs();
-                // Where the pixel's own small-scale normal exists and means something (depth
-                // noise well under the pixel's footprint: a striper's, not a depth camera's,
-                // whose 3 × 3 normals scatter by tens of degrees), it must roughly agree: this
-                // stops the fill at sharp creases. Elsewhere the fill's best-first order does.
-                let agrees = || {
-                    let [fx, fy] = g.footprint(q);
-                    tau.noise.sigma(p[2]) > RELIABLE_NOISE * fx.min(fy)
-                        || local_normal(g, q)
-                            .is_none_or(|[a, b, c]| a * n.x + b * n.y + c * n.z >= FILL_NORMAL_COS)
-                };
-                if res <= tau.at(p[2]) && agrees() {
-                    heap.push((std::cmp::Reverse(res.to_bits()), q, r));
-                }
+    let mut push = |heap: &mut BinaryHeap<(std::cmp::Reverse<u64>, usize, u32)>,
+                    region: &[u32],
+                    k: usize| {
+        let r = region[k];
+        for q in lat.neighbours4(k) {
+            if region[q] != 0 || offered[q] == r || !g.valid(q) {
+                continue;
             }
-        };
+            offered[q] = r;
+            let p = g.point(q);
+            let (res, n) = models[r as usize].depth_residual_and_normal(&p, &g.ray(&p));
+            let res = res.abs();
+            // Where the pixel's own small-scale normal exists and means something (depth
+            // noise well under the pixel's footprint: a striper's, not a depth camera's,
+            // whose 3 × 3 normals scatter by tens of degrees), it must roughly agree: this
+            // stops the fill at sharp creases. Elsewhere the fill's best-first order does.
+            let agrees = || {
+                if !g.is_pinhole() {
+                    // The same test on the depth slopes, without a square root.
+                    return local_slopes(g, q).is_none_or(|[a, b]| {
+                        let dot = a * n.x + b * n.y - n.z;
+                        dot >= 0.0 && dot * dot >= FILL_NORMAL_COS.powi(2) * (1.0 + a * a + b * b)
+                    });
+                }
+                let [fx, fy] = g.footprint(q);
+                tau.noise.sigma(p[2]) > RELIABLE_NOISE * fx.min(fy)
+                    || local_normal(g, q)
+                        .is_none_or(|[a, b, c]| a * n.x + b * n.y + c * n.z >= FILL_NORMAL_COS)
+            };
+            if res <= tau.at(p[2]) && agrees() {
+                heap.push((std::cmp::Reverse(res.to_bits()), q, r));
+            }
+        }
+    };
     for k in 0..w * h {
         if region[k] >= first.max(1) {
             push(&mut heap, region, k);

@@ -167,7 +167,7 @@ pub struct ViewSegmentation {
     pub patches: Vec<SurfacePatch>,
     /// Patch id per input point (0: unlabelled).
     pub labels: Vec<u32>,
-    /// Estimated depth noise σ, m (at the view's median depth: a depth camera's grows as z²).
+    /// Estimated depth noise σ, m (a depth camera's at the view's median depth: it grows as z²).
     pub noise: f64,
     /// How many seeds region growing started from.
     pub seeds: usize,
@@ -214,7 +214,14 @@ pub fn segment_view(
         reject_flying_pixels(&mut g);
     }
     let noise = estimate_noise(&g);
-    let window = derivative_window(&g, noise, params.window);
+    // The depth a pinhole's noise and footprint are quoted at (an orthographic grid has one σ
+    // and one footprint).
+    let z_typical = if g.is_pinhole() {
+        median_depth(&g)
+    } else {
+        0.0
+    };
+    let window = derivative_window(&g, noise, z_typical, params.window);
     // The curvature estimate's noise per unit depth σ over the footprint² (∝ 1 / spacing²).
     let gain = second_noise_gain(window, 1.0);
     let projection = g.projection();
@@ -228,29 +235,46 @@ pub fn segment_view(
         .then(|| with_small_holes_filled(&g))
         .flatten();
     let fit_grid = filled.as_ref().unwrap_or(&g);
-    local_fits(fit_grid, window, |k, f| {
-        let z = fit_grid.depth()[k];
-        let sigma = noise.sigma(z);
-        // Windows a quadratic does not fit span a crease or a step: no curvature, no normal
-        // there (the competitive fill assigns those pixels by residual alone).
-        if f.mean_square > (2.5 * sigma).powi(2) {
-            return;
-        }
-        let [fx, fy] = fit_grid.footprint(k);
-        let sigma_c = gain * sigma / (fx * fy);
+    let curvature_sigmas = params.curvature_sigmas;
+    let mut keep = |k: usize, n: [f64; 3], hh: f64, kk: f64, sigma_c: f64| {
         let (eps_h, k_sig) = (
-            params.curvature_sigmas * sigma_c / 2f64.sqrt(),
-            params.curvature_sigmas * sigma_c,
+            curvature_sigmas * sigma_c / 2f64.sqrt(),
+            curvature_sigmas * sigma_c,
         );
-        let (col, row) = lattice.xy(k);
-        let (a, b) = g.coords(col as f64, row as f64);
-        let (n, hh, kk) = f.geometry(projection, a, b, z);
-        if !(n[0].is_finite() && hh.is_finite() && kk.is_finite()) {
-            return;
-        }
         d.set(k, n);
         types[k] = Some(classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)));
-    });
+    };
+    if let grid::Projection::Orthographic { spacing, .. } = projection {
+        // One σ and one footprint: every threshold is the view's.
+        let sigma = noise.sigma(0.0);
+        let crease_ms = (2.5 * sigma).powi(2);
+        let sigma_c = gain * sigma / (spacing * spacing);
+        local_fits(fit_grid, window, |k, f| {
+            // Windows a quadratic does not fit span a crease or a step: no curvature, no normal
+            // there (the competitive fill assigns those pixels by residual alone).
+            if f.mean_square > crease_ms {
+                return;
+            }
+            let (hh, kk) = f.hk();
+            let n = (f.zx * f.zx + f.zy * f.zy + 1.0).sqrt();
+            keep(k, [f.zx / n, f.zy / n, -1.0 / n], hh, kk, sigma_c);
+        });
+    } else {
+        local_fits(fit_grid, window, |k, f| {
+            let z = fit_grid.depth()[k];
+            let sigma = noise.sigma(z);
+            if f.mean_square > (2.5 * sigma).powi(2) {
+                return;
+            }
+            let [fx, fy] = fit_grid.footprint(k);
+            let (col, row) = lattice.xy(k);
+            let (a, b) = g.coords(col as f64, row as f64);
+            let (n, hh, kk) = f.geometry(projection, a, b, z);
+            if n[0].is_finite() && hh.is_finite() && kk.is_finite() {
+                keep(k, n, hh, kk, gain * sigma / (fx * fy));
+            }
+        });
+    }
     let seeds = seeds(&types, g.lattice(), params);
     let tau = Tolerance {
         sigmas: params.residual_sigmas,
@@ -341,7 +365,7 @@ pub fn segment_view(
         view: input.view,
         patches,
         labels,
-        noise: noise.sigma(median_depth(&g)),
+        noise: noise.sigma(z_typical),
         seeds: seeds.len(),
     })
 }
@@ -354,21 +378,22 @@ const NORMAL_SCATTER: f64 = 0.035;
 /// large against the pixel footprint (a depth camera's 1.5 mm at 0.8 mm pixels) so that the
 /// fits' normals scatter by under 2°. A least-squares slope over an N × N window has σ / (f
 /// √(N Σt²)) ≈ σ √12 / (f N²) for footprint f; N stays odd and at most 15.
-fn derivative_window(g: &grid::DepthGrid, noise: derivatives::Noise, min: usize) -> usize {
-    let z = median_depth(g);
-    let k = g.depth().iter().position(|d| *d == z).unwrap_or_default();
-    let [fx, fy] = g.footprint(k);
-    let ratio = noise.sigma(z) / fx.max(fy).max(1e-9);
+fn derivative_window(g: &grid::DepthGrid, noise: derivatives::Noise, z: f64, min: usize) -> usize {
+    let [sx, sy] = g.steps();
+    // The footprint: the spacing, or (pinhole) depth over focal length, 1/f being the step.
+    let scale = if g.is_pinhole() { z } else { 1.0 };
+    let ratio = noise.sigma(z) / (scale * sx.max(sy)).max(1e-9);
     let n = (12f64.sqrt() * ratio / NORMAL_SCATTER).sqrt().ceil() as usize;
     let n = n.clamp(min, 15);
     n | 1
 }
 
-/// The median depth of a grid's returns (0 without any).
+/// The median depth of a grid's returns (of every 7th pixel's; 0 without any).
 fn median_depth(g: &grid::DepthGrid) -> f64 {
     let mut z: Vec<f64> = g
         .depth()
         .iter()
+        .step_by(7)
         .copied()
         .filter(|z| z.is_finite())
         .collect();

@@ -238,3 +238,50 @@ fn two_cameras_plan_valid_grasps_on_the_cuboid_and_the_prism() {
     }
     assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());
 }
+
+/// The shipped two-camera bag (`preshape simulate --sensor camera --object prism --azimuths
+/// 130,310 --frames 2`) replays with the cameras' topics and plans grasps on every pair, each
+/// valid by the independent checks against the prism's true mesh.
+#[test]
+fn the_shipped_camera_bag_replays_with_valid_grasps() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/camera_prism.mcap");
+    let msgs = preshape::bag::read(&path).unwrap();
+    let msgs: Vec<Result<&preshape::bag::BagMessage, preshape::bag::BagError>> =
+        msgs.iter().map(Ok).collect();
+    let opts = preshape::bag::ReplayOptions {
+        session: preshape::ros::session::SessionConfig {
+            cloud_topics: vec![
+                "/camera_a/depth/points".into(),
+                "/camera_b/depth/points".into(),
+            ],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let cfg = PlannerConfig::default();
+    let scene = Scene::from_solid(
+        &Solid::triangular_prism(0.060, 0.050),
+        &Isometry3::identity(),
+    );
+    let tris = triangles(&scene);
+    let surface = surface_samples(&tris);
+    let (mut per_pair, mut bad) = (Vec::new(), Vec::new());
+    let stats = preshape::bag::replay_stream(
+        msgs,
+        &opts,
+        &cfg,
+        &SegmentationParams::default(),
+        None::<&mut preshape::bag::BagWriter<std::io::Cursor<Vec<u8>>>>,
+        |r, _| {
+            per_pair.push(r.plan.grasps.len());
+            for g in &r.plan.grasps {
+                bad.extend(violations(g, &tris, &surface, cfg.planner.edge_margin));
+            }
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(stats.pairs, 2, "{:?}", stats.rejected);
+    assert!(per_pair.iter().all(|n| *n > 0), "{per_pair:?}");
+    assert!(bad.is_empty(), "{bad:#?}");
+}

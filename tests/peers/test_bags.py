@@ -43,7 +43,10 @@ def read_mcap_ros2(path):
 def test_shipped_bags_decode_and_table_points_lie_on_the_table(bag):
     a = read_rosbags(bag)
     b = read_mcap_ros2(bag)
-    assert len(a) == len(b) == 7  # /tf_static and 3 pairs of views
+    # The striper's bags: 3 pairs of 256 x 256 views; the depth camera's: 2 pairs of 640 x 480.
+    camera = bag.stem.startswith("camera_")
+    pairs, (w, h) = (2, (640, 480)) if camera else (3, (256, 256))
+    assert len(a) == len(b) == 1 + 2 * pairs  # /tf_static and the pairs of views
     tf = {}
     for topic, _, msg in a:
         if topic == "/tf_static":
@@ -51,13 +54,16 @@ def test_shipped_bags_decode_and_table_points_lie_on_the_table(bag):
                 tr, q = t.transform.translation, t.transform.rotation
                 tf[t.child_frame_id] = (quat_matrix(q.x, q.y, q.z, q.w), np.array([tr.x, tr.y, tr.z]))
                 assert t.header.frame_id == "world"
-    assert set(tf) == {"striper_view_a_optical", "striper_view_b_optical"}
+    if camera:
+        assert set(tf) == {"camera_a_depth_optical_frame", "camera_b_depth_optical_frame"}
+    else:
+        assert set(tf) == {"striper_view_a_optical", "striper_view_b_optical"}
     for (topic, stamp, m1), (topic2, stamp2, m2, schema) in zip(a, b):
         assert topic == topic2 and stamp == stamp2
         if topic == "/tf_static":
             continue
         assert schema == "sensor_msgs/msg/PointCloud2"
-        assert (m1.width, m1.height, m1.point_step, m1.row_step) == (256, 256, 16, 4096)
+        assert (m1.width, m1.height, m1.point_step, m1.row_step) == (w, h, 16, 16 * w)
         assert [f.name for f in m1.fields] == ["x", "y", "z", "label"]
         assert bytes(m1.data) == bytes(m2.data)
         pts = np.frombuffer(bytes(m1.data), dtype=np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("l", "<u4")]))
@@ -65,9 +71,18 @@ def test_shipped_bags_decode_and_table_points_lie_on_the_table(bag):
         table = pts[pts["l"] == 1]
         xyz = np.stack([table["x"], table["y"], table["z"]], axis=1).astype(np.float64)
         world = xyz @ r.T + t
-        # Depth noise 0.3 mm and 256 levels over 200 mm: 4σ plus half a level, times cos 45°.
         assert len(world) > 20000
-        assert np.abs(world[:, 2]).max() < (4 * 0.0003 + 0.0004) * 0.7072 + 1e-4
+        if camera:
+            # A pinhole: every point on its pixel's ray, x/z = (u - cx)/f with f = 600 px and
+            # the centre mid-image; depth noise 1.5 mm at 0.5 m growing as z^2, 1 mm units.
+            valid = np.isfinite(pts["z"])
+            u = np.tile(np.arange(w), h)[valid]
+            assert np.abs(pts["x"][valid] / pts["z"][valid] * 600 + (w - 1) / 2 - u).max() < 0.01
+            sigma = 0.0015 * (xyz[:, 2] / 0.5) ** 2
+            assert np.all(np.abs(world[:, 2]) < 5.5 * sigma + 0.0005)
+        else:
+            # Depth noise 0.3 mm and 256 levels over 200 mm: 4σ plus half a level, times cos 45°.
+            assert np.abs(world[:, 2]).max() < (4 * 0.0003 + 0.0004) * 0.7072 + 1e-4
 
 
 def test_replay_output_decodes_and_matches_the_planner():

@@ -59,7 +59,7 @@ enum Command {
     /// boundaries, the hand at its preshape (links as lines, joints and fingertips as circles)
     /// and the fingertip trajectories to the contacts. SVG or PNG, by --out's extension.
     Plot(plot::PlotCmd),
-    /// Scan a scene from the two striper views and write view_0.pcd, view_1.pcd (x y z label,
+    /// Scan a scene from the sensor views (the striper's two, or one depth camera or more) and write view_0.pcd, view_1.pcd (x y z label,
     /// sensor pose as VIEWPOINT) and scene.yaml (poses, ground-truth faces) to a directory, or,
     /// with --bag, an MCAP bag with /tf_static and --frames pairs of clouds.
     Simulate {

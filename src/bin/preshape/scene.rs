@@ -1,14 +1,26 @@
 //! The scene arguments `plan`, `plot` and `simulate` share: a built-in object or a mesh file on
-//! the table, and the striper views that scan it.
+//! the table, and the sensor views (the laser striper's or a depth camera's) that scan it.
 
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
+use preshape::sim::{camera_view_from, capture, CameraConfig};
 use preshape::sim::{scan, table_patch, view_from, RangeScan, Scene, Solid, StriperConfig};
 use preshape::{Obstacles, SurfacePatch};
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// The range sensor the simulator scans with.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Sensor {
+    /// The paper's laser striper: orthographic 256 × 256 range images on a 1 mm grid, 0.35 m
+    /// away, 45° above the table.
+    Striper,
+    /// A RealSense-like pinhole depth camera, 0.5 m away, 50° above the table: depth noise
+    /// growing as z², 1 mm depth unit, dropout, optional flying pixels.
+    Camera,
+}
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Object {
@@ -50,14 +62,30 @@ pub struct SceneArgs {
     /// Rotation about the vertical axis, degrees.
     #[arg(long, default_value_t = 0.0, value_parser = finite_angle)]
     pub yaw: f64,
-    /// Gaussian depth noise of the striper, m.
-    #[arg(long, default_value_t = 0.0)]
-    pub noise: f64,
+    /// The simulated sensor.
+    #[arg(long, value_enum, default_value = "striper")]
+    pub sensor: Sensor,
+    /// Gaussian depth noise of the striper, m; of the camera, its σ at 0.5 m (default 1.5 mm).
+    #[arg(long)]
+    pub noise: Option<f64>,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Azimuths of the two striper views, degrees from +x towards +y (45° above the table).
+    /// Azimuths of the views, degrees from +x towards +y: one view or more (the striper's bags
+    /// and two-view planning take two).
     #[arg(long, value_delimiter = ',', default_values_t = [225.0, 45.0])]
     pub azimuths: Vec<f64>,
+    /// The camera's image width and height, pixels.
+    #[arg(long, value_delimiter = 'x', default_values_t = [640, 480])]
+    pub camera_size: Vec<usize>,
+    /// The camera's focal length, pixels (fx = fy; the principal point at the image centre).
+    #[arg(long, default_value_t = 600.0)]
+    pub focal_length: f64,
+    /// The fraction of the camera's pixels with no return at random.
+    #[arg(long, default_value_t = 0.01)]
+    pub dropout: f64,
+    /// The probability that a camera pixel at a depth step is a flying pixel.
+    #[arg(long, default_value_t = 0.0)]
+    pub flying_pixels: f64,
 }
 
 /// An angle in degrees that is a number (clap would take NaN and infinities as f64).
@@ -102,26 +130,86 @@ impl SceneArgs {
         })
     }
 
-    pub fn scans(&self) -> Result<(Scene, Vec<RangeScan>)> {
-        if !(self.noise.is_finite() && self.noise >= 0.0) {
+    /// The camera the arguments describe, checked.
+    pub fn camera(&self, seed: u64) -> Result<CameraConfig> {
+        let [w, h] = self.camera_size[..] else {
+            bail!("--camera-size takes WIDTHxHEIGHT, e.g. 640x480");
+        };
+        let cam = CameraConfig {
+            width: w,
+            height: h,
+            fx: self.focal_length,
+            fy: self.focal_length,
+            cx: (w as f64 - 1.0) / 2.0,
+            cy: (h as f64 - 1.0) / 2.0,
+            noise_at_half_metre: self.noise.unwrap_or(0.0015),
+            dropout: self.dropout,
+            flying_pixels: self.flying_pixels,
+            seed,
+            ..Default::default()
+        };
+        cam.validate().map_err(anyhow::Error::msg)?;
+        Ok(cam)
+    }
+
+    /// The pose of the view at azimuth `az` (degrees) for the chosen sensor.
+    pub fn view_pose(&self, az: f64) -> Isometry3<f64> {
+        match self.sensor {
+            Sensor::Striper => view_from(az.to_radians()),
+            Sensor::Camera => camera_view_from(az.to_radians()),
+        }
+    }
+
+    /// One scan per azimuth; `seed` varies the noise (a bag's frames differ).
+    pub fn scan_all(&self, scene: &Scene, seed: u64) -> Result<Vec<RangeScan>> {
+        let noise = self.noise.unwrap_or(0.0);
+        if !(noise.is_finite() && noise >= 0.0) {
             bail!("--noise must be a non-negative depth in metres");
         }
         if self.azimuths.is_empty() || self.azimuths.iter().any(|a| !a.is_finite()) {
             bail!("--azimuths takes one or more finite angles in degrees, e.g. 225,45");
         }
+        let views = self.azimuths.iter().enumerate();
+        Ok(match self.sensor {
+            Sensor::Striper => {
+                let cfg = StriperConfig {
+                    noise,
+                    seed,
+                    ..Default::default()
+                };
+                views
+                    .map(|(v, az)| scan(scene, &self.view_pose(*az), v as u32, &cfg))
+                    .collect()
+            }
+            Sensor::Camera => {
+                let cam = self.camera(seed)?;
+                views
+                    .map(|(v, az)| capture(scene, &self.view_pose(*az), v as u32, &cam))
+                    .collect()
+            }
+        })
+    }
+
+    pub fn scans(&self) -> Result<(Scene, Vec<RangeScan>)> {
         let scene = self.scene()?;
-        let cfg = StriperConfig {
-            noise: self.noise,
-            seed: self.seed,
-            ..Default::default()
-        };
-        let scans = self
-            .azimuths
-            .iter()
-            .enumerate()
-            .map(|(v, az)| scan(&scene, &view_from(az.to_radians()), v as u32, &cfg))
-            .collect();
+        let scans = self.scan_all(&scene, self.seed)?;
         Ok((scene, scans))
+    }
+
+    /// The sensor frame of view `n` (a, b, …) as a driver would name it.
+    pub fn frame(&self, n: &str) -> String {
+        match self.sensor {
+            Sensor::Striper => format!("striper_view_{n}_optical"),
+            Sensor::Camera => format!("camera_{n}_depth_optical_frame"),
+        }
+    }
+
+    /// The cloud topic of view `n`.
+    pub fn topic(&self, n: &str) -> String {
+        match self.sensor {
+            Sensor::Striper => format!("/striper/view_{n}/points"),
+            Sensor::Camera => format!("/camera_{n}/depth/points"),
+        }
     }
 
     /// The patches to plan on: the object's exact faces plus the table, or (with `simulate`)

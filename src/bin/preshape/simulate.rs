@@ -1,14 +1,14 @@
-//! `preshape simulate`: a scene scanned by the striper simulator, written as PCD files with a
-//! scene description, or as a bag the way the striper would record it.
+//! `preshape simulate`: a scene scanned by the striper or depth-camera simulator, written as PCD
+//! files with a scene description, or as a bag the way the sensor would record it.
 
-use crate::scene::SceneArgs;
+use crate::scene::{SceneArgs, Sensor};
 use anyhow::{bail, Context, Result};
 use nalgebra::Isometry3;
 use preshape::ros::msgs::builtin_interfaces::msg::Time;
 use preshape::ros::msgs::geometry_msgs::msg::{Transform, TransformStamped, Vector3};
 use preshape::ros::msgs::std_msgs::msg::Header;
 use preshape::ros::msgs::tf2_msgs::msg::TFMessage;
-use preshape::sim::{scan, view_from, FaceTruth, StriperConfig};
+use preshape::sim::FaceTruth;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -69,7 +69,7 @@ pub fn to_pcd(scene: &SceneArgs, out: &Path) -> Result<()> {
         );
         views.push(ViewFile {
             file,
-            frame_id: format!("striper_view_{}_optical", s.view),
+            frame_id: scene.frame(&view_name(s.view as usize)),
             translation: [t.x, t.y, t.z],
             rotation_xyzw: [q.i, q.j, q.k, q.w],
             points_with_return: s.valid_count(),
@@ -99,47 +99,51 @@ pub fn to_pcd(scene: &SceneArgs, out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// A bag as the striper would record it: /tf_static with the two sensor frames, then `frames`
-/// pairs of organized clouds (x y z label) on /striper/view_{a,b}/points, one pair a second.
+/// View v's name: a, b, …
+fn view_name(v: usize) -> String {
+    char::from(b'a' + (v % 26) as u8).to_string()
+}
+
+/// A bag as the sensors would record it: /tf_static with the sensor frames, then `frames` sets
+/// of organized clouds (x y z label), one a second: the striper's two views on
+/// /striper/view_{a,b}/points, or each camera's on /camera_{a,b,…}/depth/points (one camera or
+/// more).
 pub fn to_bag(scene: &SceneArgs, path: &Path, frames: u32) -> Result<()> {
     let sc = scene.scene()?;
-    let names = ["a", "b"];
-    if scene.azimuths.len() != 2 {
-        bail!("a bag has two views: give two --azimuths");
+    let striper = scene.sensor == Sensor::Striper;
+    if striper && scene.azimuths.len() != 2 {
+        bail!("a striper bag has two views: give two --azimuths");
     }
+    if scene.azimuths.len() > 8 {
+        bail!("a bag has at most 8 cameras");
+    }
+    let names: Vec<String> = (0..scene.azimuths.len()).map(view_name).collect();
+    // Checked before the file is made.
+    scene.scan_all(&sc, scene.seed).map(drop)?;
     let mut w = preshape::bag::BagWriter::create(path)?;
     let t0 = 1_700_000_000.0;
     let ns = |t: f64| (t * 1e9) as u64;
-    let poses: Vec<Isometry3<f64>> = scene
-        .azimuths
-        .iter()
-        .map(|a| view_from(a.to_radians()))
-        .collect();
+    let poses: Vec<Isometry3<f64>> = scene.azimuths.iter().map(|a| scene.view_pose(*a)).collect();
     let tf = TFMessage {
         transforms: poses
             .iter()
-            .zip(names)
-            .map(|(p, n)| sensor_frame(p, n, t0))
+            .zip(&names)
+            .map(|(p, n)| sensor_frame(p, &scene.frame(n), t0))
             .collect(),
     };
     w.write("/tf_static", ns(t0), &tf)?;
     for k in 0..frames {
-        for (v, (pose, n)) in poses.iter().zip(names).enumerate() {
-            let cfg = StriperConfig {
-                noise: scene.noise,
-                seed: scene.seed + k as u64 * 7,
-                ..Default::default()
-            };
-            let s = scan(&sc, pose, v as u32, &cfg);
-            // The second view's stripe sweep ends 10 ms after the first's.
+        let scans = scene.scan_all(&sc, scene.seed + k as u64 * 7)?;
+        for (v, (s, n)) in scans.iter().zip(&names).enumerate() {
+            // The second view's stripe sweep (or exposure) ends 10 ms after the first's.
             let t = t0 + 0.5 + k as f64 + 0.01 * v as f64;
             let header = Header {
                 stamp: Time::from_secs(t),
-                frame_id: format!("striper_view_{n}_optical"),
+                frame_id: scene.frame(n),
             };
             let cloud =
                 preshape::ros::pointcloud::build(header, s.width, s.height, &s.points, &s.labels);
-            w.write(&format!("/striper/view_{n}/points"), ns(t), &cloud)?;
+            w.write(&scene.topic(n), ns(t), &cloud)?;
         }
     }
     w.finish()?;
@@ -152,15 +156,15 @@ pub fn to_bag(scene: &SceneArgs, path: &Path, frames: u32) -> Result<()> {
     Ok(())
 }
 
-/// The static transform world → `striper_view_<n>_optical`.
-fn sensor_frame(p: &Isometry3<f64>, n: &str, t0: f64) -> TransformStamped {
+/// The static transform world → `frame`.
+fn sensor_frame(p: &Isometry3<f64>, frame: &str, t0: f64) -> TransformStamped {
     let pose = preshape::ros::convert::pose(p);
     TransformStamped {
         header: Header {
             stamp: Time::from_secs(t0),
             frame_id: "world".into(),
         },
-        child_frame_id: format!("striper_view_{n}_optical"),
+        child_frame_id: frame.into(),
         transform: Transform {
             translation: Vector3 {
                 x: pose.position.x,
