@@ -10,6 +10,20 @@ use super::grid::DepthGrid;
 /// discontinuity, not a surface.
 const MAX_INCIDENCE_TAN: f64 = 11.43; // tan 85°
 
+/// The 8 neighbours of an interior pixel k of a grid `w` wide.
+fn ring(k: usize, w: usize) -> [usize; 8] {
+    [
+        k - w - 1,
+        k - w,
+        k - w + 1,
+        k - 1,
+        k + 1,
+        k + w - 1,
+        k + w,
+        k + w + 1,
+    ]
+}
+
 /// Clears every flying pixel of a pinhole grid: one whose depth lies strictly between its two
 /// neighbours along some image direction with a step to each steeper than a surface at 85°
 /// incidence gives, or one with no neighbour within such a step. Decided on the depths as
@@ -37,18 +51,7 @@ pub(super) fn reject_flying_pixels(g: &mut DepthGrid) -> usize {
                 let (a, b) = (z[k - d], z[k + d]);
                 far(k - d) && far(k + d) && (a - zk) * (zk - b) > 0.0
             });
-            let alone = [
-                k - w - 1,
-                k - w,
-                k - w + 1,
-                k - 1,
-                k + 1,
-                k + w - 1,
-                k + w,
-                k + w + 1,
-            ]
-            .iter()
-            .all(|&q| !near(q));
+            let alone = ring(k, w).iter().all(|&q| !near(q));
             if between || alone {
                 flying.push(k);
             }
@@ -79,18 +82,8 @@ pub(super) fn with_small_holes_filled(g: &DepthGrid) -> Option<DepthGrid> {
             if z[k].is_finite() {
                 continue;
             }
-            let ring = [
-                k - w - 1,
-                k - w,
-                k - w + 1,
-                k - 1,
-                k + 1,
-                k + w - 1,
-                k + w,
-                k + w + 1,
-            ];
             let (mut n, mut sum, mut lo, mut hi) = (0, 0.0, f64::INFINITY, f64::NEG_INFINITY);
-            for &q in &ring {
+            for q in ring(k, w) {
                 if z[q].is_finite() {
                     n += 1;
                     sum += z[q];

@@ -4,7 +4,7 @@
 //! in the camera's optical frame (REP 103: x right, y down, z forward), as a driver publishes.
 
 use crate::geometry::P3;
-use crate::sim::striper::RangeScan;
+use crate::sim::striper::{rasterize, RangeScan};
 use crate::sim::Scene;
 use nalgebra::{Isometry3, Vector3};
 use rand::{rngs::StdRng, Rng, SeedableRng};
@@ -138,38 +138,17 @@ pub fn capture(scene: &Scene, pose: &Isometry3<f64>, view: u32, cfg: &CameraConf
         }
         let n = n.normalize();
         let px = |p: &P3| (cfg.fx * p.x / p.z + cfg.cx, cfg.fy * p.y / p.z + cfg.cy);
-        let (pa, pb, pc) = (px(&a), px(&b), px(&c));
-        let det = (pb.0 - pa.0) * (pc.1 - pa.1) - (pc.0 - pa.0) * (pb.1 - pa.1);
-        if det.abs() < 1e-12 {
-            continue; // seen edge-on
-        }
-        let x0 = pa.0.min(pb.0).min(pc.0).ceil().max(0.0) as usize;
-        let x1 = pa.0.max(pb.0).max(pc.0).floor().min(w as f64 - 1.0);
-        let y0 = pa.1.min(pb.1).min(pc.1).ceil().max(0.0) as usize;
-        let y1 = pa.1.max(pb.1).max(pc.1).floor().min(h as f64 - 1.0);
-        if x1 < 0.0 || y1 < 0.0 {
-            continue;
-        }
-        for row in y0..=y1 as usize {
-            for col in x0..=x1 as usize {
-                let (x, y) = (col as f64, row as f64);
-                let l1 = ((pb.0 - x) * (pc.1 - y) - (pc.0 - x) * (pb.1 - y)) / det;
-                let l2 = ((pc.0 - x) * (pa.1 - y) - (pa.0 - x) * (pc.1 - y)) / det;
-                let l3 = 1.0 - l1 - l2;
-                if l1 < -1e-12 || l2 < -1e-12 || l3 < -1e-12 {
-                    continue;
-                }
-                // 1/z is linear in the image (perspective-correct depth).
-                let z = 1.0 / (l1 / a.z + l2 / b.z + l3 / c.z);
-                let k = row * w + col;
-                if z < depth[k] {
-                    let r = ray(x, y);
-                    depth[k] = z;
-                    label[k] = scene.mesh.labels[t];
-                    cosine[k] = n.dot(&r).abs() / r.norm();
-                }
+        rasterize([px(&a), px(&b), px(&c)], w, h, |col, row, [l1, l2, l3]| {
+            // 1/z is linear in the image (perspective-correct depth).
+            let z = 1.0 / (l1 / a.z + l2 / b.z + l3 / c.z);
+            let k = row * w + col;
+            if z < depth[k] {
+                let r = ray(col as f64, row as f64);
+                depth[k] = z;
+                label[k] = scene.mesh.labels[t];
+                cosine[k] = n.dot(&r).abs() / r.norm();
             }
-        }
+        });
     }
     let mut rng =
         StdRng::seed_from_u64(cfg.seed ^ (view as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));

@@ -166,41 +166,54 @@ fn z_buffer(scene: &Scene, sensor_pose: &Isometry3<f64>, cfg: &StriperConfig) ->
         let cos_inc = (n.z / n.norm()).abs();
         // Pixel coordinates of the vertices.
         let px = |p: &P3| (p.x / res + cx, p.y / res + cy);
-        let (pa, pb, pc) = (px(&a), px(&b), px(&c));
-        let det = (pb.0 - pa.0) * (pc.1 - pa.1) - (pc.0 - pa.0) * (pb.1 - pa.1);
-        if det.abs() < 1e-12 {
-            continue; // seen edge-on
-        }
-        let x0 = pa.0.min(pb.0).min(pc.0).ceil().max(0.0) as usize;
-        let x1 = pa.0.max(pb.0).max(pc.0).floor().min(w as f64 - 1.0);
-        let y0 = pa.1.min(pb.1).min(pc.1).ceil().max(0.0) as usize;
-        let y1 = pa.1.max(pb.1).max(pc.1).floor().min(h as f64 - 1.0);
-        if x1 < 0.0 || y1 < 0.0 {
-            continue;
-        }
-        for row in y0..=y1 as usize {
-            for col in x0..=x1 as usize {
-                let (x, y) = (col as f64, row as f64);
-                let l1 = ((pb.0 - x) * (pc.1 - y) - (pc.0 - x) * (pb.1 - y)) / det;
-                let l2 = ((pc.0 - x) * (pa.1 - y) - (pa.0 - x) * (pc.1 - y)) / det;
-                let l3 = 1.0 - l1 - l2;
-                if l1 < -1e-12 || l2 < -1e-12 || l3 < -1e-12 {
-                    continue;
-                }
-                let z = l1 * a.z + l2 * b.z + l3 * c.z;
-                let k = row * w + col;
-                if z > 0.0 && z < depth[k] {
-                    depth[k] = z;
-                    label[k] = scene.mesh.labels[t];
-                    cosine[k] = cos_inc;
-                }
+        rasterize([px(&a), px(&b), px(&c)], w, h, |col, row, [l1, l2, l3]| {
+            let z = l1 * a.z + l2 * b.z + l3 * c.z;
+            let k = row * w + col;
+            if z > 0.0 && z < depth[k] {
+                depth[k] = z;
+                label[k] = scene.mesh.labels[t];
+                cosine[k] = cos_inc;
             }
-        }
+        });
     }
     ZBuffer {
         depth,
         label,
         cosine,
+    }
+}
+
+/// Every pixel (col, row) of a `w` × `h` image inside the triangle whose vertices have image
+/// coordinates `p`, with its barycentric weights; none for a triangle seen edge-on.
+pub(super) fn rasterize(
+    p: [(f64, f64); 3],
+    w: usize,
+    h: usize,
+    mut visit: impl FnMut(usize, usize, [f64; 3]),
+) {
+    let [pa, pb, pc] = p;
+    let det = (pb.0 - pa.0) * (pc.1 - pa.1) - (pc.0 - pa.0) * (pb.1 - pa.1);
+    if det.abs() < 1e-12 {
+        return; // seen edge-on
+    }
+    let x0 = pa.0.min(pb.0).min(pc.0).ceil().max(0.0) as usize;
+    let x1 = pa.0.max(pb.0).max(pc.0).floor().min(w as f64 - 1.0);
+    let y0 = pa.1.min(pb.1).min(pc.1).ceil().max(0.0) as usize;
+    let y1 = pa.1.max(pb.1).max(pc.1).floor().min(h as f64 - 1.0);
+    if x1 < 0.0 || y1 < 0.0 {
+        return;
+    }
+    for row in y0..=y1 as usize {
+        for col in x0..=x1 as usize {
+            let (x, y) = (col as f64, row as f64);
+            let l1 = ((pb.0 - x) * (pc.1 - y) - (pc.0 - x) * (pb.1 - y)) / det;
+            let l2 = ((pc.0 - x) * (pa.1 - y) - (pa.0 - x) * (pc.1 - y)) / det;
+            let l3 = 1.0 - l1 - l2;
+            if l1 < -1e-12 || l2 < -1e-12 || l3 < -1e-12 {
+                continue;
+            }
+            visit(col, row, [l1, l2, l3]);
+        }
     }
 }
 
