@@ -152,8 +152,21 @@ pub fn centroid(pts: &[P]) -> Vector3<f64> {
         / pts.len().max(1) as f64
 }
 
-/// Total-least-squares plane, normal towards the sensor.
+/// Total-least-squares plane, normal towards an orthographic sensor (−z).
+#[cfg(test)]
 pub fn fit_plane(pts: &[P]) -> Option<Model> {
+    fit_plane_toward(pts, |_| [0.0, 0.0, 1.0])
+}
+
+/// [`fit_plane`] with the normal towards the sensor along the ray to the points' centroid: for
+/// a pinhole that is not always −z (a face near the image's edge, nearly along the optical
+/// axis, can face the camera with n.z > 0).
+pub fn fit_plane_facing(pts: &[P], g: &super::grid::DepthGrid) -> Option<Model> {
+    fit_plane_toward(pts, |c| g.ray(c))
+}
+
+/// The total-least-squares plane, its normal against `ray_to(centroid)`.
+fn fit_plane_toward(pts: &[P], ray_to: impl Fn(&P) -> P) -> Option<Model> {
     if pts.len() < 3 {
         return None;
     }
@@ -169,26 +182,10 @@ pub fn fit_plane(pts: &[P]) -> Option<Model> {
     if !n.iter().all(|v| v.is_finite()) || n.norm() < 0.5 {
         return None;
     }
-    if n.z > 0.0 {
+    if n.dot(&Vector3::from(ray_to(&[c.x, c.y, c.z]))) > 0.0 {
         n = -n;
     }
     Some(Model::Plane { n, d: n.dot(&c) })
-}
-
-/// [`fit_plane`] with the normal towards the sensor along the ray to the points' centroid: for
-/// a pinhole that is not always −z (a face near the image's edge, nearly along the optical
-/// axis, can face the camera with n.z > 0).
-pub fn fit_plane_facing(pts: &[P], g: &super::grid::DepthGrid) -> Option<Model> {
-    let Model::Plane { n, d } = fit_plane(pts)? else {
-        return None;
-    };
-    let c = centroid(pts);
-    let ray = g.ray(&[c.x, c.y, c.z]);
-    if n.x * ray[0] + n.y * ray[1] + n.z * ray[2] > 0.0 {
-        Some(Model::Plane { n: -n, d: -d })
-    } else {
-        Some(Model::Plane { n, d })
-    }
 }
 
 /// Least-squares graph quadric.

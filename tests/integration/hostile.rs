@@ -122,7 +122,7 @@ fn node_parameters_are_checked_when_it_starts() {
 }
 
 #[test]
-fn a_few_points_spread_wide_are_refused_at_once() {
+fn a_few_points_spread_wide_are_refused_by_the_grid_bound() {
     // 49 points on a 7 × 7 lattice over 4 × 4 m, unorganized: a 1 mm grid would be 16 M cells
     // (a gigabyte and seconds). Refused by the grid bound relative to the point count.
     let pts: Vec<[f32; 3]> = (0..49)

@@ -1,7 +1,7 @@
 """A Cyclone DDS peer that floods the Preshape node's /tf: COUNT transforms with new frame names
 (1000 a message), then as many NaN transforms with new names, sampling the node's memory (its
 /proc status). It then waits WAIT seconds and publishes a bag's /tf_static and clouds, stamped
-now, and waits for the GraspPlan. Usage: tf_flood_peer.py BAG NODE_PID COUNT WAIT. Prints a
+now, every 2 s until the GraspPlan comes. Usage: tf_flood_peer.py BAG NODE_PID COUNT WAIT. Prints a
 JSON summary. Run it where the node runs, inside a private network namespace."""
 
 import json
@@ -58,14 +58,17 @@ while time.time() < end:
     samples.append(rss_kib())
     time.sleep(0.5)
 out["rss_kib"] = samples
-now = time.time()
-for topic, m in messages:
-    if topic != "/tf_static":
-        m.header = type(m.header)(stamp=Time(sec=int(now), nanosec=int((now % 1) * 1e9)), frame_id=m.header.frame_id)
-    writers[topic].write(m)
-    time.sleep(0.2)
-deadline, got = time.time() + 30, None
+# The bag's frames and clouds, freshly stamped, every 2 s until a plan comes (a node slow to
+# work through the flood has its flood frames stale later; the deadline is a hang guard).
+deadline, got, next_send = time.time() + 30, None, 0.0
 while time.time() < deadline and got is None:
+    if time.time() >= next_send:
+        now = time.time()
+        for topic, m in messages:
+            if topic != "/tf_static":
+                m.header = type(m.header)(stamp=Time(sec=int(now), nanosec=int((now % 1) * 1e9)), frame_id=m.header.frame_id)
+            writers[topic].write(m)
+        next_send = now + 2.0
     g = plans.take(N=1)
     got = g[0] if g else None
     time.sleep(0.05)
