@@ -35,3 +35,8 @@ planner:
   fit_candidates: 8                     # thumb positions tried, best first, when a grasp collides
   collision_checks: true                # false, edge_margin and boundary_overshoot 0: the paper's
   accessible_abduction: true            # false: only the abduction the finger normals ask for (the paper's)
+objects:
+  selection: all                        # all (ranked together), largest, or nearest to point
+  point: [0.0, 0.0, 0.0]                # planning frame (m), for nearest
+  separation: 0.03                      # objects further apart are always told apart (m)
+  min_height: 0.006                     # points lower above the support belong to it (m)

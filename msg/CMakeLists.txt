@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GraspPlan.msg"
   "msg/PlanAttempt.msg"
   "msg/PlannedGrasp.msg"
+  "msg/SceneObject.msg"
   "msg/StageTiming.msg"
   "msg/SurfacePatch.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs trajectory_msgs moveit_msgs

@@ -2,6 +2,7 @@
 //! Loading from text lives here (pure); reading files is the shell's job.
 
 use crate::hand::HandModel;
+use crate::objects::ObjectParams;
 use serde::{Deserialize, Serialize};
 
 /// The planner's parameters (`config/planner.yaml`'s `planner:` section), SI units.
@@ -231,6 +232,8 @@ pub struct PlannerConfig {
     pub hand: HandModel,
     /// The planner's parameters (`planner:`).
     pub planner: PlannerParams,
+    /// How the points above the support become objects and which are planned (`objects:`).
+    pub objects: ObjectParams,
 }
 
 /// A configuration that cannot be used, with the reason.
@@ -245,6 +248,9 @@ pub enum ConfigError {
     /// A planner parameter out of range.
     #[error("config: {0}")]
     Param(#[from] ParamError),
+    /// An object parameter out of range.
+    #[error("config: {0}")]
+    Objects(#[from] crate::objects::ObjectParamError),
 }
 
 impl PlannerConfig {
@@ -257,6 +263,7 @@ impl PlannerConfig {
         };
         c.hand.validate()?;
         c.planner.validate()?;
+        c.objects.validate()?;
         Ok(c)
     }
 }

@@ -28,6 +28,7 @@
 pub mod config;
 pub mod geometry;
 pub mod hand;
+pub mod objects;
 mod planning;
 pub mod segmentation;
 pub mod surface;
@@ -45,7 +46,8 @@ pub use hand::{Digit, HandModel, Strategy};
 pub use planning::collision::Obstacles;
 pub use planning::failure::Failure;
 pub use planning::planner::{
-    plan, plan_among, reclose, reclose_each, Plan, PlanAttempt, PlanError, PlannedGrasp,
+    plan, plan_among, plan_objects, reclose, reclose_each, Plan, PlanAttempt, PlanError,
+    PlannedGrasp,
 };
 pub use segmentation::{
     segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput, ViewSegmentation,

@@ -4,6 +4,7 @@ uint8 STRATEGY_P2 = 2       # closure by the middle and distal joints ("grabbing
 
 string id
 uint8 strategy
+uint32 object               # the SceneObject grasped; every contact lies on it
 uint32 thumb_patch
 uint32[] finger_patches     # finger_1's, finger_2's patch (equal for a 2-feature set)
 geometry_msgs/PoseStamped wrist_pose    # the palm frame: x thumb -> fingers, z out of the palm

@@ -18,5 +18,6 @@ geometry_msgs/Point[] boundary  # ordered polygon
 uint32 point_count
 float64 fit_rms             # m
 bool support                # the table
+uint32 object               # its SceneObject's id (0: the support, or on no object)
 bool graspable
 string feature_verdict      # why it is or is not a graspable feature

@@ -39,6 +39,13 @@ pub enum FeatureVerdict {
     },
     /// A concave quadric: a soft fingertip cannot rest on it.
     Concave,
+    /// On an object the selection did not pick (`objects.selection`).
+    NotSelected {
+        /// The patch's object.
+        object: u32,
+    },
+    /// Too little of it stands above the support to be part of an object.
+    OnNoObject,
     /// Curved more tightly than the fingertip.
     TooCurved {
         /// Its radius of curvature, m.
@@ -77,6 +84,15 @@ impl std::fmt::Display for FeatureVerdict {
                 max.to_degrees()
             ),
             FeatureVerdict::Concave => write!(f, "concave: a soft fingertip gets no good contact"),
+            FeatureVerdict::NotSelected { object } => {
+                write!(
+                    f,
+                    "on object {object}, which objects.selection did not pick"
+                )
+            }
+            FeatureVerdict::OnNoObject => {
+                write!(f, "on no object: too little of it stands above the support")
+            }
             FeatureVerdict::TooCurved {
                 radius,
                 fingertip_radius,

@@ -5,6 +5,7 @@ use crate::config::{ParamError, PlannerParams};
 use crate::geometry::{horizontal_direction, Plane, P2, V2};
 use crate::hand::{Closure, Preshape, Strategy};
 use crate::hand::{HandError, HandModel, HandPosture};
+use crate::objects::{self, ObjectParamError, ObjectParams, SceneObject};
 use crate::planning::candidates::{self, CandidateSet, SetCounts};
 use crate::planning::collision::Obstacles;
 use crate::planning::failure::{Failure, MissKind};
@@ -66,6 +67,8 @@ pub struct PlannedGrasp {
     /// How far back along −z_palm the collision-checked approach starts, m; 0 where nothing
     /// was measured to check it against. The hand moves in along +z_palm.
     pub approach_distance: f64,
+    /// The object grasped ([`plan_objects`]); 0 where the patches were not split into objects.
+    pub object: u32,
 }
 
 /// One candidate set tried with one strategy.
@@ -92,6 +95,10 @@ pub struct Plan {
     pub grasps: Vec<PlannedGrasp>,
     /// Wall time of each stage, summed over every set and strategy.
     pub timings: StageTimes,
+    /// The objects the patches were split into ([`plan_objects`]; empty for [`plan_among`]).
+    pub objects: Vec<SceneObject>,
+    /// The ids of the objects planned, in `objects`.
+    pub planned_objects: Vec<u32>,
 }
 
 impl Plan {
@@ -161,6 +168,9 @@ pub enum PlanError {
     /// A planner parameter out of range.
     #[error("{0}")]
     Param(#[from] ParamError),
+    /// An object parameter out of range.
+    #[error("{0}")]
+    Objects(#[from] ObjectParamError),
 }
 
 /// Plans every candidate set with both strategies, on patches alone (exact faces, or when no
@@ -251,7 +261,81 @@ pub fn plan_among(
         attempts,
         grasps,
         timings: times,
+        ..Plan::default()
     })
+}
+
+/// [`plan_among`] for each of `objects` that `choice` selects, on that object's patches and the
+/// support alone: every grasp's contacts lie on one object, and the other objects are obstacles
+/// among the measured points. The grasps of all the objects are ranked together by quality.
+/// Patches on no selected object get the verdict that says so.
+pub fn plan_objects(
+    patches: &[SurfacePatch],
+    objects: &[SceneObject],
+    obstacles: Option<&Obstacles>,
+    hand: &HandModel,
+    params: &PlannerParams,
+    choice: &ObjectParams,
+) -> Result<Plan, PlanError> {
+    if patches.is_empty() {
+        return Err(PlanError::NoPatches);
+    }
+    hand.validate()?;
+    params.validate()?;
+    choice.validate()?;
+    let selected = objects::select(objects, choice);
+    let object_of: HashMap<u32, u32> = objects
+        .iter()
+        .flat_map(|o| o.patches.iter().map(move |&p| (p, o.id)))
+        .collect();
+    let mut out = Plan {
+        objects: objects.to_vec(),
+        planned_objects: selected.iter().map(|o| o.id).collect(),
+        ..Plan::default()
+    };
+    for o in &selected {
+        let own: Vec<SurfacePatch> = patches
+            .iter()
+            .filter(|p| p.support || object_of.get(&p.id) == Some(&o.id))
+            .cloned()
+            .collect();
+        let mut plan = plan_among(&own, obstacles, hand, params)?;
+        for g in &mut plan.grasps {
+            g.object = o.id;
+        }
+        out.features.extend(
+            plan.features
+                .into_iter()
+                .filter(|(id, _)| object_of.contains_key(id)),
+        );
+        out.counts.two_feature += plan.counts.two_feature;
+        out.counts.three_feature += plan.counts.three_feature;
+        out.attempts.extend(plan.attempts);
+        out.grasps.extend(plan.grasps);
+        add_times(&mut out.timings, &plan.timings);
+    }
+    let planned: std::collections::HashSet<u32> = out.features.iter().map(|(id, _)| *id).collect();
+    for p in patches.iter().filter(|p| !planned.contains(&p.id)) {
+        let verdict = match (p.support, object_of.get(&p.id)) {
+            (true, _) => FeatureVerdict::Support,
+            (false, Some(&object)) => FeatureVerdict::NotSelected { object },
+            (false, None) => FeatureVerdict::OnNoObject,
+        };
+        out.features.push((p.id, verdict));
+    }
+    out.features.sort_by_key(|(id, _)| *id);
+    out.grasps
+        .sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
+    Ok(out)
+}
+
+fn add_times(sum: &mut StageTimes, t: &StageTimes) {
+    sum.features += t.features;
+    sum.candidate_sets += t.candidate_sets;
+    sum.preshape += t.preshape;
+    sum.fitting += t.fitting;
+    sum.verification += t.verification;
+    sum.quality += t.quality;
 }
 
 /// The paper's Figure 4(d): a planned grasp's preshape, at its wrist pose, closed along `by`'s
@@ -629,5 +713,6 @@ fn finish(
         height_shift: ver.height_shift,
         quality: quality::score(mu, fit.variance, deviation),
         approach_distance: 0.0,
+        object: 0,
     })
 }

@@ -3,6 +3,7 @@
 
 use crate::geometry::{P3, V3};
 use crate::hand::{Digit, HandModel, HandPosture, JOINT_NAMES};
+use crate::objects::SceneObject;
 use crate::planning::features::FeatureVerdict;
 use crate::planning::planner::{Plan, PlannedGrasp};
 use crate::planning::verification::ContactKind;
@@ -109,6 +110,7 @@ pub fn surface_patch(p: &SurfacePatch, verdict: Option<&FeatureVerdict>) -> pm::
         point_count: p.point_count,
         fit_rms: p.fit_rms,
         support: p.support,
+        object: 0,
         graspable: verdict.is_some_and(|v| v.is_graspable()),
         feature_verdict: verdict.map(|v| v.to_string()).unwrap_or_default(),
     }
@@ -122,6 +124,7 @@ pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
     pm::PlannedGrasp {
         id: g.id.clone(),
         strategy: g.strategy.code(),
+        object: g.object,
         thumb_patch: g.set.thumb,
         finger_patches: g.finger_patches.to_vec(),
         wrist_pose: PoseStamped {
@@ -193,13 +196,27 @@ pub fn grasp_plan(plan: &Plan, patches: &[SurfacePatch], inputs: &PlanInputs) ->
         frame_id: inputs.planning_frame.into(),
     };
     let verdict = |id: u32| plan.features.iter().find(|(i, _)| *i == id).map(|(_, v)| v);
+    let object_of = |id: u32| {
+        plan.objects
+            .iter()
+            .find(|o| o.patches.contains(&id))
+            .map_or(0, |o| o.id)
+    };
     pm::GraspPlan {
         header: header.clone(),
         input_stamps: inputs.stamps.clone(),
         input_frames: inputs.frames.clone(),
         patches: patches
             .iter()
-            .map(|p| surface_patch(p, verdict(p.id)))
+            .map(|p| pm::SurfacePatch {
+                object: object_of(p.id),
+                ..surface_patch(p, verdict(p.id))
+            })
+            .collect(),
+        objects: plan
+            .objects
+            .iter()
+            .map(|o| scene_object(o, plan.planned_objects.contains(&o.id)))
             .collect(),
         two_feature_sets: plan.counts.two_feature as u32,
         three_feature_sets: plan.counts.three_feature as u32,
@@ -234,6 +251,33 @@ pub fn grasp_plan(plan: &Plan, patches: &[SurfacePatch], inputs: &PlanInputs) ->
             })
             .collect(),
     }
+}
+
+/// An object as preshape_msgs/SceneObject.
+pub fn scene_object(o: &SceneObject, planned: bool) -> pm::SceneObject {
+    pm::SceneObject {
+        id: o.id,
+        patches: o.patches.clone(),
+        centroid: point(&o.centroid),
+        bounding_box_pose: pose(&o.bounding_box.pose),
+        bounding_box_size: vector(&o.bounding_box.size),
+        point_count: o.point_count,
+        planned,
+    }
+}
+
+/// Object k's colour: well apart in hue for the first few, then round again.
+fn object_color(id: u32, a: f32) -> ColorRGBA {
+    const PALETTE: [(f32, f32, f32); 6] = [
+        (0.12, 0.47, 0.71),
+        (0.84, 0.15, 0.16),
+        (0.58, 0.40, 0.74),
+        (0.09, 0.75, 0.81),
+        (0.89, 0.47, 0.76),
+        (0.74, 0.74, 0.13),
+    ];
+    let (r, g, b) = PALETTE[(id.max(1) as usize - 1) % PALETTE.len()];
+    color(r, g, b, a)
 }
 
 fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
@@ -298,10 +342,45 @@ pub fn markers(
             markers.push(m);
         }
     }
+    markers.extend(object_markers(plan, header));
     if let Some(g) = plan.grasps.first() {
         markers.extend(hand_markers(g, hand, header));
     }
     MarkerArray { markers }
+}
+
+/// Each object's bounding box in its own colour (opaquer where it was planned) and its id
+/// above it.
+fn object_markers(plan: &Plan, header: &Header) -> Vec<Marker> {
+    let mut out = Vec::new();
+    for o in &plan.objects {
+        let planned = plan.planned_objects.contains(&o.id);
+        let alpha = if planned { 0.35 } else { 0.12 };
+        let mut b = marker(
+            header,
+            "objects",
+            o.id as i32,
+            Marker::CUBE,
+            0.0,
+            object_color(o.id, alpha),
+        );
+        b.pose = pose(&o.bounding_box.pose);
+        b.scale = vector(&o.bounding_box.size);
+        out.push(b);
+        let mut t = marker(
+            header,
+            "object_labels",
+            o.id as i32,
+            Marker::TEXT_VIEW_FACING,
+            0.015,
+            object_color(o.id, 1.0),
+        );
+        let top = o.bounding_box.pose * P3::new(0.0, 0.0, o.bounding_box.size.z / 2.0 + 0.015);
+        t.pose = pose(&Isometry3::translation(top.x, top.y, top.z));
+        t.text = format!("object {}", o.id);
+        out.push(t);
+    }
+    out
 }
 
 /// The best grasp: the hand's links and joints at contact, and each fingertip's path.

@@ -3,6 +3,7 @@
 //! cloud per view. Shared by `replay` and the node; no I/O here.
 
 use crate::config::PlannerConfig;
+use crate::objects;
 use crate::planning::planner::{self, Plan};
 use crate::ros::convert::{self, PlanInputs};
 use crate::ros::msgs::preshape_msgs::msg::GraspPlan;
@@ -84,6 +85,10 @@ pub fn plan_pair(
         .flat_map(|s| s.patches.iter().cloned())
         .collect();
     let t2 = Instant::now();
+    let measured = crate::obstacle_points(&inputs, &segs);
+    let objects = objects::group(&measured, &patches, &cfg.objects);
+    let t_objects = t2.elapsed().as_secs_f64();
+    let t3 = Instant::now();
     let plan = if patches.is_empty() {
         Plan::default()
     } else {
@@ -91,11 +96,22 @@ pub fn plan_pair(
         let obstacles = cfg
             .planner
             .collision_checks
-            .then(|| crate::obstacles_of(&inputs, &segs));
-        planner::plan_among(&patches, obstacles.as_ref(), &cfg.hand, &cfg.planner)?
+            .then(|| crate::Obstacles::new(measured));
+        planner::plan_objects(
+            &patches,
+            &objects,
+            obstacles.as_ref(),
+            &cfg.hand,
+            &cfg.planner,
+            &cfg.objects,
+        )?
     };
-    let t_plan = t2.elapsed().as_secs_f64();
-    let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];
+    let t_plan = t3.elapsed().as_secs_f64();
+    let mut timings = vec![
+        ("decode", t_decode),
+        ("segmentation", t_seg),
+        ("objects", t_objects),
+    ];
     timings.extend(plan.timings.named());
     timings.push(("planning", t_plan));
     let grasp_plan = convert::grasp_plan(

@@ -3,6 +3,7 @@
 
 use crate::config::{PlannerConfig, PlannerParams};
 use crate::hand::HandModel;
+use crate::objects::ObjectParams;
 use crate::ros::args::{self, RosArgs};
 use crate::ros::moveit::GraspExport;
 use crate::ros::session::SessionConfig;
@@ -51,6 +52,8 @@ pub struct NodeParams {
     pub planner: PlannerParams,
     /// `segmentation.*`.
     pub segmentation: SegmentationParams,
+    /// `objects.*`.
+    pub objects: ObjectParams,
 }
 
 impl Default for NodeParams {
@@ -74,6 +77,7 @@ impl Default for NodeParams {
             hand: HandModel::default(),
             planner: PlannerParams::default(),
             segmentation: SegmentationParams::default(),
+            objects: ObjectParams::default(),
         }
     }
 }
@@ -135,6 +139,10 @@ pub fn configure(
     params.planner.validate()?;
     params
         .segmentation
+        .validate()
+        .map_err(|e| RosError::Params(e.to_string()))?;
+    params
+        .objects
         .validate()
         .map_err(|e| RosError::Params(e.to_string()))?;
     if params.cloud_topics.is_empty() && params.depth_topics.is_empty() {
@@ -259,6 +267,7 @@ impl NodeParams {
         PlannerConfig {
             hand: self.hand,
             planner: self.planner,
+            objects: self.objects,
         }
     }
 }
@@ -279,6 +288,8 @@ mod tests {
             "hand.joint_limits.abduction",
             "planner.sampling_resolution",
             "segmentation.window",
+            "objects.selection",
+            "objects.point",
         ] {
             assert!(names.contains(&want), "{want} missing from {names:?}");
         }

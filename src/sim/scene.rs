@@ -99,6 +99,8 @@ pub struct Scene {
     pub mesh: Mesh,
     /// `truth[label]` for every label in the mesh (index 0 unused).
     pub truth: Vec<Option<FaceTruth>>,
+    /// `object_of[label]`: the object (1, 2, …) face `label` belongs to; 0 for the table.
+    pub object_of: Vec<u32>,
 }
 
 impl Scene {
@@ -133,11 +135,80 @@ impl Scene {
             truth.resize(TABLE_LABEL as usize + 1, None);
         }
         truth[TABLE_LABEL as usize] = Some(FaceTruth::Plane { normal: V3::z() });
+        let object_of = (0..truth.len() as u32)
+            .map(|l| u32::from(l >= FIRST_OBJECT_LABEL))
+            .collect();
         Scene {
             name: name.into(),
             mesh,
             truth,
+            object_of,
         }
+    }
+
+    /// Several scenes' objects on one table, each moved by its pose (a yaw and an offset on the
+    /// table): object k (from 1) is `parts[k - 1]`'s, its labels run on from the last.
+    pub fn clutter(name: &str, parts: &[(Scene, Isometry3<f64>)]) -> Scene {
+        let mut mesh = Mesh::default();
+        let mut truth = vec![None; FIRST_OBJECT_LABEL as usize];
+        let mut object_of = vec![0; FIRST_OBJECT_LABEL as usize];
+        for (k, (scene, pose)) in parts.iter().enumerate() {
+            let first = truth.len() as u32;
+            for l in FIRST_OBJECT_LABEL..scene.truth.len() as u32 {
+                truth.push(scene.truth(l).cloned());
+                object_of.push(k as u32 + 1);
+            }
+            let m = scene.mesh.transformed(pose);
+            let mut used: Vec<Option<u32>> = vec![None; m.vertices.len()];
+            for (t, &label) in m.triangles.iter().zip(&m.labels) {
+                if label < FIRST_OBJECT_LABEL {
+                    continue;
+                }
+                let tri = t.map(|i| {
+                    *used[i as usize].get_or_insert_with(|| {
+                        mesh.vertices.push(m.vertices[i as usize]);
+                        mesh.vertices.len() as u32 - 1
+                    })
+                });
+                mesh.triangles.push(tri);
+                mesh.labels.push(label - FIRST_OBJECT_LABEL + first);
+            }
+        }
+        let mut scene = Scene::with_table(name, mesh, truth, 0.30);
+        scene.object_of = object_of;
+        scene
+    }
+
+    /// The cluttered table the tests and the shipped bag use: the cuboid, the triangular prism
+    /// and the cylinder in a row across the two default cameras' line of sight, 42–46 mm apart.
+    pub fn cluttered_table() -> Scene {
+        let at = |x: f64, y: f64, yaw_deg: f64| {
+            Isometry3::from_parts(
+                Translation3::new(x, y, 0.0),
+                UnitQuaternion::from_axis_angle(&V3::z_axis(), yaw_deg.to_radians()),
+            )
+        };
+        let d = 0.100 / 2f64.sqrt();
+        Scene::clutter(
+            "cluttered table",
+            &[
+                (
+                    Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity()),
+                    at(-d, d, 20.0),
+                ),
+                (
+                    Scene::from_solid(
+                        &Solid::triangular_prism(0.060, 0.050),
+                        &Isometry3::identity(),
+                    ),
+                    at(0.0, 0.0, -85.0),
+                ),
+                (
+                    Scene::cylinder(0.035, 0.080, 128, V3::zeros()),
+                    at(d, -d, 0.0),
+                ),
+            ],
+        )
     }
 
     /// Several convex solids on the table, each at its pose: their union where they overlap

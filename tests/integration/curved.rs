@@ -16,7 +16,7 @@ const MM: f64 = 1e-3;
 
 /// The true surface a grasp must hold: distance and outward normal at a point, and whether a
 /// contact there keeps `margin` from the feature's true edges.
-struct Truth {
+pub(crate) struct Truth {
     surface: Box<SurfaceFn>,
     inside: Box<InsideFn>,
 }
@@ -27,7 +27,7 @@ type SurfaceFn = dyn Fn(&P3) -> (f64, V3);
 type InsideFn = dyn Fn(&P3, f64) -> bool;
 
 /// A vertical cylinder's side: axis through (cx, cy), radius r, from z0 to z1.
-fn vertical_side(cx: f64, cy: f64, r: f64, z0: f64, z1: f64) -> Truth {
+pub(crate) fn vertical_side(cx: f64, cy: f64, r: f64, z0: f64, z1: f64) -> Truth {
     Truth {
         surface: Box::new(move |p| {
             let w = V3::new(p.x - cx, p.y - cy, 0.0);
@@ -42,7 +42,7 @@ fn plan(scene: &Scene) -> Vec<PlannedGrasp> {
 }
 
 /// Every way `g` is not valid on `truth` and the scene's mesh; empty when it is.
-fn violations(g: &PlannedGrasp, truth: &Truth, scene: &Scene) -> Vec<String> {
+pub(crate) fn violations(g: &PlannedGrasp, truth: &Truth, scene: &Scene) -> Vec<String> {
     let margin = PlannerConfig::default().planner.edge_margin;
     let tris = triangles(scene);
     let mut out = collision_violations(g, &tris, &surface_samples(&tris));

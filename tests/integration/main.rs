@@ -7,6 +7,7 @@ mod common;
 mod abduction;
 mod bags;
 mod camera;
+mod clutter;
 mod curved;
 mod depth;
 mod friction;

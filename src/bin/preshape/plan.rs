@@ -7,9 +7,8 @@ use preshape::{Plan, PlannerConfig};
 use std::time::Instant;
 
 pub fn run(scene: &SceneArgs, simulate: bool, cfg: &PlannerConfig) -> Result<()> {
-    let (name, patches, obstacles) = scene.patches(simulate)?;
     let t = Instant::now();
-    let plan = preshape::plan_among(&patches, obstacles.as_ref(), &cfg.hand, &cfg.planner)?;
+    let (name, _, plan) = scene.plan(simulate, cfg)?;
     print_plan(&name, &plan);
     println!("\nplanned in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     Ok(())
@@ -21,6 +20,18 @@ pub fn print_plan(name: &str, plan: &Plan) {
         "{name}: {} two-feature and {} three-feature candidate sets",
         plan.counts.two_feature, plan.counts.three_feature
     );
+    for o in &plan.objects {
+        let planned = if plan.planned_objects.contains(&o.id) {
+            "planned"
+        } else {
+            "not selected"
+        };
+        let (c, b) = (o.centroid, o.bounding_box.size);
+        println!(
+            "  object {}: {planned}, patches {:?}, {} points, centroid ({:.3}, {:.3}, {:.3}) m, box {:.0} × {:.0} × {:.0} mm",
+            o.id, o.patches, o.point_count, c.x, c.y, c.z, b.x * 1e3, b.y * 1e3, b.z * 1e3
+        );
+    }
     for (id, v) in &plan.features {
         println!("  patch {id:>3}: {v}");
     }
@@ -39,8 +50,15 @@ pub fn print_plan(name: &str, plan: &Plan) {
         plan.counts.three_feature
     );
     println!(
-        "\n{:<14} {:>8} {:>8} {:>24} {:>10} {:>6} {:>7}  contacts",
-        "grasp", "aperture", "abduct", "travel thumb/f1/f2 (mm)", "var (mm²)", "μ", "quality"
+        "\n{:<14} {:>6} {:>8} {:>8} {:>24} {:>10} {:>6} {:>7}  contacts",
+        "grasp",
+        "object",
+        "aperture",
+        "abduct",
+        "travel thumb/f1/f2 (mm)",
+        "var (mm²)",
+        "μ",
+        "quality"
     );
     for g in &plan.grasps {
         let t: Vec<String> = g
@@ -54,8 +72,9 @@ pub fn print_plan(name: &str, plan: &Plan) {
             .map(|c| format!("{:?}", c.kind).to_lowercase())
             .collect();
         println!(
-            "{:<14} {:>7.1}mm {:>7.1}° {:>24} {:>10.3} {:>6.3} {:>7.3}  {}",
+            "{:<14} {:>6} {:>7.1}mm {:>7.1}° {:>24} {:>10.3} {:>6.3} {:>7.3}  {}",
             g.id,
+            g.object,
             g.aperture * 1e3,
             g.abduction.to_degrees(),
             t.join("/"),

@@ -56,8 +56,7 @@ fn draw(a: &PlotCmd, cfg: &PlannerConfig) -> Result<()> {
             (format!("{} pair {}", bag.display(), a.pair), plan, patches)
         }
         None => {
-            let (name, patches, obstacles) = scene.patches(simulate)?;
-            let plan = preshape::plan_among(&patches, obstacles.as_ref(), &cfg.hand, &cfg.planner)?;
+            let (name, patches, plan) = scene.plan(simulate, cfg)?;
             (name, plan, patches)
         }
     };

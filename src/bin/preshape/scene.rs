@@ -4,10 +4,11 @@
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use preshape::geometry::P3;
 use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
 use preshape::sim::{camera_view_from, capture, CameraConfig};
 use preshape::sim::{scan, table_patch, view_from, RangeScan, Scene, Solid, StriperConfig};
-use preshape::{Obstacles, SurfacePatch};
+use preshape::{Obstacles, Plan, PlannerConfig, SurfacePatch};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -35,6 +36,9 @@ pub enum Object {
     Bottle,
     /// A frustum (r 35 → 25 mm over 70 mm): its side 8° from vertical.
     Frustum,
+    /// A cluttered table: the cuboid, the prism and the cylinder in a row, 42–46 mm apart
+    /// (--yaw does not apply).
+    Clutter,
 }
 
 impl Object {
@@ -126,6 +130,7 @@ impl SceneArgs {
             (Object::Frustum, None) => {
                 Scene::revolution("frustum", &preshape::sim::FRUSTUM, 128, Vector3::zeros())
             }
+            (Object::Clutter, None) => Scene::cluttered_table(),
             (_, None) => Scene::cylinder(0.035, 0.080, 128, Vector3::zeros()),
         })
     }
@@ -212,12 +217,40 @@ impl SceneArgs {
         }
     }
 
-    /// The patches to plan on: the object's exact faces plus the table, or (with `simulate`)
-    /// the segmentation of both simulated striper views with everything they measured.
-    pub fn patches(
+    /// The scene's name, its patches and their plan: on the exact faces (no collision checks,
+    /// nothing measured), or (with `simulate`) on the segmentation of the simulated views, split
+    /// into objects and checked against everything measured.
+    pub fn plan(
         &self,
         simulate: bool,
-    ) -> Result<(String, Vec<SurfacePatch>, Option<Obstacles>)> {
+        cfg: &PlannerConfig,
+    ) -> Result<(String, Vec<SurfacePatch>, Plan)> {
+        let (name, patches, measured) = self.patches(simulate)?;
+        let plan = match measured {
+            Some(points) => {
+                let objects = preshape::objects::group(&points, &patches, &cfg.objects);
+                let obstacles = Obstacles::new(points);
+                preshape::plan_objects(
+                    &patches,
+                    &objects,
+                    Some(&obstacles),
+                    &cfg.hand,
+                    &cfg.planner,
+                    &cfg.objects,
+                )?
+            }
+            None => preshape::plan(&patches, &cfg.hand, &cfg.planner)?,
+        };
+        Ok((name, patches, plan))
+    }
+
+    /// The patches to plan on: the object's exact faces plus the table, or (with `simulate`)
+    /// the segmentation of the simulated views with every point they measured.
+    #[allow(clippy::type_complexity)]
+    fn patches(
+        &self,
+        simulate: bool,
+    ) -> Result<(String, Vec<SurfacePatch>, Option<Vec<(P3, u32)>>)> {
         if simulate {
             return self.segmented();
         }
@@ -233,7 +266,8 @@ impl SceneArgs {
         Ok((s.name.clone(), p, None))
     }
 
-    fn segmented(&self) -> Result<(String, Vec<SurfacePatch>, Option<Obstacles>)> {
+    #[allow(clippy::type_complexity)]
+    fn segmented(&self) -> Result<(String, Vec<SurfacePatch>, Option<Vec<(P3, u32)>>)> {
         let (sc, scans) = self.scans()?;
         let t = Instant::now();
         let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
@@ -251,11 +285,11 @@ impl SceneArgs {
                 s.noise * 1e3
             );
         }
-        let obstacles = preshape::obstacles_of(&inputs, &segs);
+        let measured = preshape::obstacle_points(&inputs, &segs);
         Ok((
             format!("{} (simulated range data)", sc.name),
             segs.into_iter().flat_map(|s| s.patches).collect(),
-            Some(obstacles),
+            Some(measured),
         ))
     }
 }

@@ -1,0 +1,518 @@
+//! Objects on the support (beyond the paper, which had one object on the table): the measured
+//! points above the support, split where they are further apart than any one object's surface
+//! leaves them, with each patch given to the object that holds its points. The planner then
+//! plans each object on its own patches, with everything else measured as obstacles.
+//!
+//! The split is 3-D connectivity on a voxel grid: points in the same or 26-adjacent cells of
+//! size s / (2√3) are one object, so points closer than that cell always join and points
+//! further apart than the separation s never do. Connectivity over a few thousand occupied
+//! cells costs a small fraction of the segmentation; a clustering crate (DBSCAN and its kin)
+//! would search every point's neighbourhood instead.
+
+use crate::geometry::{P3, V3};
+use crate::surface::SurfacePatch;
+use nalgebra::{Isometry3, Matrix2, Rotation3, Translation3, UnitQuaternion};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// Which objects the planner plans (the node's `objects.selection`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Selection {
+    /// Every object; the grasps of all of them ranked together by quality.
+    All,
+    /// The object with the most measured points.
+    Largest,
+    /// The object whose centroid is nearest `objects.point`.
+    Nearest,
+}
+
+/// How the points above the support become objects, and which are planned (`objects.*`), SI.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObjectParams {
+    /// Which objects to plan.
+    pub selection: Selection,
+    /// The point `nearest` measures from, planning frame, m.
+    pub point: [f64; 3],
+    /// Objects further apart than this are always told apart, m; points closer than a
+    /// 2√3-th of it are always one object.
+    pub separation: f64,
+    /// Points less than this above the support belong to it, not to an object, m.
+    pub min_height: f64,
+}
+
+impl Default for ObjectParams {
+    fn default() -> Self {
+        ObjectParams {
+            selection: Selection::All,
+            point: [0.0; 3],
+            separation: 0.030,
+            min_height: 0.006,
+        }
+    }
+}
+
+/// An object parameter out of range, by name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("objects.{name} = {value}: {why}")]
+pub struct ObjectParamError {
+    /// The parameter.
+    pub name: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// Why it cannot be used.
+    pub why: &'static str,
+}
+
+impl ObjectParams {
+    /// Every parameter usable: finite, and the separation large enough that a 1 mm-sampled
+    /// surface stays one object and small enough that the grid stays small.
+    pub fn validate(&self) -> Result<(), ObjectParamError> {
+        let bad = |name, value, why| Err(ObjectParamError { name, value, why });
+        if !(self.separation.is_finite() && (0.005..=1.0).contains(&self.separation)) {
+            return bad("separation", self.separation, "must be 0.005 to 1 m");
+        }
+        if !(self.min_height.is_finite() && (0.0..=0.5).contains(&self.min_height)) {
+            return bad("min_height", self.min_height, "must be 0 to 0.5 m");
+        }
+        if let Some(v) = self.point.iter().find(|v| !v.is_finite()) {
+            return bad("point", *v, "must be finite");
+        }
+        Ok(())
+    }
+}
+
+/// A box: its centre frame (z along the support's normal) and its edge lengths along that
+/// frame's axes, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrientedBox {
+    /// The box's centre and axes, planning frame.
+    pub pose: Isometry3<f64>,
+    /// Edge lengths along the box's x, y, z, m.
+    pub size: V3,
+}
+
+/// One object on the support.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneObject {
+    /// 1, 2, … by measured points, most first.
+    pub id: u32,
+    /// Its patches' ids, ascending.
+    pub patches: Vec<u32>,
+    /// The mean of its measured points, planning frame.
+    pub centroid: P3,
+    /// Its measured points' bounding box, upright on the support and reaching down to it (the
+    /// side the sensors cannot see is assumed to stand on the support).
+    pub bounding_box: OrientedBox,
+    /// How many measured points it has above the support.
+    pub point_count: u32,
+}
+
+/// Cells are addressed by these; a million-cell span each way is far beyond any workspace.
+type Cell = (i32, i32, i32);
+
+/// The objects among `points` (planning frame, each with its patch id, 0 for none; the
+/// support's points may be among them) and the patches they come from. Only points of a patch
+/// take part: a point in no patch is too uncertain to bridge two objects. Objects are ordered
+/// by point count, most first; an object that holds the majority of no patch's points is left
+/// out (a few stray points of a patch that is mostly elsewhere).
+pub fn group(
+    points: &[(P3, u32)],
+    patches: &[SurfacePatch],
+    params: &ObjectParams,
+) -> Vec<SceneObject> {
+    let support = patches.iter().find(|p| p.support).and_then(|p| p.plane());
+    let up = support.as_ref().map_or(V3::z(), |s| s.normal.into_inner());
+    let height = |p: &P3| {
+        support
+            .as_ref()
+            .map_or(f64::INFINITY, |s| s.signed_distance(p))
+    };
+    let max_id = patches.iter().map(|p| p.id).max().unwrap_or(0) as usize;
+    let mut in_object = vec![false; max_id + 1];
+    for p in patches.iter().filter(|p| !p.support) {
+        in_object[p.id as usize] = true;
+    }
+    let cell_size = params.separation / (2.0 * 3f64.sqrt());
+    let cell_of = |p: &P3| -> Option<Cell> {
+        let c = p.coords / cell_size;
+        let ok = c.iter().all(|v| v.is_finite() && v.abs() < 1e6);
+        ok.then(|| (c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32))
+    };
+    // Each point's cell index, and the cells.
+    let mut cells: HashMap<Cell, u32> = HashMap::new();
+    let mut members: Vec<(usize, u32)> = Vec::new();
+    for (i, (p, label)) in points.iter().enumerate() {
+        let l = *label as usize;
+        if l == 0 || !in_object.get(l).copied().unwrap_or(false) || height(p) < params.min_height {
+            continue;
+        }
+        let Some(c) = cell_of(p) else { continue };
+        let next = cells.len() as u32;
+        members.push((i, *cells.entry(c).or_insert(next)));
+    }
+    let mut sets = DisjointSets::new(cells.len());
+    for (&(x, y, z), &a) in &cells {
+        for (dx, dy, dz) in FORWARD {
+            if let Some(&b) = cells.get(&(x + dx, y + dy, z + dz)) {
+                sets.union(a as usize, b as usize);
+            }
+        }
+    }
+    // Each component's points, and each patch's points per component.
+    let mut component_of_root: HashMap<usize, usize> = HashMap::new();
+    let mut component_points: Vec<Vec<usize>> = Vec::new();
+    let mut votes: HashMap<(u32, usize), u32> = HashMap::new();
+    for &(i, cell) in &members {
+        let root = sets.find(cell as usize);
+        let next = component_points.len();
+        let c = *component_of_root.entry(root).or_insert(next);
+        if c == next {
+            component_points.push(Vec::new());
+        }
+        component_points[c].push(i);
+        *votes.entry((points[i].1, c)).or_default() += 1;
+    }
+    // Each patch goes to the component holding most of its points.
+    let mut best: HashMap<u32, (usize, u32)> = HashMap::new();
+    for (&(patch, c), &n) in &votes {
+        let e = best.entry(patch).or_insert((c, n));
+        if n > e.1 || (n == e.1 && c < e.0) {
+            *e = (c, n);
+        }
+    }
+    let mut patches_of: Vec<Vec<u32>> = vec![Vec::new(); component_points.len()];
+    for (&patch, &(c, _)) in &best {
+        patches_of[c].push(patch);
+    }
+    let mut objects: Vec<SceneObject> = component_points
+        .iter()
+        .zip(patches_of)
+        .filter(|(_, ps)| !ps.is_empty())
+        .map(|(idx, mut ps)| {
+            ps.sort_unstable();
+            let pts: Vec<P3> = idx.iter().map(|&i| points[i].0).collect();
+            let centroid = P3::from(pts.iter().map(|p| p.coords).sum::<V3>() / pts.len() as f64);
+            SceneObject {
+                id: 0,
+                patches: ps,
+                centroid,
+                bounding_box: upright_box(&pts, &centroid, &up, support.as_ref()),
+                point_count: pts.len() as u32,
+            }
+        })
+        .collect();
+    objects.sort_by(|a, b| {
+        b.point_count
+            .cmp(&a.point_count)
+            .then(a.patches.cmp(&b.patches))
+    });
+    for (k, o) in objects.iter_mut().enumerate() {
+        o.id = k as u32 + 1;
+    }
+    objects
+}
+
+/// The objects `params.selection` picks, in the order their grasps rank (all: by id).
+pub fn select<'a>(objects: &'a [SceneObject], params: &ObjectParams) -> Vec<&'a SceneObject> {
+    match params.selection {
+        Selection::All => objects.iter().collect(),
+        Selection::Largest => objects.iter().take(1).collect(),
+        Selection::Nearest => {
+            let q = P3::from(params.point);
+            objects
+                .iter()
+                .min_by(|a, b| {
+                    let (da, db) = ((a.centroid - q).norm(), (b.centroid - q).norm());
+                    da.total_cmp(&db).then(a.id.cmp(&b.id))
+                })
+                .into_iter()
+                .collect()
+        }
+    }
+}
+
+/// The 13 neighbours of a cell that come after it: each adjacent pair is visited once.
+const FORWARD: [Cell; 13] = [
+    (1, 0, 0),
+    (-1, 1, 0),
+    (0, 1, 0),
+    (1, 1, 0),
+    (-1, -1, 1),
+    (0, -1, 1),
+    (1, -1, 1),
+    (-1, 0, 1),
+    (0, 0, 1),
+    (1, 0, 1),
+    (-1, 1, 1),
+    (0, 1, 1),
+    (1, 1, 1),
+];
+
+/// The box of `pts` with z along `up` and x, y along the principal axes of the points seen
+/// from above, its bottom on the support where there is one.
+fn upright_box(
+    pts: &[P3],
+    centroid: &P3,
+    up: &V3,
+    support: Option<&crate::geometry::Plane>,
+) -> OrientedBox {
+    let seed = if up.x.abs() < 0.9 { V3::x() } else { V3::y() };
+    let e1 = (seed - up * up.dot(&seed)).normalize();
+    let e2 = up.cross(&e1);
+    let mut cov = Matrix2::zeros();
+    for p in pts {
+        let d = p - centroid;
+        let v = nalgebra::Vector2::new(d.dot(&e1), d.dot(&e2));
+        cov += v * v.transpose();
+    }
+    let eig = cov.symmetric_eigen();
+    let major = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
+        0
+    } else {
+        1
+    };
+    let a = eig.eigenvectors.column(major);
+    let x = (e1 * a[0] + e2 * a[1]).normalize();
+    let y = up.cross(&x);
+    let axes = [x, y, *up];
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in pts {
+        for k in 0..3 {
+            let t = axes[k].dot(&p.coords);
+            lo[k] = lo[k].min(t);
+            hi[k] = hi[k].max(t);
+        }
+    }
+    if let Some(s) = support {
+        // n · p = d on the support: the box reaches down to it.
+        lo[2] = lo[2].min(s.offset);
+    }
+    let mid: Vec<f64> = (0..3).map(|k| (lo[k] + hi[k]) / 2.0).collect();
+    let centre = x * mid[0] + y * mid[1] + up * mid[2];
+    let rot = Rotation3::from_basis_unchecked(&[x, y, *up]);
+    OrientedBox {
+        pose: Isometry3::from_parts(
+            Translation3::from(centre),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        ),
+        size: V3::new(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]),
+    }
+}
+
+/// Union–find with path halving and union by size.
+struct DisjointSets {
+    parent: Vec<usize>,
+    size: Vec<u32>,
+}
+
+impl DisjointSets {
+    fn new(n: usize) -> Self {
+        DisjointSets {
+            parent: (0..n).collect(),
+            size: vec![1; n],
+        }
+    }
+
+    fn find(&mut self, mut i: usize) -> usize {
+        while self.parent[i] != i {
+            self.parent[i] = self.parent[self.parent[i]];
+            i = self.parent[i];
+        }
+        i
+    }
+
+    fn union(&mut self, a: usize, b: usize) {
+        let (mut a, mut b) = (self.find(a), self.find(b));
+        if a == b {
+            return;
+        }
+        if self.size[a] < self.size[b] {
+            std::mem::swap(&mut a, &mut b);
+        }
+        self.parent[b] = a;
+        self.size[a] += self.size[b];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A box's four sides and top sampled every 2 mm (x, y extents at `at`, height `h`), one
+    /// patch id per face from `first`, with those faces as patches.
+    fn box_points(
+        at: [f64; 2],
+        size: [f64; 2],
+        h: f64,
+        first: u32,
+    ) -> (Vec<(P3, u32)>, Vec<SurfacePatch>) {
+        let [x0, y0] = at;
+        let [sx, sy] = size;
+        let corners = [
+            P3::new(x0, y0, 0.0),
+            P3::new(x0 + sx, y0, 0.0),
+            P3::new(x0 + sx, y0 + sy, 0.0),
+            P3::new(x0, y0 + sy, 0.0),
+        ];
+        let up = V3::new(0.0, 0.0, h);
+        let mut faces: Vec<(Vec<P3>, V3)> = (0..4)
+            .map(|k| {
+                let (a, b) = (corners[k], corners[(k + 1) % 4]);
+                let out = (b - a).cross(&V3::z()).normalize();
+                (vec![a, b, b + up, a + up], out)
+            })
+            .collect();
+        faces.push((corners.iter().map(|c| c + up).collect(), V3::z()));
+        let mut pts = Vec::new();
+        let mut patches = Vec::new();
+        for (k, (poly, n)) in faces.into_iter().enumerate() {
+            let id = first + k as u32;
+            let (u, v) = (poly[1] - poly[0], poly[3] - poly[0]);
+            let (nu, nv) = ((u.norm() / 0.002) as usize, (v.norm() / 0.002) as usize);
+            for i in 0..=nu {
+                for j in 0..=nv {
+                    let p = poly[0] + u * (i as f64 / nu as f64) + v * (j as f64 / nv as f64);
+                    pts.push((p, id));
+                }
+            }
+            patches.push(SurfacePatch::planar(id, 0, poly, n).unwrap());
+        }
+        (pts, patches)
+    }
+
+    fn table() -> SurfacePatch {
+        let c = [(-0.3, -0.3), (0.3, -0.3), (0.3, 0.3), (-0.3, 0.3)];
+        let poly = c.iter().map(|&(x, y)| P3::new(x, y, 0.0)).collect();
+        SurfacePatch::planar(1, 0, poly, V3::z())
+            .unwrap()
+            .as_support()
+    }
+
+    fn scene(gap: f64) -> (Vec<(P3, u32)>, Vec<SurfacePatch>) {
+        let (mut pts, mut patches) = box_points([0.0, 0.0], [0.060, 0.040], 0.080, 2);
+        let (p2, q2) = box_points([0.060 + gap, 0.0], [0.030, 0.030], 0.050, 10);
+        pts.extend(p2);
+        patches.extend(q2);
+        patches.push(table());
+        // The table's own points, which belong to no object.
+        for i in 0..50 {
+            pts.push((P3::new(-0.1 + i as f64 * 0.004, -0.05, 0.0), 1));
+        }
+        (pts, patches)
+    }
+
+    #[test]
+    fn objects_further_apart_than_the_separation_are_told_apart() {
+        let (pts, patches) = scene(0.040);
+        let objs = group(&pts, &patches, &ObjectParams::default());
+        assert_eq!(objs.len(), 2, "{objs:?}");
+        // The bigger box first, with its five faces; the smaller one second.
+        assert_eq!(objs[0].patches, vec![2, 3, 4, 5, 6]);
+        assert_eq!(objs[1].patches, vec![10, 11, 12, 13, 14]);
+        assert!(objs[0].point_count > objs[1].point_count);
+        // The boxes: upright, their long side along x, from the table up to the top.
+        let b = objs[0].bounding_box;
+        let s = b.size;
+        assert!(
+            (s.x - 0.060).abs() < 1e-9 && (s.y - 0.040).abs() < 1e-9,
+            "{s}"
+        );
+        assert!((s.z - 0.080).abs() < 1e-9, "{s}");
+        let c = b.pose.translation.vector;
+        assert!((c - V3::new(0.030, 0.020, 0.040)).norm() < 1e-9, "{c}");
+        assert!((b.pose.rotation * V3::z() - V3::z()).norm() < 1e-9);
+        let s2 = objs[1].bounding_box.size;
+        assert!((s2 - V3::new(0.030, 0.030, 0.050)).norm() < 1e-9, "{s2}");
+    }
+
+    #[test]
+    fn objects_nearer_than_a_cell_are_one() {
+        let (pts, patches) = scene(0.004);
+        let objs = group(&pts, &patches, &ObjectParams::default());
+        assert_eq!(objs.len(), 1);
+        assert_eq!(objs[0].patches.len(), 10);
+    }
+
+    #[test]
+    fn points_on_or_near_the_support_make_no_object() {
+        // A second table patch, every point of it 2 mm above the support.
+        let (mut pts, mut patches) = scene(0.040);
+        let poly: Vec<P3> = [(0.2, 0.2), (0.25, 0.2), (0.25, 0.25), (0.2, 0.25)]
+            .iter()
+            .map(|&(x, y)| P3::new(x, y, 0.002))
+            .collect();
+        patches.push(SurfacePatch::planar(20, 0, poly, V3::z()).unwrap());
+        for i in 0..20 {
+            for j in 0..20 {
+                pts.push((
+                    P3::new(0.2 + i as f64 * 0.0025, 0.2 + j as f64 * 0.0025, 0.002),
+                    20,
+                ));
+            }
+        }
+        let objs = group(&pts, &patches, &ObjectParams::default());
+        assert_eq!(objs.len(), 2);
+        assert!(objs
+            .iter()
+            .all(|o| !o.patches.contains(&20) && !o.patches.contains(&1)));
+    }
+
+    #[test]
+    fn the_selection_picks_by_size_or_by_distance() {
+        let (pts, patches) = scene(0.040);
+        let objs = group(&pts, &patches, &ObjectParams::default());
+        let pick = |selection, point| {
+            let p = ObjectParams {
+                selection,
+                point,
+                ..Default::default()
+            };
+            select(&objs, &p).iter().map(|o| o.id).collect::<Vec<_>>()
+        };
+        assert_eq!(pick(Selection::All, [0.0; 3]), vec![1, 2]);
+        assert_eq!(pick(Selection::Largest, [0.0; 3]), vec![1]);
+        assert_eq!(pick(Selection::Nearest, [0.12, 0.0, 0.0]), vec![2]);
+        assert_eq!(pick(Selection::Nearest, [0.0, 0.0, 0.0]), vec![1]);
+        assert!(select(&[], &ObjectParams::default()).is_empty());
+    }
+
+    #[test]
+    fn unusable_parameters_are_refused_by_name() {
+        for (p, name) in [
+            (
+                ObjectParams {
+                    separation: f64::NAN,
+                    ..Default::default()
+                },
+                "separation",
+            ),
+            (
+                ObjectParams {
+                    separation: 1e-6,
+                    ..Default::default()
+                },
+                "separation",
+            ),
+            (
+                ObjectParams {
+                    min_height: -1.0,
+                    ..Default::default()
+                },
+                "min_height",
+            ),
+            (
+                ObjectParams {
+                    point: [0.0, f64::INFINITY, 0.0],
+                    ..Default::default()
+                },
+                "point",
+            ),
+        ] {
+            assert_eq!(p.validate().unwrap_err().name, name);
+        }
+        assert!(ObjectParams::default().validate().is_ok());
+    }
+}
