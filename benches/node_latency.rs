@@ -1,7 +1,9 @@
-//! End-to-end latency of the node over DDS: a pair of 256 × 256 clouds published → its GraspPlan
-//! received, at 10 Hz, p50 and p99; and the node's own share (latency less the pipeline's stage
-//! timings it reports). Runs itself inside a private network namespace (`unshare -n`, as root),
-//! so no DDS packet leaves the machine.
+//! End-to-end latency of the node over DDS: a set of clouds published → its GraspPlan received,
+//! p50 and p99; and the node's own share (latency less the pipeline's stage timings it reports).
+//! By default the striper's cuboid bag (2 × 256 × 256) at 10 Hz; `PRESHAPE_BENCH_BAG` names
+//! another shipped bag (its cloud topics are found in it, e.g. `camera_clutter.mcap`: 2 ×
+//! 640 × 480) and `PRESHAPE_BENCH_HZ` the rate. Runs itself inside a private network namespace
+//! (`unshare -n`, as root), so no DDS packet leaves the machine.
 
 #[path = "support/netns.rs"]
 mod netns;
@@ -25,23 +27,34 @@ fn now() -> f64 {
 
 fn main() {
     netns::run_inside_private_namespace();
-    let bag = preshape::bag::read(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/bags/cuboid.mcap"
-    )))
-    .unwrap();
+    let name = std::env::var("PRESHAPE_BENCH_BAG").unwrap_or_else(|_| "cuboid.mcap".into());
+    let hz: f64 = std::env::var("PRESHAPE_BENCH_HZ")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|v: &f64| v.is_finite() && *v > 0.0 && *v <= 100.0)
+        .unwrap_or(10.0);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("bags")
+        .join(&name);
+    let topics = preshape::bag::BagReader::open(&path)
+        .unwrap()
+        .cloud_topics()
+        .unwrap();
+    let bag = preshape::bag::read(&path).unwrap();
     let tf: TFMessage =
         decode(&bag.iter().find(|m| m.topic == "/tf_static").unwrap().data).unwrap();
-    let cloud = |t: &str| -> PointCloud2 {
-        decode(&bag.iter().find(|m| m.topic == t).unwrap().data).unwrap()
-    };
-    let (a, b) = (
-        cloud("/striper/view_a/points"),
-        cloud("/striper/view_b/points"),
-    );
-
+    let clouds: Vec<PointCloud2> = topics
+        .iter()
+        .map(|t| decode(&bag.iter().find(|m| &m.topic == t).unwrap().data).unwrap())
+        .collect();
+    let list = topics
+        .iter()
+        .map(|t| format!("'{t}'"))
+        .collect::<Vec<_>>()
+        .join(",");
     let mut node_proc = std::process::Command::new(env!("CARGO_BIN_EXE_preshape"))
-        .arg("node")
+        .args(["node", "--ros-args", "-p"])
+        .arg(format!("cloud_topics:=[{list}]"))
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
@@ -65,22 +78,13 @@ fn main() {
     let latched = preshape::ros::qos::latched();
     let t_tf = topic(&mut node, "/tf_static", TFMessage::TYPE_NAME, &latched);
     let tf_pub = node.create_publisher::<TFMessage>(&t_tf, None).unwrap();
-    let t_a = topic(
-        &mut node,
-        "/striper/view_a/points",
-        PointCloud2::TYPE_NAME,
-        &qos,
-    );
-    let t_b = topic(
-        &mut node,
-        "/striper/view_b/points",
-        PointCloud2::TYPE_NAME,
-        &qos,
-    );
-    let (pa, pb) = (
-        node.create_publisher::<PointCloud2>(&t_a, None).unwrap(),
-        node.create_publisher::<PointCloud2>(&t_b, None).unwrap(),
-    );
+    let pubs: Vec<_> = topics
+        .iter()
+        .map(|t| {
+            let t = topic(&mut node, t, PointCloud2::TYPE_NAME, &qos);
+            node.create_publisher::<PointCloud2>(&t, None).unwrap()
+        })
+        .collect();
     let t_plan = topic(
         &mut node,
         "/preshape/grasp_plan",
@@ -106,7 +110,14 @@ fn main() {
                 match tokio::time::timeout(Duration::from_secs(10), sub.async_take()).await {
                     Ok(Ok((p, _))) => {
                         let l = now() - p.header.stamp.as_secs();
-                        let stages: f64 = p.timings.iter().map(|t| t.seconds).sum();
+                        // The whole stages only: "planning" already holds features … quality.
+                        let whole = ["decode", "segmentation", "objects", "planning"];
+                        let stages: f64 = p
+                            .timings
+                            .iter()
+                            .filter(|t| whole.contains(&t.stage.as_str()))
+                            .map(|t| t.seconds)
+                            .sum();
                         if lat.is_empty() && l > 1.0 {
                             continue; // a plan from before the measurement
                         }
@@ -119,15 +130,17 @@ fn main() {
             (lat, own)
         };
         let sender = async {
-            let mut tick = tokio::time::interval(Duration::from_millis(100));
-            for _ in 0..PAIRS + 5 {
+            let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / hz));
+            // At a rate above the node's own, newer pairs replace waiting ones: send enough
+            // that PAIRS plans come back.
+            for _ in 0..(PAIRS as f64 * (hz / 5.0).max(1.0)) as usize + 5 {
                 tick.tick().await;
                 let stamp = Time::from_secs(now());
-                let (mut ca, mut cb) = (a.clone(), b.clone());
-                ca.header.stamp = stamp.clone();
-                cb.header.stamp = stamp;
-                pa.publish(ca).unwrap();
-                pb.publish(cb).unwrap();
+                for (p, c) in pubs.iter().zip(&clouds) {
+                    let mut c = c.clone();
+                    c.header.stamp = stamp.clone();
+                    p.publish(c).unwrap();
+                }
             }
         };
         let (r, _) = tokio::join!(receiver, sender);
@@ -146,7 +159,12 @@ fn main() {
         eprintln!("no GraspPlan received");
         std::process::exit(1);
     }
-    println!("node end-to-end latency at 10 Hz over {} pairs (2 × 1 MiB clouds, loopback, private namespace):", lat.len());
+    let (w, h) = (clouds[0].width, clouds[0].height);
+    println!(
+        "node end-to-end latency at {hz} Hz over {} plans ({name}: {} × {w} × {h} clouds, loopback, private namespace):",
+        lat.len(),
+        clouds.len()
+    );
     println!(
         "  pair published -> GraspPlan received: p50 {:.1} ms, p99 {:.1} ms",
         pct(&lat, 0.5) * 1e3,

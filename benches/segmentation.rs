@@ -1,15 +1,17 @@
 //! Segmentation speed: one 256 × 256 striper view and a pair (target, issue 3: under 10 ms per
 //! view on one core); one 640 × 480 depth-camera view (issue 13: under 20 ms on one core) and a
-//! two-camera pair through the whole pipeline, segmentation to ranked grasps (under 40 ms).
+//! two-camera pair through the whole pipeline, segmentation to ranked grasps (under 40 ms); the
+//! cluttered table's split into objects, and its pipeline planning all three objects.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Isometry3;
+use preshape::objects;
 use preshape::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
 use preshape::sim::Scene;
 use preshape::sim::Solid;
 use preshape::sim::{capture, default_camera_views, CameraConfig};
 use preshape::sim::{default_views, scan, RangeScan, StriperConfig};
-use preshape::{obstacles_of, plan_among, PlannerConfig};
+use preshape::{obstacle_points, obstacles_of, plan_among, plan_objects, Obstacles, PlannerConfig};
 
 fn bench(c: &mut Criterion) {
     let params = SegmentationParams::default();
@@ -71,6 +73,39 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The cluttered table: splitting the pair's points into objects, and the whole pipeline
+    // planning all three.
+    let scene = Scene::cluttered_table();
+    let scans: Vec<_> = default_camera_views()
+        .iter()
+        .enumerate()
+        .map(|(v, p)| capture(&scene, p, v as u32, &cam))
+        .collect();
+    let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
+    let segs = segment_views(&inputs, &params).unwrap();
+    let measured = obstacle_points(&inputs, &segs);
+    let patches: Vec<_> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+    c.bench_function("objects/camera_pair_640x480/cluttered_table", |b| {
+        b.iter(|| objects::group(black_box(&measured), &patches, &planner.objects))
+    });
+    c.bench_function("pipeline/camera_pair_640x480/cluttered_table", |b| {
+        b.iter(|| {
+            let segs = segment_views(black_box(&inputs), &params).unwrap();
+            let measured = obstacle_points(&inputs, &segs);
+            let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
+            let found = objects::group(&measured, &patches, &planner.objects);
+            let obstacles = Obstacles::new(measured);
+            plan_objects(
+                &patches,
+                &found,
+                Some(&obstacles),
+                &planner.hand,
+                &planner.planner,
+                &planner.objects,
+            )
+            .unwrap()
+        })
+    });
     let scene = Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity());
     c.bench_function("striper/scan 256x256 cuboid", |b| {
         b.iter(|| scan(black_box(&scene), &default_views()[0], 0, &cfg))

@@ -4,7 +4,7 @@
 //! The layers, core first (the core knows nothing of DDS, files or plotting):
 //! - [`geometry`], [`config`], [`hand`]: vocabulary, parameters, the hand and its strategies;
 //! - [`segmentation`]: range views → [`SurfacePatch`]es ([`surface`], the perception → planning
-//!   boundary);
+//!   boundary); [`objects`]: the patches above the support split into objects;
 //! - planning: features → candidate sets → preshape → fitting → verification → quality, entered
 //!   through [`plan`] and [`reclose`]; its stages are under [`details`];
 //! - the shell: [`ros`] (messages, the node, the tools), [`bag`] (MCAP and replay), [`sim`] (the

@@ -115,6 +115,25 @@ impl BagReader {
             .map(|s| s.message_count)
     }
 
+    /// The topics of sensor_msgs/PointCloud2 in the bag, sorted, from its summary (`None`
+    /// without one: a truncated recording, before `preshape bag recover`).
+    pub fn cloud_topics(&self) -> Option<Vec<String>> {
+        let summary = mcap::Summary::read(&self.map).ok().flatten()?;
+        let mut topics: Vec<String> = summary
+            .channels
+            .values()
+            .filter(|c| {
+                c.schema
+                    .as_ref()
+                    .is_some_and(|s| s.name == "sensor_msgs/msg/PointCloud2")
+            })
+            .map(|c| c.topic.clone())
+            .collect();
+        topics.sort();
+        topics.dedup();
+        Some(topics)
+    }
+
     /// The messages in file order. The first error ends the sequence.
     ///
     /// Damaged files end in an error, never an abort: every record, inside a chunk or not, may

@@ -9,8 +9,19 @@ use crate::ros::msgs::preshape_msgs::msg::{GraspList, GraspPlan, PlannedGrasp, S
 use crate::ros::msgs::std_msgs::msg::Header;
 use std::collections::BTreeMap;
 
-/// The id of the one object the node segments today: everything above the support.
-pub const OBJECT_ID: &str = "object_0";
+/// The name an object goes by in moveit_msgs (`allowed_touch_objects`, the planning service's
+/// `target.id`): `object_<id>`, the id of its preshape_msgs/SceneObject.
+pub fn object_name(id: u32) -> String {
+    format!("object_{id}")
+}
+
+/// The SceneObject id a moveit_msgs object name means (`object_<id>`), if it is one.
+pub fn object_id(name: &str) -> Option<u32> {
+    name.strip_prefix("object_")?
+        .parse()
+        .ok()
+        .filter(|n| *n > 0)
+}
 
 /// What a Grasp says beyond the plan: how far to lift and the force limit (node parameters).
 #[derive(Debug, Clone, PartialEq)]
@@ -21,8 +32,9 @@ pub struct GraspExport {
     pub retreat_min_distance: f64,
     /// `Grasp.max_contact_force`, N (0: no limit, as MoveIt reads it).
     pub max_contact_force: f64,
-    /// The object the grasp may touch (`allowed_touch_objects`).
-    pub object_id: String,
+    /// The object every grasp may touch (`allowed_touch_objects`): a goal's own name for its
+    /// cloud's object; `None`: each grasp's object by [`object_name`].
+    pub object_name: Option<String>,
 }
 
 impl Default for GraspExport {
@@ -31,7 +43,7 @@ impl Default for GraspExport {
             retreat_distance: 0.10,
             retreat_min_distance: 0.02,
             max_contact_force: 0.0,
-            object_id: OBJECT_ID.into(),
+            object_name: None,
         }
     }
 }
@@ -99,7 +111,10 @@ fn grasp(g: &PlannedGrasp, header: &Header, up: [f64; 3], export: &GraspExport) 
         ),
         post_place_retreat: translation(header, back, d, d / 2.0),
         max_contact_force: export.max_contact_force as f32,
-        allowed_touch_objects: vec![export.object_id.clone()],
+        allowed_touch_objects: vec![export
+            .object_name
+            .clone()
+            .unwrap_or_else(|| object_name(g.object))],
     }
 }
 
@@ -110,6 +125,10 @@ pub struct Answer {
     pub grasps: Vec<Grasp>,
     /// SUCCESS with grasps; otherwise why not.
     pub error: MoveItErrorCodes,
+    /// Each grasp's object (SceneObject id).
+    pub grasp_objects: Vec<u32>,
+    /// The plan's objects.
+    pub objects: Vec<u32>,
 }
 
 fn code(val: i32, message: String) -> MoveItErrorCodes {
@@ -130,9 +149,69 @@ impl Answer {
             return Answer {
                 grasps: list.grasps,
                 error: code(MoveItErrorCodes::SUCCESS, format!("{n} grasps")),
+                grasp_objects: plan.grasps.iter().map(|g| g.object).collect(),
+                objects: plan.objects.iter().map(|o| o.id).collect(),
             };
         }
-        Answer::failed(MoveItErrorCodes::PLANNING_FAILED, no_grasp_reason(plan))
+        Answer {
+            objects: plan.objects.iter().map(|o| o.id).collect(),
+            ..Answer::failed(MoveItErrorCodes::PLANNING_FAILED, no_grasp_reason(plan))
+        }
+    }
+
+    /// This answer for a request that names object `id`: its grasps on that object only, or
+    /// INVALID_OBJECT_NAME when the plan has no such object. A failure to plan stays that.
+    pub fn for_object(&self, id: u32) -> Answer {
+        let names = || {
+            let n: Vec<String> = self.objects.iter().map(|&o| object_name(o)).collect();
+            if n.is_empty() {
+                "none".to_string()
+            } else {
+                n.join(", ")
+            }
+        };
+        if !self.objects.contains(&id) {
+            if self.error.val != MoveItErrorCodes::SUCCESS && self.objects.is_empty() {
+                return self.clone();
+            }
+            return Answer {
+                objects: self.objects.clone(),
+                ..Answer::failed(
+                    MoveItErrorCodes::INVALID_OBJECT_NAME,
+                    format!(
+                        "no {} in the plan: its objects are {}",
+                        object_name(id),
+                        names()
+                    ),
+                )
+            };
+        }
+        let keep: Vec<usize> = (0..self.grasps.len())
+            .filter(|&k| self.grasp_objects.get(k) == Some(&id))
+            .collect();
+        if keep.is_empty() {
+            let why = if self.error.val == MoveItErrorCodes::SUCCESS {
+                format!(
+                    "no grasp on {}: the plan's grasps are on other objects",
+                    object_name(id)
+                )
+            } else {
+                self.error.message.clone()
+            };
+            return Answer {
+                objects: self.objects.clone(),
+                ..Answer::failed(MoveItErrorCodes::PLANNING_FAILED, why)
+            };
+        }
+        Answer {
+            grasps: keep.iter().map(|&k| self.grasps[k].clone()).collect(),
+            error: code(
+                MoveItErrorCodes::SUCCESS,
+                format!("{} grasps on {}", keep.len(), object_name(id)),
+            ),
+            grasp_objects: vec![id; keep.len()],
+            objects: self.objects.clone(),
+        }
     }
 
     /// No grasps, with `val` and the reason.
@@ -140,6 +219,8 @@ impl Answer {
         Answer {
             grasps: Vec::new(),
             error: code(val, message),
+            grasp_objects: Vec::new(),
+            objects: Vec::new(),
         }
     }
 }
@@ -205,6 +286,7 @@ mod tests {
                 z: -1.0,
             },
             approach_distance: 0.1,
+            object: 2,
             wrist_pose: PoseStamped {
                 header: Header {
                     frame_id: "world".into(),
@@ -235,9 +317,53 @@ mod tests {
         assert_eq!((r.direction.vector.y, r.direction.vector.z), (0.6, 0.8));
         assert_eq!((r.desired_distance, r.min_distance), (0.10, 0.02));
         assert_eq!(m.max_contact_force, 5.0);
-        assert_eq!(m.allowed_touch_objects, vec!["object_0".to_string()]);
+        assert_eq!(m.allowed_touch_objects, vec!["object_2".to_string()]);
         let ok = Answer::of_plan(&plan_with(vec![PlannedGrasp::default()]), &export);
         assert_eq!(ok.error.val, MoveItErrorCodes::SUCCESS);
+    }
+
+    #[test]
+    fn a_request_for_one_object_gets_its_grasps_only() {
+        use crate::ros::msgs::preshape_msgs::msg::SceneObject;
+        let on = |id: &str, object| PlannedGrasp {
+            id: id.into(),
+            object,
+            ..Default::default()
+        };
+        let mut plan = plan_with(vec![on("a", 1), on("b", 2), on("c", 1)]);
+        plan.objects = (1..=3)
+            .map(|id| SceneObject {
+                id,
+                ..Default::default()
+            })
+            .collect();
+        let all = Answer::of_plan(&plan, &GraspExport::default());
+        let ids = |a: &Answer| a.grasps.iter().map(|g| g.id.clone()).collect::<Vec<_>>();
+        assert_eq!(ids(&all), ["a", "b", "c"]);
+        let one = all.for_object(1);
+        assert_eq!(ids(&one), ["a", "c"]);
+        assert!(one
+            .grasps
+            .iter()
+            .all(|g| g.allowed_touch_objects == ["object_1"]));
+        assert_eq!(ids(&all.for_object(2)), ["b"]);
+        let none = all.for_object(3);
+        assert_eq!(none.error.val, MoveItErrorCodes::PLANNING_FAILED);
+        assert!(
+            none.error.message.contains("object_3"),
+            "{}",
+            none.error.message
+        );
+        let missing = all.for_object(7);
+        assert_eq!(missing.error.val, MoveItErrorCodes::INVALID_OBJECT_NAME);
+        assert!(missing
+            .error
+            .message
+            .contains("object_1, object_2, object_3"));
+        assert_eq!(object_id("object_12"), Some(12));
+        for bad in ["object_0", "object_", "object_-1", "box_1", "object_1x"] {
+            assert_eq!(object_id(bad), None, "{bad}");
+        }
     }
 
     #[test]

@@ -507,7 +507,8 @@ async fn serve(
                     for c in callers {
                         match c {
                             Caller::Service(id) => {
-                                let _ = io.service.send_response(id, service_response(&answer));
+                                let a = requests.answer_for(id, &answer);
+                                let _ = io.service.send_response(id, service_response(&a));
                             }
                             Caller::Goal(id) => answer_goal(&mut requests, id, answer.clone()),
                         }

@@ -2,7 +2,7 @@
 //! answer, who waits for which plan, and the action's goals, over the pure state of
 //! [`requests`](crate::ros::requests) and the ros2-client types the service and action speak.
 
-use crate::ros::moveit::{Answer, GraspExport, OBJECT_ID};
+use crate::ros::moveit::{object_id, Answer, GraspExport};
 use crate::ros::msgs::grasping_msgs::action::{GraspPlanningGoal, GraspPlanningResult};
 use crate::ros::msgs::moveit_msgs::msg::MoveItErrorCodes;
 use crate::ros::msgs::moveit_msgs::srv::{GraspPlanningRequest, GraspPlanningResponse};
@@ -42,6 +42,8 @@ pub(super) struct Requests {
     /// Request numbers for goals' clouds, and the object name each goal gave.
     next_request: u64,
     names: HashMap<u64, String>,
+    /// The object each waiting service call named.
+    targets: Vec<(RmwRequestId, u32)>,
     waiters: Waiters<Caller>,
     /// The action's goals.
     pub(super) goals: GoalTable<GoalId, RmwRequestId>,
@@ -61,6 +63,7 @@ impl Requests {
             last: None,
             next_request: 0,
             names: HashMap::new(),
+            targets: Vec::new(),
             waiters: Waiters::default(),
             goals: GoalTable::default(),
         }
@@ -121,13 +124,35 @@ impl Requests {
         worker: &Worker,
     ) -> Option<Arc<Answer>> {
         let target = &req.target.id;
-        if !target.is_empty() && target != OBJECT_ID {
-            return Some(Arc::new(Answer::failed(
-                MoveItErrorCodes::INVALID_OBJECT_NAME,
-                format!("no object {target:?}: the node's objects are [{OBJECT_ID:?}] (empty: the only one)"),
-            )));
+        let object = match (target.is_empty(), object_id(target)) {
+            (true, _) => None,
+            (false, Some(n)) => Some(n),
+            (false, None) => {
+                return Some(Arc::new(Answer::failed(
+                    MoveItErrorCodes::INVALID_OBJECT_NAME,
+                    format!("no object {target:?}: objects are named object_1, object_2, … as in the GraspPlan (empty: every object)"),
+                )))
+            }
+        };
+        let now = self.ask_latest(Caller::Service(id), worker);
+        match (now, object) {
+            (Some(a), Some(n)) => Some(Arc::new(a.for_object(n))),
+            (Some(a), None) => Some(a),
+            (None, Some(n)) => {
+                // Waiting callers are bounded (MAX_WAITING), and so are their targets.
+                self.targets.push((id, n));
+                None
+            }
+            (None, None) => None,
         }
-        self.ask_latest(Caller::Service(id), worker)
+    }
+
+    /// The answer for a service caller: `answer`, or its grasps on the object the call named.
+    pub(super) fn answer_for(&mut self, id: RmwRequestId, answer: &Arc<Answer>) -> Arc<Answer> {
+        match self.targets.iter().position(|(r, _)| *r == id) {
+            Some(k) => Arc::new(answer.for_object(self.targets.swap_remove(k).1)),
+            None => answer.clone(),
+        }
     }
 
     /// A goal: accepted (and planned on its own cloud, or on the latest pair) or refused with
@@ -186,7 +211,7 @@ impl Requests {
         let mut export = self.export.clone();
         if let Source::Request(n) = source {
             if let Some(name) = self.names.remove(&n) {
-                export.object_id = name;
+                export.object_name = Some(name);
             }
         }
         let answer = Arc::new(match res {

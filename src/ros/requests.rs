@@ -242,6 +242,8 @@ impl<Id: PartialEq + Copy, R> GoalTable<Id, R> {
             GoalState::Canceled => Arc::new(Answer {
                 grasps: Vec::new(),
                 error: answer.error.clone(),
+                grasp_objects: Vec::new(),
+                objects: answer.objects.clone(),
             }),
             _ => answer,
         });
@@ -303,6 +305,8 @@ mod tests {
         Arc::new(Answer {
             grasps: vec![Grasp::default(); grasps],
             error: MoveItErrorCodes::default(),
+            grasp_objects: vec![1; grasps],
+            objects: vec![1],
         })
     }
 

@@ -239,35 +239,26 @@ fn two_cameras_plan_valid_grasps_on_the_cuboid_and_the_prism() {
     assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());
 }
 
-/// The shipped two-camera bag (`preshape simulate --sensor camera --object prism --azimuths
-/// 130,310 --frames 2`) replays with the cameras' topics and plans grasps on every pair, each
-/// valid by the independent checks against the prism's true mesh.
-#[test]
-fn the_shipped_camera_bag_replays_with_valid_grasps() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/camera_prism.mcap");
-    let msgs = preshape::bag::read(&path).unwrap();
-    let msgs: Vec<Result<&preshape::bag::BagMessage, preshape::bag::BagError>> =
-        msgs.iter().map(Ok).collect();
+/// A shipped camera bag replayed on the cloud topics it holds: each set of views' grasp
+/// count, and every way a grasp is not valid on `scene`'s true mesh.
+fn replay_camera_bag(name: &str, scene: &Scene) -> (Vec<usize>, Vec<String>) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("bags")
+        .join(name);
+    let reader = preshape::bag::BagReader::open(&path).unwrap();
     let opts = preshape::bag::ReplayOptions {
         session: preshape::ros::session::SessionConfig {
-            cloud_topics: vec![
-                "/camera_a/depth/points".into(),
-                "/camera_b/depth/points".into(),
-            ],
+            cloud_topics: reader.cloud_topics().unwrap(),
             ..Default::default()
         },
         ..Default::default()
     };
     let cfg = PlannerConfig::default();
-    let scene = Scene::from_solid(
-        &Solid::triangular_prism(0.060, 0.050),
-        &Isometry3::identity(),
-    );
-    let tris = triangles(&scene);
+    let tris = triangles(scene);
     let surface = surface_samples(&tris);
     let (mut per_pair, mut bad) = (Vec::new(), Vec::new());
     let stats = preshape::bag::replay_stream(
-        msgs,
+        reader.messages(),
         &opts,
         &cfg,
         &SegmentationParams::default(),
@@ -281,7 +272,59 @@ fn the_shipped_camera_bag_replays_with_valid_grasps() {
         |_| {},
     )
     .unwrap();
-    assert_eq!(stats.pairs, 2, "{:?}", stats.rejected);
+    assert_eq!(stats.pairs, 2, "{name}: {:?}", stats.rejected);
+    (per_pair, bad)
+}
+
+fn prism() -> Scene {
+    Scene::from_solid(
+        &Solid::triangular_prism(0.060, 0.050),
+        &Isometry3::identity(),
+    )
+}
+
+/// The shipped two-camera bag (`preshape simulate --sensor camera --object prism --azimuths
+/// 130,310 --frames 2`) replays with the cameras' topics and plans grasps on every pair, each
+/// valid by the independent checks against the prism's true mesh.
+#[test]
+fn the_shipped_camera_bag_replays_with_valid_grasps() {
+    let (per_pair, bad) = replay_camera_bag("camera_prism.mcap", &prism());
     assert!(per_pair.iter().all(|n| *n > 0), "{per_pair:?}");
     assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// One camera alone (`preshape simulate --sensor camera --object prism --azimuths 0 --frames 2
+/// --bag bags/camera_single_prism.mcap`): facing one of the prism's vertical edges it sees two
+/// faces whose normals are 120° apart, opposed enough (60° each side of the line between the
+/// contacts, μ = tan 30°) for a grasp with nothing on the hidden third face.
+#[test]
+fn one_camera_alone_plans_valid_grasps_on_the_prism() {
+    let (per_pair, bad) = replay_camera_bag("camera_single_prism.mcap", &prism());
+    eprintln!("one camera, prism: grasps per frame {per_pair:?}");
+    assert!(per_pair.iter().all(|n| *n > 0), "{per_pair:?}");
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// One camera sees a box's faces at most 90° apart: no candidate set has opposition, and
+/// nothing is published (a grasp would need the hidden side).
+#[test]
+fn one_camera_alone_publishes_no_grasp_on_a_box_it_cannot_see_round() {
+    let params = SegmentationParams::default();
+    let scene = Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
+    let cfg = PlannerConfig::default();
+    for az in [0.0f64, 45.0, 90.0, 225.0] {
+        let pose = camera_view_from(az.to_radians());
+        let s = capture(&scene, &pose, 0, &CameraConfig::default());
+        let views = [s.view_input()];
+        let segs = segment_views(&views, &params).unwrap();
+        let patches: Vec<_> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+        let obstacles = obstacles_of(&views, &segs);
+        let plan = plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
+        assert_eq!(
+            plan.counts.two_feature + plan.counts.three_feature,
+            0,
+            "azimuth {az}"
+        );
+        assert!(plan.grasps.is_empty());
+    }
 }

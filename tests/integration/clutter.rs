@@ -6,11 +6,13 @@ use crate::camera::two_cameras;
 use crate::common::triangle_distance;
 use crate::curved::vertical_side;
 use crate::validity::{surface_samples, triangles, violations};
-use preshape::geometry::P3;
+use preshape::geometry::{P3, V3};
 use preshape::objects::{self, ObjectParams, SceneObject, Selection};
 use preshape::segmentation::{segment_views, SegmentationParams, ViewInput, ViewSegmentation};
 use preshape::sim::{capture, CameraConfig, RangeScan, Scene};
-use preshape::{obstacle_points, plan_objects, Obstacles, PlannerConfig, SurfacePatch};
+use preshape::{
+    obstacle_points, plan_objects, Obstacles, PlannedGrasp, PlannerConfig, SurfacePatch,
+};
 use std::collections::HashMap;
 
 /// `Scene::cluttered_table`'s layout: the cuboid at (−D, D), the prism at the origin and the
@@ -72,6 +74,141 @@ fn true_object(o: &SceneObject, by_patch: &HashMap<u32, HashMap<u32, usize>>) ->
         .into_iter()
         .max_by_key(|&(_, n)| n)
         .map_or(0, |(o, _)| o)
+}
+
+/// The independent checks of a grasp on the cluttered table: valid on the true mesh (the
+/// cylinder against its analytic side) and every contact on the object it says.
+struct Checks<'a> {
+    scene: &'a Scene,
+    tris: Vec<([P3; 3], V3)>,
+    surface: Vec<P3>,
+    /// Each of `tris`' object.
+    tri_object: Vec<u32>,
+}
+
+impl<'a> Checks<'a> {
+    fn new(scene: &'a Scene) -> Self {
+        let tris = triangles(scene);
+        let m = &scene.mesh;
+        let tri_object: Vec<u32> = m
+            .labels
+            .iter()
+            .zip(&m.triangles)
+            .filter(|(_, t)| {
+                let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+                (b - a).cross(&(c - a)).norm() > 1e-12
+            })
+            .map(|(l, _)| scene.object_of[*l as usize])
+            .collect();
+        assert_eq!(tri_object.len(), tris.len());
+        Checks {
+            scene,
+            surface: surface_samples(&tris),
+            tris,
+            tri_object,
+        }
+    }
+
+    /// Why `g`, said to be on true object `want`, is not valid; empty when it is.
+    fn grasp(&self, g: &PlannedGrasp, want: u32) -> Vec<String> {
+        let margin = PlannerConfig::default().planner.edge_margin;
+        let mut bad = if want == CYLINDER {
+            // A tessellated curve: checked against the analytic side it samples.
+            let side = vertical_side(D, -D, 0.035, 0.0, 0.080);
+            crate::curved::violations(g, &side, self.scene)
+        } else {
+            violations(g, &self.tris, &self.surface, margin)
+        };
+        for c in &g.contacts {
+            let (t, _) = self
+                .tris
+                .iter()
+                .enumerate()
+                .map(|(t, ([a, b, cc], _))| (t, triangle_distance(&c.point, a, b, cc)))
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .unwrap();
+            if self.tri_object[t] != want {
+                bad.push(format!(
+                    "{}: {:?} contact on object {} not {want}",
+                    g.id, c.digit, self.tri_object[t]
+                ));
+            }
+        }
+        bad
+    }
+}
+
+/// The true object standing nearest a found object's centroid (the layout of
+/// `Scene::cluttered_table`).
+fn nearest_true_object(c: &P3) -> u32 {
+    let at = [(-D, D), (0.0, 0.0), (D, -D)];
+    (1..=3)
+        .min_by(|&a, &b| {
+            let d = |k: usize| (c.x - at[k - 1].0).hypot(c.y - at[k - 1].1);
+            d(a as usize).total_cmp(&d(b as usize))
+        })
+        .unwrap()
+}
+
+/// The shipped cluttered-table bag (`preshape simulate --sensor camera --object clutter
+/// --azimuths 225,45 --frames 2 --bag bags/camera_clutter.mcap`) replays, its topics found in
+/// the bag; every pair finds the three objects, grasps each, and every grasp is valid and on
+/// its own object.
+#[test]
+fn the_shipped_cluttered_bag_replays_with_valid_grasps_on_every_object() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/camera_clutter.mcap");
+    let reader = preshape::bag::BagReader::open(&path).unwrap();
+    let topics = reader.cloud_topics().unwrap();
+    assert_eq!(topics, ["/camera_a/depth/points", "/camera_b/depth/points"]);
+    let opts = preshape::bag::ReplayOptions {
+        session: preshape::ros::session::SessionConfig {
+            cloud_topics: topics,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let scene = Scene::cluttered_table();
+    let check = Checks::new(&scene);
+    let (mut per_pair, mut bad) = (Vec::new(), Vec::new());
+    let stats = preshape::bag::replay_stream(
+        reader.messages(),
+        &opts,
+        &PlannerConfig::default(),
+        &SegmentationParams::default(),
+        None::<&mut preshape::bag::BagWriter<std::io::Cursor<Vec<u8>>>>,
+        |r, _| {
+            let plan = &r.plan;
+            let truth: HashMap<u32, u32> = plan
+                .objects
+                .iter()
+                .map(|o| (o.id, nearest_true_object(&o.centroid)))
+                .collect();
+            let mut grasped: Vec<u32> = plan.grasps.iter().map(|g| truth[&g.object]).collect();
+            grasped.sort_unstable();
+            grasped.dedup();
+            per_pair.push((plan.objects.len(), grasped));
+            for g in &plan.grasps {
+                bad.extend(check.grasp(g, truth[&g.object]));
+            }
+            // The message says the same: each grasp's and each patch's object.
+            let msg = &r.grasp_plan;
+            assert_eq!(msg.objects.len(), plan.objects.len());
+            for (m, g) in msg.grasps.iter().zip(&plan.grasps) {
+                assert_eq!(m.object, g.object);
+                let o = msg.objects.iter().find(|o| o.id == m.object).unwrap();
+                assert!(o.patches.contains(&m.thumb_patch));
+                assert!(m.finger_patches.iter().all(|f| o.patches.contains(f)));
+            }
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(stats.pairs, 2, "{:?}", stats.rejected);
+    for (n, grasped) in &per_pair {
+        assert_eq!(*n, 3, "{per_pair:?}");
+        assert_eq!(grasped, &[1, 2, 3], "{per_pair:?}");
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
 }
 
 /// The least distance between each pair of objects (1–2, 1–3, 2–3): every vertex of one to
@@ -194,49 +331,14 @@ fn a_cluttered_table_is_split_into_its_objects_and_each_gets_valid_grasps_on_its
         &cfg.objects,
     )
     .unwrap();
-    let tris = triangles(&s.scene);
-    let surface = surface_samples(&tris);
-    // Each triangle's object, to say which object a contact lies on.
-    let tri_object: Vec<u32> = s
-        .scene
-        .mesh
-        .labels
-        .iter()
-        .zip(&s.scene.mesh.triangles)
-        .filter(|(_, t)| {
-            let [a, b, c] = t.map(|i| s.scene.mesh.vertices[i as usize]);
-            (b - a).cross(&(c - a)).norm() > 1e-12
-        })
-        .map(|(l, _)| s.scene.object_of[*l as usize])
-        .collect();
-    assert_eq!(tri_object.len(), tris.len());
+    let check = Checks::new(&s.scene);
     let mut bad = Vec::new();
     let mut per_object: HashMap<u32, usize> = HashMap::new();
     for g in &plan.grasps {
         let k = found.iter().position(|o| o.id == g.object).unwrap();
         let want = truth[k];
         *per_object.entry(want).or_default() += 1;
-        if want == CYLINDER {
-            // A tessellated curve: checked against the analytic side it samples.
-            let side = vertical_side(D, -D, 0.035, 0.0, 0.080);
-            bad.extend(crate::curved::violations(g, &side, &s.scene));
-        } else {
-            bad.extend(violations(g, &tris, &surface, cfg.planner.edge_margin));
-        }
-        for c in &g.contacts {
-            let (t, _) = tris
-                .iter()
-                .enumerate()
-                .map(|(t, ([a, b, cc], _))| (t, triangle_distance(&c.point, a, b, cc)))
-                .min_by(|x, y| x.1.total_cmp(&y.1))
-                .unwrap();
-            if tri_object[t] != want {
-                bad.push(format!(
-                    "{}: {:?} contact on object {} not {want}",
-                    g.id, c.digit, tri_object[t]
-                ));
-            }
-        }
+        bad.extend(check.grasp(g, want));
     }
     eprintln!("clutter: grasps per true object {per_object:?}");
     assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());

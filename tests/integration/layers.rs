@@ -1,12 +1,13 @@
-//! The core (geometry, config, hand, segmentation, surface, planning) knows nothing of the shell
+//! The core (geometry, config, hand, segmentation, objects, surface, planning) knows nothing of the shell
 //! (ros, bag, sim, eval, plot) nor of DDS, files or the async runtime (docs/DESIGN.md §7).
 //! Read from the sources, so a new `use` that crosses the line fails here.
 
 use std::path::{Path, PathBuf};
 
-const CORE: [&str; 6] = [
+const CORE: [&str; 7] = [
     "geometry.rs",
     "config.rs",
+    "objects.rs",
     "surface.rs",
     "hand",
     "segmentation",

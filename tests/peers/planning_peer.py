@@ -188,6 +188,12 @@ out["list_ids"] = [g.id for g in gl.grasps]
 
 resp = call(srv_rq, srv_rr, Req(target=CollisionObject(id="nope")))
 out["invalid"] = {"code": resp.error_code.val, "message": resp.error_code.message, "grasps": len(resp.grasps)}
+# By the object's name as GraspPlan gives it: the cuboid is the plan's only object, object_1.
+for name in ("object_1", "object_2"):
+    resp = call(srv_rq, srv_rr, Req(target=CollisionObject(id=name)))
+    out[name] = {"code": resp.error_code.val, "message": resp.error_code.message,
+                 "ids": [g.id for g in resp.grasps]}
+out["plan_objects"] = [(o.id, list(o.patches)) for o in p.objects]
 
 out["goal_latest"] = goal(Object())
 view_a = [m for t, m in messages if t.endswith("view_a/points")][-1]

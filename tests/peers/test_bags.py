@@ -44,9 +44,11 @@ def test_shipped_bags_decode_and_table_points_lie_on_the_table(bag):
     a = read_rosbags(bag)
     b = read_mcap_ros2(bag)
     # The striper's bags: 3 pairs of 256 x 256 views; the depth camera's: 2 pairs of 640 x 480.
+    # camera_single_*: one camera alone.
     camera = bag.stem.startswith("camera_")
+    cameras = 1 if bag.stem.startswith("camera_single_") else 2
     pairs, (w, h) = (2, (640, 480)) if camera else (3, (256, 256))
-    assert len(a) == len(b) == 1 + 2 * pairs  # /tf_static and the pairs of views
+    assert len(a) == len(b) == 1 + cameras * pairs  # /tf_static and the sets of views
     tf = {}
     for topic, _, msg in a:
         if topic == "/tf_static":
@@ -55,7 +57,7 @@ def test_shipped_bags_decode_and_table_points_lie_on_the_table(bag):
                 tf[t.child_frame_id] = (quat_matrix(q.x, q.y, q.z, q.w), np.array([tr.x, tr.y, tr.z]))
                 assert t.header.frame_id == "world"
     if camera:
-        assert set(tf) == {"camera_a_depth_optical_frame", "camera_b_depth_optical_frame"}
+        assert set(tf) == {f"camera_{c}_depth_optical_frame" for c in "ab"[:cameras]}
     else:
         assert set(tf) == {"striper_view_a_optical", "striper_view_b_optical"}
     for (topic, stamp, m1), (topic2, stamp2, m2, schema) in zip(a, b):
@@ -106,7 +108,7 @@ def test_replay_output_decodes_and_matches_the_planner():
         assert [g.id for g in gl.grasps] == [g.id for g in plan.grasps]
         for g, pg in zip(gl.grasps, plan.grasps):
             assert list(g.grasp_posture.points[-1].positions) == list(pg.grasp_posture.points[-1].positions)
-            assert g.allowed_touch_objects == ["object_0"]
+            assert g.allowed_touch_objects == [f"object_{pg.object}"]
     plans = [m for t, _, m in a if t == "/preshape/grasp_plan"]
     plans_b = [m for t, _, m, _ in b if t == "/preshape/grasp_plan"]
     assert len(plans) == len(expected) == 3

@@ -106,9 +106,14 @@ def test_moveit_planning_service_and_action(tmp_path, mode, mapping):
     assert s["code"] == SUCCESS, s["message"]
     assert [g["id"] for g in s["grasps"]] == plan["ids"] == out["list_ids"]
     assert len(s["grasps"]) == 8
-    check_grasps(s["grasps"], plan, "object_0")
+    check_grasps(s["grasps"], plan, "object_1")
     inv = out["invalid"]
     assert inv["code"] == INVALID_OBJECT_NAME and inv["grasps"] == 0 and "nope" in inv["message"]
+    # One object on the table: asked for by name, the same grasps; another name is no object.
+    assert [o for o, _ in out["plan_objects"]] == [1]
+    assert out["object_1"]["code"] == SUCCESS and out["object_1"]["ids"] == plan["ids"]
+    o2 = out["object_2"]
+    assert o2["code"] == INVALID_OBJECT_NAME and o2["ids"] == [] and "object_1" in o2["message"], o2
     # The action on the latest pair: the same plan, not planned again.
     gl = out["goal_latest"]
     assert gl["accepted"] and gl["status"] == SUCCEEDED

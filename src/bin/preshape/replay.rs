@@ -19,9 +19,10 @@ pub struct ReplayCmd {
     out: Option<PathBuf>,
     #[arg(long)]
     config: Option<PathBuf>,
-    /// The two cloud topics, one per striper view.
-    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_CLOUD_TOPICS.map(String::from))]
-    topics: Vec<String>,
+    /// The cloud topics, one per view [default: the striper's two, or where the bag has
+    /// neither, every PointCloud2 topic in it (one camera or more)].
+    #[arg(long, value_delimiter = ',')]
+    topics: Option<Vec<String>>,
     #[arg(long, default_value = DEFAULT_PLANNING_FRAME)]
     planning_frame: String,
     /// Largest stamp difference within a pair, s (0 to 10).
@@ -35,14 +36,30 @@ pub struct ReplayCmd {
 impl ReplayCmd {
     pub fn run(self) -> Result<()> {
         let cfg = crate::load_config(self.config.clone())?;
+        let topics = match &self.topics {
+            Some(t) => t.clone(),
+            None => default_topics(&self.bag)?,
+        };
         let session = SessionConfig {
-            cloud_topics: self.topics.clone(),
+            cloud_topics: topics,
             planning_frame: self.planning_frame.clone(),
             pair_tolerance: self.pair_tolerance,
             ..Default::default()
         };
         replay(&self, session, &cfg)
     }
+}
+
+/// The striper's topics, unless the bag has none of them and has other clouds: then those
+/// (a depth camera's bag replays without naming its topics).
+fn default_topics(bag: &std::path::Path) -> Result<Vec<String>> {
+    let striper: Vec<String> = DEFAULT_CLOUD_TOPICS.map(String::from).to_vec();
+    let in_bag = BagReader::open(bag)?.cloud_topics().unwrap_or_default();
+    if in_bag.is_empty() || striper.iter().any(|t| in_bag.contains(t)) {
+        return Ok(striper);
+    }
+    println!("replaying the bag's cloud topics: {}", in_bag.join(", "));
+    Ok(in_bag)
 }
 
 fn replay(a: &ReplayCmd, session: SessionConfig, cfg: &PlannerConfig) -> Result<()> {
