@@ -132,14 +132,14 @@ impl Endpoints {
         let cloud_topics: Vec<String> = views.iter().map(|t| resolve(t)).collect();
         let mut clouds = Vec::new();
         for t in &cloud_topics[..params.cloud_topics.len()] {
-            clouds.push(dds::subscribe(node, t, qos::clouds())?);
+            clouds.push(dds::subscribe(node, t, qos::sensor_data())?);
         }
         let mut depths = Vec::new();
         for t in &cloud_topics[params.cloud_topics.len()..] {
             let info = camera_info_topic(t);
             depths.push((
-                dds::subscribe(node, t, qos::depth_images())?,
-                dds::subscribe(node, &info, qos::depth_images())?,
+                dds::subscribe(node, t, qos::sensor_data())?,
+                dds::subscribe(node, &info, qos::sensor_data())?,
             ));
         }
         let mut labels = Vec::new();

@@ -40,15 +40,18 @@ pub fn latched() -> QosProfile {
     transient_local(100)
 }
 
-/// Input clouds and the labelled clouds out: two per view, as a newer pair replaces an older one.
+/// The labelled clouds out: two per view, as a newer pair replaces an older one.
 pub fn clouds() -> QosProfile {
     reliable(2)
 }
 
-/// Depth images and their camera infos in: best effort, keeping the latest two, as
-/// rclcpp's sensor-data profile. A best-effort reader matches the reliable publishers some
-/// drivers have as well as the best-effort ones most use (a reliable reader would miss those).
-pub fn depth_images() -> QosProfile {
+/// Clouds, depth images and camera infos in: best effort, keeping the latest two, as rclcpp's
+/// sensor-data profile. A best-effort reader matches the reliable publishers some drivers have
+/// as well as the best-effort ones most use (a reliable reader would miss those), and a cloud
+/// the node cannot take in time is lost rather than repaired: with two reliable 640 × 480
+/// clouds at 15 Hz (147 MB/s) repairs queued behind each other and plans came seconds late
+/// (`node_latency` bench, p99 0.7–6 s; best effort 0.38–0.42 s).
+pub fn sensor_data() -> QosProfile {
     let q = QosPolicyBuilder::new()
         .reliability(policy::Reliability::BestEffort)
         .history(policy::History::KeepLast { depth: 2 })
