@@ -234,9 +234,18 @@ fn object_gaps(scene: &Scene) -> [f64; 3] {
                 .flat_map(|p| t.iter().map(move |[x, y, z]| triangle_distance(p, x, y, z)))
                 .fold(f64::INFINITY, f64::min)
         };
+        if va.is_empty() || vb.is_empty() {
+            return f64::INFINITY;
+        }
         one_way(&va, &tb).min(one_way(&vb, &ta))
     };
     [gap(1, 2), gap(1, 3), gap(2, 3)]
+}
+
+/// The gap between objects 1 and 2 of a two-object scene (`n` = 2).
+fn object_gaps_of(scene: &Scene, n: u32) -> f64 {
+    assert_eq!(scene.object_of.iter().max(), Some(&n));
+    object_gaps(scene)[0]
 }
 
 #[test]
@@ -406,4 +415,48 @@ fn the_selection_picks_the_largest_or_the_nearest_object() {
         .find(|o| o.id == plan.planned_objects[0])
         .unwrap();
     assert_eq!(picked.point_count, most);
+}
+
+/// Two equal boxes one behind the other along both cameras' line of sight, 45 mm apart: each
+/// camera sees the far box's side face just above the near box's top, in adjacent pixels, the
+/// lower part of it hidden. They are still two objects, and no patch spans both.
+#[test]
+fn boxes_one_behind_the_other_stay_two_objects() {
+    let at = |x: f64, y: f64| {
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(x, y, 0.0),
+            nalgebra::UnitQuaternion::from_axis_angle(&V3::z_axis(), 45f64.to_radians()),
+        )
+    };
+    let cuboid = || {
+        Scene::from_solid(
+            &preshape::sim::Solid::cuboid(0.040, 0.060, 0.080),
+            &nalgebra::Isometry3::identity(),
+        )
+    };
+    // Along the (1, 1) diagonal, the cameras' azimuths 45° and 225°: 20 + 45 + 20 mm apart.
+    let c = 0.085 / 2.0 / std::f64::consts::SQRT_2;
+    let scene = Scene::clutter(
+        "boxes in line",
+        &[(cuboid(), at(-c, -c)), (cuboid(), at(c, c))],
+    );
+    let gaps = object_gaps_of(&scene, 2);
+    assert!((gaps - 0.045).abs() < 1e-6, "{gaps}");
+    let s = seen(scene, &two_cameras());
+    let by_patch = patch_objects(&s);
+    for (patch, objs) in &by_patch {
+        let total: usize = objs.values().sum();
+        let mut on: Vec<usize> = objs
+            .iter()
+            .filter(|(o, _)| **o != 0)
+            .map(|(_, n)| *n)
+            .collect();
+        on.sort_unstable();
+        let rest: usize = on.iter().rev().skip(1).sum();
+        assert!(rest * 100 <= total, "patch {patch} spans objects: {objs:?}");
+    }
+    let found = objects::group(&s.measured, &s.patches, &ObjectParams::default());
+    let mut truth: Vec<u32> = found.iter().map(|o| true_object(o, &by_patch)).collect();
+    truth.sort_unstable();
+    assert_eq!(truth, vec![1, 2], "{found:#?}");
 }
