@@ -41,3 +41,8 @@
     segmentation:
       window: 7
       residual_sigmas: 3.0
+    objects:
+      selection: all                # all (every object, grasps ranked together), largest, or nearest
+      point: [0.0, 0.0, 0.0]        # m, planning frame: what nearest measures from
+      separation: 0.03              # m, objects further apart are always told apart
+      min_height: 0.006             # m, points lower above the support belong to it

@@ -296,4 +296,39 @@ mod tests {
         let leeway = d.iter().find(|(n, _)| n == "hand.leeway").unwrap();
         assert_eq!(leeway.1, ros2_client::ParameterValue::Double(0.005));
     }
+
+    fn configured(params: &[&str]) -> Result<NodeParams, RosError> {
+        let mut argv = vec!["--ros-args".to_string()];
+        for p in params {
+            argv.push("-p".into());
+            argv.push(p.to_string());
+        }
+        let ros = args::parse(&argv).unwrap();
+        configure(&ros, "preshape").map(|(_, _, p)| p)
+    }
+
+    #[test]
+    fn the_object_parameters_reach_the_planner_and_bad_ones_are_named() {
+        use crate::objects::Selection;
+        let p = configured(&[
+            "objects.selection:=nearest",
+            "objects.point:=[0.1, -0.2, 0.05]",
+        ])
+        .unwrap();
+        let cfg = p.planner_config();
+        assert_eq!(cfg.objects.selection, Selection::Nearest);
+        assert_eq!(cfg.objects.point, [0.1, -0.2, 0.05]);
+        for (bad, name) in [
+            ("objects.separation:=.nan", "objects.separation"),
+            ("objects.min_height:=-1.0", "objects.min_height"),
+            // serde names the value and the choices, not the parameter.
+            (
+                "objects.selection:=biggest",
+                "`biggest`, expected one of `all`, `largest`, `nearest`",
+            ),
+        ] {
+            let e = configured(&[bad]).unwrap_err().to_string();
+            assert!(e.contains(name), "{bad}: {e}");
+        }
+    }
 }

@@ -366,6 +366,10 @@ fn the_selection_picks_the_largest_or_the_nearest_object() {
     let found = objects::group(&s.measured, &s.patches, &ObjectParams::default());
     let cfg = PlannerConfig::default();
     let obstacles = Obstacles::new(s.measured.iter().copied());
+    let plan_with = |choice: &ObjectParams| {
+        let (hand, planner) = (&cfg.hand, &cfg.planner);
+        plan_objects(&s.patches, &found, Some(&obstacles), hand, planner, choice).unwrap()
+    };
     // Nearest to each true object's position on the table: that object, and only its grasps.
     for (want, at) in [
         (1, [-D, D, 0.04]),
@@ -377,15 +381,7 @@ fn the_selection_picks_the_largest_or_the_nearest_object() {
             point: at,
             ..Default::default()
         };
-        let plan = plan_objects(
-            &s.patches,
-            &found,
-            Some(&obstacles),
-            &cfg.hand,
-            &cfg.planner,
-            &choice,
-        )
-        .unwrap();
+        let plan = plan_with(&choice);
         assert_eq!(plan.planned_objects.len(), 1);
         let id = plan.planned_objects[0];
         let o = found.iter().find(|o| o.id == id).unwrap();
@@ -400,15 +396,7 @@ fn the_selection_picks_the_largest_or_the_nearest_object() {
         selection: Selection::Largest,
         ..Default::default()
     };
-    let plan = plan_objects(
-        &s.patches,
-        &found,
-        Some(&obstacles),
-        &cfg.hand,
-        &cfg.planner,
-        &largest,
-    )
-    .unwrap();
+    let plan = plan_with(&largest);
     let most = found.iter().map(|o| o.point_count).max().unwrap();
     let picked = found
         .iter()
