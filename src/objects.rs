@@ -11,7 +11,7 @@
 
 use crate::geometry::{P3, V3};
 use crate::surface::SurfacePatch;
-use nalgebra::{Isometry3, Matrix2, Rotation3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -103,7 +103,8 @@ pub struct SceneObject {
     /// The mean of its measured points, planning frame.
     pub centroid: P3,
     /// Its measured points' bounding box, upright on the support and reaching down to it (the
-    /// side the sensors cannot see is assumed to stand on the support).
+    /// side the sensors cannot see is assumed to stand on the support), its horizontal axes
+    /// those of the least-area rectangle around the points seen from above.
     pub bounding_box: OrientedBox,
     /// How many measured points it has above the support.
     pub point_count: u32,
@@ -140,39 +141,67 @@ pub fn group(
         let ok = c.iter().all(|v| v.is_finite() && v.abs() < 1e6);
         ok.then(|| (c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32))
     };
-    // Each point's cell index, and the cells.
-    let mut cells: HashMap<Cell, u32> = HashMap::new();
-    let mut members: Vec<(usize, u32)> = Vec::new();
-    for (i, (p, label)) in points.iter().enumerate() {
-        let l = *label as usize;
-        if l == 0 || !in_object.get(l).copied().unwrap_or(false) || height(p) < params.min_height {
-            continue;
+    // Every point that takes part, by its cell. Sorting (not hashing) keeps the cost n log n
+    // whatever the coordinates a peer sends.
+    let mut keyed: Vec<(Cell, u32)> = points
+        .iter()
+        .enumerate()
+        .filter(|(_, (p, label))| {
+            let l = *label as usize;
+            l != 0 && in_object.get(l).copied().unwrap_or(false) && height(p) >= params.min_height
+        })
+        .filter_map(|(i, (p, _))| cell_of(p).map(|c| (c, i as u32)))
+        .collect();
+    keyed.sort_unstable();
+    let mut cells: Vec<Cell> = Vec::new();
+    let mut cell_of_member: Vec<u32> = Vec::with_capacity(keyed.len());
+    for (c, _) in &keyed {
+        if cells.last() != Some(c) {
+            cells.push(*c);
         }
-        let Some(c) = cell_of(p) else { continue };
-        let next = cells.len() as u32;
-        members.push((i, *cells.entry(c).or_insert(next)));
+        cell_of_member.push(cells.len() as u32 - 1);
     }
     let mut sets = DisjointSets::new(cells.len());
-    for (&(x, y, z), &a) in &cells {
+    for (a, &(x, y, z)) in cells.iter().enumerate() {
         for (dx, dy, dz) in FORWARD {
-            if let Some(&b) = cells.get(&(x + dx, y + dy, z + dz)) {
-                sets.union(a as usize, b as usize);
+            if let Ok(b) = cells.binary_search(&(x + dx, y + dy, z + dz)) {
+                sets.union(a, b);
             }
         }
     }
-    // Each component's points, and each patch's points per component.
-    let mut component_of_root: HashMap<usize, usize> = HashMap::new();
+    // Each cell's component (numbered in cell order), each component's points, and each patch's
+    // points per component (counted a cell at a time: the points of a cell are adjacent).
+    let mut component_of_root = vec![usize::MAX; cells.len()];
+    let mut component_of_cell = Vec::with_capacity(cells.len());
     let mut component_points: Vec<Vec<usize>> = Vec::new();
-    let mut votes: HashMap<(u32, usize), u32> = HashMap::new();
-    for &(i, cell) in &members {
-        let root = sets.find(cell as usize);
-        let next = component_points.len();
-        let c = *component_of_root.entry(root).or_insert(next);
-        if c == next {
+    for cell in 0..cells.len() {
+        let root = sets.find(cell);
+        if component_of_root[root] == usize::MAX {
+            component_of_root[root] = component_points.len();
             component_points.push(Vec::new());
         }
-        component_points[c].push(i);
-        *votes.entry((points[i].1, c)).or_default() += 1;
+        component_of_cell.push(component_of_root[root]);
+    }
+    let mut votes: HashMap<(u32, usize), u32> = HashMap::new();
+    let mut run: Vec<(u32, u32)> = Vec::new();
+    let mut k = 0;
+    while k < keyed.len() {
+        let cell = cell_of_member[k] as usize;
+        let c = component_of_cell[cell];
+        run.clear();
+        while k < keyed.len() && cell_of_member[k] as usize == cell {
+            let i = keyed[k].1 as usize;
+            component_points[c].push(i);
+            let label = points[i].1;
+            match run.iter_mut().find(|(l, _)| *l == label) {
+                Some(e) => e.1 += 1,
+                None => run.push((label, 1)),
+            }
+            k += 1;
+        }
+        for &(label, n) in &run {
+            *votes.entry((label, c)).or_default() += n;
+        }
     }
     // Each patch goes to the component holding most of its points.
     let mut best: HashMap<u32, (usize, u32)> = HashMap::new();
@@ -250,8 +279,9 @@ const FORWARD: [Cell; 13] = [
     (1, 1, 1),
 ];
 
-/// The box of `pts` with z along `up` and x, y along the principal axes of the points seen
-/// from above, its bottom on the support where there is one.
+/// The box of `pts` with z along `up`, its horizontal axes those of the least-area rectangle
+/// around the points seen from above (x along its longer side), its bottom on the support
+/// where there is one.
 fn upright_box(
     pts: &[P3],
     centroid: &P3,
@@ -261,20 +291,15 @@ fn upright_box(
     let seed = if up.x.abs() < 0.9 { V3::x() } else { V3::y() };
     let e1 = (seed - up * up.dot(&seed)).normalize();
     let e2 = up.cross(&e1);
-    let mut cov = Matrix2::zeros();
-    for p in pts {
-        let d = p - centroid;
-        let v = nalgebra::Vector2::new(d.dot(&e1), d.dot(&e2));
-        cov += v * v.transpose();
-    }
-    let eig = cov.symmetric_eigen();
-    let major = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
-        0
-    } else {
-        1
-    };
-    let a = eig.eigenvectors.column(major);
-    let x = (e1 * a[0] + e2 * a[1]).normalize();
+    let flat: Vec<[f64; 2]> = pts
+        .iter()
+        .map(|p| {
+            let d = p - centroid;
+            [d.dot(&e1), d.dot(&e2)]
+        })
+        .collect();
+    let [a0, a1] = least_area_direction(flat);
+    let x = (e1 * a0 + e2 * a1).normalize();
     let y = up.cross(&x);
     let axes = [x, y, *up];
     let mut lo = [f64::INFINITY; 3];
@@ -300,6 +325,63 @@ fn upright_box(
         ),
         size: V3::new(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]),
     }
+}
+
+/// The direction of the longer side of the least-area rectangle around `pts` (2-D): the
+/// rectangle has a side along an edge of the convex hull (Freeman & Shapira), so each hull edge
+/// is tried. (1, 0) for fewer than three points off one line.
+fn least_area_direction(mut pts: Vec<[f64; 2]>) -> [f64; 2] {
+    let hull = convex_hull(&mut pts);
+    let mut best = (f64::INFINITY, [1.0, 0.0]);
+    for i in 0..hull.len() {
+        let (p, q) = (hull[i], hull[(i + 1) % hull.len()]);
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        let len = dx.hypot(dy);
+        if len < 1e-12 {
+            continue;
+        }
+        let (u, v) = ([dx / len, dy / len], [-dy / len, dx / len]);
+        let extent = |d: [f64; 2]| {
+            let t = hull.iter().map(|h| h[0] * d[0] + h[1] * d[1]);
+            let (lo, hi) = t.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+                (lo.min(t), hi.max(t))
+            });
+            hi - lo
+        };
+        let (wu, wv) = (extent(u), extent(v));
+        if wu * wv < best.0 {
+            best = (wu * wv, if wu >= wv { u } else { v });
+        }
+    }
+    best.1
+}
+
+/// The convex hull of `pts` (Andrew's monotone chain), counter-clockwise, without collinear
+/// points; `pts` is sorted on the way.
+fn convex_hull(pts: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
+    pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
 }
 
 /// Union–find with path halving and union by size.
@@ -477,6 +559,27 @@ mod tests {
         assert_eq!(pick(Selection::Nearest, [0.12, 0.0, 0.0]), vec![2]);
         assert_eq!(pick(Selection::Nearest, [0.0, 0.0, 0.0]), vec![1]);
         assert!(select(&[], &ObjectParams::default()).is_empty());
+    }
+
+    #[test]
+    fn the_least_area_rectangle_lies_along_a_turned_rectangle() {
+        // A 60 × 20 mm rectangle, filled on a 1 mm grid, turned 30°: its long side's direction.
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let mut pts = Vec::new();
+        for i in 0..=60 {
+            for j in 0..=20 {
+                let (u, v) = (i as f64 * 1e-3 - 0.03, j as f64 * 1e-3 - 0.01);
+                pts.push([c * u - s * v, s * u + c * v]);
+            }
+        }
+        let [dx, dy] = least_area_direction(pts);
+        assert!((dx * c + dy * s).abs() > 1.0 - 1e-9, "({dx}, {dy})");
+        // A square's box is the square, not its diagonal's.
+        let square: Vec<[f64; 2]> = (0..=30)
+            .flat_map(|i| (0..=30).map(move |j| [i as f64, j as f64]))
+            .collect();
+        let [dx, dy] = least_area_direction(square);
+        assert!(dx.abs() < 1e-9 || dy.abs() < 1e-9, "({dx}, {dy})");
     }
 
     #[test]
