@@ -25,13 +25,14 @@ RATE, PAIRS = 10, 200
 MAX_RSS_KIB = 150 * 1024
 
 
-def in_namespace(tmp_path, peer_commands):
-    """Runs the node and `peer_commands` (shell, $N the node's pid) in a private network
-    namespace; returns the last peer's JSON line and the node's log."""
+def in_namespace(tmp_path, peer_commands, node_env="", setup=""):
+    """Runs the node (with `node_env`, shell assignments) and `peer_commands` (shell, $N the
+    node's pid) in a private network namespace prepared by `setup`; returns the last peer's JSON
+    line and the node's log."""
     log = tmp_path / "node.log"
     script = (
-        "ip link set lo up && ip link set lo multicast on && "
-        f"{BIN} node > {log} 2>&1 & N=$!; {peer_commands}; R=$?; "
+        f"ip link set lo up && ip link set lo multicast on && {setup}"
+        f"{node_env} {BIN} node > {log} 2>&1 & N=$!; {peer_commands}; R=$?; "
         "kill -INT $N; wait $N; exit $R"
     )
     env = dict(os.environ, CYCLONEDDS_URI=CYCLONE, PYTHONPATH=str(ROOT / "tests/peers"), ROS_DISTRO="jazzy",
@@ -81,3 +82,41 @@ def test_a_tf_flood_neither_grows_the_node_nor_blinds_it_for_long(tmp_path):
     assert run["plan_grasps"] == 8, (run, text[-3000:])
     refusals = [l for l in text.splitlines() if l.startswith("[preshape] /tf:")]
     assert 0 < len(refusals) <= 110, len(refusals)
+
+
+def test_forged_fragments_neither_abort_nor_grow_the_node(tmp_path):
+    """Item 1: ~1 KB DATA_FRAGs from participants nobody discovered, claiming 512 MiB, 1 GiB and
+    4 GiB samples, to every port the node listens on (unicast and the multicast group), for the
+    discovery readers and the first user readers. RustDDS 0.15.1 allocated each claim at once and
+    the node aborted; the vendored fix (vendor/README.md) holds what arrived, not what is
+    claimed. Afterwards the node plans every pair a peer sends."""
+    assert BIN.exists(), "build with cargo build --release first"
+    forge = f"{sys.executable} {ROOT / 'tests/peers/forge_peer.py'}"
+    peer = f"{sys.executable} {ROOT / 'tests/peers/load_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
+    log = tmp_path / "forge.json"
+    run, text = in_namespace(tmp_path, f"sleep 2; {forge} $N > {log} && {peer} $N 10 20 --lockstep")
+    forged = json.loads(log.read_text())
+    assert forged["alive"] and forged["sent"] > 1000, forged
+    assert forged["rss_kib"] < MAX_RSS_KIB, forged
+    assert run["plans"] == run["sent"] == 20, run
+    assert max(run["rss_kib"]) < MAX_RSS_KIB, run["rss_kib"]
+
+
+def test_localhost_only_listens_on_loopback_only(tmp_path):
+    """Item 1's second half: with ROS_LOCALHOST_ONLY=1 every DDS port of the node is bound to
+    127.0.0.1 or to the multicast group (joined on loopback only), never to 0.0.0.0, so nothing
+    sent to another of the host's addresses (here 10.7.0.1) reaches it. The node still
+    plans what a peer on loopback sends."""
+    assert BIN.exists(), "build with cargo build --release first"
+    forge = f"{sys.executable} {ROOT / 'tests/peers/forge_peer.py'}"
+    peer = f"{sys.executable} {ROOT / 'tests/peers/load_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
+    log = tmp_path / "sockets.json"
+    setup = "ip addr add 10.7.0.1/32 dev lo && "
+    run, text = in_namespace(tmp_path, f"sleep 2; {forge} $N --sockets-only > {log} && {peer} $N 10 5 --lockstep",
+                             node_env="ROS_LOCALHOST_ONLY=1", setup=setup)
+    sockets = json.loads(log.read_text())["sockets"]
+    # RTPS ports (domain 0: 7400 + ...); the senders' ephemeral ports take no datagrams the node reads.
+    listening = [(ip, port) for ip, port in sockets if port < 32768]
+    assert len(listening) >= 4, sockets
+    assert all(ip in ("127.0.0.1", "239.255.0.1") for ip, _ in listening), sockets
+    assert run["plans"] == run["sent"] == 5, run
