@@ -14,6 +14,14 @@ use preshape::sim::{default_views, scan, RangeScan, StriperConfig};
 use preshape::{obstacle_points, obstacles_of, plan_among, plan_objects, Obstacles, PlannerConfig};
 
 fn bench(c: &mut Criterion) {
+    // The node's allocator settings (src/bin/preshape/main.rs): a view's working memory stays
+    // in the heap rather than being mapped and unmapped at every view.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters, before any thread of ours is started.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
+    }
     let params = SegmentationParams::default();
     let cfg = StriperConfig {
         noise: 0.0003,
@@ -64,6 +72,15 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("segment_view/camera_640x480/{name}"), |b| {
             b.iter(|| segment_view(black_box(&inputs[0]), 1, &params).unwrap())
         });
+        // Grown on every pixel rather than on 2 × 2 blocks (segmentation.decimation: 1).
+        let every_pixel = SegmentationParams {
+            decimation: 1,
+            ..params
+        };
+        c.bench_function(
+            &format!("segment_view/camera_640x480_every_pixel/{name}"),
+            |b| b.iter(|| segment_view(black_box(&inputs[0]), 1, &every_pixel).unwrap()),
+        );
         c.bench_function(&format!("pipeline/camera_pair_640x480/{name}"), |b| {
             b.iter(|| {
                 let segs = segment_views(black_box(&inputs), &params).unwrap();

@@ -89,6 +89,18 @@ impl Model {
         }
     }
 
+    /// Whether p's depth residual (as [`Model::depth_residual`]) is within `tau`, without the
+    /// division.
+    #[inline(always)]
+    pub fn within(&self, p: &P, ray: &P, tau: f64) -> bool {
+        let (r, m, _) = self.residual_and_raw_normal(p);
+        let along = (m.x * ray[0] + m.y * ray[1] + m.z * ray[2]).abs();
+        match self {
+            Model::Graph { .. } => r.abs() <= tau * along,
+            _ => r.abs() <= tau * along.max(0.1),
+        }
+    }
+
     /// [`Model::depth_residual`] and [`Model::normal`] at p together, sharing their work.
     pub fn depth_residual_and_normal(&self, p: &P, ray: &P) -> (f64, Vector3<f64>) {
         let (r, m, m2) = self.residual_and_raw_normal(p);

@@ -8,7 +8,7 @@ use super::grid::DepthGrid;
 /// The steepest incidence (between the ray and the surface normal) a real surface may be seen
 /// at: a depth step between neighbouring pixels beyond what such a surface gives is a
 /// discontinuity, not a surface.
-const MAX_INCIDENCE_TAN: f64 = 11.43; // tan 85°
+pub(super) const MAX_INCIDENCE_TAN: f64 = 11.43; // tan 85°
 
 /// The 8 neighbours of an interior pixel k of a grid `w` wide.
 fn ring(k: usize, w: usize) -> [usize; 8] {

@@ -171,9 +171,23 @@ pub(super) fn fill_margins(
             }
         }
     };
-    for k in 0..w * h {
-        if region[k] >= first.max(1) {
-            push(&mut heap, region, k);
+    // Offers come from region pixels with an unclaimed neighbour: most have none, and this
+    // test is cheaper than the offer's.
+    let first = first.max(1);
+    for y in 0..h {
+        for x in 0..w {
+            let k = y * w + x;
+            if region[k] < first {
+                continue;
+            }
+            let open = |q: usize| region[q] == 0 && g.valid(q);
+            if (x > 0 && open(k - 1))
+                || (x + 1 < w && open(k + 1))
+                || (y > 0 && open(k - w))
+                || (y + 1 < h && open(k + w))
+            {
+                push(&mut heap, region, k);
+            }
         }
     }
     while let Some((_, q, r)) = heap.pop() {

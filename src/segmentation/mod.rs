@@ -11,6 +11,7 @@
 //! point through its cell.
 
 mod boundary;
+mod decimation;
 mod derivatives;
 mod fit;
 mod flying;
@@ -23,6 +24,7 @@ mod seeds;
 mod support;
 
 use crate::surface::SurfacePatch;
+use decimation::{decimate, keep_largest_pieces, refine};
 use derivatives::{classify, estimate_noise, local_fits, second_noise_gain, Normals, SurfaceType};
 use flying::{reject_flying_pixels, with_small_holes_filled};
 use grow::{Grower, Tolerance};
@@ -60,6 +62,10 @@ pub struct SegmentationParams {
     pub support_tilt: f64,
     /// Boundary simplification tolerance, pixels.
     pub boundary_tolerance: f64,
+    /// A depth camera's view is grown on blocks of decimation × decimation pixels and its
+    /// patches then finished on every pixel (1: every pixel throughout). Pixel counts above
+    /// are the camera's pixels either way.
+    pub decimation: usize,
 }
 
 impl Default for SegmentationParams {
@@ -76,6 +82,7 @@ impl Default for SegmentationParams {
             grid_resolution: 0.001,
             support_tilt: 10f64.to_radians(),
             boundary_tolerance: 1.0,
+            decimation: 2,
         }
     }
 }
@@ -181,6 +188,9 @@ impl SegmentationParams {
         if self.window < 3 || self.window.is_multiple_of(2) || self.window > 15 {
             return bad("window must be odd, 3..=15");
         }
+        if !(1..=4).contains(&self.decimation) {
+            return bad("decimation must be 1..=4");
+        }
         if !(self.grid_resolution.is_finite() && self.grid_resolution > 1e-5) {
             return bad("grid_resolution must be > 1e-5 m");
         }
@@ -213,98 +223,76 @@ pub fn segment_view(
     if g.is_pinhole() {
         reject_flying_pixels(&mut g);
     }
-    let noise = estimate_noise(&g);
-    // The depth a pinhole's noise and footprint are quoted at (an orthographic grid has one σ
-    // and one footprint).
-    let z_typical = if g.is_pinhole() {
-        median_depth(&g)
-    } else {
-        0.0
+    let n = params.decimation;
+    let coarse = (g.is_pinhole() && n > 1 && w / n >= MIN_COARSE && h / n >= MIN_COARSE)
+        .then(|| decimate(&g, n));
+    let (grown, noise) = match &coarse {
+        Some(c) => {
+            // Small faces get no seed at block scale as they do at pixel scale: what growth
+            // left gets its RANSAC planes at block scale too.
+            let block_params = params.per_block(n);
+            let mut grown = grow_regions(c, &block_params);
+            let tau = Tolerance {
+                sigmas: params.residual_sigmas,
+                noise: grown.noise,
+            };
+            let before = grown.models.len();
+            leftover_planes(c, &mut grown.region, &mut grown.models, tau, &block_params);
+            if grown.models.len() > before {
+                let fill_tau = Tolerance {
+                    sigmas: 1.5 * params.residual_sigmas,
+                    noise: grown.noise,
+                };
+                fill_margins(c, &mut grown.region, &grown.models, fill_tau, before as u32);
+            }
+            (grown, estimate_noise(&g))
+        }
+        None => {
+            let grown = grow_regions(&g, params);
+            let noise = grown.noise;
+            (grown, noise)
+        }
     };
-    let window = derivative_window(&g, noise, z_typical, params.window);
-    // The curvature estimate's noise per unit depth σ over the footprint² (∝ 1 / spacing²).
-    let gain = second_noise_gain(window, 1.0);
-    let projection = g.projection();
-    // One pass over the local fits keeps the normal and the HK type of each pixel.
-    let mut d = Normals::none(w * h);
-    let mut types: Vec<Option<SurfaceType>> = vec![None; w * h];
-    let lattice = g.lattice();
-    // A camera's scattered dropouts would leave few complete windows.
-    let filled = g
-        .is_pinhole()
-        .then(|| with_small_holes_filled(&g))
-        .flatten();
-    let fit_grid = filled.as_ref().unwrap_or(&g);
-    let curvature_sigmas = params.curvature_sigmas;
-    let mut keep = |k: usize, n: [f64; 3], hh: f64, kk: f64, sigma_c: f64| {
-        let (eps_h, k_sig) = (
-            curvature_sigmas * sigma_c / 2f64.sqrt(),
-            curvature_sigmas * sigma_c,
-        );
-        d.set(k, n);
-        types[k] = Some(classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)));
-    };
-    if let grid::Projection::Orthographic { spacing, .. } = projection {
-        // One σ and one footprint: every threshold is the view's.
-        let sigma = noise.sigma(0.0);
-        let crease_ms = (2.5 * sigma).powi(2);
-        let sigma_c = gain * sigma / (spacing * spacing);
-        local_fits(fit_grid, window, |k, f| {
-            // Windows a quadratic does not fit span a crease or a step: no curvature, no normal
-            // there (the competitive fill assigns those pixels by residual alone).
-            if f.mean_square > crease_ms {
-                return;
-            }
-            let (hh, kk) = f.hk();
-            let n = (f.zx * f.zx + f.zy * f.zy + 1.0).sqrt();
-            keep(k, [f.zx / n, f.zy / n, -1.0 / n], hh, kk, sigma_c);
-        });
-    } else {
-        local_fits(fit_grid, window, |k, f| {
-            let z = fit_grid.depth()[k];
-            let sigma = noise.sigma(z);
-            if f.mean_square > (2.5 * sigma).powi(2) {
-                return;
-            }
-            let [fx, fy] = fit_grid.footprint(k);
-            let (col, row) = lattice.xy(k);
-            let (a, b) = g.coords(col as f64, row as f64);
-            let (n, hh, kk) = f.geometry(projection, a, b, z);
-            if n[0].is_finite() && hh.is_finite() && kk.is_finite() {
-                keep(k, n, hh, kk, gain * sigma / (fx * fy));
-            }
-        });
-    }
-    let seeds = seeds(&types, g.lattice(), params);
     let tau = Tolerance {
         sigmas: params.residual_sigmas,
         noise,
     };
-    let mut gr = Grower::new(&g, &d, tau, params);
-    gr.grow_all(&seeds);
-    // Curvature near the noise threshold leaves a smooth surface with no same-type interior:
-    // the interiors of what is left unclaimed (creases have no derivative, so these stop at
-    // creases) seed a second round.
-    let leftover: Vec<Option<SurfaceType>> = (0..w * h)
-        .map(|k| (gr.region[k] == 0 && d.is_valid(k)).then_some(SurfaceType::Flat))
-        .collect();
-    if leftover.iter().filter(|t| t.is_some()).count() >= params.min_seed {
-        let more = self::seeds(&leftover, g.lattice(), params);
-        gr.grow_all(&more);
-    }
-    // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
-    // is still unclaimed gets a RANSAC plane per connected piece.
-    let (mut region, mut models) = (gr.region, gr.models);
     let fill_tau = Tolerance {
         sigmas: 1.5 * params.residual_sigmas,
         noise,
     };
-    fill_margins(&g, &mut region, &models, fill_tau, 1);
+    let seeds = grown.seeds;
+    let mut models = grown.models;
+    let (mut region, d) = match &coarse {
+        // Each region back on the camera's pixels, by its surface, and its margins filled there.
+        Some(c) => {
+            let (mut region, d) = refine(
+                &g,
+                n,
+                c.width(),
+                &grown.region,
+                &grown.normals,
+                &models,
+                tau,
+            );
+            keep_largest_pieces(&mut region, g.lattice(), models.len());
+            fill_margins(&g, &mut region, &models, fill_tau, 1);
+            (region, d)
+        }
+        None => (grown.region, grown.normals),
+    };
+    // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
+    // is still unclaimed gets a RANSAC plane per connected piece.
     let before = models.len();
     leftover_planes(&g, &mut region, &mut models, tau, params);
     if models.len() > before {
         fill_margins(&g, &mut region, &models, fill_tau, before as u32);
     }
+    let z_typical = if g.is_pinhole() {
+        median_depth(&g)
+    } else {
+        0.0
+    };
 
     // Patches, in the planning frame.
     // Each region's pixels in ascending order, all in one buffer (a counting sort).
@@ -366,8 +354,124 @@ pub fn segment_view(
         patches,
         labels,
         noise: noise.sigma(z_typical),
-        seeds: seeds.len(),
+        seeds,
     })
+}
+
+/// A decimated grid narrower or lower than this many blocks is segmented at full resolution.
+const MIN_COARSE: usize = 32;
+
+impl SegmentationParams {
+    /// The parameters for a grid of n × n blocks: pixel counts and widths in blocks.
+    fn per_block(&self, n: usize) -> SegmentationParams {
+        SegmentationParams {
+            min_seed: (self.min_seed / (n * n)).max(4),
+            min_region: (self.min_region / (n * n)).max(4),
+            seed_erosion: (self.seed_erosion / n).max(1),
+            ..*self
+        }
+    }
+}
+
+/// What region growing gives a grid: each pixel's region (0: none), the regions' models (index
+/// 0 unused), the pixels' normals, the grid's noise and how many seeds there were.
+struct Grown {
+    region: Vec<u32>,
+    models: Vec<fit::Model>,
+    normals: Normals,
+    noise: derivatives::Noise,
+    seeds: usize,
+}
+
+/// Local fits → H, K → HK types → seeds → region growing (twice: the second round seeded by
+/// what the first left) → the edge margins filled by residual.
+fn grow_regions(g: &grid::DepthGrid, params: &SegmentationParams) -> Grown {
+    let (w, h) = (g.width(), g.height());
+    let noise = estimate_noise(g);
+    // The depth a pinhole's noise and footprint are quoted at (an orthographic grid has one σ
+    // and one footprint).
+    let z_typical = if g.is_pinhole() { median_depth(g) } else { 0.0 };
+    let window = derivative_window(g, noise, z_typical, params.window);
+    // The curvature estimate's noise per unit depth σ over the footprint² (∝ 1 / spacing²).
+    let gain = second_noise_gain(window, 1.0);
+    let projection = g.projection();
+    // One pass over the local fits keeps the normal and the HK type of each pixel.
+    let mut d = Normals::none(w * h);
+    let mut types: Vec<Option<SurfaceType>> = vec![None; w * h];
+    let lattice = g.lattice();
+    // A camera's scattered dropouts would leave few complete windows.
+    let filled = g.is_pinhole().then(|| with_small_holes_filled(g)).flatten();
+    let fit_grid = filled.as_ref().unwrap_or(g);
+    let curvature_sigmas = params.curvature_sigmas;
+    let mut keep = |k: usize, n: [f64; 3], hh: f64, kk: f64, sigma_c: f64| {
+        let (eps_h, k_sig) = (
+            curvature_sigmas * sigma_c / 2f64.sqrt(),
+            curvature_sigmas * sigma_c,
+        );
+        d.set(k, n);
+        types[k] = Some(classify(hh, kk, eps_h, k_sig * (2.0 * hh.abs() + sigma_c)));
+    };
+    if let grid::Projection::Orthographic { spacing, .. } = projection {
+        // One σ and one footprint: every threshold is the view's.
+        let sigma = noise.sigma(0.0);
+        let crease_ms = (2.5 * sigma).powi(2);
+        let sigma_c = gain * sigma / (spacing * spacing);
+        local_fits(fit_grid, window, |k, f| {
+            // Windows a quadratic does not fit span a crease or a step: no curvature, no normal
+            // there (the competitive fill assigns those pixels by residual alone).
+            if f.mean_square > crease_ms {
+                return;
+            }
+            let (hh, kk) = f.hk();
+            let n = (f.zx * f.zx + f.zy * f.zy + 1.0).sqrt();
+            keep(k, [f.zx / n, f.zy / n, -1.0 / n], hh, kk, sigma_c);
+        });
+    } else {
+        local_fits(fit_grid, window, |k, f| {
+            let z = fit_grid.depth()[k];
+            let sigma = noise.sigma(z);
+            if f.mean_square > (2.5 * sigma).powi(2) {
+                return;
+            }
+            let [fx, fy] = fit_grid.footprint(k);
+            let (col, row) = lattice.xy(k);
+            let (a, b) = g.coords(col as f64, row as f64);
+            let (n, hh, kk) = f.geometry(projection, a, b, z);
+            if n[0].is_finite() && hh.is_finite() && kk.is_finite() {
+                keep(k, n, hh, kk, gain * sigma / (fx * fy));
+            }
+        });
+    }
+    let seeds = seeds(&types, g.lattice(), params);
+    let tau = Tolerance {
+        sigmas: params.residual_sigmas,
+        noise,
+    };
+    let mut gr = Grower::new(g, &d, tau, params);
+    gr.grow_all(&seeds);
+    // Curvature near the noise threshold leaves a smooth surface with no same-type interior:
+    // the interiors of what is left unclaimed (creases have no derivative, so these stop at
+    // creases) seed a second round.
+    let leftover: Vec<Option<SurfaceType>> = (0..w * h)
+        .map(|k| (gr.region[k] == 0 && d.is_valid(k)).then_some(SurfaceType::Flat))
+        .collect();
+    if leftover.iter().filter(|t| t.is_some()).count() >= params.min_seed {
+        let more = self::seeds(&leftover, g.lattice(), params);
+        gr.grow_all(&more);
+    }
+    let (mut region, models) = (gr.region, gr.models);
+    let fill_tau = Tolerance {
+        sigmas: 1.5 * params.residual_sigmas,
+        noise,
+    };
+    fill_margins(g, &mut region, &models, fill_tau, 1);
+    Grown {
+        region,
+        models,
+        normals: d,
+        noise,
+        seeds: seeds.len(),
+    }
 }
 
 /// Normals from a window's fit should scatter by no more than this (rad): region growing

@@ -57,7 +57,7 @@ pub(super) fn make_patch(
         || graph
             .as_ref()
             .is_none_or(|q| !prefers_quadric(rms(&sample_plane, &sample), rms(q, &sample)));
-    if flat {
+    let planar_patch = || {
         let Model::Plane { n, d: off } = plane else {
             return None;
         };
@@ -73,7 +73,10 @@ pub(super) fn make_patch(
         let mut p = SurfacePatch::planar(id, input.view, boundary, outward).ok()?;
         p.point_count = pix.len() as u32;
         p.fit_rms = plane_rms;
-        return Some(p);
+        Some(p)
+    };
+    if flat {
+        return planar_patch();
     }
     // A quadric patch: cylinder, sphere or a general graph quadric.
     let normals: Vec<Vector3<f64>> = pix
@@ -112,7 +115,8 @@ pub(super) fn make_patch(
                 hh < 0.0,
             )
         }
-        Model::Plane { .. } => return None,
+        // The graph fitted better, yet no curved model beats the plane: a plane it is.
+        Model::Plane { .. } => return planar_patch(),
     };
     // pᵀ Q p = 0 in the sensor frame with p = T⁻¹ p_world.
     let t_inv = pose.inverse().to_homogeneous();
