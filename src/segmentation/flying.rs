@@ -3,7 +3,7 @@
 //! would seed nothing but still be claimed by the fill or bridge two patches, so they go before
 //! segmentation, as PCL's shadow-point filter and the camera drivers' own filters do.
 
-use super::grid::DepthGrid;
+use super::grid::{DepthGrid, Projection};
 
 /// The steepest incidence (between the ray and the surface normal) a real surface may be seen
 /// at: a depth step between neighbouring pixels beyond what such a surface gives is a
@@ -34,6 +34,13 @@ pub(super) fn reject_flying_pixels(g: &mut DepthGrid) -> usize {
         return 0;
     }
     let z = g.depth();
+    // The step one pixel further along the ray's footprint (depth over focal length) a surface
+    // at 85° gives, per metre of depth.
+    let step_per_depth = match g.projection() {
+        Projection::Pinhole { fx, fy, .. } => MAX_INCIDENCE_TAN / fx.min(fy),
+        // A striper's range image has no mixed pixels to reject.
+        Projection::Orthographic { .. } => return 0,
+    };
     let mut flying = Vec::new();
     for y in 1..h - 1 {
         for x in 1..w - 1 {
@@ -42,9 +49,7 @@ pub(super) fn reject_flying_pixels(g: &mut DepthGrid) -> usize {
             if !zk.is_finite() {
                 continue;
             }
-            // The step one pixel further along the ray's footprint a surface at 85° gives.
-            let [fx, fy] = g.footprint(k);
-            let step = MAX_INCIDENCE_TAN * fx.max(fy);
+            let step = step_per_depth * zk;
             let far = |q: usize| z[q].is_finite() && (z[q] - zk).abs() > step;
             let near = |q: usize| z[q].is_finite() && (z[q] - zk).abs() <= step;
             let between = [1, w, w + 1, w - 1].iter().any(|&d| {

@@ -161,34 +161,56 @@ pub(super) fn pinhole_grid(input: &ViewInput) -> Option<DepthGrid> {
     let (w, h) = (input.width, input.height);
     let pts = input.points;
     let ok = |p: &[f32; 3]| ok_point(p) && p[2] > 0.0;
-    // s = x/z against u, and t = y/z against v: slope 1/f, intercept −c/f.
-    let fit = |axis: usize| -> Option<(f64, f64)> {
-        let (mut n, mut su, mut suu, mut ss, mut sus) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (k, p) in pts.iter().enumerate().filter(|(_, p)| ok(p)) {
-            let u = if axis == 0 { k % w } else { k / w } as f64;
-            let s = p[axis] as f64 / p[2] as f64;
-            n += 1.0;
-            su += u;
-            suu += u * u;
-            ss += s;
-            sus += u * s;
+    // s = x/z against u, and t = y/z against v: slope 1/f, intercept −c/f. Both axes in one
+    // pass, row by row (no division of the index per point).
+    let (mut n, mut su, mut suu, mut sv, mut svv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut ss, mut sus, mut st, mut svt) = (0.0, 0.0, 0.0, 0.0);
+    for (v, row) in pts.chunks_exact(w).enumerate() {
+        let v = v as f64;
+        let (mut rn, mut ru, mut ruu, mut rs, mut rus, mut rt) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for (u, p) in row.iter().enumerate().filter(|(_, p)| ok(p)) {
+            let u = u as f64;
+            let inv = 1.0 / p[2] as f64;
+            let (s, t) = (p[0] as f64 * inv, p[1] as f64 * inv);
+            rn += 1.0;
+            ru += u;
+            ruu += u * u;
+            rs += s;
+            rus += u * s;
+            rt += t;
         }
-        let var = n * suu - su * su;
+        n += rn;
+        su += ru;
+        suu += ruu;
+        ss += rs;
+        sus += rus;
+        sv += rn * v;
+        svv += rn * v * v;
+        st += rt;
+        svt += rt * v;
+    }
+    let line = |sx: f64, sxx: f64, sy: f64, sxy: f64| -> Option<(f64, f64)> {
+        let var = n * sxx - sx * sx;
         if n < 10.0 || var <= 0.0 {
             return None;
         }
-        let slope = (n * sus - su * ss) / var;
-        let intercept = (ss - slope * su) / n;
+        let slope = (n * sxy - sx * sy) / var;
+        let intercept = (sy - slope * sx) / n;
         let f = 1.0 / slope;
         (f.is_finite() && (1.0..1e6).contains(&f)).then_some((f, -intercept * f))
     };
-    let (fx, cx) = fit(0)?;
-    let (fy, cy) = fit(1)?;
-    let on_rays = pts.iter().enumerate().all(|(k, p)| {
-        !ok_point(p)
-            || (p[2] > 0.0
-                && ((p[0] / p[2]) as f64 * fx + cx - (k % w) as f64).abs() < 0.5
-                && ((p[1] / p[2]) as f64 * fy + cy - (k / w) as f64).abs() < 0.5)
+    let (fx, cx) = line(su, suu, ss, sus)?;
+    let (fy, cy) = line(sv, svv, st, svt)?;
+    let on_rays = pts.chunks_exact(w).enumerate().all(|(v, row)| {
+        let v = v as f64;
+        row.iter().enumerate().all(|(u, p)| {
+            !ok_point(p)
+                || (p[2] > 0.0 && {
+                    let inv = 1.0 / p[2] as f64;
+                    (p[0] as f64 * inv * fx + cx - u as f64).abs() < 0.5
+                        && (p[1] as f64 * inv * fy + cy - v).abs() < 0.5
+                })
+        })
     });
     on_rays.then(|| {
         let depth = pts
