@@ -41,6 +41,7 @@
     segmentation:
       window: 7
       residual_sigmas: 3.0
+      decimation: 2                 # a depth camera's view grown on 2 × 2 blocks, finished per pixel (1: every pixel)
     objects:
       selection: all                # all (every object, grasps ranked together), largest, or nearest
       point: [0.0, 0.0, 0.0]        # m, planning frame: what nearest measures from

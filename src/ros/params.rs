@@ -331,4 +331,17 @@ mod tests {
             assert!(e.contains(name), "{bad}: {e}");
         }
     }
+
+    #[test]
+    fn decimation_reaches_the_segmentation_and_bad_values_are_refused_at_start() {
+        assert_eq!(NodeParams::default().segmentation.decimation, 2);
+        let p = configured(&["segmentation.decimation:=1"]).unwrap();
+        assert_eq!(p.segmentation.decimation, 1);
+        for bad in ["0", "5", "-1", "2.5"] {
+            let e = configured(&[&format!("segmentation.decimation:={bad}")]);
+            assert!(e.is_err(), "decimation {bad} accepted");
+        }
+        let e = configured(&["segmentation.decimation:=8"]).unwrap_err();
+        assert!(e.to_string().contains("decimation must be 1..=4"), "{e}");
+    }
 }
