@@ -9,6 +9,10 @@
 //! cells costs a small fraction of the segmentation; a clustering crate (DBSCAN and its kin)
 //! would search every point's neighbourhood instead.
 
+mod hidden;
+
+pub use hidden::infer_hidden_faces;
+
 use crate::geometry::{P3, V3};
 use crate::surface::SurfacePatch;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
@@ -40,6 +44,9 @@ pub struct ObjectParams {
     pub separation: f64,
     /// Points less than this above the support belong to it, not to an object, m.
     pub min_height: f64,
+    /// Give a box-like object the sides no view saw (`hidden.rs`): off by default, since a
+    /// grasp on them rests on the box hypothesis, not on measurement.
+    pub hidden_faces: bool,
 }
 
 impl Default for ObjectParams {
@@ -49,6 +56,7 @@ impl Default for ObjectParams {
             point: [0.0; 3],
             separation: 0.030,
             min_height: 0.006,
+            hidden_faces: false,
         }
     }
 }
@@ -112,6 +120,21 @@ pub struct SceneObject {
 
 /// Cells are addressed by these; a million-cell span each way is far beyond any workspace.
 type Cell = (i32, i32, i32);
+
+/// The objects among `points`, as [`group`] finds them; with `objects.hidden_faces`, each
+/// box-like object's sides that no view saw are added to `patches` and to its patch list
+/// ([`infer_hidden_faces`]).
+pub fn find(
+    points: &[(P3, u32)],
+    patches: &mut Vec<SurfacePatch>,
+    params: &ObjectParams,
+) -> Vec<SceneObject> {
+    let mut objects = group(points, patches, params);
+    if params.hidden_faces {
+        infer_hidden_faces(patches, &mut objects);
+    }
+    objects
+}
 
 /// The objects among `points` (planning frame, each with its patch id, 0 for none; the
 /// support's points may be among them) and the patches they come from. Only points of a patch

@@ -76,6 +76,9 @@ pub struct SurfacePatch {
     pub fit_rms: f64,
     /// The support (table) plane: never a graspable feature.
     pub support: bool,
+    /// Not measured: a side of a box-like object that no view saw, inferred from what was
+    /// (`objects.hidden_faces`); it has no points.
+    pub inferred: bool,
 }
 
 /// A patch that cannot be built from what was given.
@@ -201,6 +204,7 @@ impl SurfacePatch {
             point_count: 0,
             fit_rms: 0.0,
             support: false,
+            inferred: false,
         })
     }
 

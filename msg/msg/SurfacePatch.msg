@@ -18,6 +18,7 @@ geometry_msgs/Point[] boundary  # ordered polygon
 uint32 point_count
 float64 fit_rms             # m
 bool support                # the table
+bool inferred               # not measured: a box's side no view saw (objects.hidden_faces); no points
 uint32 object               # its SceneObject's id (0: the support, or on no object)
 bool graspable
 string feature_verdict      # why it is or is not a graspable feature

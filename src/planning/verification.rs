@@ -345,7 +345,8 @@ pub fn verify(at: &Attempt, wrist: &Isometry3<f64>) -> Result<Verified, Failure>
 }
 
 /// Whether reached contacts make a physically valid grasp: each contact inside its patch by the
-/// edge margin and backed by measured points of its patch, and (with range data) the hand clear
+/// edge margin and backed by measured points of its patch (unless the patch is an inferred side,
+/// which has none), and (with range data) the hand clear
 /// of everything measured at the approach, through each digit's closure and at the final
 /// posture. The first violation, with the digit or palm, the link, the stage and the point.
 fn valid(
@@ -368,6 +369,10 @@ fn valid(
         return Ok(());
     };
     for c in contacts {
+        // An inferred side (objects.hidden_faces) was seen by no view: no points to count.
+        if at.targets.iter().any(|t| t.id == c.patch && t.inferred) {
+            continue;
+        }
         let n = obs.count_near(&c.point, p.contact_footprint, c.patch);
         if n < p.min_contact_points {
             return Err(Failure::NoDataAtContact {

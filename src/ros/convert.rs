@@ -110,6 +110,7 @@ pub fn surface_patch(p: &SurfacePatch, verdict: Option<&FeatureVerdict>) -> pm::
         point_count: p.point_count,
         fit_rms: p.fit_rms,
         support: p.support,
+        inferred: p.inferred,
         object: 0,
         graspable: verdict.is_some_and(|v| v.is_graspable()),
         feature_verdict: verdict.map(|v| v.to_string()).unwrap_or_default(),

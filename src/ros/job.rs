@@ -80,13 +80,13 @@ pub fn plan_pair(
     let t1 = Instant::now();
     let segs = segment_views(&inputs, seg)?;
     let t_seg = t1.elapsed().as_secs_f64();
-    let patches: Vec<SurfacePatch> = segs
+    let mut patches: Vec<SurfacePatch> = segs
         .iter()
         .flat_map(|s| s.patches.iter().cloned())
         .collect();
     let t2 = Instant::now();
     let measured = crate::obstacle_points(&inputs, &segs);
-    let objects = objects::group(&measured, &patches, &cfg.objects);
+    let objects = objects::find(&measured, &mut patches, &cfg.objects);
     let t_objects = t2.elapsed().as_secs_f64();
     let t3 = Instant::now();
     let plan = if patches.is_empty() {

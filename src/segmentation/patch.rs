@@ -159,6 +159,7 @@ pub(super) fn make_patch(
         point_count: pix.len() as u32,
         fit_rms,
         support: false,
+        inferred: false,
     })
 }
 

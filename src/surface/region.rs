@@ -322,6 +322,7 @@ mod tests {
             point_count: 0,
             fit_rms: 0.0,
             support: false,
+            inferred: false,
         };
         let lines = iso_lines(&patch, 3);
         assert_eq!(lines.len(), 6);

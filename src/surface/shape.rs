@@ -544,6 +544,7 @@ mod tests {
             point_count: 100,
             fit_rms: 0.0,
             support: false,
+            inferred: false,
         }
     }
 

@@ -242,6 +242,16 @@ fn two_cameras_plan_valid_grasps_on_the_cuboid_and_the_prism() {
 /// A shipped camera bag replayed on the cloud topics it holds: each set of views' grasp
 /// count, and every way a grasp is not valid on `scene`'s true mesh.
 fn replay_camera_bag(name: &str, scene: &Scene) -> (Vec<usize>, Vec<String>) {
+    replay_camera_bag_with(name, scene, &PlannerConfig::default(), |_| {})
+}
+
+/// As [`replay_camera_bag`], planned with `cfg`, each pair's output also handed to `each`.
+fn replay_camera_bag_with(
+    name: &str,
+    scene: &Scene,
+    cfg: &PlannerConfig,
+    mut each: impl FnMut(&preshape::ros::PairOutput),
+) -> (Vec<usize>, Vec<String>) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("bags")
         .join(name);
@@ -253,17 +263,17 @@ fn replay_camera_bag(name: &str, scene: &Scene) -> (Vec<usize>, Vec<String>) {
         },
         ..Default::default()
     };
-    let cfg = PlannerConfig::default();
     let tris = triangles(scene);
     let surface = surface_samples(&tris);
     let (mut per_pair, mut bad) = (Vec::new(), Vec::new());
     let stats = preshape::bag::replay_stream(
         reader.messages(),
         &opts,
-        &cfg,
+        cfg,
         &SegmentationParams::default(),
         None::<&mut preshape::bag::BagWriter<std::io::Cursor<Vec<u8>>>>,
         |r, _| {
+            each(r);
             per_pair.push(r.plan.grasps.len());
             for g in &r.plan.grasps {
                 bad.extend(violations(g, &tris, &surface, cfg.planner.edge_margin));
@@ -305,8 +315,9 @@ fn one_camera_alone_plans_valid_grasps_on_the_prism() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
-/// One camera sees a box's faces at most 90° apart: no candidate set has opposition, and
-/// nothing is published (a grasp would need the hidden side).
+/// One camera sees a box's faces at most 90° apart: no candidate set has opposition, and by
+/// default (`objects.hidden_faces` off) nothing is published (a grasp would need the hidden
+/// side).
 #[test]
 fn one_camera_alone_publishes_no_grasp_on_a_box_it_cannot_see_round() {
     let params = SegmentationParams::default();
@@ -327,4 +338,116 @@ fn one_camera_alone_publishes_no_grasp_on_a_box_it_cannot_see_round() {
         );
         assert!(plan.grasps.is_empty());
     }
+}
+
+/// With `objects.hidden_faces`, one camera's view of a box gets the sides it could not see,
+/// inferred from the top's far edges, and the planner grasps across them. Each inferred side
+/// is checked against the box's true mesh (its plane within 1.5 mm of a true face's, normal
+/// within 2°), and every grasp by the independent checks against the whole true mesh.
+#[test]
+fn one_camera_plans_valid_grasps_on_a_box_with_its_hidden_sides_inferred() {
+    let params = SegmentationParams::default();
+    let scene = Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
+    let mut cfg = PlannerConfig::default();
+    cfg.objects.hidden_faces = true;
+    let tris = triangles(&scene);
+    let surface = surface_samples(&tris);
+    let mut bad = Vec::new();
+    for az in [0.0f64, 45.0, 90.0, 225.0] {
+        let pose = camera_view_from(az.to_radians());
+        let s = capture(&scene, &pose, 0, &CameraConfig::default());
+        let views = [s.view_input()];
+        let segs = segment_views(&views, &params).unwrap();
+        let mut patches: Vec<_> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+        let measured = preshape::obstacle_points(&views, &segs);
+        let found = preshape::objects::find(&measured, &mut patches, &cfg.objects);
+        assert_eq!(found.len(), 1, "azimuth {az}");
+        let inferred: Vec<_> = patches.iter().filter(|p| p.inferred).collect();
+        assert!(!inferred.is_empty(), "azimuth {az}: no side inferred");
+        for p in &inferred {
+            let plane = p.plane().unwrap();
+            let fits = tris.iter().any(|([a, ..], n)| {
+                n.dot(&plane.normal.into_inner()) > 2f64.to_radians().cos()
+                    && (a.coords.dot(&plane.normal) - plane.offset).abs() < 0.0015
+            });
+            assert!(
+                fits,
+                "azimuth {az}: inferred side {} {:?} on no true face",
+                p.id, plane
+            );
+            assert!(found[0].patches.contains(&p.id));
+        }
+        let obstacles = preshape::Obstacles::new(measured);
+        let plan = preshape::plan_objects(
+            &patches,
+            &found,
+            Some(&obstacles),
+            &cfg.hand,
+            &cfg.planner,
+            &cfg.objects,
+        )
+        .unwrap();
+        eprintln!(
+            "one camera, box at {az}°: {} sides inferred, {} grasps",
+            inferred.len(),
+            plan.grasps.len()
+        );
+        assert!(!plan.grasps.is_empty(), "azimuth {az}: no grasp");
+        for g in &plan.grasps {
+            bad.extend(violations(g, &tris, &surface, cfg.planner.edge_margin));
+        }
+    }
+    assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());
+}
+
+/// The inference takes only boxes: one camera's views of the prism (standing on a triangle)
+/// and of the cylinder get no inferred side.
+#[test]
+fn hidden_sides_are_inferred_for_boxes_only() {
+    let params = SegmentationParams::default();
+    let mut cfg = PlannerConfig::default();
+    cfg.objects.hidden_faces = true;
+    let cylinder = Scene::cylinder(0.035, 0.080, 128, Vector3::zeros());
+    for scene in [prism(), cylinder] {
+        for az in [0.0f64, 45.0, 90.0, 225.0] {
+            let s = capture(
+                &scene,
+                &camera_view_from(az.to_radians()),
+                0,
+                &CameraConfig::default(),
+            );
+            let views = [s.view_input()];
+            let segs = segment_views(&views, &params).unwrap();
+            let mut patches: Vec<_> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+            let measured = preshape::obstacle_points(&views, &segs);
+            preshape::objects::find(&measured, &mut patches, &cfg.objects);
+            let n = patches.iter().filter(|p| p.inferred).count();
+            assert_eq!(n, 0, "{} at {az}°: {n} sides inferred", scene.name);
+        }
+    }
+}
+
+/// The shipped single-camera box bag (`preshape simulate --sensor camera --object cuboid
+/// --azimuths 225 --frames 2 --bag bags/camera_single_cuboid.mcap`) through the node's own
+/// pair job: nothing by default; with `objects.hidden_faces`, grasps on every frame, each valid
+/// by the independent checks, and the GraspPlan marks the two inferred sides (no points).
+#[test]
+fn the_shipped_single_camera_box_bag_plans_with_hidden_sides_inferred() {
+    let scene = Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
+    let (per_pair, _) = replay_camera_bag("camera_single_cuboid.mcap", &scene);
+    assert_eq!(per_pair, vec![0, 0]);
+    let mut cfg = PlannerConfig::default();
+    cfg.objects.hidden_faces = true;
+    let mut marked = Vec::new();
+    let (per_pair, bad) = replay_camera_bag_with("camera_single_cuboid.mcap", &scene, &cfg, |r| {
+        let inferred: Vec<_> = r.grasp_plan.patches.iter().filter(|p| p.inferred).collect();
+        marked.push((
+            inferred.len(),
+            inferred.iter().all(|p| p.point_count == 0 && p.object == 1),
+        ));
+    });
+    eprintln!("one camera, box bag: grasps per frame {per_pair:?}");
+    assert!(per_pair.iter().all(|n| *n > 0), "{per_pair:?}");
+    assert!(bad.is_empty(), "{bad:#?}");
+    assert_eq!(marked, vec![(2, true), (2, true)]);
 }

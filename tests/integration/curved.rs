@@ -322,6 +322,7 @@ fn exact_half(id: u32, side: f64, coefficients: [f64; 10]) -> preshape::SurfaceP
         point_count: 1000,
         fit_rms: 0.0,
         support: false,
+        inferred: false,
     }
 }
 

@@ -255,9 +255,9 @@ pub(crate) fn collision_violations(
 fn contact_violations(g: &PlannedGrasp, tris: &[([P3; 3], V3)], margin: f64) -> Vec<String> {
     let mut out = Vec::new();
     for c in &g.contacts {
-        let (dist, n) = tris
+        let (dist, n, on) = tris
             .iter()
-            .map(|([a, b, cc], n)| (triangle_distance(&c.point, a, b, cc), *n))
+            .map(|([a, b, cc], n)| (triangle_distance(&c.point, a, b, cc), *n, *a))
             .min_by(|x, y| x.0.total_cmp(&y.0))
             .unwrap();
         if dist > 0.001 {
@@ -283,8 +283,12 @@ fn contact_violations(g: &PlannedGrasp, tris: &[([P3; 3], V3)], margin: f64) -> 
             ));
         }
         // Every point of the disc of radius `margin` around the contact, in the true face's plane,
-        // lies on a true face with the same normal: no edge nearer than the margin.
-        let basis = PlaneBasis::new(c.point, &nalgebra::Unit::new_normalize(n));
+        // lies on a true face with the same normal: no edge nearer than the margin. The disc is
+        // centred on the contact's foot on that plane (the contact itself may be up to the
+        // 1 mm allowed above off it).
+        let unit = n.normalize();
+        let foot = c.point - unit * (c.point - on).dot(&unit);
+        let basis = PlaneBasis::new(foot, &nalgebra::Unit::new_normalize(n));
         for ring in 1..=4 {
             let rr = margin * ring as f64 / 4.0;
             for s in 0..24 {

@@ -3,19 +3,19 @@
 
 use crate::scene::SceneArgs;
 use anyhow::Result;
-use preshape::{Plan, PlannerConfig};
+use preshape::{Plan, PlannerConfig, SurfacePatch};
 use std::time::Instant;
 
 pub fn run(scene: &SceneArgs, simulate: bool, cfg: &PlannerConfig) -> Result<()> {
     let t = Instant::now();
-    let (name, _, plan) = scene.plan(simulate, cfg)?;
-    print_plan(&name, &plan);
+    let (name, patches, plan) = scene.plan(simulate, cfg)?;
+    print_plan(&name, &plan, &patches);
     println!("\nplanned in {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     Ok(())
 }
 
 /// Every feature verdict, attempt and grasp, as `plan` and `replay` print them.
-pub fn print_plan(name: &str, plan: &Plan) {
+pub fn print_plan(name: &str, plan: &Plan, patches: &[SurfacePatch]) {
     println!(
         "{name}: {} two-feature and {} three-feature candidate sets",
         plan.counts.two_feature, plan.counts.three_feature
@@ -33,7 +33,13 @@ pub fn print_plan(name: &str, plan: &Plan) {
         );
     }
     for (id, v) in &plan.features {
-        println!("  patch {id:>3}: {v}");
+        let inferred = patches.iter().any(|p| p.id == *id && p.inferred);
+        let seen = if inferred {
+            " (inferred: a side no view saw)"
+        } else {
+            ""
+        };
+        println!("  patch {id:>3}: {v}{seen}");
     }
     println!("\n{:<26} {:<3} result", "candidate set", "");
     for a in &plan.attempts {

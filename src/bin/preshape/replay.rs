@@ -158,7 +158,7 @@ fn print_pair(pair: usize, res: &PairOutput, log_time: u64) {
         .map(|(s, t)| format!("{s} {:.1} ms", t * 1e3))
         .collect();
     println!("stages: {}; {} patches", t.join(", "), res.patches.len());
-    print_plan(&format!("pair {pair}"), &res.plan);
+    print_plan(&format!("pair {pair}"), &res.plan, &res.patches);
 }
 
 /// One pair for `--summary` (scripts and the peer tests read it).

@@ -225,10 +225,10 @@ impl SceneArgs {
         simulate: bool,
         cfg: &PlannerConfig,
     ) -> Result<(String, Vec<SurfacePatch>, Plan)> {
-        let (name, patches, measured) = self.patches(simulate)?;
+        let (name, mut patches, measured) = self.patches(simulate)?;
         let plan = match measured {
             Some(points) => {
-                let objects = preshape::objects::group(&points, &patches, &cfg.objects);
+                let objects = preshape::objects::find(&points, &mut patches, &cfg.objects);
                 let obstacles = Obstacles::new(points);
                 preshape::plan_objects(
                     &patches,
