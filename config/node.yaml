@@ -38,6 +38,10 @@
       boundary_overshoot: 0.00125
       collision_checks: true
       accessible_abduction: true      # false: only the abduction the finger normals ask for (the paper's)
+      side_approaches: 0              # level approaches around each object besides top-down (0: top-down only, the paper's)
+      approach_axis: [0.0, 0.0, -1.0] # planning frame: approaches (the way the palm moves) within approach_cone of this
+      approach_cone: 3.141592653589793  # rad, half-angle (pi: any approach)
+      side_weight: 1.0                # a side grasp's quality is multiplied by this in the ranking
     segmentation:
       window: 7
       residual_sigmas: 3.0

@@ -58,6 +58,18 @@ pub struct PlannerParams {
     /// Where the abduction the finger features' normals ask for leaves a finger off its patch
     /// (or out of reach), try others, nearest first (issue 16). Off: the paper's abduction only.
     pub accessible_abduction: bool,
+    /// Aperture planes besides the support's (issue 16): this many side approaches around
+    /// each object, the palm upright and moving level towards it, evenly spaced from its
+    /// largest upright face's normal. 0: top-down only (the paper's).
+    pub side_approaches: usize,
+    /// Only approaches (the direction the palm moves, z_palm) within `approach_cone` of this
+    /// direction, planning frame, are planned: what the arm can reach.
+    pub approach_axis: [f64; 3],
+    /// Half-angle of that cone, rad (π: any approach).
+    pub approach_cone: f64,
+    /// A side grasp's quality is multiplied by this in the ranking (1: no preference; below 1
+    /// prefers top-down grasps, above 1 side grasps).
+    pub side_weight: f64,
 }
 
 impl Default for PlannerParams {
@@ -83,6 +95,10 @@ impl Default for PlannerParams {
             fit_candidates: 8,
             collision_checks: true,
             accessible_abduction: true,
+            side_approaches: 0,
+            approach_axis: [0.0, 0.0, -1.0],
+            approach_cone: std::f64::consts::PI,
+            side_weight: 1.0,
         }
     }
 }
@@ -210,6 +226,33 @@ impl PlannerParams {
             p.fit_candidates as f64,
             (1..=1000).contains(&p.fit_candidates),
             "must lie in [1, 1000]",
+        )?;
+        check(
+            "side_approaches",
+            p.side_approaches as f64,
+            p.side_approaches <= 16,
+            "must lie in [0, 16]",
+        )?;
+        let axis = nalgebra::Vector3::from(p.approach_axis);
+        for v in p.approach_axis {
+            check(
+                "approach_axis",
+                v,
+                axis.norm() > 1e-9,
+                "must be a finite, non-zero vector",
+            )?;
+        }
+        check(
+            "approach_cone",
+            p.approach_cone,
+            (0.0..=std::f64::consts::PI).contains(&p.approach_cone),
+            "must lie in [0, π] rad",
+        )?;
+        check(
+            "side_weight",
+            p.side_weight,
+            p.side_weight > 0.0 && p.side_weight <= 10.0,
+            "must lie in (0, 10]",
         )?;
         Ok(())
     }

@@ -154,6 +154,15 @@ impl Obstacles {
         }
     }
 
+    /// The same points turned by `r` about the origin: a level frame's obstacles
+    /// (`aperture.rs`).
+    pub fn rotated(&self, r: &nalgebra::Rotation3<f64>) -> Obstacles {
+        Obstacles::new(self.tree.iter().map(|g| {
+            let p = g.geom();
+            (r * P3::new(p[0] as f64, p[1] as f64, p[2] as f64), g.data)
+        }))
+    }
+
     /// How many points there are.
     pub fn len(&self) -> usize {
         self.tree.size()

@@ -1,8 +1,9 @@
 //! Planning on analytic surface patches in the planning frame, one module per stage of the
 //! paper's §2: graspable [`features`], [`candidates`] sets, the [`preshape_choice`], [`fitting`],
 //! [`verification`] and [`quality`], joined by the [`planner`]; a [`failure`] says why an
-//! attempt did not make a grasp.
+//! attempt did not make a grasp. Each runs in a level frame: the [`aperture`] plane's.
 
+pub mod aperture;
 pub mod candidates;
 pub mod collision;
 pub mod failure;

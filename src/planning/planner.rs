@@ -6,6 +6,7 @@ use crate::geometry::{horizontal_direction, Plane, P2, V2};
 use crate::hand::{Closure, Preshape, Strategy};
 use crate::hand::{HandError, HandModel, HandPosture};
 use crate::objects::{self, ObjectParamError, ObjectParams, SceneObject};
+use crate::planning::aperture;
 use crate::planning::candidates::{self, CandidateSet, SetCounts};
 use crate::planning::collision::Obstacles;
 use crate::planning::failure::{Failure, MissKind};
@@ -16,7 +17,7 @@ use crate::planning::quality::{self, PlanarContact};
 use crate::planning::verification::{self, Attempt, DigitContact};
 use crate::surface::{Shape, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
 /// One point of a closure trajectory: every digit moves from its preshape value to its contact
@@ -186,7 +187,10 @@ pub fn plan(
 
 /// [`plan`], with every grasp also checked against everything measured (`obstacles`): the
 /// whole hand at the approach, through closure and at the final posture, and each contact
-/// backed by measured points of its patch.
+/// backed by measured points of its patch. Every approach the parameters allow is planned
+/// ([`aperture::approaches`]): top-down, and with `side_approaches` the level ones, each in its
+/// own level frame; feature verdicts and attempts are the top-down approach's (or the first
+/// allowed), grasps those of every approach, ranked together.
 pub fn plan_among(
     patches: &[SurfacePatch],
     obstacles: Option<&Obstacles>,
@@ -198,6 +202,57 @@ pub fn plan_among(
     }
     hand.validate()?;
     params.validate()?;
+    let mut by_id: HashSet<u32> = HashSet::new();
+    for p in patches {
+        if !by_id.insert(p.id) {
+            return Err(PlanError::DuplicateId(p.id));
+        }
+    }
+    let mut out: Option<Plan> = None;
+    for approach in aperture::approaches(patches, params) {
+        let mut plan = if approach.side == 0 {
+            plan_level(patches, obstacles, hand, params)?
+        } else {
+            let r = approach.to_level();
+            let turned: Vec<SurfacePatch> = patches
+                .iter()
+                .map(|p| aperture::rotate_patch(p, &r))
+                .collect();
+            let turned_obstacles = obstacles.map(|o| o.rotated(&r));
+            let mut plan = plan_level(&turned, turned_obstacles.as_ref(), hand, params)?;
+            let back = r.inverse();
+            for g in &mut plan.grasps {
+                aperture::rotate_grasp(g, &back);
+            }
+            plan
+        };
+        if approach.side > 0 {
+            for g in &mut plan.grasps {
+                g.id = format!("{}-side{}", g.id, approach.side);
+                g.quality *= params.side_weight;
+            }
+        }
+        match &mut out {
+            None => out = Some(plan),
+            Some(o) => {
+                o.grasps.extend(plan.grasps);
+                add_times(&mut o.timings, &plan.timings);
+            }
+        }
+    }
+    let mut out = out.unwrap_or_default();
+    out.grasps
+        .sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
+    Ok(out)
+}
+
+/// [`plan_among`] in one level frame: the aperture plane normal to z, the palm moving down.
+fn plan_level(
+    patches: &[SurfacePatch],
+    obstacles: Option<&Obstacles>,
+    hand: &HandModel,
+    params: &PlannerParams,
+) -> Result<Plan, PlanError> {
     let mut by_id: HashMap<u32, &SurfacePatch> = HashMap::new();
     for p in patches {
         if by_id.insert(p.id, p).is_some() {

@@ -72,7 +72,10 @@ pub(crate) fn violations(g: &PlannedGrasp, truth: &Truth, scene: &Scene) -> Vec<
                 g.id, c.digit, c.point
             ));
         }
-        true_contacts.push(planar(&c.point, &n));
+        // In the grasp's own aperture plane (normal to z_palm): the world's horizontal one for a
+        // top-down grasp, an upright one for a side grasp.
+        let palm = g.wrist_pose.inverse();
+        true_contacts.push(planar(&(palm * c.point), &(palm.rotation * n)));
     }
     match lp_min_friction(&true_contacts, 2.0) {
         Some(mu) if (mu - g.min_friction_coefficient).abs() <= 0.1 && mu <= 1.0 => {}

@@ -5,6 +5,7 @@
 mod common;
 
 mod abduction;
+mod aperture;
 mod bags;
 mod camera;
 mod clutter;

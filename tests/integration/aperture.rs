@@ -1,0 +1,129 @@
+//! Aperture planes other than the support's (issue 16): side approaches, the palm upright and
+//! moving level towards the object, planned in their own level frames, and the approach cone.
+//! Every grasp is checked against the true mesh, table included (`validity::violations`).
+
+use crate::camera::two_cameras;
+use crate::curved::vertical_side;
+use crate::validity::{surface_samples, triangles, violations};
+use nalgebra::{Isometry3, Vector3};
+use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
+use preshape::sim::{capture, CameraConfig, RangeScan, Scene, Solid};
+use preshape::{obstacles_of, plan_among, Plan, PlannerConfig};
+
+/// Two cameras' views of `scene`, planned with `cfg`.
+fn planned(scene: &Scene, cfg: &PlannerConfig) -> Plan {
+    let scans: Vec<RangeScan> = two_cameras()
+        .iter()
+        .enumerate()
+        .map(|(v, p)| capture(scene, p, v as u32, &CameraConfig::default()))
+        .collect();
+    let views: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
+    let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
+    let obstacles = obstacles_of(&views, &segs);
+    let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
+    plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap()
+}
+
+fn with_sides(n: usize) -> PlannerConfig {
+    let mut cfg = PlannerConfig::default();
+    cfg.planner.side_approaches = n;
+    cfg
+}
+
+/// z_palm, the direction the palm moves.
+fn approach(g: &preshape::PlannedGrasp) -> Vector3<f64> {
+    g.wrist_pose.rotation * Vector3::z()
+}
+
+fn tall_box() -> Scene {
+    Scene::from_solid(&Solid::cuboid(0.040, 0.040, 0.200), &Isometry3::identity())
+}
+
+fn tall_cylinder() -> Scene {
+    Scene::cylinder(0.030, 0.220, 128, Vector3::zeros())
+}
+
+/// A tall box (40 × 40 × 200 mm) and a tall cylinder (r 30 mm, 220 mm) seen by two cameras get
+/// side grasps, palm upright (z_palm level), besides top-down ones, and every grasp is valid by
+/// the independent checks: contacts on the true faces away from their edges, no link or palm in
+/// the mesh or the table at the approach or through closure.
+#[test]
+fn tall_objects_get_valid_side_grasps_besides_top_down_ones() {
+    for scene in [tall_box(), tall_cylinder()] {
+        let plan = planned(&scene, &with_sides(4));
+        let tris = triangles(&scene);
+        let surface = surface_samples(&tris);
+        let side: Vec<_> = plan
+            .grasps
+            .iter()
+            .filter(|g| g.id.contains("-side"))
+            .collect();
+        let top = plan.grasps.len() - side.len();
+        eprintln!(
+            "{}: {} side and {top} top-down grasps",
+            scene.name,
+            side.len()
+        );
+        assert!(!side.is_empty(), "{}: no side grasp", scene.name);
+        for g in &side {
+            assert!(
+                approach(g).z.abs() < 1e-9,
+                "{}: {} not level",
+                scene.name,
+                g.id
+            );
+        }
+        let margin = PlannerConfig::default().planner.edge_margin;
+        let bad: Vec<String> = plan
+            .grasps
+            .iter()
+            .flat_map(|g| match scene.name.as_str() {
+                // A tessellated curve: checked against the analytic side it samples.
+                "cylinder" => {
+                    let side = vertical_side(0.0, 0.0, 0.030, 0.0, 0.220);
+                    crate::curved::violations(g, &side, &scene)
+                }
+                _ => violations(g, &tris, &surface, margin),
+            })
+            .collect();
+        assert!(
+            bad.is_empty(),
+            "{}: {} invalid: {bad:#?}",
+            scene.name,
+            bad.len()
+        );
+    }
+}
+
+/// Without side approaches (the default) only top-down grasps are planned, as before; with the
+/// approach restricted to a cone, every grasp's approach lies in it.
+#[test]
+fn the_approach_cone_restricts_every_grasp() {
+    let scene = tall_box();
+    let plan = planned(&scene, &PlannerConfig::default());
+    assert!(plan.grasps.iter().all(|g| !g.id.contains("-side")));
+    assert!(plan.grasps.iter().all(|g| approach(g).z < -0.999));
+    let mut cfg = with_sides(8);
+    cfg.planner.approach_axis = [1.0, 0.0, 0.0];
+    cfg.planner.approach_cone = 50f64.to_radians();
+    let plan = planned(&scene, &cfg);
+    assert!(!plan.grasps.is_empty());
+    for g in &plan.grasps {
+        let angle = approach(g).angle(&Vector3::x());
+        assert!(
+            angle <= 50f64.to_radians() + 1e-9,
+            "{}: {:.1}°",
+            g.id,
+            angle.to_degrees()
+        );
+    }
+    // Side grasps weighed down rank below every top-down one.
+    let mut cfg = with_sides(4);
+    cfg.planner.side_weight = 0.01;
+    let plan = planned(&scene, &cfg);
+    let first_side = plan.grasps.iter().position(|g| g.id.contains("-side"));
+    let last_top = plan.grasps.iter().rposition(|g| !g.id.contains("-side"));
+    if let (Some(s), Some(t)) = (first_side, last_top) {
+        assert!(s > t, "a side grasp ranked above a top-down one");
+    }
+}
