@@ -113,6 +113,12 @@ pub enum Failure {
         /// The measured point it hits, planning frame.
         point: P3,
     },
+    /// The palm box would pass through the support's plane at the approach or the grasp.
+    #[error("the palm reaches through the support plane at ({:.4}, {:.4}, {:.4}) m", .point.x, .point.y, .point.z)]
+    PalmBelowSupport {
+        /// A palm box corner beyond the plane, planning frame.
+        point: P3,
+    },
     /// A contact too near its patch's boundary: it may meet the edge, not the face.
     #[error("{digit}'s contact is {:.1} mm inside patch {patch}'s boundary, under edge_margin + boundary_overshoot = {:.1} mm", .distance * 1e3, .margin * 1e3)]
     NearEdge {
@@ -151,7 +157,10 @@ impl Failure {
     pub fn is_invalid_grasp(&self) -> bool {
         matches!(
             self,
-            Failure::Collision { .. } | Failure::NearEdge { .. } | Failure::NoDataAtContact { .. }
+            Failure::Collision { .. }
+                | Failure::PalmBelowSupport { .. }
+                | Failure::NearEdge { .. }
+                | Failure::NoDataAtContact { .. }
         )
     }
 

@@ -384,6 +384,7 @@ fn valid(
             });
         }
     }
+    palm_above_support(at, wrist)?;
     // The cheapest checks, which most invalid grasps fail, first: the final posture, the
     // approach, then each closure step by step.
     for c in contacts {
@@ -411,6 +412,33 @@ fn link_radius(at: &Attempt, l: Link) -> f64 {
         Link::Distal => at.hand.fingertip_radius,
         _ => at.hand.link_capsule_radius(),
     }
+}
+
+/// The palm box stays on the support's side of its plane all along the approach (the support's
+/// points are not among the obstacles, and a side approach carries the palm beside the table,
+/// not above it). The swept box is the hull of its two ends, so their corners decide. The
+/// digits are kept off the support by the sweep, from the preshape on.
+fn palm_above_support(at: &Attempt, wrist: &Isometry3<f64>) -> Result<(), Failure> {
+    let Some(support) = at.support.as_ref() else {
+        return Ok(());
+    };
+    let back =
+        nalgebra::Translation3::from(-(wrist.rotation * V3::z()) * at.params.approach_distance);
+    let (lo, hi) = (at.hand.palm_box_min, at.hand.palm_box_max);
+    for w in [*wrist, back * wrist] {
+        for k in 0..8 {
+            let corner = P3::new(
+                if k & 1 == 0 { lo[0] } else { hi[0] },
+                if k & 2 == 0 { lo[1] } else { hi[1] },
+                if k & 4 == 0 { lo[2] } else { hi[2] },
+            );
+            let point = w * corner;
+            if support.signed_distance(&point) < 0.0 {
+                return Err(Failure::PalmBelowSupport { point });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The hand at its preshape, moving along +z_palm from `approach_distance` back to the wrist

@@ -127,3 +127,77 @@ fn the_approach_cone_restricts_every_grasp() {
         assert!(s > t, "a side grasp ranked above a top-down one");
     }
 }
+
+/// Under a shelf board (120 × 120 × 6 mm, 30 mm above the object's top) a top-down hand cannot
+/// come in: only side grasps are published, and every one is valid against the whole true
+/// mesh, board included (no link or palm in it at the approach or through closure). The
+/// 60 × 40 × 80 mm cuboid, grasped top-down without the board, shows the board is what stops
+/// them.
+#[test]
+fn under_a_shelf_only_side_grasps_are_published_and_they_avoid_the_board() {
+    let cuboid = || Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
+    let open = planned(&cuboid(), &with_sides(4));
+    let top_down = open
+        .grasps
+        .iter()
+        .filter(|g| !g.id.contains("-side"))
+        .count();
+    eprintln!(
+        "cuboid without a shelf: {top_down} top-down grasps of {}",
+        open.grasps.len()
+    );
+    assert!(top_down > 0);
+    for (scene, height) in [
+        (cuboid(), 0.080),
+        (tall_box(), 0.200),
+        (tall_cylinder(), 0.220),
+    ] {
+        let board = Scene::from_solid(
+            &Solid::cuboid(0.120, 0.120, 0.006),
+            &Isometry3::translation(0.0, 0.0, height + 0.030),
+        );
+        let name = scene.name.clone();
+        let shelf = Scene::clutter(
+            &format!("{name} under a shelf"),
+            &[
+                (scene, Isometry3::identity()),
+                (board, Isometry3::identity()),
+            ],
+        );
+        let plan = planned(&shelf, &with_sides(4));
+        let tris = triangles(&shelf);
+        let surface = surface_samples(&tris);
+        eprintln!("{}: {} grasps", shelf.name, plan.grasps.len());
+        assert!(!plan.grasps.is_empty(), "{}: no grasp", shelf.name);
+        for g in &plan.grasps {
+            assert!(
+                g.id.contains("-side"),
+                "{}: {} is not a side grasp",
+                shelf.name,
+                g.id
+            );
+            assert!(approach(g).z.abs() < 1e-9);
+        }
+        let margin = PlannerConfig::default().planner.edge_margin;
+        let bad: Vec<String> = plan
+            .grasps
+            .iter()
+            .flat_map(|g| {
+                if name == "cylinder" {
+                    let mut v = crate::validity::collision_violations(g, &tris, &surface);
+                    let side = vertical_side(0.0, 0.0, 0.030, 0.0, 0.220);
+                    v.extend(crate::curved::violations(g, &side, &shelf));
+                    v
+                } else {
+                    violations(g, &tris, &surface, margin)
+                }
+            })
+            .collect();
+        assert!(
+            bad.is_empty(),
+            "{}: {} invalid: {bad:#?}",
+            shelf.name,
+            bad.len()
+        );
+    }
+}
