@@ -60,6 +60,24 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    // Aperture planes (issue 16): the tall box's exact faces planned top-down only, and from
+    // the four side approaches besides (each in its level frame).
+    let tall = scene(&Solid::cuboid(0.040, 0.040, 0.200));
+    for sides in [0, 4] {
+        let with = PlannerParams {
+            side_approaches: sides,
+            ..params
+        };
+        let sets = plan(&tall, &hand, &with).unwrap().counts;
+        c.bench_function(
+            &format!(
+                "aperture/tall_box_40x40x200/{} planes ({} top-down sets x 2 strategies)",
+                sides + 1,
+                sets.two_feature + sets.three_feature
+            ),
+            |b| b.iter(|| plan(black_box(&tall), &hand, &with).unwrap()),
+        );
+    }
     let poly = scene(&Solid::six_plane_polyhedron());
     c.bench_function("plan/six_plane_polyhedron (12 sets x 2 strategies)", |b| {
         b.iter(|| plan(black_box(&poly), &hand, &params).unwrap())
