@@ -384,7 +384,8 @@ fn object_markers(plan: &Plan, header: &Header) -> Vec<Marker> {
     out
 }
 
-/// The best grasp: the hand's links and joints at contact, and each fingertip's path.
+/// The best grasp: the hand's links and joints at contact, its aperture plane and approach, and
+/// each fingertip's path.
 fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Marker> {
     let contact = &g
         .grasp_posture
@@ -426,6 +427,54 @@ fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Mark
         z: hi[2] - lo[2],
     };
     let mut out = vec![links, joints, capsules, palm];
+    // The aperture plane (normal to z_palm, through the contacts) as a thin translucent square,
+    // and the approach: an arrow along z_palm from where the checked approach starts to the
+    // wrist.
+    let z = g.wrist_pose.rotation * V3::z();
+    let centre = g
+        .contacts
+        .iter()
+        .fold(V3::zeros(), |s, c| s + c.point.coords)
+        / g.contacts.len() as f64;
+    let mut plane = marker(
+        header,
+        "aperture_plane",
+        0,
+        Marker::CUBE,
+        0.0,
+        color(1.0, 0.9, 0.2, 0.3),
+    );
+    plane.pose = pose(&nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::from(centre),
+        g.wrist_pose.rotation,
+    ));
+    plane.scale = Vector3 {
+        x: 0.12,
+        y: 0.12,
+        z: 0.0005,
+    };
+    out.push(plane);
+    let back = g.approach_distance.max(0.05);
+    let mut arrow = marker(
+        header,
+        "approach",
+        0,
+        Marker::ARROW,
+        0.0,
+        color(1.0, 0.5, 0.0, 1.0),
+    );
+    let end = g.wrist_pose.translation.vector;
+    arrow.points = vec![
+        point(&nalgebra::Point3::from(end - z * back)),
+        point(&nalgebra::Point3::from(end)),
+    ];
+    // ARROW with points: shaft diameter, head diameter, head length.
+    arrow.scale = Vector3 {
+        x: 0.004,
+        y: 0.008,
+        z: 0.012,
+    };
+    out.push(arrow);
     for (i, c) in g.contacts.iter().enumerate() {
         let red = color(0.9, 0.1, 0.1, 1.0);
         let mut m = marker(

@@ -336,6 +336,31 @@ mod tests {
     }
 
     #[test]
+    fn side_approach_parameters_reach_the_planner_and_bad_ones_are_named() {
+        let p = configured(&[
+            "planner.side_approaches:=4",
+            "planner.approach_axis:=[1.0, 0.0, 0.0]",
+            "planner.approach_cone:=0.5",
+            "planner.side_weight:=0.5",
+        ])
+        .unwrap();
+        let cfg = p.planner_config();
+        assert_eq!(cfg.planner.side_approaches, 4);
+        assert_eq!(cfg.planner.approach_axis, [1.0, 0.0, 0.0]);
+        assert_eq!((cfg.planner.approach_cone, cfg.planner.side_weight), (0.5, 0.5));
+        assert_eq!(NodeParams::default().planner_config().planner.side_approaches, 0);
+        for (bad, name) in [
+            ("planner.side_approaches:=17", "side_approaches"),
+            ("planner.approach_axis:=[0.0, 0.0, 0.0]", "approach_axis"),
+            ("planner.approach_cone:=4.0", "approach_cone"),
+            ("planner.side_weight:=0.0", "side_weight"),
+        ] {
+            let e = configured(&[bad]).unwrap_err().to_string();
+            assert!(e.contains(name), "{bad}: {e}");
+        }
+    }
+
+    #[test]
     fn decimation_reaches_the_segmentation_and_bad_values_are_refused_at_start() {
         assert_eq!(NodeParams::default().segmentation.decimation, 2);
         let p = configured(&["segmentation.decimation:=1"]).unwrap();

@@ -201,3 +201,37 @@ fn under_a_shelf_only_side_grasps_are_published_and_they_avoid_the_board() {
         );
     }
 }
+
+/// The best grasp's markers show its aperture plane (a thin square whose normal is z_palm) and
+/// its approach (an arrow along z_palm ending at the wrist): for a side grasp, both upright.
+#[test]
+fn markers_show_the_aperture_plane_and_the_approach() {
+    let scans: Vec<RangeScan> = two_cameras()
+        .iter()
+        .enumerate()
+        .map(|(v, p)| capture(&tall_box(), p, v as u32, &CameraConfig::default()))
+        .collect();
+    let views: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
+    let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
+    let obstacles = obstacles_of(&views, &segs);
+    let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
+    let cfg = with_sides(4);
+    let plan = plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
+    let best = &plan.grasps[0];
+    let header = preshape::ros::msgs::std_msgs::msg::Header::default();
+    let m = preshape::ros::convert::markers(&plan, &patches, &cfg.hand, &header);
+    let find = |ns: &str| m.markers.iter().find(|k| k.ns == ns).unwrap();
+    let plane = find("aperture_plane");
+    let q = &plane.pose.orientation;
+    let rot =
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
+    assert!((rot * Vector3::z() - approach(best)).norm() < 1e-6);
+    assert!(plane.scale.z < 0.001 && plane.scale.x > 0.05);
+    let arrow = find("approach");
+    let (a, b) = (&arrow.points[0], &arrow.points[1]);
+    let along = Vector3::new(b.x - a.x, b.y - a.y, b.z - a.z).normalize();
+    assert!((along - approach(best)).norm() < 1e-6);
+    let w = best.wrist_pose.translation.vector;
+    assert!((Vector3::new(b.x, b.y, b.z) - w).norm() < 1e-9);
+    assert!(along.z.abs() < 1e-9, "the best grasp here is a side grasp");
+}
