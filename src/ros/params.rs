@@ -347,8 +347,17 @@ mod tests {
         let cfg = p.planner_config();
         assert_eq!(cfg.planner.side_approaches, 4);
         assert_eq!(cfg.planner.approach_axis, [1.0, 0.0, 0.0]);
-        assert_eq!((cfg.planner.approach_cone, cfg.planner.side_weight), (0.5, 0.5));
-        assert_eq!(NodeParams::default().planner_config().planner.side_approaches, 0);
+        assert_eq!(
+            (cfg.planner.approach_cone, cfg.planner.side_weight),
+            (0.5, 0.5)
+        );
+        assert_eq!(
+            NodeParams::default()
+                .planner_config()
+                .planner
+                .side_approaches,
+            0
+        );
         for (bad, name) in [
             ("planner.side_approaches:=17", "side_approaches"),
             ("planner.approach_axis:=[0.0, 0.0, 0.0]", "approach_axis"),
