@@ -51,13 +51,14 @@ pub struct Figure {
     pub notes: Vec<String>,
 }
 
-const LEGEND: &str = "links as lines, joints and fingertips as circles, the palm box dashed; blue: fingertip paths to the contacts (dots)";
+const LEGEND: &str = "links as lines, joints and fingertips as circles, the palm box dashed; blue: fingertip paths to the contacts (dots); orange: aperture plane, approach";
 const TABLE_FILL: &str = "#f2f2f2";
 const FEATURE_FILL: &str = "#cfe2f3";
 const PATCH_STROKE: &str = "#4d4d4d";
 const HAND: &str = "#1a1a1a";
 const REACHED: &str = "#1f77b4";
 const MISSED: &str = "#d62728";
+const APPROACH: &str = "#e08000";
 
 /// The collision model's palm box, dashed: its two faces parallel to the palm and the edges
 /// between them.
@@ -161,6 +162,33 @@ impl Figure {
                 fill: REACHED,
             });
         }
+        // The aperture plane (normal to z_palm, through the contacts), 100 mm across, and the
+        // approach: the last 60 mm of the palm's way in along z_palm.
+        let r = grasp.wrist_pose.rotation;
+        let (x, y, z) = (r * V3::x(), r * V3::y(), r * V3::z());
+        let centre = P3::from(
+            grasp
+                .contacts
+                .iter()
+                .fold(V3::zeros(), |s, c| s + c.point.coords)
+                / grasp.contacts.len() as f64,
+        );
+        let half = 0.05;
+        f.shapes.push(Shape::Polygon {
+            points: [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                .iter()
+                .map(|(a, b)| centre + x * (a * half) + y * (b * half))
+                .collect(),
+            stroke: APPROACH,
+            fill: "none",
+        });
+        let wrist = P3::from(grasp.wrist_pose.translation.vector);
+        f.shapes.push(Shape::Line {
+            points: vec![wrist - z * 0.06, wrist],
+            stroke: APPROACH,
+            width: 1.5,
+            dashed: true,
+        });
         let kinds: Vec<String> = grasp
             .contacts
             .iter()
@@ -175,6 +203,17 @@ impl Figure {
             grasp.min_friction_coefficient
         );
         f.notes.push(LEGEND.into());
+        let how = if z.z < -0.999 {
+            "top-down"
+        } else if z.z.abs() < 1e-6 {
+            "from the side"
+        } else {
+            "tilted"
+        };
+        f.notes.push(format!(
+            "approach {how}: z_palm ({:.2}, {:.2}, {:.2}), the aperture plane normal to it",
+            z.x, z.y, z.z
+        ));
         f.notes.push(format!(
             "contacts {}; travel {}",
             kinds.join(", "),
@@ -595,16 +634,20 @@ mod tests {
         let (p, g) = cuboid_grasp();
         let f = Figure::grasp(&p, &g, &HandModel::default());
         let svg = f.svg(1000);
-        // Per view: the table square and 5 object faces; the palm box (2 faces, 4 edges), the
-        // palm, 3 digits and 3 trajectories; 3 joints per digit, 3 fingertips at the preshape and
-        // at contact, 3 contact dots.
-        assert_eq!(svg.matches("<polygon").count(), 2 * 6);
-        assert_eq!(svg.matches("<polyline").count(), 2 * (6 + 1 + 3 + 3));
+        // Per view: the table square, 5 object faces and the aperture plane; the palm box (2
+        // faces, 4 edges), the palm, 3 digits, 3 trajectories and the approach; 3 joints per
+        // digit, 3 fingertips at the preshape and at contact, 3 contact dots.
+        assert_eq!(svg.matches("<polygon").count(), 2 * 7);
+        assert_eq!(svg.matches("<polyline").count(), 2 * (6 + 1 + 3 + 3 + 1));
+        assert_eq!(svg.matches(APPROACH).count(), 2 * 2);
+        assert!(svg.contains("approach top-down"));
         assert_eq!(svg.matches("<circle").count(), 2 * (9 + 3 + 3 + 3));
         // In the top view the cuboid's 60 × 40 mm top keeps its 3:2 aspect ratio.
         let (w, h) = svg
             .lines()
-            .filter(|l| l.starts_with("<polygon") && !l.contains(TABLE_FILL))
+            .filter(|l| {
+                l.starts_with("<polygon") && !l.contains(TABLE_FILL) && !l.contains(APPROACH)
+            })
             .skip(5)
             .map(bbox)
             .max_by(|a, b| (a.0 * a.1).total_cmp(&(b.0 * b.1)))
