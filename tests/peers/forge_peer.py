@@ -6,7 +6,8 @@ each claimed sample at its first fragment: the node aborted ("memory allocation 
 bytes failed").
 
 Usage: forge_peer.py NODE_PID [--sockets-only]. Prints a JSON line: the node's UDP sockets
-(address, port), how many datagrams were sent, whether the node is alive and its RSS after.
+(address, port), how many datagrams were sent, whether the node is alive and its RSS after (the
+test's load peer then samples RSS while the node plans, after every forged datagram is read).
 Run it where the node runs, inside a private network namespace."""
 
 import json
@@ -72,13 +73,23 @@ SEDP_SUB = (bytes.fromhex("000004c7"), bytes.fromhex("000004c2"))
 USER = [(bytes([0, 0, k, kind]), bytes([0, 0, 1, 2])) for k in range(1, 65) for kind in (0x04, 0x07)]
 CLAIMS = [512 << 20, 1 << 30, 0xFFFFFF00]
 
+def rtps_ports(found):
+    return {p for _, p in found if p < 32768}
+
+
+# The node's participant binds its four RTPS ports (discovery and user traffic, unicast and
+# multicast) when it starts: wait for them, however slow the start (a hang guard, not a speed).
+give_up = time.monotonic() + 60.0
 sockets = node_udp_sockets()
+while len(rtps_ports(sockets)) < 4 and time.monotonic() < give_up and rss_kib() is not None:
+    time.sleep(0.1)
+    sockets = node_udp_sockets()
 sent = 0
 if not sockets_only:
     out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     out.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
     out.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton("127.0.0.1"))
-    ports = sorted({p for _, p in sockets if p < 32768})
+    ports = sorted(rtps_ports(sockets))
     n = 0
     for port in ports:
         for dest in ("127.0.0.1", "239.255.0.1"):
@@ -90,6 +101,5 @@ if not sockets_only:
                     out.sendto(datafrag(prefix, reader, writer, n, claim), (dest, port))
                     sent += 1
             time.sleep(0.05)  # the node's socket buffers are finite: let it read
-    time.sleep(2.0)
 
 print(json.dumps({"sockets": sockets, "sent": sent, "alive": rss_kib() is not None, "rss_kib": rss_kib()}))

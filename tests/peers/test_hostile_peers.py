@@ -94,7 +94,7 @@ def test_forged_fragments_neither_abort_nor_grow_the_node(tmp_path):
     forge = f"{sys.executable} {ROOT / 'tests/peers/forge_peer.py'}"
     peer = f"{sys.executable} {ROOT / 'tests/peers/load_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
     log = tmp_path / "forge.json"
-    run, text = in_namespace(tmp_path, f"sleep 2; {forge} $N > {log} && {peer} $N 10 20 --lockstep")
+    run, text = in_namespace(tmp_path, f"{forge} $N > {log} && {peer} $N 10 20 --lockstep")
     forged = json.loads(log.read_text())
     assert forged["alive"] and forged["sent"] > 1000, forged
     assert forged["rss_kib"] < MAX_RSS_KIB, forged
@@ -112,7 +112,7 @@ def test_localhost_only_listens_on_loopback_only(tmp_path):
     peer = f"{sys.executable} {ROOT / 'tests/peers/load_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
     log = tmp_path / "sockets.json"
     setup = "ip addr add 10.7.0.1/32 dev lo && "
-    run, text = in_namespace(tmp_path, f"sleep 2; {forge} $N --sockets-only > {log} && {peer} $N 10 5 --lockstep",
+    run, text = in_namespace(tmp_path, f"{forge} $N --sockets-only > {log} && {peer} $N 10 5 --lockstep",
                              node_env="ROS_LOCALHOST_ONLY=1", setup=setup)
     sockets = json.loads(log.read_text())["sockets"]
     # RTPS ports (domain 0: 7400 + ...); the senders' ephemeral ports take no datagrams the node reads.
