@@ -35,6 +35,10 @@ fn approach(g: &preshape::PlannedGrasp) -> Vector3<f64> {
     g.wrist_pose.rotation * Vector3::z()
 }
 
+fn cuboid() -> Scene {
+    Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity())
+}
+
 fn tall_box() -> Scene {
     Scene::from_solid(&Solid::cuboid(0.040, 0.040, 0.200), &Isometry3::identity())
 }
@@ -44,11 +48,11 @@ fn tall_cylinder() -> Scene {
 }
 
 /// A tall box (40 × 40 × 200 mm) and a tall cylinder (r 30 mm, 220 mm) seen by two cameras get
-/// side grasps, palm upright (z_palm level), besides top-down ones, and every grasp is valid by
+/// side grasps, palm upright (z_palm level), where a top-down hand finds none (its digits hit the top edges), and every grasp is valid by
 /// the independent checks: contacts on the true faces away from their edges, no link or palm in
 /// the mesh or the table at the approach or through closure.
 #[test]
-fn tall_objects_get_valid_side_grasps_besides_top_down_ones() {
+fn tall_objects_get_valid_side_grasps_where_top_down_ones_fail() {
     for scene in [tall_box(), tall_cylinder()] {
         let plan = planned(&scene, &with_sides(4));
         let tris = triangles(&scene);
@@ -96,17 +100,18 @@ fn tall_objects_get_valid_side_grasps_besides_top_down_ones() {
 }
 
 /// Without side approaches (the default) only top-down grasps are planned, as before; with the
-/// approach restricted to a cone, every grasp's approach lies in it.
+/// approach restricted to a cone, every grasp's approach lies in it; with a low side weight,
+/// every side grasp ranks below every top-down one. The 60 × 40 × 80 mm cuboid has both kinds.
 #[test]
 fn the_approach_cone_restricts_every_grasp() {
-    let scene = tall_box();
-    let plan = planned(&scene, &PlannerConfig::default());
+    let plan = planned(&cuboid(), &PlannerConfig::default());
+    assert!(!plan.grasps.is_empty());
     assert!(plan.grasps.iter().all(|g| !g.id.contains("-side")));
     assert!(plan.grasps.iter().all(|g| approach(g).z < -0.999));
     let mut cfg = with_sides(8);
     cfg.planner.approach_axis = [1.0, 0.0, 0.0];
     cfg.planner.approach_cone = 50f64.to_radians();
-    let plan = planned(&scene, &cfg);
+    let plan = planned(&tall_box(), &cfg);
     assert!(!plan.grasps.is_empty());
     for g in &plan.grasps {
         let angle = approach(g).angle(&Vector3::x());
@@ -117,15 +122,15 @@ fn the_approach_cone_restricts_every_grasp() {
             angle.to_degrees()
         );
     }
-    // Side grasps weighed down rank below every top-down one.
     let mut cfg = with_sides(4);
     cfg.planner.side_weight = 0.01;
-    let plan = planned(&scene, &cfg);
+    let plan = planned(&cuboid(), &cfg);
     let first_side = plan.grasps.iter().position(|g| g.id.contains("-side"));
     let last_top = plan.grasps.iter().rposition(|g| !g.id.contains("-side"));
-    if let (Some(s), Some(t)) = (first_side, last_top) {
-        assert!(s > t, "a side grasp ranked above a top-down one");
-    }
+    let (Some(s), Some(t)) = (first_side, last_top) else {
+        panic!("both kinds expected: {first_side:?} {last_top:?}")
+    };
+    assert!(s > t, "a side grasp ranked above a top-down one");
 }
 
 /// Under a shelf board (120 × 120 × 6 mm, 30 mm above the object's top) a top-down hand cannot
@@ -135,7 +140,6 @@ fn the_approach_cone_restricts_every_grasp() {
 /// them.
 #[test]
 fn under_a_shelf_only_side_grasps_are_published_and_they_avoid_the_board() {
-    let cuboid = || Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
     let open = planned(&cuboid(), &with_sides(4));
     let top_down = open
         .grasps
