@@ -48,9 +48,10 @@ fn tall_cylinder() -> Scene {
 }
 
 /// A tall box (40 × 40 × 200 mm) and a tall cylinder (r 30 mm, 220 mm) seen by two cameras get
-/// side grasps, palm upright (z_palm level), where a top-down hand finds none (its digits hit the top edges), and every grasp is valid by
-/// the independent checks: contacts on the true faces away from their edges, no link or palm in
-/// the mesh or the table at the approach or through closure.
+/// side grasps, palm upright (z_palm level), where a top-down hand finds none (its digits hit
+/// the top edges), and every grasp is valid by the independent checks: contacts on the true
+/// faces away from their edges, no link or palm in the mesh or the table at the approach or
+/// through closure.
 #[test]
 fn tall_objects_get_valid_side_grasps_where_top_down_ones_fail() {
     for scene in [tall_box(), tall_cylinder()] {
