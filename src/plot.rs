@@ -165,14 +165,8 @@ impl Figure {
         // The aperture plane (normal to z_palm, through the contacts), 100 mm across, and the
         // approach: the last 60 mm of the palm's way in along z_palm.
         let r = grasp.wrist_pose.rotation;
-        let (x, y, z) = (r * V3::x(), r * V3::y(), r * V3::z());
-        let centre = P3::from(
-            grasp
-                .contacts
-                .iter()
-                .fold(V3::zeros(), |s, c| s + c.point.coords)
-                / grasp.contacts.len() as f64,
-        );
+        let (x, y, z) = (r * V3::x(), r * V3::y(), grasp.approach());
+        let centre = grasp.contact_centroid();
         let half = 0.05;
         f.shapes.push(Shape::Polygon {
             points: [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]

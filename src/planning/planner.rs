@@ -72,6 +72,22 @@ pub struct PlannedGrasp {
     pub object: u32,
 }
 
+impl PlannedGrasp {
+    /// z_palm in the planning frame: the way the palm moves in, normal to the aperture plane.
+    pub fn approach(&self) -> crate::geometry::V3 {
+        self.wrist_pose.rotation * crate::geometry::V3::z()
+    }
+
+    /// The mean of the three contact points, on the aperture plane (where it is drawn).
+    pub fn contact_centroid(&self) -> crate::geometry::P3 {
+        let sum = self
+            .contacts
+            .iter()
+            .fold(crate::geometry::V3::zeros(), |s, c| s + c.point.coords);
+        crate::geometry::P3::from(sum / self.contacts.len() as f64)
+    }
+}
+
 /// One candidate set tried with one strategy.
 #[derive(Debug, Clone)]
 pub struct PlanAttempt {
@@ -247,18 +263,14 @@ pub fn plan_among(
 }
 
 /// [`plan_among`] in one level frame: the aperture plane normal to z, the palm moving down.
+/// The inputs are [`plan_among`]'s, checked there (ids unique, parameters in range).
 fn plan_level(
     patches: &[SurfacePatch],
     obstacles: Option<&Obstacles>,
     hand: &HandModel,
     params: &PlannerParams,
 ) -> Result<Plan, PlanError> {
-    let mut by_id: HashMap<u32, &SurfacePatch> = HashMap::new();
-    for p in patches {
-        if by_id.insert(p.id, p).is_some() {
-            return Err(PlanError::DuplicateId(p.id));
-        }
-    }
+    let by_id: HashMap<u32, &SurfacePatch> = patches.iter().map(|p| (p.id, p)).collect();
     let mut times = StageTimes::default();
     let verdicts: Vec<(u32, FeatureVerdict)> = timed(&mut times.features, || {
         patches

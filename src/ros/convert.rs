@@ -167,7 +167,7 @@ pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
         preshape_deviation: g.preshape_deviation,
         height_shift: g.height_shift,
         quality: g.quality,
-        approach_direction: vector(&(g.wrist_pose.rotation * V3::z())),
+        approach_direction: vector(&g.approach()),
         approach_distance: g.approach_distance,
     }
 }
@@ -430,12 +430,8 @@ fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Mark
     // The aperture plane (normal to z_palm, through the contacts) as a thin translucent square,
     // and the approach: an arrow along z_palm from where the checked approach starts to the
     // wrist.
-    let z = g.wrist_pose.rotation * V3::z();
-    let centre = g
-        .contacts
-        .iter()
-        .fold(V3::zeros(), |s, c| s + c.point.coords)
-        / g.contacts.len() as f64;
+    let z = g.approach();
+    let centre = g.contact_centroid().coords;
     let mut plane = marker(
         header,
         "aperture_plane",
