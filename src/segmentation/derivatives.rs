@@ -412,9 +412,11 @@ pub fn estimate_noise(g: &DepthGrid) -> Noise {
     // but its second difference is microns at a metre.
     let scaled = |d2: f64, z: f64| if pinhole { d2 / (z * z * z * z) } else { d2 };
     let (w, h) = (g.width(), g.height());
-    // Every second row and column is plenty for one number.
-    let mut r2: Vec<f64> = Vec::with_capacity(w * h);
-    for y in (0..h).step_by(2) {
+    // Every second row and column is plenty for one number; every fourth on a camera's
+    // 300 k pixels (still ~75 k differences).
+    let every = if w * h > 1 << 17 { 4 } else { 2 };
+    let mut r2: Vec<f64> = Vec::with_capacity(w * h / every);
+    for y in (0..h).step_by(every) {
         for x in 1..w.saturating_sub(1) {
             let k = y * w + x;
             let (a, b, c) = (g.depth()[k - 1], g.depth()[k], g.depth()[k + 1]);
@@ -424,7 +426,7 @@ pub fn estimate_noise(g: &DepthGrid) -> Noise {
         }
     }
     for y in 1..h.saturating_sub(1) {
-        for x in (0..w).step_by(2) {
+        for x in (0..w).step_by(every) {
             let k = y * w + x;
             let (a, b, c) = (g.depth()[k - w], g.depth()[k], g.depth()[k + w]);
             if a.is_finite() && b.is_finite() && c.is_finite() {

@@ -162,10 +162,12 @@ pub(super) fn pinhole_grid(input: &ViewInput) -> Option<DepthGrid> {
     let pts = input.points;
     let ok = |p: &[f32; 3]| ok_point(p) && p[2] > 0.0;
     // s = x/z against u, and t = y/z against v: slope 1/f, intercept −c/f. Both axes in one
-    // pass, row by row (no division of the index per point).
+    // pass, row by row (no division of the index per point), on every fourth row of a tall
+    // image: the fit only has to come within half a pixel, and every point is checked below.
     let (mut n, mut su, mut suu, mut sv, mut svv) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let (mut ss, mut sus, mut st, mut svt) = (0.0, 0.0, 0.0, 0.0);
-    for (v, row) in pts.chunks_exact(w).enumerate() {
+    let every = if h >= 64 { 4 } else { 1 };
+    for (v, row) in pts.chunks_exact(w).enumerate().step_by(every) {
         let v = v as f64;
         let (mut rn, mut ru, mut ruu, mut rs, mut rus, mut rt) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         for (u, p) in row.iter().enumerate().filter(|(_, p)| ok(p)) {
@@ -201,15 +203,16 @@ pub(super) fn pinhole_grid(input: &ViewInput) -> Option<DepthGrid> {
     };
     let (fx, cx) = line(su, suu, ss, sus)?;
     let (fy, cy) = line(sv, svv, st, svt)?;
+    // |x/z · f + c − u| < ½ as |x f + (c − u) z| < z/2 (z > 0): no division per point.
     let on_rays = pts.chunks_exact(w).enumerate().all(|(v, row)| {
-        let v = v as f64;
+        let cv = cy - v as f64;
         row.iter().enumerate().all(|(u, p)| {
-            !ok_point(p)
-                || (p[2] > 0.0 && {
-                    let inv = 1.0 / p[2] as f64;
-                    (p[0] as f64 * inv * fx + cx - u as f64).abs() < 0.5
-                        && (p[1] as f64 * inv * fy + cy - v).abs() < 0.5
-                })
+            !ok_point(p) || {
+                let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
+                z > 0.0
+                    && (x * fx + (cx - u as f64) * z).abs() < 0.5 * z
+                    && (y * fy + cv * z).abs() < 0.5 * z
+            }
         })
     });
     on_rays.then(|| {
