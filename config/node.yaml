@@ -46,6 +46,8 @@
       window: 7
       residual_sigmas: 3.0
       decimation: 2                 # a depth camera's view grown on 2 × 2 blocks, finished per pixel (1: every pixel)
+      wall_min_width: 0.30          # m: an upright plane on the support this wide ...
+      wall_min_height: 0.20         # m: ... and this tall is a wall, which no part of the hand passes
     objects:
       selection: all                # all (every object, grasps ranked together), largest, or nearest
       point: [0.0, 0.0, 0.0]        # m, planning frame: what nearest measures from

@@ -55,8 +55,8 @@ pub use segmentation::{
 pub use surface::SurfacePatch;
 
 /// Everything the views measured, as obstacles for [`plan_among`]: every point with a return, in
-/// the planning frame, labelled with its patch; the support's points are left out (the planner
-/// checks the support as a plane).
+/// the planning frame, labelled with its patch; the support's and the walls' points are left out
+/// (the planner checks them as planes).
 pub fn obstacles_of(views: &[ViewInput], segs: &[ViewSegmentation]) -> Obstacles {
     Obstacles::new(measured(views, segs))
 }
@@ -74,7 +74,11 @@ fn measured<'a>(
         .iter()
         .flat_map(|s| s.patches.iter().map(|p| p.id as usize));
     let mut support = vec![false; ids.max().unwrap_or(0) + 1];
-    for p in segs.iter().flat_map(|s| &s.patches).filter(|p| p.support) {
+    for p in segs
+        .iter()
+        .flat_map(|s| &s.patches)
+        .filter(|p| p.support || p.wall)
+    {
         support[p.id as usize] = true;
     }
     views.iter().zip(segs).flat_map(move |(v, s)| {

@@ -155,7 +155,7 @@ pub fn group(
     };
     let max_id = patches.iter().map(|p| p.id).max().unwrap_or(0) as usize;
     let mut in_object = vec![false; max_id + 1];
-    for p in patches.iter().filter(|p| !p.support) {
+    for p in patches.iter().filter(|p| !p.support && !p.wall) {
         in_object[p.id as usize] = true;
     }
     let cell_size = params.separation / (2.0 * 3f64.sqrt());

@@ -315,14 +315,15 @@ impl Figure {
         f
     }
 
-    /// Every non-support patch's boundary; the grasp's features filled.
+    /// Every patch's boundary but the support's and the walls' (a wall would fill the figure);
+    /// the grasp's features filled.
     fn patches(patches: &[SurfacePatch], grasp: &PlannedGrasp) -> Figure {
         let mut shapes = Vec::new();
         // The support plane as a square 15 mm beyond the object's footprint (its segmented
         // extent is the whole view).
         let object: Vec<&P3> = patches
             .iter()
-            .filter(|p| !p.support)
+            .filter(|p| !p.support && !p.wall)
             .flat_map(|p| &p.boundary)
             .collect();
         if let Some(table) = patches.iter().find(|p| p.support).and_then(|p| p.plane()) {
@@ -352,7 +353,7 @@ impl Figure {
                 });
             }
         }
-        for p in patches.iter().filter(|p| !p.support) {
+        for p in patches.iter().filter(|p| !p.support && !p.wall) {
             let used = p.id == grasp.set.thumb || grasp.set.fingers.contains(&p.id);
             let mut points = p.boundary.clone();
             if let Some(first) = points.first().copied() {

@@ -79,6 +79,10 @@ pub struct SurfacePatch {
     /// Not measured: a side of a box-like object that no view saw, inferred from what was
     /// (`objects.hidden_faces`); it has no points.
     pub inferred: bool,
+    /// A wall: an upright plane standing on the support, larger than an object's face
+    /// (`segmentation.wall_min_width`, `wall_min_height`). Like the support it is never a
+    /// feature but a plane no part of the hand may pass through.
+    pub wall: bool,
 }
 
 /// A patch that cannot be built from what was given.
@@ -205,6 +209,7 @@ impl SurfacePatch {
             fit_rms: 0.0,
             support: false,
             inferred: false,
+            wall: false,
         })
     }
 

@@ -19,6 +19,7 @@ uint32 point_count
 float64 fit_rms             # m
 bool support                # the table
 bool inferred               # not measured: a box's side no view saw (objects.hidden_faces); no points
+bool wall                   # an upright plane on the support, larger than an object's face: no part of the hand passes it
 uint32 object               # its SceneObject's id (0: the support, or on no object)
 bool graspable
 string feature_verdict      # why it is or is not a graspable feature

@@ -15,7 +15,7 @@ pub enum MissKind {
     OutsideBoundary,
     /// It already touches or penetrates the surface at the preshape.
     StartsInside,
-    /// It would hit the support (table) plane first.
+    /// It would hit the support (table) plane or a wall first.
     HitsSupport,
 }
 
@@ -113,8 +113,9 @@ pub enum Failure {
         /// The measured point it hits, planning frame.
         point: P3,
     },
-    /// The palm box would pass through the support's plane at the approach or the grasp.
-    #[error("the palm reaches through the support plane at ({:.4}, {:.4}, {:.4}) m", .point.x, .point.y, .point.z)]
+    /// The palm box would pass through the support's plane or a wall's at the approach or the
+    /// grasp.
+    #[error("the palm reaches through the support plane or a wall at ({:.4}, {:.4}, {:.4}) m", .point.x, .point.y, .point.z)]
     PalmBelowSupport {
         /// A palm box corner beyond the plane, planning frame.
         point: P3,
@@ -200,6 +201,6 @@ fn miss_text(k: MissKind) -> &'static str {
         MissKind::NeverReaches => "it never reaches the surface",
         MissKind::OutsideBoundary => "it meets the surface outside the patch boundary",
         MissKind::StartsInside => "the preshape already penetrates the surface",
-        MissKind::HitsSupport => "it would hit the table first",
+        MissKind::HitsSupport => "it would hit the table or a wall first",
     }
 }

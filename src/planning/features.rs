@@ -13,6 +13,8 @@ pub enum FeatureVerdict {
     Graspable,
     /// The support plane (the table): never a feature, an obstacle.
     Support,
+    /// A wall (an upright support plane): never a feature, an obstacle.
+    Wall,
     /// A patch whose data cannot be used, with the reason.
     Invalid(String),
     /// Smaller than a fingertip needs.
@@ -67,6 +69,7 @@ impl std::fmt::Display for FeatureVerdict {
         match self {
             FeatureVerdict::Graspable => write!(f, "graspable"),
             FeatureVerdict::Support => write!(f, "the support (table) plane"),
+            FeatureVerdict::Wall => write!(f, "a wall: an upright support plane"),
             FeatureVerdict::Invalid(s) => write!(f, "invalid patch: {s}"),
             FeatureVerdict::TooSmall { area, min } => {
                 write!(
@@ -153,6 +156,9 @@ pub fn classify(p: &SurfacePatch, hand: &HandModel, params: &PlannerParams) -> F
     }
     if p.support {
         return FeatureVerdict::Support;
+    }
+    if p.wall {
+        return FeatureVerdict::Wall;
     }
     if p.area < params.min_feature_area {
         return FeatureVerdict::TooSmall {

@@ -290,6 +290,13 @@ fn plan_level(
         .zip(&verdicts)
         .find(|(_, (_, v))| *v == FeatureVerdict::Support)
         .and_then(|(p, _)| p.plane());
+    // The walls: upright support planes no part of the hand may pass through either.
+    let walls = patches
+        .iter()
+        .zip(&verdicts)
+        .filter(|(_, (_, v))| *v == FeatureVerdict::Wall)
+        .filter_map(|(p, _)| p.plane())
+        .collect();
     let sets = timed(&mut times.candidate_sets, || {
         candidates::candidate_sets(&graspable, params.max_opposition_angle)
     });
@@ -298,6 +305,7 @@ fn plan_level(
     let on = Planning {
         patches: &by_id,
         support: support.as_ref(),
+        walls,
         obstacles,
         twins: match obstacles {
             Some(_) => twins(patches.iter(), &feature_ids),
@@ -363,7 +371,7 @@ pub fn plan_objects(
     for o in &selected {
         let own: Vec<SurfacePatch> = patches
             .iter()
-            .filter(|p| p.support || object_of.get(&p.id) == Some(&o.id))
+            .filter(|p| p.support || p.wall || object_of.get(&p.id) == Some(&o.id))
             .cloned()
             .collect();
         let mut plan = plan_among(&own, obstacles, hand, params)?;
@@ -383,10 +391,11 @@ pub fn plan_objects(
     }
     let planned: std::collections::HashSet<u32> = out.features.iter().map(|(id, _)| *id).collect();
     for p in patches.iter().filter(|p| !planned.contains(&p.id)) {
-        let verdict = match (p.support, object_of.get(&p.id)) {
-            (true, _) => FeatureVerdict::Support,
-            (false, Some(&object)) => FeatureVerdict::NotSelected { object },
-            (false, None) => FeatureVerdict::OnNoObject,
+        let verdict = match (p.support, p.wall, object_of.get(&p.id)) {
+            (true, _, _) => FeatureVerdict::Support,
+            (_, true, _) => FeatureVerdict::Wall,
+            (false, false, Some(&object)) => FeatureVerdict::NotSelected { object },
+            (false, false, None) => FeatureVerdict::OnNoObject,
         };
         out.features.push((p.id, verdict));
     }
@@ -463,6 +472,7 @@ fn reclose_inputs<'a>(
         closure,
         targets,
         support,
+        walls: walls_of(patches.iter()),
         params,
         obstacles: None,
         twins: &[],
@@ -498,6 +508,7 @@ pub fn plan_set_among(
     let on = Planning {
         patches,
         support,
+        walls: walls_of(patches.values().copied()),
         obstacles,
         twins: match obstacles {
             Some(_) => twins(patches.values().copied(), &ids),
@@ -509,11 +520,20 @@ pub fn plan_set_among(
     plan_set_timed(set, strategy, &on, &mut StageTimes::default())
 }
 
-/// What every candidate set of one plan is planned on: the patches by id, the support plane,
-/// the hand and the parameters.
+/// The planes of the walls among `patches`.
+fn walls_of<'a>(patches: impl Iterator<Item = &'a SurfacePatch>) -> Vec<Plane> {
+    patches
+        .filter(|p| p.wall && !p.support)
+        .filter_map(|p| p.plane())
+        .collect()
+}
+
+/// What every candidate set of one plan is planned on: the patches by id, the support plane
+/// and the walls, the hand and the parameters.
 struct Planning<'a> {
     patches: &'a HashMap<u32, &'a SurfacePatch>,
     support: Option<&'a Plane>,
+    walls: Vec<Plane>,
     obstacles: Option<&'a Obstacles>,
     /// Pairs (a, b) and (b, a) of patches that are one surface, a among the features.
     twins: Vec<(u32, u32)>,
@@ -528,7 +548,7 @@ fn twins<'a>(
     of: &[u32],
 ) -> Vec<(u32, u32)> {
     let shapes: Vec<(u32, Shape)> = patches
-        .filter(|p| !p.support)
+        .filter(|p| !p.support && !p.wall)
         .filter_map(|p| Shape::of(p).ok().map(|s| (p.id, s)))
         .collect();
     let mut out = Vec::new();
@@ -585,6 +605,7 @@ fn plan_set_timed(
     let coarse = Planning {
         patches: on.patches,
         support: on.support,
+        walls: on.walls.clone(),
         obstacles: on.obstacles,
         twins: on.twins.clone(),
         hand,
@@ -674,6 +695,7 @@ fn plan_choice(
         closure: Closure::own(pre),
         targets,
         support: support.copied(),
+        walls: on.walls.clone(),
         params,
         obstacles: on.obstacles,
         twins: &on.twins,

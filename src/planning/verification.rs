@@ -83,6 +83,8 @@ pub struct Attempt<'a> {
     pub targets: [&'a SurfacePatch; 3],
     /// The table, when one was found.
     pub support: Option<Plane>,
+    /// The walls (upright support planes): like the table, no part of the hand passes them.
+    pub walls: Vec<Plane>,
     /// Sweep step, height shifts, trajectory points, collision and contact limits.
     pub params: &'a PlannerParams,
     /// Everything measured, when there is range data: every grasp is checked against it.
@@ -121,12 +123,11 @@ fn sweep(
     let at_q = |q: f64| {
         let p = at.digit_world(wrist, d, q);
         let g = target.region.shape.segment_clearance(&p[2], &p[3]).0 - r;
-        let s = support.map_or(f64::INFINITY, |s| {
-            p[1..]
-                .iter()
-                .map(|p| s.signed_distance(p) - r)
-                .fold(f64::INFINITY, f64::min)
-        });
+        let s = support
+            .into_iter()
+            .chain(&at.walls)
+            .flat_map(|s| p[1..].iter().map(move |p| s.signed_distance(p) - r))
+            .fold(f64::INFINITY, f64::min);
         (g, s)
     };
     let g = |q: f64| at_q(q).0;
@@ -414,14 +415,17 @@ fn link_radius(at: &Attempt, l: Link) -> f64 {
     }
 }
 
-/// The palm box stays on the support's side of its plane all along the approach (the support's
-/// points are not among the obstacles, and a side approach carries the palm beside the table,
-/// not above it). The swept box is the hull of its two ends, so their corners decide. The
-/// digits are kept off the support by the sweep, from the preshape on.
+/// The palm box stays on the support's side of its plane, and on the room's side of every wall,
+/// all along the approach (their points are not among the obstacles, and a side approach
+/// carries the palm beside the table, not above it). The swept box is the hull of its two ends,
+/// so their corners decide. The digits are kept off these planes by the sweep, from the
+/// preshape on; on the approach they lead the palm, so where the palm's ends are clear of a
+/// plane and the digits' end at the grasp is, all of it is.
 fn palm_above_support(at: &Attempt, wrist: &Isometry3<f64>) -> Result<(), Failure> {
-    let Some(support) = at.support.as_ref() else {
+    let planes: Vec<&Plane> = at.support.iter().chain(&at.walls).collect();
+    if planes.is_empty() {
         return Ok(());
-    };
+    }
     let back =
         nalgebra::Translation3::from(-(wrist.rotation * V3::z()) * at.params.approach_distance);
     let (lo, hi) = (at.hand.palm_box_min, at.hand.palm_box_max);
@@ -433,7 +437,7 @@ fn palm_above_support(at: &Attempt, wrist: &Isometry3<f64>) -> Result<(), Failur
                 if k & 4 == 0 { lo[2] } else { hi[2] },
             );
             let point = w * corner;
-            if support.signed_distance(&point) < 0.0 {
+            if planes.iter().any(|s| s.signed_distance(&point) < 0.0) {
                 return Err(Failure::PalmBelowSupport { point });
             }
         }

@@ -111,6 +111,7 @@ pub fn surface_patch(p: &SurfacePatch, verdict: Option<&FeatureVerdict>) -> pm::
         fit_rms: p.fit_rms,
         support: p.support,
         inferred: p.inferred,
+        wall: p.wall,
         object: 0,
         graspable: verdict.is_some_and(|v| v.is_graspable()),
         feature_verdict: verdict.map(|v| v.to_string()).unwrap_or_default(),
@@ -285,7 +286,7 @@ fn color(r: f32, g: f32, b: f32, a: f32) -> ColorRGBA {
     ColorRGBA { r, g, b, a }
 }
 
-/// Patch boundaries (support grey, graspable green, others orange), and for the best grasp the
+/// Patch boundaries (support and walls grey, graspable green, others orange), and for the best grasp the
 /// hand at contact (links as lines, joints and fingertips as spheres) and the fingertip paths.
 pub fn markers(
     plan: &Plan,
@@ -303,7 +304,7 @@ pub fn markers(
             .features
             .iter()
             .any(|(i, v)| *i == p.id && v.is_graspable());
-        let c = if p.support {
+        let c = if p.support || p.wall {
             color(0.6, 0.6, 0.6, 1.0)
         } else if graspable {
             color(0.1, 0.8, 0.2, 1.0)

@@ -381,4 +381,22 @@ mod tests {
         let e = configured(&["segmentation.decimation:=8"]).unwrap_err();
         assert!(e.to_string().contains("decimation must be 1..=4"), "{e}");
     }
+
+    #[test]
+    fn wall_sizes_reach_the_segmentation_and_bad_values_are_refused_by_name() {
+        let p = configured(&[
+            "segmentation.wall_min_width:=0.5",
+            "segmentation.wall_min_height:=0.25",
+        ])
+        .unwrap();
+        assert_eq!(p.segmentation.wall_min_width, 0.5);
+        assert_eq!(p.segmentation.wall_min_height, 0.25);
+        for (bad, name) in [
+            ("segmentation.wall_min_width:=0.0", "wall_min_width"),
+            ("segmentation.wall_min_height:=.nan", "wall_min_height"),
+        ] {
+            let e = configured(&[bad]).unwrap_err().to_string();
+            assert!(e.contains(name), "{bad}: {e}");
+        }
+    }
 }

@@ -34,7 +34,7 @@ use patch::make_patch;
 use projection::{to_grid, Cells};
 use seeds::seeds;
 use serde::{Deserialize, Serialize};
-use support::mark_support;
+use support::{mark_support, mark_walls};
 
 /// Segmentation parameters (the node's `segmentation.*`), SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -60,6 +60,12 @@ pub struct SegmentationParams {
     pub grid_resolution: f64,
     /// Horizontal planes within this angle of up, at the lowest height, are the support.
     pub support_tilt: f64,
+    /// An upright plane (within `support_tilt`) reaching down to the support is a wall when it
+    /// is at least this wide, m, …
+    pub wall_min_width: f64,
+    /// … and at least this tall above the support, m: larger than the face of anything a hand
+    /// grasps.
+    pub wall_min_height: f64,
     /// Boundary simplification tolerance, pixels.
     pub boundary_tolerance: f64,
     /// A depth camera's view is grown on blocks of decimation × decimation pixels and its
@@ -81,6 +87,8 @@ impl Default for SegmentationParams {
             quadric_normal_tolerance: 15f64.to_radians(),
             grid_resolution: 0.001,
             support_tilt: 10f64.to_radians(),
+            wall_min_width: 0.30,
+            wall_min_height: 0.20,
             boundary_tolerance: 1.0,
             decimation: 2,
         }
@@ -200,6 +208,8 @@ impl SegmentationParams {
             ("plane_normal_tolerance", self.plane_normal_tolerance),
             ("quadric_normal_tolerance", self.quadric_normal_tolerance),
             ("support_tilt", self.support_tilt),
+            ("wall_min_width", self.wall_min_width),
+            ("wall_min_height", self.wall_min_height),
             ("boundary_tolerance", self.boundary_tolerance),
         ] {
             if !(v.is_finite() && v > 0.0) {
@@ -327,6 +337,12 @@ pub fn segment_view(
         }
     }
     mark_support(&mut patches, params.support_tilt);
+    mark_walls(
+        &mut patches,
+        params.support_tilt,
+        params.wall_min_width,
+        params.wall_min_height,
+    );
     let labels = match cells {
         Cells::Identity => region.iter().map(|r| relabel[*r as usize]).collect(),
         Cells::Projected(cells) => cells

@@ -160,6 +160,7 @@ pub(super) fn make_patch(
         fit_rms,
         support: false,
         inferred: false,
+        wall: false,
     })
 }
 

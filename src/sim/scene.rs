@@ -179,6 +179,30 @@ impl Scene {
         scene
     }
 
+    /// The scene with a wall standing on the table: an upright `width` × `height` rectangle
+    /// through `foot` (a point where it meets the table), facing `normal` (horizontal, towards
+    /// the room), centred on `foot`. It is no object's face (`object_of` 0, like the table).
+    pub fn with_wall(mut self, foot: P3, normal: V3, width: f64, height: f64) -> Scene {
+        let n = V3::new(normal.x, normal.y, 0.0).normalize();
+        let along = V3::z().cross(&n) * (width / 2.0);
+        let up = V3::z() * height;
+        let label = self.truth.len() as u32;
+        self.mesh.push_polygon(
+            &[
+                foot - along,
+                foot + along,
+                foot + along + up,
+                foot - along + up,
+            ],
+            label,
+        );
+        self.truth.push(Some(FaceTruth::Plane { normal: n }));
+        self.object_of.resize(label as usize, 0);
+        self.object_of.push(0);
+        self.name = format!("{} against a wall", self.name);
+        self
+    }
+
     /// The cluttered table the tests and the shipped bag use: the cuboid, the triangular prism
     /// and the cylinder in a row across the two default cameras' line of sight, 42–46 mm apart.
     pub fn cluttered_table() -> Scene {

@@ -545,6 +545,7 @@ mod tests {
             fit_rms: 0.0,
             support: false,
             inferred: false,
+            wall: false,
         }
     }
 

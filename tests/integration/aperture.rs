@@ -240,3 +240,129 @@ fn markers_show_the_aperture_plane_and_the_approach() {
     assert!((Vector3::new(b.x, b.y, b.z) - w).norm() < 1e-9);
     assert!(along.z.abs() < 1e-9, "the best grasp here is a side grasp");
 }
+
+/// The 60 × 40 × 80 mm cuboid 3 mm in front of a wall (600 × 300 mm, facing −y), two cameras
+/// on the room's side (azimuths 225° and 315°), four side approaches. The wall is found as a
+/// wall, not as a face of the box's object; the box is one object; and every grasp approaches
+/// from the free sides: none moves away from the wall (which would start the palm behind it),
+/// palm and links stay on the room's side of the wall's plane at both ends of the approach,
+/// and every grasp is valid against the true mesh, wall included. Without the wall the same
+/// views give grasps that approach from behind: the wall is what stops them.
+#[test]
+fn against_a_wall_grasps_approach_only_from_the_free_sides() {
+    use preshape::geometry::P3;
+    use preshape::objects::{self, ObjectParams};
+    use preshape::plan_objects;
+    let wall_y = 0.023;
+    let room = Vector3::new(0.0, -1.0, 0.0);
+    let cameras = [225f64, 315.0].map(|az| preshape::sim::camera_view_from(az.to_radians()));
+    let cfg = with_sides(4);
+    let run = |scene: &Scene| {
+        let scans: Vec<RangeScan> = cameras
+            .iter()
+            .enumerate()
+            .map(|(v, p)| capture(scene, p, v as u32, &CameraConfig::default()))
+            .collect();
+        let views: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
+        let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
+        let measured = preshape::obstacle_points(&views, &segs);
+        let obstacles = obstacles_of(&views, &segs);
+        let mut patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
+        let found = objects::find(&measured, &mut patches, &ObjectParams::default());
+        let plan = plan_objects(
+            &patches,
+            &found,
+            Some(&obstacles),
+            &cfg.hand,
+            &cfg.planner,
+            &ObjectParams::default(),
+        )
+        .unwrap();
+        (patches, found, plan)
+    };
+    let backwards = |plan: &Plan| {
+        plan.grasps
+            .iter()
+            .filter(|g| approach(g).dot(&room) > 0.5)
+            .count()
+    };
+
+    let (_, _, open) = run(&cuboid());
+    eprintln!(
+        "no wall: {} grasps, {} approaching from behind",
+        open.grasps.len(),
+        backwards(&open)
+    );
+    assert!(
+        backwards(&open) > 0,
+        "without the wall nothing came from behind"
+    );
+
+    let scene = cuboid().with_wall(P3::new(0.0, wall_y, 0.0), room, 0.6, 0.3);
+    let (patches, found, plan) = run(&scene);
+    let walls: Vec<_> = patches.iter().filter(|p| p.wall).collect();
+    assert!(!walls.is_empty(), "no wall found");
+    for w in &walls {
+        assert!(
+            w.normal.dot(&room) > 3f64.to_radians().cos(),
+            "wall {} faces {:?}",
+            w.id,
+            w.normal
+        );
+        assert!(
+            (w.centroid.y - wall_y).abs() < 0.003,
+            "wall {} at y {}",
+            w.id,
+            w.centroid.y
+        );
+        assert!(found.iter().all(|o| !o.patches.contains(&w.id)));
+    }
+    assert_eq!(found.len(), 1, "objects: {found:?}");
+    let verdicts: Vec<String> = plan
+        .features
+        .iter()
+        .filter(|(id, _)| walls.iter().any(|w| w.id == *id))
+        .map(|(_, v)| v.to_string())
+        .collect();
+    assert!(verdicts.iter().all(|v| v.contains("wall")), "{verdicts:?}");
+
+    eprintln!("{}: {} grasps", scene.name, plan.grasps.len());
+    assert!(!plan.grasps.is_empty(), "no grasp in front of the wall");
+    let hand = &cfg.hand;
+    let d = cfg.planner.approach_distance;
+    for g in &plan.grasps {
+        let a = approach(g);
+        assert!(
+            a.dot(&room) <= 1e-6,
+            "{} moves away from the wall: {a:?}",
+            g.id
+        );
+        // The palm box's corners at the grasp and where the approach starts.
+        for back in [0.0, d] {
+            let w = nalgebra::Translation3::from(-a * back) * g.wrist_pose;
+            for k in 0..8 {
+                let (lo, hi) = (hand.palm_box_min, hand.palm_box_max);
+                let c = P3::new(
+                    if k & 1 == 0 { lo[0] } else { hi[0] },
+                    if k & 2 == 0 { lo[1] } else { hi[1] },
+                    if k & 4 == 0 { lo[2] } else { hi[2] },
+                );
+                let y = (w * c).y;
+                assert!(
+                    y < wall_y,
+                    "{}: palm corner at y {y:.4} behind the wall",
+                    g.id
+                );
+            }
+        }
+    }
+    let tris = triangles(&scene);
+    let surface = surface_samples(&tris);
+    let margin = cfg.planner.edge_margin;
+    let bad: Vec<String> = plan
+        .grasps
+        .iter()
+        .flat_map(|g| violations(g, &tris, &surface, margin))
+        .collect();
+    assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());
+}

@@ -326,6 +326,7 @@ fn exact_half(id: u32, side: f64, coefficients: [f64; 10]) -> preshape::SurfaceP
         fit_rms: 0.0,
         support: false,
         inferred: false,
+        wall: false,
     }
 }
 
