@@ -62,13 +62,18 @@ pub struct PlannerParams {
     /// each object, the palm upright and moving level towards it, evenly spaced from its
     /// largest upright face's normal. 0: top-down only (the paper's).
     pub side_approaches: usize,
+    /// Aperture planes through the axis of each lying (not upright) convex cylinder patch: this
+    /// many tilts from vertical on either side, ±90°·k/(N+1) for k = 1..N, z_palm normal to
+    /// the axis (top-down is tilt 0; upright cylinders' planes through the axis are the side
+    /// approaches'). 0: none.
+    pub axis_tilts: usize,
     /// Only approaches (the direction the palm moves, z_palm) within `approach_cone` of this
     /// direction, planning frame, are planned: what the arm can reach.
     pub approach_axis: [f64; 3],
     /// Half-angle of that cone, rad (π: any approach).
     pub approach_cone: f64,
-    /// A side grasp's quality is multiplied by this in the ranking (1: no preference; below 1
-    /// prefers top-down grasps, above 1 side grasps).
+    /// A side or tilted grasp's quality is multiplied by this in the ranking (1: no preference;
+    /// below 1 prefers top-down grasps, above 1 the others).
     pub side_weight: f64,
 }
 
@@ -96,6 +101,7 @@ impl Default for PlannerParams {
             collision_checks: true,
             accessible_abduction: true,
             side_approaches: 0,
+            axis_tilts: 0,
             approach_axis: [0.0, 0.0, -1.0],
             approach_cone: std::f64::consts::PI,
             side_weight: 1.0,
@@ -232,6 +238,12 @@ impl PlannerParams {
             p.side_approaches as f64,
             p.side_approaches <= 16,
             "must lie in [0, 16]",
+        )?;
+        check(
+            "axis_tilts",
+            p.axis_tilts as f64,
+            p.axis_tilts <= 8,
+            "must lie in [0, 8]",
         )?;
         let axis = nalgebra::Vector3::from(p.approach_axis);
         for v in p.approach_axis {

@@ -8,18 +8,31 @@
 
 use crate::geometry::V3;
 use crate::planning::planner::PlannedGrasp;
-use crate::surface::{implicit_coefficients, Surface, SurfacePatch};
+use crate::surface::{implicit_coefficients, Shape, Surface, SurfacePatch};
 use crate::PlannerParams;
 use nalgebra::{Isometry3, Matrix4, Rotation3, Unit, UnitQuaternion};
 
-/// An approach: the direction the palm moves (z_palm), planning frame, and whether it is a
-/// side approach (not the support's top-down).
+/// An approach: the direction the palm moves (z_palm), planning frame, and which one it is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Approach {
     /// Unit direction the palm moves.
     pub direction: Unit<V3>,
-    /// 0: top-down; k ≥ 1: the k-th side approach.
+    /// 0: top-down; k ≥ 1: the k-th approach besides it.
     pub side: usize,
+    /// Tilted: its aperture plane holds a lying cylinder's axis (`axis_tilts`); else level.
+    pub tilted: bool,
+}
+
+impl Approach {
+    /// What a grasp's id says of its approach: nothing top-down, `-sideK` level, `-tiltK`
+    /// through an axis.
+    pub fn suffix(&self) -> String {
+        match (self.side, self.tilted) {
+            (0, _) => String::new(),
+            (k, false) => format!("-side{k}"),
+            (k, true) => format!("-tilt{k}"),
+        }
+    }
 }
 
 impl Approach {
@@ -33,14 +46,16 @@ impl Approach {
 }
 
 /// The approaches `params` allow for the patches of one object: top-down (−z, the planning
-/// frame's z being up, DESIGN.md §1), and `side_approaches` level ones towards the object, the
+/// frame's z being up, DESIGN.md §1), `side_approaches` level ones towards the object, the
 /// first along the inward normal of its largest upright planar patch (a box is approached
-/// square to a face); those outside the approach cone are left out.
+/// square to a face), and `axis_tilts` each side of vertical through every lying convex
+/// cylinder's axis; those outside the approach cone are left out.
 pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Approach> {
     let up = V3::z();
     let mut out = vec![Approach {
         direction: Unit::new_normalize(-up),
         side: 0,
+        tilted: false,
     }];
     let n = params.side_approaches;
     if n > 0 {
@@ -62,7 +77,43 @@ pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Appro
             out.push(Approach {
                 direction: Unit::new_normalize(reference * a.cos() + across * a.sin()),
                 side: k + 1,
+                tilted: false,
             });
+        }
+    }
+    let m = params.axis_tilts;
+    if m > 0 {
+        // Each lying axis once (two views' halves of one cylinder agree to a few degrees).
+        let mut axes: Vec<V3> = Vec::new();
+        for p in patches.iter().filter(|p| !p.support && !p.wall) {
+            let Ok(Shape::Cylinder { axis, sense, .. }) = Shape::of(p) else {
+                continue;
+            };
+            // Upright within 30°: its planes through the axis are (nearly) level ones.
+            if sense < 0.0 || axis.dot(&up).abs() > 30f64.to_radians().sin() {
+                continue;
+            }
+            let seen = axes
+                .iter()
+                .any(|a| a.dot(&axis).abs() > 5f64.to_radians().cos());
+            if !seen {
+                axes.push(axis.into_inner());
+            }
+        }
+        for a in axes {
+            // Level and normal to the axis; z_palm turns about the axis from −up towards it.
+            let across = up.cross(&a).normalize();
+            let down = -(up - a * a.dot(&up)).normalize();
+            for k in 1..=m {
+                let t = std::f64::consts::FRAC_PI_2 * k as f64 / (m + 1) as f64;
+                for s in [1.0, -1.0] {
+                    out.push(Approach {
+                        direction: Unit::new_normalize(down * t.cos() + across * (s * t.sin())),
+                        side: out.len(),
+                        tilted: true,
+                    });
+                }
+            }
         }
     }
     let axis = Unit::new_normalize(V3::from(params.approach_axis));
@@ -236,5 +287,94 @@ mod tests {
         let a = approaches(&[face], &params);
         assert_eq!(a.len(), 1);
         assert_eq!(a[0].side, 1);
+    }
+
+    /// A cylinder patch of radius `r` about `axis` through `point` (its half facing `facing`).
+    fn cylinder(point: P3, axis: V3, r: f64, facing: V3) -> SurfacePatch {
+        // |w|² − (w·a)² − r² with w = p − point: expanded into the ten coefficients.
+        let a = axis.normalize();
+        let m = nalgebra::Matrix3::identity() - a * a.transpose();
+        let l = -(m * point.coords);
+        let c0 = point.coords.dot(&(m * point.coords)) - r * r;
+        let c = [
+            m[(0, 0)],
+            m[(1, 1)],
+            m[(2, 2)],
+            2.0 * m[(0, 1)],
+            2.0 * m[(1, 2)],
+            2.0 * m[(0, 2)],
+            2.0 * l.x,
+            2.0 * l.y,
+            2.0 * l.z,
+            c0,
+        ];
+        let side = facing.normalize();
+        let across = a.cross(&side).normalize();
+        let at = |s: f64, t: f64| point + side * r * t.cos() + across * r * t.sin() + a * s;
+        let p = SurfacePatch::planar(
+            3,
+            0,
+            vec![
+                at(-0.04, -0.5),
+                at(0.04, -0.5),
+                at(0.04, 0.5),
+                at(-0.04, 0.5),
+            ],
+            side,
+        )
+        .unwrap();
+        SurfacePatch {
+            surface: Surface::Quadric {
+                class: QuadricClass::Cylinder,
+                coefficients: c,
+                radius: r,
+                convex: true,
+            },
+            centroid: at(0.0, 0.0),
+            ..p
+        }
+    }
+
+    #[test]
+    fn axis_tilts_turn_the_aperture_plane_about_a_lying_cylinders_axis_only() {
+        let r = 0.035;
+        // Lying along (cos 20°, sin 20°, 0), seen from above.
+        let axis = V3::new(20f64.to_radians().cos(), 20f64.to_radians().sin(), 0.0);
+        let lying = cylinder(P3::new(0.0, 0.0, r), axis, r, V3::z());
+        let mut params = PlannerParams {
+            axis_tilts: 2,
+            ..Default::default()
+        };
+        let a = approaches(std::slice::from_ref(&lying), &params);
+        // Top-down, then ±30° and ±60° from vertical, each normal to the axis.
+        assert_eq!(a.len(), 5, "{a:?}");
+        let mut tilts: Vec<f64> = Vec::new();
+        for t in &a[1..] {
+            let d = t.direction.into_inner();
+            assert!(t.tilted && t.suffix().starts_with("-tilt"));
+            assert!(d.dot(&axis).abs() < 1e-9, "{d:?}");
+            assert!(d.z < 0.0);
+            tilts.push((-d.z).acos().to_degrees());
+        }
+        tilts.sort_by(f64::total_cmp);
+        for (t, want) in tilts.iter().zip([30.0, 30.0, 60.0, 60.0]) {
+            assert!((t - want).abs() < 1e-6, "{tilts:?}");
+        }
+        // Both sides of vertical.
+        let across = V3::z().cross(&axis);
+        let signs: Vec<f64> = a[1..]
+            .iter()
+            .map(|t| t.direction.dot(&across).signum())
+            .collect();
+        assert_eq!(signs.iter().filter(|s| **s > 0.0).count(), 2);
+        // An upright cylinder gets none (its planes through the axis are the side approaches').
+        let upright = cylinder(P3::new(0.0, 0.0, 0.0), V3::z(), r, V3::x());
+        assert_eq!(approaches(&[upright], &params).len(), 1);
+        // The cone keeps only what is within it.
+        params.approach_axis = a[1].direction.into_inner().into();
+        params.approach_cone = 10f64.to_radians();
+        let kept = approaches(&[lying], &params);
+        assert_eq!(kept.len(), 1);
+        assert!((kept[0].direction.into_inner() - a[1].direction.into_inner()).norm() < 1e-12);
     }
 }

@@ -95,6 +95,9 @@ pub struct PlanAttempt {
     pub set: CandidateSet,
     /// The strategy tried.
     pub strategy: Strategy,
+    /// The approach it was tried from: the unit direction the palm moves (z_palm), planning
+    /// frame; (0, 0, −1) top-down.
+    pub approach: crate::geometry::V3,
     /// The grasp's id, or why it failed.
     pub result: Result<String, Failure>,
 }
@@ -205,8 +208,9 @@ pub fn plan(
 /// whole hand at the approach, through closure and at the final posture, and each contact
 /// backed by measured points of its patch. Every approach the parameters allow is planned
 /// ([`aperture::approaches`]): top-down, and with `side_approaches` the level ones, each in its
-/// own level frame; feature verdicts and attempts are the top-down approach's (or the first
-/// allowed), grasps those of every approach, ranked together.
+/// own level frame. Feature verdicts and the candidate-set counts are the top-down approach's
+/// (or the first allowed); attempts are every approach's, each saying its approach, and the
+/// grasps of every approach are ranked together.
 pub fn plan_among(
     patches: &[SurfacePatch],
     obstacles: Option<&Obstacles>,
@@ -242,15 +246,23 @@ pub fn plan_among(
             }
             plan
         };
+        let suffix = approach.suffix();
         if approach.side > 0 {
             for g in &mut plan.grasps {
-                g.id = format!("{}-side{}", g.id, approach.side);
+                g.id.push_str(&suffix);
                 g.quality *= params.side_weight;
+            }
+        }
+        for a in &mut plan.attempts {
+            a.approach = approach.direction.into_inner();
+            if let Ok(id) = &mut a.result {
+                id.push_str(&suffix);
             }
         }
         match &mut out {
             None => out = Some(plan),
             Some(o) => {
+                o.attempts.extend(plan.attempts);
                 o.grasps.extend(plan.grasps);
                 add_times(&mut o.timings, &plan.timings);
             }
@@ -322,6 +334,7 @@ fn plan_level(
             attempts.push(PlanAttempt {
                 set: set.clone(),
                 strategy,
+                approach: -crate::geometry::V3::z(),
                 result: result.as_ref().map(|g| g.id.clone()).map_err(Clone::clone),
             });
             if let Ok(g) = result {

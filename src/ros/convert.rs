@@ -229,6 +229,7 @@ pub fn grasp_plan(plan: &Plan, patches: &[SurfacePatch], inputs: &PlanInputs) ->
                 thumb_patch: a.set.thumb,
                 finger_patches: a.set.fingers.clone(),
                 strategy: a.strategy.code(),
+                approach_direction: vector(&a.approach),
                 success: a.result.is_ok(),
                 grasp_id: a.result.clone().unwrap_or_default(),
                 failure_reason: a

@@ -97,6 +97,30 @@ fn tall_objects_get_valid_side_grasps_where_top_down_ones_fail() {
             scene.name,
             bad.len()
         );
+        // Every approach's attempts are listed, each with its approach: top-down ones (all
+        // failing here) and the four level ones; each grasp is one successful attempt's, from
+        // the approach its own palm moves along.
+        let mut directions: Vec<Vector3<f64>> = Vec::new();
+        for a in &plan.attempts {
+            if !directions.iter().any(|d| (d - a.approach).norm() < 1e-9) {
+                directions.push(a.approach);
+            }
+        }
+        assert_eq!(directions.len(), 5, "{}: {directions:?}", scene.name);
+        assert!(plan
+            .attempts
+            .iter()
+            .filter(|a| a.approach.z < -1.0 + 1e-9)
+            .all(|a| a.result.is_err()));
+        for g in &plan.grasps {
+            let from: Vec<_> = plan
+                .attempts
+                .iter()
+                .filter(|a| a.result.as_ref().is_ok_and(|id| *id == g.id))
+                .collect();
+            assert_eq!(from.len(), 1, "{}: {}", scene.name, g.id);
+            assert!((from[0].approach - approach(g)).norm() < 1e-9, "{}", g.id);
+        }
     }
 }
 
@@ -365,4 +389,69 @@ fn against_a_wall_grasps_approach_only_from_the_free_sides() {
         .flat_map(|g| violations(g, &tris, &surface, margin))
         .collect();
     assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());
+}
+
+/// A cylinder (r 22 mm, 120 mm long, the curved tests') lying on the table, two cameras, `axis_tilts: 2`: besides
+/// top-down, aperture planes through its axis tilted 30° and 60° each side of vertical. Tilted
+/// grasps are published, each with z_palm normal to the true axis and 30° or 60° from
+/// vertical, every one valid against the true cylinder (contacts on it within 1 mm, normals
+/// within 5°, off its end caps by the edge margin, μ by LP from the true normals in the grasp's
+/// own aperture plane) and clear of the mesh and the table. An arm that can only come in 30°
+/// off vertical (a 10° cone about one tilted approach) gets only tilted grasps.
+#[test]
+fn planes_through_a_lying_cylinders_axis_give_tilted_grasps() {
+    let (r, len, yaw) = (0.022, 0.120, 0.3f64);
+    let axis = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+    let scene = Scene::lying_cylinder(r, len, 128, yaw);
+    let truth = crate::curved::lying_truth(r, len, yaw);
+    let mut cfg = PlannerConfig::default();
+    cfg.planner.axis_tilts = 2;
+    let plan = planned(&scene, &cfg);
+    let tilted: Vec<_> = plan
+        .grasps
+        .iter()
+        .filter(|g| g.id.contains("-tilt"))
+        .collect();
+    eprintln!(
+        "{}: {} tilted grasps of {}: {:?}",
+        scene.name,
+        tilted.len(),
+        plan.grasps.len(),
+        tilted.iter().map(|g| &g.id).collect::<Vec<_>>()
+    );
+    assert!(!tilted.is_empty(), "no grasp through the axis");
+    for g in &tilted {
+        let a = approach(g);
+        assert!(
+            a.dot(&axis).abs() < 0.02,
+            "{}: z_palm {a:?} not normal to the axis",
+            g.id
+        );
+        let tilt = (-a.z).acos().to_degrees();
+        assert!(
+            (tilt - 30.0).abs() < 1.5 || (tilt - 60.0).abs() < 1.5,
+            "{}: {tilt:.1}° from vertical",
+            g.id
+        );
+    }
+    let bad: Vec<String> = plan
+        .grasps
+        .iter()
+        .flat_map(|g| crate::curved::violations(g, &truth, &scene))
+        .collect();
+    assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());
+
+    let towards = approach(tilted[0]);
+    cfg.planner.approach_axis = towards.into();
+    cfg.planner.approach_cone = 10f64.to_radians();
+    let narrow = planned(&scene, &cfg);
+    assert!(!narrow.grasps.is_empty());
+    for g in &narrow.grasps {
+        assert!(g.id.contains("-tilt"), "{}", g.id);
+        assert!(
+            approach(g).angle(&towards) <= 10f64.to_radians() + 1e-9,
+            "{}",
+            g.id
+        );
+    }
 }

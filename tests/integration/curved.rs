@@ -26,6 +26,48 @@ type SurfaceFn = dyn Fn(&P3) -> (f64, V3);
 /// Whether a contact at a point keeps a margin from the true edges.
 type InsideFn = dyn Fn(&P3, f64) -> bool;
 
+/// A cylinder of radius r and length len lying on the table along yaw (Scene::lying_cylinder):
+/// at a point, its side's and its nearer end cap's (signed distance, outward normal), the
+/// point's coordinate along the axis and its distance from the axis.
+pub(crate) fn lying_parts(
+    r: f64,
+    len: f64,
+    yaw: f64,
+) -> impl Fn(&P3) -> ((f64, V3), (f64, V3), f64, f64) + Copy {
+    let axis = V3::new(yaw.cos(), yaw.sin(), 0.0);
+    let o = P3::new(0.0, 0.0, r);
+    move |p: &P3| {
+        let w = p - o;
+        let (a, radial) = (w.dot(&axis), w - axis * w.dot(&axis));
+        let side = (radial.norm() - r, radial.normalize());
+        let cap = (a.abs() - len / 2.0, axis * a.signum());
+        (side, cap, a, radial.norm())
+    }
+}
+
+/// That lying cylinder's true surface: the side, or whichever end cap is nearer.
+pub(crate) fn lying_truth(r: f64, len: f64, yaw: f64) -> Truth {
+    let parts = lying_parts(r, len, yaw);
+    Truth {
+        surface: Box::new(move |p| {
+            let (side, cap, ..) = parts(p);
+            if side.0.abs() <= cap.0.abs() {
+                side
+            } else {
+                cap
+            }
+        }),
+        inside: Box::new(move |p, m| {
+            let (side, cap, a, rho) = parts(p);
+            if side.0.abs() <= cap.0.abs() {
+                a.abs() <= len / 2.0 - m
+            } else {
+                rho <= r - m
+            }
+        }),
+    }
+}
+
 /// A vertical cylinder's side: axis through (cx, cy), radius r, from z0 to z1.
 pub(crate) fn vertical_side(cx: f64, cy: f64, r: f64, z0: f64, z1: f64) -> Truth {
     Truth {
@@ -157,34 +199,8 @@ fn a_sphere_and_a_lying_cylinder_get_valid_grasps() {
     assert!(!grasps.is_empty(), "no grasp on the sphere");
 
     let (r, len, yaw) = (0.022, 0.120, 0.3f64);
-    let axis = V3::new(yaw.cos(), yaw.sin(), 0.0);
-    let o = P3::new(0.0, 0.0, r);
-    // The side, or whichever end cap is nearer.
-    let parts = move |p: &P3| {
-        let w = p - o;
-        let (a, radial) = (w.dot(&axis), w - axis * w.dot(&axis));
-        let side = (radial.norm() - r, radial.normalize());
-        let cap = (a.abs() - len / 2.0, axis * a.signum());
-        (side, cap, a, radial.norm())
-    };
-    let lying = Truth {
-        surface: Box::new(move |p| {
-            let (side, cap, ..) = parts(p);
-            if side.0.abs() <= cap.0.abs() {
-                side
-            } else {
-                cap
-            }
-        }),
-        inside: Box::new(move |p, m| {
-            let (side, cap, a, rho) = parts(p);
-            if side.0.abs() <= cap.0.abs() {
-                a.abs() <= len / 2.0 - m
-            } else {
-                rho <= r - m
-            }
-        }),
-    };
+    let parts = lying_parts(r, len, yaw);
+    let lying = lying_truth(r, len, yaw);
     let grasps = valid_grasps(&Scene::lying_cylinder(r, len, 128, yaw), &lying);
     println!("lying cylinder: {}", summary(&grasps));
     // Grasps across the cylinder, on its curved side.

@@ -43,9 +43,26 @@ pub fn print_plan(name: &str, plan: &Plan, patches: &[SurfacePatch]) {
     }
     println!("\n{:<26} {:<3} result", "candidate set", "");
     for a in &plan.attempts {
+        // Side attempts say where they come from.
+        let from = if a.approach.z < -1.0 + 1e-9 {
+            String::new()
+        } else {
+            format!(
+                " [approach ({:.2}, {:.2}, {:.2})]",
+                a.approach.x, a.approach.y, a.approach.z
+            )
+        };
         match &a.result {
-            Ok(id) => println!("{:<26} {:<3} ok ({id})", a.set.to_string(), a.strategy),
-            Err(e) => println!("{:<26} {:<3} fails: {e}", a.set.to_string(), a.strategy),
+            Ok(id) => println!(
+                "{:<26} {:<3} ok ({id}){from}",
+                a.set.to_string(),
+                a.strategy
+            ),
+            Err(e) => println!(
+                "{:<26} {:<3} fails: {e}{from}",
+                a.set.to_string(),
+                a.strategy
+            ),
         }
     }
     println!(
