@@ -7,6 +7,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
+find_package(shape_msgs REQUIRED)
 find_package(moveit_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
@@ -18,7 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SceneObject.msg"
   "msg/StageTiming.msg"
   "msg/SurfacePatch.msg"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs trajectory_msgs moveit_msgs
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs trajectory_msgs shape_msgs moveit_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

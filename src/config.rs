@@ -70,7 +70,8 @@ pub struct PlannerParams {
     /// Only approaches (the direction the palm moves, z_palm) within `approach_cone` of this
     /// direction, planning frame, are planned: what the arm can reach.
     pub approach_axis: [f64; 3],
-    /// Half-angle of that cone, rad (π: any approach).
+    /// Half-angle of that cone, rad (π: any approach; 0: `approach_axis` is the one approach,
+    /// a fixed aperture plane normal to it).
     pub approach_cone: f64,
     /// A side or tilted grasp's quality is multiplied by this in the ranking (1: no preference;
     /// below 1 prefers top-down grasps, above 1 the others).

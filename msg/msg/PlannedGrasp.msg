@@ -20,4 +20,5 @@ float64 preshape_deviation  # rad, RMS closure angle
 float64 height_shift        # m, aperture-plane shift verification needed
 float64 quality             # ranking score in (0, 1]
 geometry_msgs/Vector3 approach_direction   # unit, planning frame: +z_palm, the way the hand moves in
+shape_msgs/Plane aperture_plane  # planning frame, ax + by + cz + d = 0 (m): (a, b, c) = approach_direction, through the contacts' centroid
 float64 approach_distance   # m, how far back the collision-checked approach starts (0: not checked)

@@ -49,7 +49,8 @@ impl Approach {
 /// frame's z being up, DESIGN.md §1), `side_approaches` level ones towards the object, the
 /// first along the inward normal of its largest upright planar patch (a box is approached
 /// square to a face), and `axis_tilts` each side of vertical through every lying convex
-/// cylinder's axis; those outside the approach cone are left out.
+/// cylinder's axis; those outside the approach cone are left out. A cone of 0 fixes the
+/// aperture plane: the one approach is `approach_axis`.
 pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Approach> {
     let up = V3::z();
     let mut out = vec![Approach {
@@ -117,6 +118,16 @@ pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Appro
         }
     }
     let axis = Unit::new_normalize(V3::from(params.approach_axis));
+    if params.approach_cone == 0.0 {
+        // A fixed plane: the approach is the axis itself, whatever the object offers.
+        let level = axis.dot(&up).abs() < 1e-9;
+        let top_down = axis.dot(&-up) > 1.0 - 1e-12;
+        return vec![Approach {
+            direction: axis,
+            side: usize::from(!top_down),
+            tilted: !top_down && !level,
+        }];
+    }
     let cos = params.approach_cone.cos();
     out.retain(|a| a.direction.dot(&axis) >= cos - 1e-12);
     out
@@ -376,5 +387,24 @@ mod tests {
         let kept = approaches(&[lying], &params);
         assert_eq!(kept.len(), 1);
         assert!((kept[0].direction.into_inner() - a[1].direction.into_inner()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_cone_of_zero_fixes_the_approach_whatever_the_object_offers() {
+        let fixed = |axis: [f64; 3]| {
+            let params = PlannerParams {
+                side_approaches: 4,
+                approach_axis: axis,
+                approach_cone: 0.0,
+                ..Default::default()
+            };
+            approaches(&[], &params)
+        };
+        let a = fixed([2.0, 0.0, 0.0]);
+        assert_eq!(a.len(), 1);
+        assert!((a[0].direction.into_inner() - V3::x()).norm() < 1e-12);
+        assert_eq!(a[0].suffix(), "-side1");
+        assert_eq!(fixed([0.0, 0.0, -1.0])[0].suffix(), "");
+        assert_eq!(fixed([1.0, 0.0, -1.0])[0].suffix(), "-tilt1");
     }
 }

@@ -169,6 +169,13 @@ pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
         height_shift: g.height_shift,
         quality: g.quality,
         approach_direction: vector(&g.approach()),
+        aperture_plane: {
+            let n = g.approach();
+            let d = -n.dot(&g.contact_centroid().coords);
+            crate::ros::msgs::shape_msgs::msg::Plane {
+                coef: [n.x, n.y, n.z, d],
+            }
+        },
         approach_distance: g.approach_distance,
     }
 }

@@ -156,6 +156,30 @@ fn the_approach_cone_restricts_every_grasp() {
         panic!("both kinds expected: {first_side:?} {last_top:?}")
     };
     assert!(s > t, "a side grasp ranked above a top-down one");
+    // A fixed aperture plane (a cone of 0): the tall box from 15° off its face normal (−x
+    // face, seen by the −x camera), a direction no side approach takes; every grasp moves
+    // exactly along it, and is valid against the mesh.
+    let fixed = Vector3::new(15f64.to_radians().cos(), 15f64.to_radians().sin(), 0.0);
+    let mut cfg = PlannerConfig::default();
+    cfg.planner.approach_axis = fixed.into();
+    cfg.planner.approach_cone = 0.0;
+    let scene = tall_box();
+    let plan = planned(&scene, &cfg);
+    eprintln!("fixed plane: {} grasps", plan.grasps.len());
+    assert!(!plan.grasps.is_empty());
+    let tris = triangles(&scene);
+    let surface = surface_samples(&tris);
+    let margin = cfg.planner.edge_margin;
+    for g in &plan.grasps {
+        assert!(
+            (approach(g) - fixed).norm() < 1e-9,
+            "{}: {:?}",
+            g.id,
+            approach(g)
+        );
+        let bad = violations(g, &tris, &surface, margin);
+        assert!(bad.is_empty(), "{bad:#?}");
+    }
 }
 
 /// Under a shelf board (120 × 120 × 6 mm, 30 mm above the object's top) a top-down hand cannot
@@ -263,6 +287,18 @@ fn markers_show_the_aperture_plane_and_the_approach() {
     let w = best.wrist_pose.translation.vector;
     assert!((Vector3::new(b.x, b.y, b.z) - w).norm() < 1e-9);
     assert!(along.z.abs() < 1e-9, "the best grasp here is a side grasp");
+    // The message's aperture plane: normal z_palm, through the mean of its contacts.
+    let msg = preshape::ros::convert::planned_grasp(best, &header);
+    let [a, b, c, d] = msg.aperture_plane.coef;
+    let n = Vector3::new(a, b, c);
+    assert!((n - approach(best)).norm() < 1e-9);
+    let mean = msg
+        .contacts
+        .iter()
+        .map(|c| Vector3::new(c.point.x, c.point.y, c.point.z))
+        .sum::<Vector3<f64>>()
+        / msg.contacts.len() as f64;
+    assert!((n.dot(&mean) + d).abs() < 1e-9);
 }
 
 /// The 60 × 40 × 80 mm cuboid 3 mm in front of a wall (600 × 300 mm, facing −y), two cameras
@@ -389,6 +425,33 @@ fn against_a_wall_grasps_approach_only_from_the_free_sides() {
         .flat_map(|g| violations(g, &tris, &surface, margin))
         .collect();
     assert!(bad.is_empty(), "{} invalid: {bad:#?}", bad.len());
+
+    // The same scene from the command line: the wall is named as such, and bad distances and
+    // exact faces (which no sensor sees a wall in) are refused with the reason.
+    let bin = env!("CARGO_BIN_EXE_preshape");
+    let run = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
+    let scene_args = [
+        "--object",
+        "cuboid",
+        "--sensor",
+        "camera",
+        "--azimuths",
+        "225,315",
+        "--wall",
+        "0.023",
+    ];
+    let out = run(&[&["plan", "--simulate"][..], &scene_args].concat());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("a wall: an upright support plane"), "{text}");
+    let out = run(&["plan", "--simulate", "--wall", "nan"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a distance in (0, 1] m"));
+    let out = run(&["plan", "--wall", "0.05"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("add --simulate"));
 }
 
 /// A cylinder (r 22 mm, 120 mm long, the curved tests') lying on the table, two cameras, `axis_tilts: 2`: besides

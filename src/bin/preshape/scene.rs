@@ -90,6 +90,18 @@ pub struct SceneArgs {
     /// The probability that a camera pixel at a depth step is a flying pixel.
     #[arg(long, default_value_t = 0.0)]
     pub flying_pixels: f64,
+    /// A wall (600 × 300 mm) standing on the table this far from the object's centre along
+    /// +y, m, facing −y; views from the room's side see it (e.g. --azimuths 225,315).
+    #[arg(long, value_parser = wall_distance)]
+    pub wall: Option<f64>,
+}
+
+/// A wall's distance in metres: a number in (0, 1].
+fn wall_distance(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 1.0 => Ok(v),
+        _ => Err(format!("{s} is not a distance in (0, 1] m")),
+    }
 }
 
 /// An angle in degrees that is a number (clap would take NaN and infinities as f64).
@@ -109,6 +121,15 @@ impl SceneArgs {
     }
 
     pub fn scene(&self) -> Result<Scene> {
+        let scene = self.object_scene()?;
+        Ok(match self.wall {
+            Some(d) => scene.with_wall(P3::new(0.0, d, 0.0), -Vector3::y(), 0.6, 0.3),
+            None => scene,
+        })
+    }
+
+    /// The object (built in or a mesh) on the table.
+    fn object_scene(&self) -> Result<Scene> {
         if let Some(path) = &self.mesh {
             let raw = preshape::sim::load_obj(path)?;
             let name = path
@@ -253,6 +274,9 @@ impl SceneArgs {
     ) -> Result<(String, Vec<SurfacePatch>, Option<Vec<(P3, u32)>>)> {
         if simulate {
             return self.segmented();
+        }
+        if self.wall.is_some() {
+            bail!("--wall is seen by the simulated sensors only: add --simulate");
         }
         let solid = match (&self.mesh, self.object.solid()) {
             (None, Some(s)) => s,
