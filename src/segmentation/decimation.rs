@@ -5,7 +5,7 @@
 //! 0.8 mm pixels) asks for 15 × 15 derivative windows at full resolution; n² pixels averaged
 //! halve the noise per doubling of n, and the windows shrink to 7 × 7 blocks.
 
-use super::derivatives::Normals;
+use super::derivatives::{Normals, NO_BLOCK};
 use super::fit::Model;
 use super::flying::MAX_INCIDENCE_TAN;
 use super::grid::{DepthGrid, Lattice, Projection};
@@ -67,7 +67,7 @@ pub(super) fn decimate(g: &DepthGrid, n: usize) -> DepthGrid {
 /// n-decimated grid), the one whose surface it lies nearest along its ray, within `tau`; the
 /// rest stay unclaimed for the fine fill. So a boundary between two regions falls where the
 /// pixels say, not on the blocks' lattice. Each pixel takes the normal of a block of its region
-/// (its own where it can).
+/// (its own where it can): the index of that block, [`NO_BLOCK`] where none.
 pub(super) fn refine(
     g: &DepthGrid,
     n: usize,
@@ -76,7 +76,7 @@ pub(super) fn refine(
     coarse_normals: &Normals,
     models: &[Model],
     tau: Tolerance,
-) -> (Vec<u32>, Normals) {
+) -> (Vec<u32>, Vec<u32>) {
     let Projection::Pinhole { fx, fy, cx, cy } = g.projection() else {
         unreachable!("only pinhole grids are decimated")
     };
@@ -84,7 +84,7 @@ pub(super) fn refine(
     let cw = coarse_width.max(1);
     let ch = coarse_region.len() / cw;
     let mut region = vec![0u32; w * h];
-    let mut normals = Normals::none(w * h);
+    let mut normals = vec![NO_BLOCK; w * h];
     if ch == 0 {
         return (region, normals);
     }
@@ -127,8 +127,8 @@ pub(super) fn refine(
             if one != 0 {
                 if models[one as usize].within(&p, &ray, limit) {
                     region[k] = one;
-                    if let Some(normal) = coarse_normals.normal(own) {
-                        normals.set(k, normal);
+                    if coarse_normals.is_valid(own) {
+                        normals[k] = own as u32;
                     }
                 }
                 continue;
@@ -148,8 +148,8 @@ pub(super) fn refine(
             if let Some((_, r, c)) = best {
                 region[k] = r;
                 let c = if coarse_region[own] == r { own } else { c };
-                if let Some(normal) = coarse_normals.normal(c) {
-                    normals.set(k, normal);
+                if coarse_normals.is_valid(c) {
+                    normals[k] = c as u32;
                 }
             }
         }

@@ -132,6 +132,42 @@ impl Normals {
     }
 }
 
+/// Each pixel's normal for its patch: its own grid's, or (a decimated view refined to pixels)
+/// the normal of the block it took, named by index, so that refining does not copy a normal
+/// into each of a camera's 300 k pixels.
+pub enum PixelNormals {
+    /// The pixels' own.
+    Own(Normals),
+    /// The blocks' normals, and each pixel's block ([`NO_BLOCK`]: none).
+    Blocks {
+        /// The coarse grid's normals.
+        blocks: Normals,
+        /// Each pixel's block.
+        of: Vec<u32>,
+    },
+}
+
+/// A pixel that took no block's normal.
+pub const NO_BLOCK: u32 = u32::MAX;
+
+impl PixelNormals {
+    /// The pixel's normal, if it has one.
+    pub fn normal(&self, k: usize) -> Option<[f64; 3]> {
+        match self {
+            PixelNormals::Own(n) => n.normal(k),
+            PixelNormals::Blocks { blocks, of } => match of[k] {
+                NO_BLOCK => None,
+                c => blocks.normal(c as usize),
+            },
+        }
+    }
+
+    /// Whether it has one.
+    pub fn is_valid(&self, k: usize) -> bool {
+        self.normal(k).is_some()
+    }
+}
+
 fn slope_normal(a: f64, b: f64) -> Option<[f64; 3]> {
     if !a.is_finite() {
         return None;
@@ -412,9 +448,14 @@ pub fn estimate_noise(g: &DepthGrid) -> Noise {
     // but its second difference is microns at a metre.
     let scaled = |d2: f64, z: f64| if pinhole { d2 / (z * z * z * z) } else { d2 };
     let (w, h) = (g.width(), g.height());
-    // Every second row and column is plenty for one number; every fourth on a camera's
-    // 300 k pixels (still ~75 k differences).
-    let every = if w * h > 1 << 17 { 4 } else { 2 };
+    // Every second row and column is plenty for one number; on a camera's 300 k pixels, rows
+    // and columns far enough apart for some 40 k differences (a trimmed mean of that many is
+    // within 1% of σ).
+    let every = if w * h > 1 << 17 {
+        (w * h / 20_000).max(4)
+    } else {
+        2
+    };
     let mut r2: Vec<f64> = Vec::with_capacity(w * h / every);
     for y in (0..h).step_by(every) {
         for x in 1..w.saturating_sub(1) {

@@ -43,22 +43,36 @@ pub(super) fn reject_flying_pixels(g: &mut DepthGrid) -> usize {
     };
     let mut flying = Vec::new();
     for y in 1..h - 1 {
+        let (up, row, down) = (
+            &z[(y - 1) * w..y * w],
+            &z[y * w..(y + 1) * w],
+            &z[(y + 1) * w..(y + 2) * w],
+        );
         for x in 1..w - 1 {
-            let k = y * w + x;
-            let zk = z[k];
+            let zk = row[x];
             if !zk.is_finite() {
                 continue;
             }
             let step = step_per_depth * zk;
-            let far = |q: usize| z[q].is_finite() && (z[q] - zk).abs() > step;
-            let near = |q: usize| z[q].is_finite() && (z[q] - zk).abs() <= step;
-            let between = [1, w, w + 1, w - 1].iter().any(|&d| {
-                let (a, b) = (z[k - d], z[k + d]);
-                far(k - d) && far(k + d) && (a - zk) * (zk - b) > 0.0
-            });
-            let alone = ring(k, w).iter().all(|&q| !near(q));
+            // The steps to the 8 neighbours, opposite ones side by side (NaN where there is
+            // no return: every comparison with it is false, so it is neither near nor far).
+            let d = [
+                row[x - 1] - zk,
+                row[x + 1] - zk,
+                up[x] - zk,
+                down[x] - zk,
+                up[x - 1] - zk,
+                down[x + 1] - zk,
+                up[x + 1] - zk,
+                down[x - 1] - zk,
+            ];
+            // Between: far from both neighbours along a direction, on opposite sides.
+            let between = d
+                .chunks_exact(2)
+                .any(|p| p[0].abs() > step && p[1].abs() > step && p[0] * p[1] < 0.0);
+            let alone = !d.iter().any(|s| s.abs() <= step);
             if between || alone {
-                flying.push(k);
+                flying.push(y * w + x);
             }
         }
     }

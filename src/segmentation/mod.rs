@@ -25,7 +25,9 @@ mod support;
 
 use crate::surface::SurfacePatch;
 use decimation::{decimate, keep_largest_pieces, refine};
-use derivatives::{classify, estimate_noise, local_fits, second_noise_gain, Normals, SurfaceType};
+use derivatives::{
+    classify, estimate_noise, local_fits, second_noise_gain, Normals, PixelNormals, SurfaceType,
+};
 use flying::{reject_flying_pixels, with_small_holes_filled};
 use grow::{Grower, Tolerance};
 use margins::{fill_margins, leftover_planes};
@@ -276,7 +278,7 @@ pub fn segment_view(
     let (mut region, d) = match &coarse {
         // Each region back on the camera's pixels, by its surface, and its margins filled there.
         Some(c) => {
-            let (mut region, d) = refine(
+            let (mut region, of) = refine(
                 &g,
                 n,
                 c.width(),
@@ -287,9 +289,10 @@ pub fn segment_view(
             );
             keep_largest_pieces(&mut region, g.lattice(), models.len());
             fill_margins(&g, &mut region, &models, fill_tau, 1);
-            (region, d)
+            let blocks = grown.normals;
+            (region, PixelNormals::Blocks { blocks, of })
         }
-        None => (grown.region, grown.normals),
+        None => (grown.region, PixelNormals::Own(grown.normals)),
     };
     // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
     // is still unclaimed gets a RANSAC plane per connected piece.

@@ -1,7 +1,7 @@
 //! A grown region as a surface patch in the planning frame: its plane or quadric, boundary,
 //! area and fit.
 
-use super::derivatives::{Noise, Normals};
+use super::derivatives::{Noise, PixelNormals};
 use super::fit::{fit_graph, fit_plane_facing, rms, Model, P};
 use super::grid::DepthGrid;
 use super::grow::{curved_model, prefers_quadric};
@@ -13,7 +13,7 @@ use nalgebra::{Matrix4, Vector3};
 #[allow(clippy::too_many_arguments)]
 pub(super) fn make_patch(
     g: &DepthGrid,
-    d: &Normals,
+    d: &PixelNormals,
     region: &[u32],
     r: u32,
     pix: &[usize],
