@@ -10,13 +10,18 @@ use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
 use preshape::sim::{capture, CameraConfig, RangeScan, Scene, Solid};
 use preshape::{obstacles_of, plan_among, Plan, PlannerConfig};
 
-/// Two cameras' views of `scene`, planned with `cfg`.
-fn planned(scene: &Scene, cfg: &PlannerConfig) -> Plan {
-    let scans: Vec<RangeScan> = two_cameras()
+/// `scene` seen by a camera at each of `poses`.
+fn captured(scene: &Scene, poses: &[Isometry3<f64>]) -> Vec<RangeScan> {
+    poses
         .iter()
         .enumerate()
         .map(|(v, p)| capture(scene, p, v as u32, &CameraConfig::default()))
-        .collect();
+        .collect()
+}
+
+/// Two cameras' views of `scene`, planned with `cfg`.
+fn planned(scene: &Scene, cfg: &PlannerConfig) -> Plan {
+    let scans = captured(scene, &two_cameras());
     let views: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
     let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
     let obstacles = obstacles_of(&views, &segs);
@@ -259,11 +264,7 @@ fn under_a_shelf_only_side_grasps_are_published_and_they_avoid_the_board() {
 /// its approach (an arrow along z_palm ending at the wrist): for a side grasp, both upright.
 #[test]
 fn markers_show_the_aperture_plane_and_the_approach() {
-    let scans: Vec<RangeScan> = two_cameras()
-        .iter()
-        .enumerate()
-        .map(|(v, p)| capture(&tall_box(), p, v as u32, &CameraConfig::default()))
-        .collect();
+    let scans = captured(&tall_box(), &two_cameras());
     let views: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
     let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
     let obstacles = obstacles_of(&views, &segs);
@@ -318,11 +319,7 @@ fn against_a_wall_grasps_approach_only_from_the_free_sides() {
     let cameras = [225f64, 315.0].map(|az| preshape::sim::camera_view_from(az.to_radians()));
     let cfg = with_sides(4);
     let run = |scene: &Scene| {
-        let scans: Vec<RangeScan> = cameras
-            .iter()
-            .enumerate()
-            .map(|(v, p)| capture(scene, p, v as u32, &CameraConfig::default()))
-            .collect();
+        let scans = captured(scene, &cameras);
         let views: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
         let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
         let measured = preshape::obstacle_points(&views, &segs);
