@@ -66,7 +66,7 @@ pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Appro
         };
         let reference = patches
             .iter()
-            .filter(|p| !p.support && p.is_planar() && p.normal.dot(&up).abs() < 0.2)
+            .filter(|p| !p.support && !p.wall && p.is_planar() && p.normal.dot(&up).abs() < 0.2)
             .max_by(|a, b| a.area.total_cmp(&b.area))
             .and_then(|p| level(-p.normal.into_inner()))
             .or_else(|| level(V3::x()))
@@ -281,7 +281,23 @@ mod tests {
             side_approaches: 4,
             ..Default::default()
         };
-        let a = approaches(std::slice::from_ref(&face), &params);
+        // A wall behind, larger than the face: not the object's, so not what it is squared to.
+        let wall = SurfacePatch {
+            wall: true,
+            ..SurfacePatch::planar(
+                3,
+                0,
+                vec![
+                    P3::new(-0.3, 0.1, 0.0),
+                    P3::new(0.3, 0.1, 0.0),
+                    P3::new(0.3, 0.1, 0.3),
+                    P3::new(-0.3, 0.1, 0.3),
+                ],
+                -V3::y(),
+            )
+            .unwrap()
+        };
+        let a = approaches(&[face.clone(), wall], &params);
         let dirs: Vec<V3> = a.iter().map(|a| a.direction.into_inner()).collect();
         // Top-down, then towards +x (into the −x face), +y, −x, −y.
         let want = [-V3::z(), V3::x(), V3::y(), -V3::x(), -V3::y()];
