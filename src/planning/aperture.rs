@@ -53,6 +53,17 @@ impl Approach {
 /// aperture plane: the one approach is `approach_axis`.
 pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Approach> {
     let up = V3::z();
+    let axis = Unit::new_normalize(V3::from(params.approach_axis));
+    if params.approach_cone == 0.0 {
+        // A fixed plane: the approach is the axis itself, whatever the object offers.
+        let level = axis.dot(&up).abs() < 1e-9;
+        let top_down = axis.dot(&-up) > 1.0 - 1e-12;
+        return vec![Approach {
+            direction: axis,
+            side: usize::from(!top_down),
+            tilted: !top_down && !level,
+        }];
+    }
     let mut out = vec![Approach {
         direction: Unit::new_normalize(-up),
         side: 0,
@@ -116,17 +127,6 @@ pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Appro
                 }
             }
         }
-    }
-    let axis = Unit::new_normalize(V3::from(params.approach_axis));
-    if params.approach_cone == 0.0 {
-        // A fixed plane: the approach is the axis itself, whatever the object offers.
-        let level = axis.dot(&up).abs() < 1e-9;
-        let top_down = axis.dot(&-up) > 1.0 - 1e-12;
-        return vec![Approach {
-            direction: axis,
-            side: usize::from(!top_down),
-            tilted: !top_down && !level,
-        }];
     }
     let cos = params.approach_cone.cos();
     out.retain(|a| a.direction.dot(&axis) >= cos - 1e-12);

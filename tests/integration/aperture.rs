@@ -381,6 +381,7 @@ fn against_a_wall_grasps_approach_only_from_the_free_sides() {
         .filter(|(id, _)| walls.iter().any(|w| w.id == *id))
         .map(|(_, v)| v.to_string())
         .collect();
+    assert_eq!(verdicts.len(), walls.len(), "a wall without a verdict");
     assert!(verdicts.iter().all(|v| v.contains("wall")), "{verdicts:?}");
 
     eprintln!("{}: {} grasps", scene.name, plan.grasps.len());
