@@ -10,8 +10,8 @@
 #[path = "support/netns.rs"]
 mod netns;
 
-use preshape::ros::msgs::preshape_msgs::msg::GraspPlan;
-use preshape::ros::msgs::RosMessage;
+use preshape_ros::wire::msgs::preshape_msgs::msg::GraspPlan;
+use preshape_ros::wire::msgs::RosMessage;
 use ros2_client::{NodeName, NodeOptions};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -75,7 +75,7 @@ fn run(rate: f64, seconds: f64) -> Run {
     let log = std::fs::File::create(Path::new(env!("CARGO_TARGET_TMPDIR")).join("load-node.log"))
         .unwrap();
     let mut node_proc = Command::new(BIN).arg("node").stderr(log).spawn().unwrap();
-    let ctx = preshape::ros::context().unwrap();
+    let ctx = preshape_ros::wire::context().unwrap();
     let mut node = ctx
         .new_node(
             NodeName::new("/", "load_bench").unwrap(),
@@ -85,8 +85,8 @@ fn run(rate: f64, seconds: f64) -> Run {
     let t_plan = node
         .create_topic(
             &ros2_client::Name::parse("/preshape/grasp_plan").unwrap(),
-            preshape::ros::type_name(GraspPlan::TYPE_NAME),
-            &preshape::ros::qos::reliable(10),
+            preshape_ros::wire::type_name(GraspPlan::TYPE_NAME),
+            &preshape_ros::wire::qos::reliable(10),
         )
         .unwrap();
     let sub = node

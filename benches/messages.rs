@@ -2,11 +2,11 @@
 //! encoding a GraspPlan.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
-use preshape::ros::msgs::{decode, encode};
+use preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2;
+use preshape_ros::wire::msgs::{decode, encode};
 
 fn bench(c: &mut Criterion) {
-    let bag = preshape::bag::read(std::path::Path::new(concat!(
+    let bag = preshape_ros::bag::read(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/bags/cuboid.mcap"
     )))
@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
     });
     let cloud: PointCloud2 = decode(&raw).unwrap();
     c.bench_function("pointcloud::read 256x256 (validate + xyz + label)", |b| {
-        b.iter(|| preshape::ros::pointcloud::read(black_box(&cloud), 1 << 20).unwrap())
+        b.iter(|| preshape_ros::wire::pointcloud::read(black_box(&cloud), 1 << 20).unwrap())
     });
     c.bench_function("cdr encode PointCloud2 256x256", |b| {
         b.iter(|| encode(black_box(&cloud)))

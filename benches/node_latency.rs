@@ -8,11 +8,11 @@
 #[path = "support/netns.rs"]
 mod netns;
 
-use preshape::ros::msgs::builtin_interfaces::msg::Time;
-use preshape::ros::msgs::preshape_msgs::msg::GraspPlan;
-use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
-use preshape::ros::msgs::tf2_msgs::msg::TFMessage;
-use preshape::ros::msgs::{decode, RosMessage};
+use preshape_ros::wire::msgs::builtin_interfaces::msg::Time;
+use preshape_ros::wire::msgs::preshape_msgs::msg::GraspPlan;
+use preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2;
+use preshape_ros::wire::msgs::tf2_msgs::msg::TFMessage;
+use preshape_ros::wire::msgs::{decode, RosMessage};
 use ros2_client::{NodeName, NodeOptions};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -36,11 +36,11 @@ fn main() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("bags")
         .join(&name);
-    let topics = preshape::bag::BagReader::open(&path)
+    let topics = preshape_ros::bag::BagReader::open(&path)
         .unwrap()
         .cloud_topics()
         .unwrap();
-    let bag = preshape::bag::read(&path).unwrap();
+    let bag = preshape_ros::bag::read(&path).unwrap();
     let tf: TFMessage =
         decode(&bag.iter().find(|m| m.topic == "/tf_static").unwrap().data).unwrap();
     let clouds: Vec<PointCloud2> = topics
@@ -58,7 +58,7 @@ fn main() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let ctx = preshape::ros::context().unwrap();
+    let ctx = preshape_ros::wire::context().unwrap();
     let mut node = ctx
         .new_node(
             NodeName::new("/", "latency_bench").unwrap(),
@@ -69,13 +69,13 @@ fn main() {
         |node: &mut ros2_client::Node, name: &str, ty: &str, q: &ros2_client::QosProfile| {
             node.create_topic(
                 &ros2_client::Name::parse(name).unwrap(),
-                preshape::ros::type_name(ty),
+                preshape_ros::wire::type_name(ty),
                 q,
             )
             .unwrap()
         };
-    let qos = preshape::ros::qos::reliable(10);
-    let latched = preshape::ros::qos::latched();
+    let qos = preshape_ros::wire::qos::reliable(10);
+    let latched = preshape_ros::wire::qos::latched();
     let t_tf = topic(&mut node, "/tf_static", TFMessage::TYPE_NAME, &latched);
     let tf_pub = node.create_publisher::<TFMessage>(&t_tf, None).unwrap();
     let pubs: Vec<_> = topics

@@ -7,7 +7,7 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Isometry3, Point3, Vector3};
-use preshape::geometry::segment_distance;
+use preshape_core::geometry::segment_distance;
 use rand::{Rng, SeedableRng};
 use rstar::{primitives::GeomWithData, RStarInsertionStrategy, RTree, RTreeParams, AABB};
 
@@ -23,18 +23,19 @@ impl<const N: usize> RTreeParams for Wide<N> {
 type P3 = Point3<f64>;
 
 fn points() -> Vec<(P3, u32)> {
-    let solid = preshape::sim::Solid::cuboid(0.060, 0.040, 0.080);
-    let scene = preshape::sim::Scene::from_solid(&solid, &Isometry3::identity());
-    let striper = preshape::sim::StriperConfig {
+    let solid = preshape_sim::Solid::cuboid(0.060, 0.040, 0.080);
+    let scene = preshape_sim::Scene::from_solid(&solid, &Isometry3::identity());
+    let striper = preshape_sim::StriperConfig {
         noise: 0.0003,
         seed: 3,
         ..Default::default()
     };
-    let poses = [225.0f64, 45.0].map(|a| preshape::sim::view_from(a.to_radians()));
-    let scans = preshape::sim::scan_views(&scene, &poses, &striper);
+    let poses = [225.0f64, 45.0].map(|a| preshape_sim::view_from(a.to_radians()));
+    let scans = preshape_sim::scan_views(&scene, &poses, &striper);
     let views: Vec<_> = scans.iter().map(|s| s.view_input()).collect();
-    let segs = preshape::segment_views(&views, &preshape::SegmentationParams::default()).unwrap();
-    preshape::obstacle_points(&views, &segs)
+    let segs = preshape_core::segment_views(&views, &preshape_core::SegmentationParams::default())
+        .unwrap();
+    preshape_core::obstacle_points(&views, &segs)
 }
 
 /// Capsules (radius 8 mm, 20–50 mm long) starting at measured points, pointing anywhere: the

@@ -5,17 +5,17 @@
 //! cuboid and 5 ms for a pair's planning.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use preshape::details::candidates::CandidateSet;
-use preshape::details::planner::{plan, plan_set, plan_set_among};
-use preshape::details::quality::{min_friction, PlanarContact};
-use preshape::geometry::{Plane, P2, V2};
-use preshape::ros::msgs::decode;
-use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
-use preshape::ros::msgs::tf2_msgs::msg::TFMessage;
-use preshape::ros::pointcloud::CloudPoints;
-use preshape::sim::{table_patch, Solid};
-use preshape::surface::SurfacePatch;
-use preshape::{HandModel, PlannerParams, Strategy};
+use preshape_core::geometry::{Plane, P2, V2};
+use preshape_core::planning::candidates::CandidateSet;
+use preshape_core::planning::planner::{plan, plan_set, plan_set_among};
+use preshape_core::planning::quality::{min_friction, PlanarContact};
+use preshape_core::surface::SurfacePatch;
+use preshape_core::{HandModel, PlannerParams, Strategy};
+use preshape_ros::wire::msgs::decode;
+use preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2;
+use preshape_ros::wire::msgs::tf2_msgs::msg::TFMessage;
+use preshape_ros::wire::pointcloud::CloudPoints;
+use preshape_sim::{table_patch, Solid};
 use std::collections::HashMap;
 
 fn scene(s: &Solid) -> Vec<SurfacePatch> {
@@ -93,14 +93,14 @@ fn bench(c: &mut Criterion) {
     );
     // Range data: the first pair of each shipped bag (both striper views, 0.3 mm noise),
     // segmented once; what is timed is the job's planning stage, the obstacle index included.
-    let cfg = preshape::PlannerConfig::default();
+    let cfg = preshape_core::PlannerConfig::default();
     for name in ["polyhedron", "cuboid", "prism", "cylinder"] {
-        let bag = preshape::bag::read(std::path::Path::new(&format!(
+        let bag = preshape_ros::bag::read(std::path::Path::new(&format!(
             "{}/bags/{name}.mcap",
             env!("CARGO_MANIFEST_DIR")
         )))
         .unwrap();
-        let mut tf = preshape::ros::TfBuffer::default();
+        let mut tf = preshape_ros::session::TfBuffer::default();
         for m in bag.iter().filter(|m| m.topic == "/tf_static") {
             tf.add(&decode::<TFMessage>(&m.data).unwrap(), m.log_time, true);
         }
@@ -111,13 +111,16 @@ fn bench(c: &mut Criterion) {
                     let m = bag.iter().find(|m| m.topic == *t).unwrap();
                     let c: PointCloud2 = decode(&m.data).unwrap();
                     let pose = tf.lookup(&c.header.frame_id, "world").unwrap();
-                    (preshape::ros::pointcloud::read(&c, u64::MAX).unwrap(), pose)
+                    (
+                        preshape_ros::wire::pointcloud::read(&c, u64::MAX).unwrap(),
+                        pose,
+                    )
                 })
                 .collect();
-        let views: Vec<preshape::ViewInput> = clouds
+        let views: Vec<preshape_core::ViewInput> = clouds
             .iter()
             .enumerate()
-            .map(|(v, (c, pose))| preshape::ViewInput {
+            .map(|(v, (c, pose))| preshape_core::ViewInput {
                 view: v as u32,
                 width: c.width,
                 height: c.height,
@@ -126,11 +129,12 @@ fn bench(c: &mut Criterion) {
             })
             .collect();
         let segs =
-            preshape::segment_views(&views, &preshape::SegmentationParams::default()).unwrap();
+            preshape_core::segment_views(&views, &preshape_core::SegmentationParams::default())
+                .unwrap();
         let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
-        let obstacles = preshape::obstacles_of(&views, &segs);
+        let obstacles = preshape_core::obstacles_of(&views, &segs);
         let plan =
-            preshape::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
+            preshape_core::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
         let sets = plan.attempts.len() / 2;
         let label = format!(
             "validity/bags/{name}.mcap pair 1 ({} points, {sets} sets x 2 strategies)",
@@ -138,8 +142,8 @@ fn bench(c: &mut Criterion) {
         );
         c.bench_function(&format!("{label}: planning stage"), |b| {
             b.iter(|| {
-                let o = preshape::obstacles_of(black_box(&views), &segs);
-                preshape::plan_among(&patches, Some(&o), &cfg.hand, &cfg.planner).unwrap()
+                let o = preshape_core::obstacles_of(black_box(&views), &segs);
+                preshape_core::plan_among(&patches, Some(&o), &cfg.hand, &cfg.planner).unwrap()
             })
         });
         if name == "polyhedron" {
@@ -149,18 +153,18 @@ fn bench(c: &mut Criterion) {
                 &format!("{label}: planning stage, paper's abduction"),
                 |b| {
                     b.iter(|| {
-                        let o = preshape::obstacles_of(black_box(&views), &segs);
-                        preshape::plan_among(&patches, Some(&o), &cfg.hand, &paper).unwrap()
+                        let o = preshape_core::obstacles_of(black_box(&views), &segs);
+                        preshape_core::plan_among(&patches, Some(&o), &cfg.hand, &paper).unwrap()
                     })
                 },
             );
         }
         c.bench_function(&format!("{label}: obstacle index"), |b| {
-            b.iter(|| preshape::obstacles_of(black_box(&views), &segs))
+            b.iter(|| preshape_core::obstacles_of(black_box(&views), &segs))
         });
         c.bench_function(&format!("{label}: plan_among"), |b| {
             b.iter(|| {
-                preshape::plan_among(
+                preshape_core::plan_among(
                     black_box(&patches),
                     Some(&obstacles),
                     &cfg.hand,
@@ -170,7 +174,7 @@ fn bench(c: &mut Criterion) {
             })
         });
         c.bench_function(&format!("{label}: plan, no collision checks"), |b| {
-            b.iter(|| preshape::plan(black_box(&patches), &cfg.hand, &cfg.planner).unwrap())
+            b.iter(|| preshape_core::plan(black_box(&patches), &cfg.hand, &cfg.planner).unwrap())
         });
         if name == "cuboid" {
             // One candidate set and strategy with every check: the cuboid's first.
@@ -222,19 +226,21 @@ fn bench(c: &mut Criterion) {
 /// One curved candidate set, both strategies, every check: a vertical cylinder (r 30 mm) scanned
 /// by both simulated striper views (0.3 mm noise), the thumb on one view's half, the fingers on
 /// the other's. Target: 0.3 ms for both strategies.
-fn curved(c: &mut Criterion, cfg: &preshape::PlannerConfig) {
-    use preshape::sim::{default_views, scan_views, Scene, StriperConfig};
+fn curved(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
+    use preshape_sim::{default_views, scan_views, Scene, StriperConfig};
     let scene = Scene::cylinder(0.030, 0.080, 128, nalgebra::Vector3::zeros());
     let striper = StriperConfig {
         noise: 0.0003,
         ..Default::default()
     };
     let scans = scan_views(&scene, &default_views(), &striper);
-    let views: Vec<preshape::ViewInput> = scans.iter().map(|s| s.view_input()).collect();
-    let segs = preshape::segment_views(&views, &preshape::SegmentationParams::default()).unwrap();
+    let views: Vec<preshape_core::ViewInput> = scans.iter().map(|s| s.view_input()).collect();
+    let segs = preshape_core::segment_views(&views, &preshape_core::SegmentationParams::default())
+        .unwrap();
     let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
-    let obstacles = preshape::obstacles_of(&views, &segs);
-    let plan = preshape::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
+    let obstacles = preshape_core::obstacles_of(&views, &segs);
+    let plan =
+        preshape_core::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
     let set = plan.attempts[0].set.clone();
     let by_id: HashMap<u32, &SurfacePatch> = patches.iter().map(|p| (p.id, p)).collect();
     let support = patches.iter().find(|p| p.support).and_then(|p| p.plane());

@@ -5,13 +5,15 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::Isometry3;
-use preshape::objects;
-use preshape::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
-use preshape::sim::Scene;
-use preshape::sim::Solid;
-use preshape::sim::{capture, default_camera_views, CameraConfig};
-use preshape::sim::{default_views, scan, RangeScan, StriperConfig};
-use preshape::{obstacle_points, obstacles_of, plan_among, plan_objects, Obstacles, PlannerConfig};
+use preshape_core::objects;
+use preshape_core::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
+use preshape_core::{
+    obstacle_points, obstacles_of, plan_among, plan_objects, Obstacles, PlannerConfig,
+};
+use preshape_sim::Scene;
+use preshape_sim::Solid;
+use preshape_sim::{capture, default_camera_views, CameraConfig};
+use preshape_sim::{default_views, scan, RangeScan, StriperConfig};
 
 fn bench(c: &mut Criterion) {
     // The node's allocator settings (src/bin/preshape/main.rs): a view's working memory stays

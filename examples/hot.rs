@@ -1,9 +1,9 @@
 //! Plans one candidate set of the cuboid 2000 times, for profilers (`valgrind --tool=callgrind`,
 //! `perf`): `cargo run --release --example hot`. The speed figures live in `benches/`.
-use preshape::details::candidates::CandidateSet;
-use preshape::details::planner::plan_set;
-use preshape::sim::{table_patch, Solid};
-use preshape::{HandModel, PlannerParams, Strategy};
+use preshape_core::planning::candidates::CandidateSet;
+use preshape_core::planning::planner::plan_set;
+use preshape_core::{HandModel, PlannerParams, Strategy};
+use preshape_sim::{table_patch, Solid};
 use std::collections::HashMap;
 fn main() {
     let mut p = Solid::cuboid(0.06, 0.04, 0.08).patches(1).unwrap();

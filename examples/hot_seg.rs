@@ -2,11 +2,11 @@
 //! 256 striper view, or with `camera` a 640 × 480 depth-camera view.
 //! `cargo run --release --example hot_seg [cuboid|cylinder] [camera]`.
 use nalgebra::Isometry3;
-use preshape::segmentation::{segment_view, SegmentationParams};
-use preshape::sim::Scene;
-use preshape::sim::Solid;
-use preshape::sim::{capture, default_camera_views, CameraConfig};
-use preshape::sim::{default_views, scan, StriperConfig};
+use preshape_core::segmentation::{segment_view, SegmentationParams};
+use preshape_sim::Scene;
+use preshape_sim::Solid;
+use preshape_sim::{capture, default_camera_views, CameraConfig};
+use preshape_sim::{default_views, scan, StriperConfig};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scene = match args.get(1).map(String::as_str) {

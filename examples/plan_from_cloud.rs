@@ -5,8 +5,8 @@
 //! `cargo run --release --example plan_from_cloud`
 
 use nalgebra::Isometry3;
-use preshape::sim::{default_views, scan_views, Scene, Solid, StriperConfig};
-use preshape::{plan, segment_views, PlannerConfig, SegmentationParams, ViewInput};
+use preshape_core::{plan, segment_views, PlannerConfig, SegmentationParams, ViewInput};
+use preshape_sim::{default_views, scan_views, Scene, Solid, StriperConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Range data: points [x, y, z] in each sensor's frame (metres, NaN for no return), row by

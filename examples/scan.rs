@@ -1,10 +1,10 @@
 //! Scans a scene from the two default striper views and prints what segmentation finds in each,
 //! for inspecting segmentation by eye: `cargo run --release --example scan [cuboid|prism|mug|…]`.
 use nalgebra::Isometry3;
-use preshape::segmentation::{segment_view, SegmentationParams, ViewInput};
-use preshape::sim::Scene;
-use preshape::sim::Solid;
-use preshape::sim::{default_views, scan, StriperConfig};
+use preshape_core::segmentation::{segment_view, SegmentationParams, ViewInput};
+use preshape_sim::Scene;
+use preshape_sim::Solid;
+use preshape_sim::{default_views, scan, StriperConfig};
 use std::collections::BTreeMap;
 fn main() {
     let arg = std::env::args().nth(1).unwrap_or("cuboid".into());
@@ -39,7 +39,7 @@ fn main() {
         "cuboid" => Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity()),
         m => {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes");
-            let raw = preshape::sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
+            let raw = preshape_sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
             Scene::from_mesh(m, &raw, &nalgebra::UnitQuaternion::identity(), 0.3)
         }
     };
@@ -77,8 +77,8 @@ fn main() {
                 }
             }
             let kind = match &p.surface {
-                preshape::surface::Surface::Plane(_) => "plane".to_string(),
-                preshape::surface::Surface::Quadric {
+                preshape_core::surface::Surface::Plane(_) => "plane".to_string(),
+                preshape_core::surface::Surface::Quadric {
                     class,
                     radius,
                     convex,

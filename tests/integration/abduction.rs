@@ -8,10 +8,10 @@
 use crate::common::{digit_points, lp_min_friction, planar};
 use crate::validity::{plan_on, violations};
 use nalgebra::Isometry3;
-use preshape::details::planner::{plan, PlannedGrasp};
-use preshape::geometry::{P3, V3};
-use preshape::sim::{table_patch, Face, Scene, Solid};
-use preshape::{HandModel, PlannerConfig, PlannerParams};
+use preshape_core::geometry::{P3, V3};
+use preshape_core::planning::planner::{plan, PlannedGrasp};
+use preshape_core::{HandModel, PlannerConfig, PlannerParams};
+use preshape_sim::{table_patch, Face, Scene, Solid};
 use std::collections::BTreeSet;
 
 /// Signed distance from `p`, projected into the face's plane, to the face polygon's nearest edge
@@ -133,14 +133,16 @@ fn polyhedron_two_feature_sets_beyond_the_papers_one_each_grasp_valid() {
     let failed = with
         .attempts
         .iter()
-        .find(|a| a.set.thumb == 5 && a.set.fingers == [2] && a.strategy == preshape::Strategy::P1)
+        .find(|a| {
+            a.set.thumb == 5 && a.set.fingers == [2] && a.strategy == preshape_core::Strategy::P1
+        })
         .unwrap();
     match &failed.result {
-        Err(preshape::details::failure::Failure::AtNoAbduction { normal, tried }) => {
+        Err(preshape_core::planning::failure::Failure::AtNoAbduction { normal, tried }) => {
             assert!(*tried >= 5, "{tried}");
             assert!(matches!(
                 **normal,
-                preshape::details::failure::Failure::NoFeasibleFit { .. }
+                preshape_core::planning::failure::Failure::NoFeasibleFit { .. }
             ));
             let text = failed.result.as_ref().unwrap_err().to_string();
             assert!(

@@ -6,9 +6,9 @@ use crate::camera::two_cameras;
 use crate::curved::vertical_side;
 use crate::validity::{surface_samples, triangles, violations};
 use nalgebra::{Isometry3, Vector3};
-use preshape::segmentation::{segment_views, SegmentationParams, ViewInput};
-use preshape::sim::{capture, CameraConfig, RangeScan, Scene, Solid};
-use preshape::{obstacles_of, plan_among, Plan, PlannerConfig};
+use preshape_core::segmentation::{segment_views, SegmentationParams, ViewInput};
+use preshape_core::{obstacles_of, plan_among, Plan, PlannerConfig};
+use preshape_sim::{capture, CameraConfig, RangeScan, Scene, Solid};
 
 /// `scene` seen by a camera at each of `poses`.
 fn captured(scene: &Scene, poses: &[Isometry3<f64>]) -> Vec<RangeScan> {
@@ -36,7 +36,7 @@ fn with_sides(n: usize) -> PlannerConfig {
 }
 
 /// z_palm, the direction the palm moves.
-fn approach(g: &preshape::PlannedGrasp) -> Vector3<f64> {
+fn approach(g: &preshape_core::PlannedGrasp) -> Vector3<f64> {
     g.wrist_pose.rotation * Vector3::z()
 }
 
@@ -272,8 +272,8 @@ fn markers_show_the_aperture_plane_and_the_approach() {
     let cfg = with_sides(4);
     let plan = plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
     let best = &plan.grasps[0];
-    let header = preshape::ros::msgs::std_msgs::msg::Header::default();
-    let m = preshape::ros::convert::markers(&plan, &patches, &cfg.hand, &header);
+    let header = preshape_ros::wire::msgs::std_msgs::msg::Header::default();
+    let m = preshape_ros::wire::convert::markers(&plan, &patches, &cfg.hand, &header);
     let find = |ns: &str| m.markers.iter().find(|k| k.ns == ns).unwrap();
     let plane = find("aperture_plane");
     let q = &plane.pose.orientation;
@@ -289,7 +289,7 @@ fn markers_show_the_aperture_plane_and_the_approach() {
     assert!((Vector3::new(b.x, b.y, b.z) - w).norm() < 1e-9);
     assert!(along.z.abs() < 1e-9, "the best grasp here is a side grasp");
     // The message's aperture plane: normal z_palm, through the mean of its contacts.
-    let msg = preshape::ros::convert::planned_grasp(best, &header);
+    let msg = preshape_ros::wire::convert::planned_grasp(best, &header);
     let [a, b, c, d] = msg.aperture_plane.coef;
     let n = Vector3::new(a, b, c);
     assert!((n - approach(best)).norm() < 1e-9);
@@ -311,18 +311,18 @@ fn markers_show_the_aperture_plane_and_the_approach() {
 /// views give grasps that approach from behind: the wall is what stops them.
 #[test]
 fn against_a_wall_grasps_approach_only_from_the_free_sides() {
-    use preshape::geometry::P3;
-    use preshape::objects::{self, ObjectParams};
-    use preshape::plan_objects;
+    use preshape_core::geometry::P3;
+    use preshape_core::objects::{self, ObjectParams};
+    use preshape_core::plan_objects;
     let wall_y = 0.023;
     let room = Vector3::new(0.0, -1.0, 0.0);
-    let cameras = [225f64, 315.0].map(|az| preshape::sim::camera_view_from(az.to_radians()));
+    let cameras = [225f64, 315.0].map(|az| preshape_sim::camera_view_from(az.to_radians()));
     let cfg = with_sides(4);
     let run = |scene: &Scene| {
         let scans = captured(scene, &cameras);
         let views: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
         let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
-        let measured = preshape::obstacle_points(&views, &segs);
+        let measured = preshape_core::obstacle_points(&views, &segs);
         let obstacles = obstacles_of(&views, &segs);
         let mut patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
         let found = objects::find(&measured, &mut patches, &ObjectParams::default());

@@ -1,13 +1,13 @@
 //! Bags: the shipped recordings replay, bad input is reported with reasons, and topics the
 //! planner does not use pass through untouched.
 
-use preshape::bag::BagMessage;
-use preshape::bag::ReplayOptions;
-use preshape::bag::{self, BagWriter};
-use preshape::ros::msgs::builtin_interfaces::msg::Time;
-use preshape::ros::msgs::std_msgs::msg::{ColorRGBA, Header};
-use preshape::segmentation::SegmentationParams;
-use preshape::PlannerConfig;
+use preshape_core::segmentation::SegmentationParams;
+use preshape_core::PlannerConfig;
+use preshape_ros::bag::BagMessage;
+use preshape_ros::bag::{self, BagWriter};
+use preshape_ros::session::ReplayOptions;
+use preshape_ros::wire::msgs::builtin_interfaces::msg::Time;
+use preshape_ros::wire::msgs::std_msgs::msg::{ColorRGBA, Header};
 use std::path::{Path, PathBuf};
 
 fn shipped(name: &str) -> PathBuf {
@@ -27,9 +27,9 @@ type FileBag = BagWriter<std::io::BufWriter<std::fs::File>>;
 fn replay_defaults<M: std::borrow::Borrow<BagMessage>>(
     msgs: impl IntoIterator<Item = Result<M, bag::BagError>>,
     out: Option<&mut FileBag>,
-    on_pair: impl FnMut(&preshape::ros::PairOutput, u64),
-) -> Result<preshape::bag::ReplayStats, bag::BagError> {
-    preshape::bag::replay_stream(
+    on_pair: impl FnMut(&preshape_ros::session::PairOutput, u64),
+) -> Result<preshape_ros::session::ReplayStats, bag::BagError> {
+    preshape_ros::session::replay_stream(
         msgs,
         &ReplayOptions::default(),
         &PlannerConfig::default(),
@@ -99,7 +99,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     let zero = crate::common::zero_rotation_tf("world", "nowhere", Time::from_secs(0.5));
     w.write("/tf", 1, &zero).unwrap();
     let pts = vec![[0.0f32, 0.0, 0.3]; 16];
-    let stray = preshape::ros::pointcloud::build(
+    let stray = preshape_ros::wire::pointcloud::build(
         Header {
             stamp: Time::from_secs(1.0),
             frame_id: "nowhere".into(),
@@ -160,7 +160,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
         .find(|m| m.topic == "/unrelated/color")
         .unwrap();
     assert_eq!(
-        preshape::ros::msgs::decode::<ColorRGBA>(&carried.data).unwrap(),
+        preshape_ros::wire::msgs::decode::<ColorRGBA>(&carried.data).unwrap(),
         chatter
     );
     assert_eq!(carried.schema_name, "std_msgs/msg/ColorRGBA");
@@ -293,19 +293,19 @@ fn a_bag_cut_off_mid_run_is_recovered_with_a_summary() {
     let cut = dir.join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
     assert_eq!(
-        preshape::bag::BagReader::open(&cut)
+        preshape_ros::bag::BagReader::open(&cut)
             .unwrap()
             .message_count(),
         None
     );
     let out = dir.join("recovered.mcap");
-    let r = preshape::bag::recover(&cut, &out).unwrap();
+    let r = preshape_ros::bag::recover(&cut, &out).unwrap();
     assert!(r.stopped.is_some() && r.messages > 0, "{r:?}");
     // The new bag has a summary (what seeking readers need) counting exactly the whole
     // messages, and they are the original's first ones, byte for byte.
-    let rec = preshape::bag::BagReader::open(&out).unwrap();
+    let rec = preshape_ros::bag::BagReader::open(&out).unwrap();
     assert_eq!(rec.message_count(), Some(r.messages as u64));
-    let original = preshape::bag::read(&shipped).unwrap();
+    let original = preshape_ros::bag::read(&shipped).unwrap();
     let got: Vec<_> = rec.messages().map(Result::unwrap).collect();
     assert_eq!(got.len(), r.messages);
     assert!(r.messages < original.len());
@@ -317,8 +317,8 @@ fn a_bag_cut_off_mid_run_is_recovered_with_a_summary() {
     }
     // Onto itself: refused, the input kept.
     assert!(matches!(
-        preshape::bag::recover(&cut, &cut),
-        Err(preshape::bag::BagError::SameFile { .. })
+        preshape_ros::bag::recover(&cut, &cut),
+        Err(preshape_ros::bag::BagError::SameFile { .. })
     ));
     assert_eq!(std::fs::read(&cut).unwrap().len(), bytes.len() * 6 / 10);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -4,14 +4,14 @@
 
 use crate::validity::{surface_samples, triangles, violations};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use preshape::eval::{angle_between, compare};
-use preshape::geometry::P3;
-use preshape::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
-use preshape::sim::{
+use preshape_core::geometry::P3;
+use preshape_core::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
+use preshape_core::{obstacles_of, plan_among, PlannerConfig};
+use preshape_sim::eval::{angle_between, compare};
+use preshape_sim::{
     camera_view_from, capture, default_camera_views, CameraConfig, FaceTruth, RangeScan, Scene,
     Solid,
 };
-use preshape::{obstacles_of, plan_among, PlannerConfig};
 use std::collections::HashMap;
 
 fn yaw(deg: f64) -> Isometry3<f64> {
@@ -250,14 +250,14 @@ fn replay_camera_bag_with(
     name: &str,
     scene: &Scene,
     cfg: &PlannerConfig,
-    mut each: impl FnMut(&preshape::ros::PairOutput),
+    mut each: impl FnMut(&preshape_ros::session::PairOutput),
 ) -> (Vec<usize>, Vec<String>) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("bags")
         .join(name);
-    let reader = preshape::bag::BagReader::open(&path).unwrap();
-    let opts = preshape::bag::ReplayOptions {
-        session: preshape::ros::session::SessionConfig {
+    let reader = preshape_ros::bag::BagReader::open(&path).unwrap();
+    let opts = preshape_ros::session::ReplayOptions {
+        session: preshape_ros::session::SessionConfig {
             cloud_topics: reader.cloud_topics().unwrap(),
             ..Default::default()
         },
@@ -266,12 +266,12 @@ fn replay_camera_bag_with(
     let tris = triangles(scene);
     let surface = surface_samples(&tris);
     let (mut per_pair, mut bad) = (Vec::new(), Vec::new());
-    let stats = preshape::bag::replay_stream(
+    let stats = preshape_ros::session::replay_stream(
         reader.messages(),
         &opts,
         cfg,
         &SegmentationParams::default(),
-        None::<&mut preshape::bag::BagWriter<std::io::Cursor<Vec<u8>>>>,
+        None::<&mut preshape_ros::bag::BagWriter<std::io::Cursor<Vec<u8>>>>,
         |r, _| {
             each(r);
             per_pair.push(r.plan.grasps.len());
@@ -359,8 +359,8 @@ fn one_camera_plans_valid_grasps_on_a_box_with_its_hidden_sides_inferred() {
         let views = [s.view_input()];
         let segs = segment_views(&views, &params).unwrap();
         let mut patches: Vec<_> = segs.iter().flat_map(|s| s.patches.clone()).collect();
-        let measured = preshape::obstacle_points(&views, &segs);
-        let found = preshape::objects::find(&measured, &mut patches, &cfg.objects);
+        let measured = preshape_core::obstacle_points(&views, &segs);
+        let found = preshape_core::objects::find(&measured, &mut patches, &cfg.objects);
         assert_eq!(found.len(), 1, "azimuth {az}");
         let inferred: Vec<_> = patches.iter().filter(|p| p.inferred).collect();
         assert!(!inferred.is_empty(), "azimuth {az}: no side inferred");
@@ -377,8 +377,8 @@ fn one_camera_plans_valid_grasps_on_a_box_with_its_hidden_sides_inferred() {
             );
             assert!(found[0].patches.contains(&p.id));
         }
-        let obstacles = preshape::Obstacles::new(measured);
-        let plan = preshape::plan_objects(
+        let obstacles = preshape_core::Obstacles::new(measured);
+        let plan = preshape_core::plan_objects(
             &patches,
             &found,
             Some(&obstacles),
@@ -419,8 +419,8 @@ fn hidden_sides_are_inferred_for_boxes_only() {
             let views = [s.view_input()];
             let segs = segment_views(&views, &params).unwrap();
             let mut patches: Vec<_> = segs.iter().flat_map(|s| s.patches.clone()).collect();
-            let measured = preshape::obstacle_points(&views, &segs);
-            preshape::objects::find(&measured, &mut patches, &cfg.objects);
+            let measured = preshape_core::obstacle_points(&views, &segs);
+            preshape_core::objects::find(&measured, &mut patches, &cfg.objects);
             let n = patches.iter().filter(|p| p.inferred).count();
             assert_eq!(n, 0, "{} at {az}°: {n} sides inferred", scene.name);
         }

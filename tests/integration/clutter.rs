@@ -6,13 +6,13 @@ use crate::camera::two_cameras;
 use crate::common::triangle_distance;
 use crate::curved::vertical_side;
 use crate::validity::{surface_samples, triangles, violations};
-use preshape::geometry::{P3, V3};
-use preshape::objects::{self, ObjectParams, SceneObject, Selection};
-use preshape::segmentation::{segment_views, SegmentationParams, ViewInput, ViewSegmentation};
-use preshape::sim::{capture, CameraConfig, RangeScan, Scene};
-use preshape::{
+use preshape_core::geometry::{P3, V3};
+use preshape_core::objects::{self, ObjectParams, SceneObject, Selection};
+use preshape_core::segmentation::{segment_views, SegmentationParams, ViewInput, ViewSegmentation};
+use preshape_core::{
     obstacle_points, plan_objects, Obstacles, PlannedGrasp, PlannerConfig, SurfacePatch,
 };
+use preshape_sim::{capture, CameraConfig, RangeScan, Scene};
 use std::collections::HashMap;
 
 /// `Scene::cluttered_table`'s layout: the cuboid at (−D, D), the prism at the origin and the
@@ -157,11 +157,11 @@ fn nearest_true_object(c: &P3) -> u32 {
 #[test]
 fn the_shipped_cluttered_bag_replays_with_valid_grasps_on_every_object() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/camera_clutter.mcap");
-    let reader = preshape::bag::BagReader::open(&path).unwrap();
+    let reader = preshape_ros::bag::BagReader::open(&path).unwrap();
     let topics = reader.cloud_topics().unwrap();
     assert_eq!(topics, ["/camera_a/depth/points", "/camera_b/depth/points"]);
-    let opts = preshape::bag::ReplayOptions {
-        session: preshape::ros::session::SessionConfig {
+    let opts = preshape_ros::session::ReplayOptions {
+        session: preshape_ros::session::SessionConfig {
             cloud_topics: topics,
             ..Default::default()
         },
@@ -170,12 +170,12 @@ fn the_shipped_cluttered_bag_replays_with_valid_grasps_on_every_object() {
     let scene = Scene::cluttered_table();
     let check = Checks::new(&scene);
     let (mut per_pair, mut bad) = (Vec::new(), Vec::new());
-    let stats = preshape::bag::replay_stream(
+    let stats = preshape_ros::session::replay_stream(
         reader.messages(),
         &opts,
         &PlannerConfig::default(),
         &SegmentationParams::default(),
-        None::<&mut preshape::bag::BagWriter<std::io::Cursor<Vec<u8>>>>,
+        None::<&mut preshape_ros::bag::BagWriter<std::io::Cursor<Vec<u8>>>>,
         |r, _| {
             let plan = &r.plan;
             let truth: HashMap<u32, u32> = plan
@@ -418,7 +418,7 @@ fn boxes_one_behind_the_other_stay_two_objects() {
     };
     let cuboid = || {
         Scene::from_solid(
-            &preshape::sim::Solid::cuboid(0.040, 0.060, 0.080),
+            &preshape_sim::Solid::cuboid(0.040, 0.060, 0.080),
             &nalgebra::Isometry3::identity(),
         )
     };

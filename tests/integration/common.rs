@@ -2,8 +2,8 @@
 //! (microlp), and forward kinematics written from DESIGN.md §2 alone.
 
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
-use preshape::details::quality::PlanarContact;
-use preshape::geometry::{P3, V2, V3};
+use preshape_core::geometry::{P3, V2, V3};
+use preshape_core::planning::quality::PlanarContact;
 
 /// Feasibility of frictional equilibrium at μ, as a linear programme.
 pub fn feasible(contacts: &[PlanarContact], mu: f64) -> bool {
@@ -121,7 +121,7 @@ pub fn triangle_distance(p: &P3, a: &P3, b: &P3, c: &P3) -> f64 {
 pub fn planar(point: &P3, outward: &V3) -> PlanarContact {
     let push = V2::new(-outward.x, -outward.y).normalize();
     PlanarContact {
-        point: preshape::geometry::P2::new(point.x, point.y),
+        point: preshape_core::geometry::P2::new(point.x, point.y),
         push,
     }
 }
@@ -131,12 +131,12 @@ pub fn planar(point: &P3, outward: &V3) -> PlanarContact {
 pub fn zero_rotation_tf(
     parent: &str,
     child: &str,
-    stamp: preshape::ros::msgs::builtin_interfaces::msg::Time,
-) -> preshape::ros::msgs::tf2_msgs::msg::TFMessage {
-    use preshape::ros::msgs::geometry_msgs::msg::{Quaternion, Transform, TransformStamped};
-    preshape::ros::msgs::tf2_msgs::msg::TFMessage {
+    stamp: preshape_ros::wire::msgs::builtin_interfaces::msg::Time,
+) -> preshape_ros::wire::msgs::tf2_msgs::msg::TFMessage {
+    use preshape_ros::wire::msgs::geometry_msgs::msg::{Quaternion, Transform, TransformStamped};
+    preshape_ros::wire::msgs::tf2_msgs::msg::TFMessage {
         transforms: vec![TransformStamped {
-            header: preshape::ros::msgs::std_msgs::msg::Header {
+            header: preshape_ros::wire::msgs::std_msgs::msg::Header {
                 stamp,
                 frame_id: parent.into(),
             },

@@ -6,10 +6,10 @@
 use crate::common::{lp_min_friction, planar};
 use crate::validity::{collision_violations, plan_on, surface_samples, triangles};
 use nalgebra::Vector3;
-use preshape::geometry::{P2, P3, V3};
-use preshape::hand::Strategy;
-use preshape::sim::{Scene, Solid};
-use preshape::{PlannedGrasp, PlannerConfig};
+use preshape_core::geometry::{P2, P3, V3};
+use preshape_core::hand::Strategy;
+use preshape_core::{PlannedGrasp, PlannerConfig};
+use preshape_sim::{Scene, Solid};
 use std::path::Path;
 
 const MM: f64 = 1e-3;
@@ -213,7 +213,7 @@ fn a_sphere_and_a_lying_cylinder_get_valid_grasps() {
 
 #[test]
 fn a_bottle_is_grasped_on_its_body_and_a_frustum_on_its_side() {
-    let bottle = Scene::revolution("bottle", &preshape::sim::BOTTLE, 128, Vector3::zeros());
+    let bottle = Scene::revolution("bottle", &preshape_sim::BOTTLE, 128, Vector3::zeros());
     let body = vertical_side(0.0, 0.0, 0.030, 0.0, 0.060);
     let grasps = plan(&bottle);
     println!("bottle: {}", summary(&grasps));
@@ -233,8 +233,8 @@ fn a_bottle_is_grasped_on_its_body_and_a_frustum_on_its_side() {
     assert!(bad.is_empty(), "{bad:#?}");
 
     // r 35 → 25 mm over 70 mm: the side's normal 8.1° above horizontal, inside the tilt limit.
-    let [_, (r0, _), (r1, h), _] = preshape::sim::FRUSTUM;
-    let frustum = Scene::revolution("frustum", &preshape::sim::FRUSTUM, 128, Vector3::zeros());
+    let [_, (r0, _), (r1, h), _] = preshape_sim::FRUSTUM;
+    let frustum = Scene::revolution("frustum", &preshape_sim::FRUSTUM, 128, Vector3::zeros());
     let slope = (r0 - r1) / h;
     let cone = Truth {
         surface: Box::new(move |p| {
@@ -255,7 +255,7 @@ fn a_bottle_is_grasped_on_its_body_and_a_frustum_on_its_side() {
 #[test]
 fn the_mug_is_grasped_on_its_body_clear_of_its_handle() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes");
-    let raw = preshape::sim::load_obj(&dir.join("mug.obj")).unwrap();
+    let raw = preshape_sim::load_obj(&dir.join("mug.obj")).unwrap();
     let yaw = 20f64.to_radians();
     let scene = Scene::from_mesh("mug", &raw, &nalgebra::UnitQuaternion::identity(), yaw);
     // The body, as stored: a cylinder of r 41 mm about z from 2 to 97 mm; its handle towards
@@ -316,8 +316,8 @@ fn mixed_sets_grasp_a_flat_face_against_a_curved_one() {
 }
 
 /// A vertical cylinder's half facing `side` (±1 along x) as an exact patch: r 30 mm, 0..80 mm.
-fn exact_half(id: u32, side: f64, coefficients: [f64; 10]) -> preshape::SurfacePatch {
-    use preshape::surface::{QuadricClass, Surface};
+fn exact_half(id: u32, side: f64, coefficients: [f64; 10]) -> preshape_core::SurfacePatch {
+    use preshape_core::surface::{QuadricClass, Surface};
     let (r, h) = (0.030, 0.080);
     let arc = |k: usize, z: f64| {
         let a = (k as f64 / 16.0 - 0.5) * std::f64::consts::PI;
@@ -325,7 +325,7 @@ fn exact_half(id: u32, side: f64, coefficients: [f64; 10]) -> preshape::SurfaceP
     };
     let mut boundary: Vec<P3> = (0..=16).map(|k| arc(k, 0.0)).collect();
     boundary.extend((0..=16).rev().map(|k| arc(k, h)));
-    preshape::SurfacePatch {
+    preshape_core::SurfacePatch {
         id,
         view: 0,
         surface: Surface::Quadric {
@@ -352,10 +352,10 @@ fn on_an_exact_cylinder_every_digit_meets_the_curve_normally() {
     let patches = vec![
         exact_half(1, -1.0, cyl),
         exact_half(2, 1.0, cyl),
-        preshape::sim::table_patch(3, 0.3),
+        preshape_sim::table_patch(3, 0.3),
     ];
     let cfg = PlannerConfig::default();
-    let plan = preshape::plan(&patches, &cfg.hand, &cfg.planner).unwrap();
+    let plan = preshape_core::plan(&patches, &cfg.hand, &cfg.planner).unwrap();
     assert_eq!(plan.grasps.len(), 4, "{:#?}", plan.attempts);
     for g in &plan.grasps {
         for (k, c) in g.contacts.iter().enumerate() {
@@ -394,7 +394,7 @@ fn on_an_exact_cylinder_every_digit_meets_the_curve_normally() {
         [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.0009],
     );
     bad[0] = exact_half(1, -1.0, [f64::NAN; 10]);
-    let plan = preshape::plan(&bad, &cfg.hand, &cfg.planner).unwrap();
+    let plan = preshape_core::plan(&bad, &cfg.hand, &cfg.planner).unwrap();
     assert!(plan.grasps.is_empty());
     let verdicts: Vec<String> = plan.features.iter().map(|(_, v)| v.to_string()).collect();
     assert!(verdicts[0].contains("not finite"), "{verdicts:?}");

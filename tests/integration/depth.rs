@@ -5,10 +5,10 @@
 //! every visible face of the box is a patch.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use preshape::ros::depth;
-use preshape::ros::msgs::builtin_interfaces::msg::Time;
-use preshape::ros::msgs::sensor_msgs::msg::{CameraInfo, Image, PointCloud2};
-use preshape::ros::msgs::std_msgs::msg::Header;
+use preshape_ros::wire::depth;
+use preshape_ros::wire::msgs::builtin_interfaces::msg::Time;
+use preshape_ros::wire::msgs::sensor_msgs::msg::{CameraInfo, Image, PointCloud2};
+use preshape_ros::wire::msgs::std_msgs::msg::Header;
 
 pub const W: u32 = 320;
 pub const H: u32 = 240;
@@ -113,8 +113,8 @@ fn xyz(c: &PointCloud2, i: usize) -> [f32; 3] {
 #[test]
 fn a_depth_image_gives_the_cameras_points_and_the_same_patches() {
     let poses = [
-        preshape::sim::view_from(225f64.to_radians()),
-        preshape::sim::view_from(45f64.to_radians()),
+        preshape_sim::view_from(225f64.to_radians()),
+        preshape_sim::view_from(45f64.to_radians()),
     ];
     let mut from_depth = Vec::new();
     let mut from_hits = Vec::new();
@@ -137,7 +137,7 @@ fn a_depth_image_gives_the_cameras_points_and_the_same_patches() {
         }
         assert!(valid > 40_000, "{valid} returns");
         from_depth.push((c, *pose));
-        let hit_cloud = preshape::ros::pointcloud::build(
+        let hit_cloud = preshape_ros::wire::pointcloud::build(
             image.header.clone(),
             W as usize,
             H as usize,
@@ -148,7 +148,7 @@ fn a_depth_image_gives_the_cameras_points_and_the_same_patches() {
     }
     let plan = |clouds: &[(PointCloud2, Isometry3<f64>)]| {
         let pair: Vec<_> = clouds.iter().map(|(c, p)| (c, *p)).collect();
-        preshape::ros::plan_pair(
+        preshape_ros::session::plan_pair(
             &pair,
             "world",
             &Default::default(),
@@ -158,7 +158,7 @@ fn a_depth_image_gives_the_cameras_points_and_the_same_patches() {
         .unwrap()
     };
     let (a, b) = (plan(&from_depth), plan(&from_hits));
-    let normals = |o: &preshape::ros::PairOutput| -> Vec<(Vector3<f64>, f64)> {
+    let normals = |o: &preshape_ros::session::PairOutput| -> Vec<(Vector3<f64>, f64)> {
         o.grasp_plan
             .patches
             .iter()
@@ -197,20 +197,20 @@ fn a_depth_image_gives_the_cameras_points_and_the_same_patches() {
 /// the same clouds give in-process, from the cameras' frames.
 #[test]
 fn the_node_plans_from_depth_images_and_camera_infos() {
-    use preshape::ros::msgs::geometry_msgs::msg::{
+    use preshape_ros::wire::msgs::geometry_msgs::msg::{
         Quaternion, Transform, TransformStamped, Vector3 as V3,
     };
-    use preshape::ros::msgs::tf2_msgs::msg::TFMessage;
+    use preshape_ros::wire::msgs::tf2_msgs::msg::TFMessage;
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
     let bag = dir.join("depth-cameras.mcap");
     let poses = [
-        preshape::sim::view_from(225f64.to_radians()),
-        preshape::sim::view_from(45f64.to_radians()),
+        preshape_sim::view_from(225f64.to_radians()),
+        preshape_sim::view_from(45f64.to_radians()),
     ];
     let sec = 1_700_000_000;
     let stamp = Time { sec, nanosec: 0 };
     let ns = sec as u64 * 1_000_000_000;
-    let mut w = preshape::bag::BagWriter::create(&bag).unwrap();
+    let mut w = preshape_ros::bag::BagWriter::create(&bag).unwrap();
     let tf = TFMessage {
         transforms: poses
             .iter()
@@ -253,7 +253,7 @@ fn the_node_plans_from_depth_images_and_camera_infos() {
     }
     w.finish().unwrap();
     let pair: Vec<_> = clouds.iter().map(|(c, p)| (c, *p)).collect();
-    let expected = preshape::ros::plan_pair(
+    let expected = preshape_ros::session::plan_pair(
         &pair,
         "world",
         &Default::default(),

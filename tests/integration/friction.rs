@@ -2,8 +2,8 @@
 //! (bisection on μ with a feasibility LP from microlp).
 
 use crate::common::lp_min_friction;
-use preshape::details::quality::{min_friction, PlanarContact};
-use preshape::geometry::{P2, V2};
+use preshape_core::geometry::{P2, V2};
+use preshape_core::planning::quality::{min_friction, PlanarContact};
 
 fn c(x: f64, y: f64, nx: f64, ny: f64) -> PlanarContact {
     PlanarContact {

@@ -128,19 +128,19 @@ fn a_few_points_spread_wide_are_refused_by_the_grid_bound() {
     let pts: Vec<[f32; 3]> = (0..49)
         .map(|k| [(k % 7) as f32 * 0.66, (k / 7) as f32 * 0.66, 0.5])
         .collect();
-    let view = preshape::ViewInput {
+    let view = preshape_core::ViewInput {
         view: 0,
         width: pts.len(),
         height: 1,
         points: &pts,
         sensor_pose: nalgebra::Isometry3::identity(),
     };
-    let err =
-        preshape::segment_view(&view, 1, &preshape::SegmentationParams::default()).unwrap_err();
+    let err = preshape_core::segment_view(&view, 1, &preshape_core::SegmentationParams::default())
+        .unwrap_err();
     assert!(
         matches!(
             err,
-            preshape::SegmentationError::TooLarge { points: 49, .. }
+            preshape_core::SegmentationError::TooLarge { points: 49, .. }
         ),
         "{err}"
     );

@@ -1,7 +1,7 @@
 //! Forward kinematics and strategy preshapes against fingertip positions computed by hand.
 
-use preshape::hand::{aperture, Strategy};
-use preshape::hand::{Digit, DigitJoints, HandModel};
+use preshape_core::hand::{aperture, Strategy};
+use preshape_core::hand::{Digit, DigitJoints, HandModel};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 fn close(a: [f64; 3], b: [f64; 3], tol: f64) {
@@ -99,7 +99,7 @@ fn closure_moves_fingertips_inward_and_distal_links_start_vertical() {
 #[test]
 fn the_urdf_is_the_hand_model() {
     use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
-    use preshape::hand::JOINT_NAMES;
+    use preshape_core::hand::JOINT_NAMES;
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_preshape"))
         .arg("urdf")
         .output()
@@ -196,20 +196,20 @@ fn the_urdf_is_the_hand_model() {
     // URDF's chain at its grasp_posture's last point, placed at its grasp_pose, puts each
     // fingertip on the end of the GraspPlan's path for that digit, a fingertip radius from a
     // tip contact; at its pre_grasp_posture, on the path's start.
-    let msgs = preshape::bag::read(std::path::Path::new(concat!(
+    let msgs = preshape_ros::bag::read(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/bags/cuboid.mcap"
     )))
     .unwrap();
     let mut checked = 0;
-    preshape::bag::replay::<std::io::Cursor<Vec<u8>>>(
+    preshape_ros::session::replay::<std::io::Cursor<Vec<u8>>>(
         &msgs,
         &Default::default(),
         &Default::default(),
         &Default::default(),
         None,
         |out, _| {
-            let list = preshape::ros::moveit::grasp_list(&out.grasp_plan, &Default::default());
+            let list = preshape_ros::wire::moveit::grasp_list(&out.grasp_plan, &Default::default());
             for (g, pg) in list.grasps.iter().zip(&out.grasp_plan.grasps) {
                 assert_eq!(g.id, pg.id);
                 let p = &g.grasp_pose.pose;

@@ -59,9 +59,10 @@ fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
         bag = dir.join("remapped.mcap").display(),
     );
     // The shipped cuboid bag with view a on the remapped topic.
-    let msgs = preshape::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap"))
-        .unwrap();
-    let mut w = preshape::bag::BagWriter::create(&dir.join("remapped.mcap")).unwrap();
+    let msgs =
+        preshape_ros::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap"))
+            .unwrap();
+    let mut w = preshape_ros::bag::BagWriter::create(&dir.join("remapped.mcap")).unwrap();
     for mut m in msgs {
         if m.topic == "/striper/view_a/points" {
             m.topic = "/cam_a/points".into();
@@ -133,15 +134,16 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
     // A malformed cloud first, then the good bag: the node logs the reason and still plans.
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
     let bad_bag = dir.join("bad-first.mcap");
-    let good = preshape::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/prism.mcap"))
-        .unwrap();
-    let mut w = preshape::bag::BagWriter::create(&bad_bag).unwrap();
+    let good =
+        preshape_ros::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/prism.mcap"))
+            .unwrap();
+    let mut w = preshape_ros::bag::BagWriter::create(&bad_bag).unwrap();
     let first_cloud = good
         .iter()
         .find(|m| m.topic == "/striper/view_a/points")
         .unwrap();
-    let mut c: preshape::ros::msgs::sensor_msgs::msg::PointCloud2 =
-        preshape::ros::msgs::decode(&first_cloud.data).unwrap();
+    let mut c: preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2 =
+        preshape_ros::wire::msgs::decode(&first_cloud.data).unwrap();
     c.is_bigendian = true;
     c.header.stamp.sec -= 1;
     w.write(
@@ -184,7 +186,7 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
 
 #[test]
 fn shipped_node_parameter_file_is_valid_and_applies() {
-    let ros = preshape::ros::args::parse(&[
+    let ros = preshape_ros::node::args::parse(&[
         "--ros-args".into(),
         "--params-file".into(),
         concat!(env!("CARGO_MANIFEST_DIR"), "/config/node.yaml").into(),
@@ -192,13 +194,13 @@ fn shipped_node_parameter_file_is_valid_and_applies() {
         "hand.leeway:=0.004".into(),
     ])
     .unwrap();
-    let (name, ns, p) = preshape::ros::configure(&ros, "preshape").unwrap();
+    let (name, ns, p) = preshape_ros::node::configure(&ros, "preshape").unwrap();
     assert_eq!((name.as_str(), ns.as_str()), ("preshape", "/"));
     assert_eq!(p.planning_frame, "world");
     assert_eq!(p.hand.leeway, 0.004);
     assert_eq!(p.hand.fingertip_radius, 0.008);
     assert_eq!(p.segmentation.window, 7);
-    let mut d = preshape::ros::NodeParams::default();
+    let mut d = preshape_ros::node::NodeParams::default();
     d.hand.leeway = 0.004;
     assert_eq!(
         serde_json::to_value(&p).unwrap(),
@@ -215,10 +217,10 @@ fn record_captures_what_play_publishes() {
     // record know every type under msg/.
     let src = dir.join("cuboid-and-pose.mcap");
     {
-        use preshape::ros::msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion};
+        use preshape_ros::wire::msgs::geometry_msgs::msg::{Point, Pose, PoseStamped, Quaternion};
         let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap");
-        let mut w = preshape::bag::BagWriter::create(&src).unwrap();
-        let msgs = preshape::bag::read(&shipped).unwrap();
+        let mut w = preshape_ros::bag::BagWriter::create(&src).unwrap();
+        let msgs = preshape_ros::bag::read(&shipped).unwrap();
         for m in &msgs {
             w.write_raw(m).unwrap();
         }
@@ -251,8 +253,8 @@ fn record_captures_what_play_publishes() {
     );
     let (ok, text) = in_netns(&script);
     assert!(ok && text.contains("record=0"), "{text}");
-    let original = preshape::bag::read(&src).unwrap();
-    let recorded = preshape::bag::read(&rec).unwrap();
+    let original = preshape_ros::bag::read(&src).unwrap();
+    let recorded = preshape_ros::bag::read(&rec).unwrap();
     assert_eq!(recorded.len(), original.len(), "{text}");
     // Every message arrives with the same content, and the schemas are the ones rosbag2 writes.
     for m in &original {
@@ -299,21 +301,22 @@ fn a_far_future_pair_and_time_going_back_do_not_blind_the_node() {
     // back 2 s, which clears the pairing state). Every one of the six good pairs is planned.
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
     let bag = dir.join("time-jumps.mcap");
-    let good = preshape::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/prism.mcap"))
-        .unwrap();
-    let clouds: Vec<&preshape::bag::BagMessage> = good
+    let good =
+        preshape_ros::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/prism.mcap"))
+            .unwrap();
+    let clouds: Vec<&preshape_ros::bag::BagMessage> = good
         .iter()
         .filter(|m| m.topic.ends_with("/points"))
         .collect();
     let t0 = clouds[0].log_time;
     let span = clouds.last().unwrap().log_time - t0;
-    let mut w = preshape::bag::BagWriter::create(&bag).unwrap();
+    let mut w = preshape_ros::bag::BagWriter::create(&bag).unwrap();
     for m in good.iter().filter(|m| m.topic == "/tf_static") {
         w.write_raw(m).unwrap();
     }
     for m in &clouds[..2] {
-        let mut c: preshape::ros::msgs::sensor_msgs::msg::PointCloud2 =
-            preshape::ros::msgs::decode(&m.data).unwrap();
+        let mut c: preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2 =
+            preshape_ros::wire::msgs::decode(&m.data).unwrap();
         c.header.stamp.sec = i32::MAX;
         w.write(&m.topic, t0 - 500_000_000, &c).unwrap();
     }
@@ -384,7 +387,7 @@ fn the_best_grasp_is_published_as_joint_states_and_a_tf_frame_when_asked() {
         .iter()
         .map(|n| n.as_str().unwrap())
         .collect();
-    assert_eq!(names, preshape::hand::JOINT_NAMES.to_vec());
+    assert_eq!(names, preshape_core::hand::JOINT_NAMES.to_vec());
     let want = best["pre_grasp_posture"]["points"][0]["positions"]
         .as_sequence()
         .unwrap();

@@ -6,17 +6,17 @@
 
 use crate::common::{digit_points, lp_min_friction, planar, segment_distance, triangle_distance};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
-use preshape::details::failure::Failure;
-use preshape::geometry::{P3, V3};
-use preshape::ros::msgs::builtin_interfaces::msg::Time;
-use preshape::ros::msgs::preshape_msgs::msg::{GraspPlan, PlannedGrasp as GraspMsg};
-use preshape::ros::msgs::std_msgs::msg::Header;
-use preshape::ros::{plan_pair, PairOutput};
-use preshape::segmentation::SegmentationParams;
-use preshape::sim::Solid;
-use preshape::sim::{scan_views, view_from, StriperConfig};
-use preshape::sim::{Scene, TABLE_LABEL};
-use preshape::{Digit, PlannerConfig, Strategy};
+use preshape_core::geometry::{P3, V3};
+use preshape_core::planning::failure::Failure;
+use preshape_core::segmentation::SegmentationParams;
+use preshape_core::{Digit, PlannerConfig, Strategy};
+use preshape_ros::session::{plan_pair, PairOutput};
+use preshape_ros::wire::msgs::builtin_interfaces::msg::Time;
+use preshape_ros::wire::msgs::preshape_msgs::msg::{GraspPlan, PlannedGrasp as GraspMsg};
+use preshape_ros::wire::msgs::std_msgs::msg::Header;
+use preshape_sim::Solid;
+use preshape_sim::{scan_views, view_from, StriperConfig};
+use preshape_sim::{Scene, TABLE_LABEL};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -56,7 +56,9 @@ fn pipeline_with(scene: &Scene, azimuths: &[f64], planner: &PlannerConfig) -> Pa
                 frame_id: format!("striper_view_{}_optical", s.view),
             };
             (
-                preshape::ros::pointcloud::build(header, s.width, s.height, &s.points, &s.labels),
+                preshape_ros::wire::pointcloud::build(
+                    header, s.width, s.height, &s.points, &s.labels,
+                ),
                 s.sensor_pose,
             )
         })
@@ -97,7 +99,7 @@ fn joints(names: &[String], values: &[f64]) -> (f64, [[f64; 3]; 3]) {
     )
 }
 
-fn p3(p: &preshape::ros::msgs::geometry_msgs::msg::Point) -> P3 {
+fn p3(p: &preshape_ros::wire::msgs::geometry_msgs::msg::Point) -> P3 {
     P3::new(p.x, p.y, p.z)
 }
 
@@ -312,7 +314,7 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
         .iter()
         .filter(|g| g.strategy == Strategy::P1)
     {
-        let r = preshape::details::planner::reclose(
+        let r = preshape_core::planning::planner::reclose(
             g,
             Strategy::P2,
             &out.patches,
@@ -411,7 +413,7 @@ fn real_meshes_scanned_give_geometrically_valid_grasps() {
         ("toy_cylinder", 20.0),
         ("mug", 20.0f64),
     ] {
-        let raw = preshape::sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
+        let raw = preshape_sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
         let scene = Scene::from_mesh(m, &raw, &UnitQuaternion::identity(), yaw_deg.to_radians());
         let out = pipeline(&scene, &[225.0, 45.0]);
         let plan = &out.grasp_plan;

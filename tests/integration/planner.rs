@@ -1,14 +1,14 @@
 //! The planner on exactly known geometry: expected values are worked out by hand from the shapes
 //! and the hand's dimensions (DESIGN.md §2), not read back from the code.
 
-use preshape::details::candidates::{candidate_sets, opposes};
-use preshape::details::failure::Failure;
-use preshape::details::planner::{plan, Plan, PlanError, PlannedGrasp};
-use preshape::details::verification::ContactKind;
-use preshape::geometry::{Plane, P3, V3};
-use preshape::sim::{table_patch, Solid};
-use preshape::surface::SurfacePatch;
-use preshape::{Digit, HandModel, PlannerParams, Strategy};
+use preshape_core::geometry::{Plane, P3, V3};
+use preshape_core::planning::candidates::{candidate_sets, opposes};
+use preshape_core::planning::failure::Failure;
+use preshape_core::planning::planner::{plan, Plan, PlanError, PlannedGrasp};
+use preshape_core::planning::verification::ContactKind;
+use preshape_core::surface::SurfacePatch;
+use preshape_core::{Digit, HandModel, PlannerParams, Strategy};
+use preshape_sim::{table_patch, Solid};
 
 const MM: f64 = 1e-3;
 
@@ -327,7 +327,7 @@ fn six_plane_polyhedron_sets_and_strategies() {
     // l3(cos β3 − cos π) ≈ 15 mm, so it never reaches.
     let g = grasp(&plan, Strategy::P1, 4, &[6]);
     assert!(g.contacts[1].travel > 0.018);
-    let r = preshape::details::planner::reclose(
+    let r = preshape_core::planning::planner::reclose(
         g,
         Strategy::P2,
         &patches,
@@ -340,14 +340,14 @@ fn six_plane_polyhedron_sets_and_strategies() {
             Err(Failure::Miss {
                 digit: Digit::Finger1,
                 patch: 6,
-                kind: preshape::details::failure::MissKind::NeverReaches,
+                kind: preshape_core::planning::failure::MissKind::NeverReaches,
                 ..
             })
         ),
         "{r:?}"
     );
     // Its own trajectories from its own preshape reach, of course.
-    let own = preshape::details::planner::reclose(
+    let own = preshape_core::planning::planner::reclose(
         g,
         Strategy::P1,
         &patches,
@@ -366,7 +366,7 @@ fn six_plane_polyhedron_sets_and_strategies() {
         accessible_abduction: false,
         ..Default::default()
     };
-    let valid = preshape::plan(&patches, &HandModel::default(), &margins_only).unwrap();
+    let valid = preshape_core::plan(&patches, &HandModel::default(), &margins_only).unwrap();
     assert_eq!((valid.graspable_sets(1), valid.graspable_sets(2)), (0, 1));
     let faces = solid.faces.clone();
     for g in &plan.grasps {
@@ -455,7 +455,7 @@ fn bad_input_gives_errors_not_panics() {
         ..hand
     };
     assert!(matches!(
-        preshape::plan(&patches, &tiny, &params),
+        preshape_core::plan(&patches, &tiny, &params),
         Err(PlanError::Hand(_))
     ));
     let p = PlannerParams {
@@ -463,7 +463,7 @@ fn bad_input_gives_errors_not_panics() {
         ..params
     };
     assert!(matches!(
-        preshape::plan(&patches, &hand, &p),
+        preshape_core::plan(&patches, &hand, &p),
         Err(PlanError::Param(_))
     ));
 }

@@ -2,14 +2,14 @@
 //! Hoover et al. comparison at T = 0.8.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use preshape::eval::{angle_between, compare};
-use preshape::segmentation::{
+use preshape_core::segmentation::{
     segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput,
 };
-use preshape::sim::Solid;
-use preshape::sim::{default_views, scan, RangeScan, StriperConfig};
-use preshape::sim::{FaceTruth, Scene, TABLE_LABEL};
-use preshape::surface::{QuadricClass, Surface};
+use preshape_core::surface::{QuadricClass, Surface};
+use preshape_sim::eval::{angle_between, compare};
+use preshape_sim::Solid;
+use preshape_sim::{default_views, scan, RangeScan, StriperConfig};
+use preshape_sim::{FaceTruth, Scene, TABLE_LABEL};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -18,7 +18,7 @@ fn meshes() -> Vec<Scene> {
     ["toy_cube", "toy_prism", "toy_cylinder", "mug"]
         .iter()
         .map(|m| {
-            let raw = preshape::sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
+            let raw = preshape_sim::load_obj(&dir.join(format!("{m}.obj"))).unwrap();
             Scene::from_mesh(m, &raw, &UnitQuaternion::identity(), 0.3)
         })
         .collect()
@@ -348,7 +348,7 @@ impl Lcg {
 
 #[test]
 fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
-    use preshape::ros::msgs::sensor_msgs::msg::PointCloud2;
+    use preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2;
     let scene = Scene::from_solid(&Solid::cuboid(0.06, 0.04, 0.08), &Isometry3::identity());
     let cfg = StriperConfig {
         noise: 0.0003,
@@ -359,8 +359,8 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
         .collect();
     let (p, hand, planner) = (
         SegmentationParams::default(),
-        preshape::HandModel::default(),
-        preshape::PlannerParams::default(),
+        preshape_core::HandModel::default(),
+        preshape_core::PlannerParams::default(),
     );
     let mut rng = Lcg(12345);
     // Point-level damage a driver or a bad transform could do. Before the fix in cf9b0d2 a
@@ -401,7 +401,7 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
             ..input(s)
         };
         if let Ok(seg) = segment_view(&input, 1, &p) {
-            let _ = preshape::plan(&seg.patches, &hand, &planner);
+            let _ = preshape_core::plan(&seg.patches, &hand, &planner);
         }
     }
     // Byte-level damage to the CDR of a cloud, through decoding and the whole pair pipeline, as
@@ -409,7 +409,7 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
     let bytes: Vec<Vec<u8>> = scans
         .iter()
         .map(|s| {
-            preshape::ros::msgs::encode(&preshape::ros::pointcloud::build(
+            preshape_ros::wire::msgs::encode(&preshape_ros::wire::pointcloud::build(
                 Default::default(),
                 s.width,
                 s.height,
@@ -418,7 +418,7 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
             ))
         })
         .collect();
-    let good: PointCloud2 = preshape::ros::msgs::decode(&bytes[1]).unwrap();
+    let good: PointCloud2 = preshape_ros::wire::msgs::decode(&bytes[1]).unwrap();
     let mut outcomes = [0usize; 3];
     for case in 0..60 {
         let mut b = bytes[0].clone();
@@ -435,11 +435,17 @@ fn mutated_scans_and_cloud_messages_give_errors_not_panics() {
             b.truncate(rng.below(b.len()));
         }
         eprintln!("message case {case}");
-        let outcome = match preshape::ros::msgs::decode::<PointCloud2>(&b) {
+        let outcome = match preshape_ros::wire::msgs::decode::<PointCloud2>(&b) {
             Err(_) => 0,
             Ok(c) => {
                 let pair = [(&c, scans[0].sensor_pose), (&good, scans[1].sensor_pose)];
-                match preshape::ros::plan_pair(&pair, "world", &Default::default(), &p, 1 << 22) {
+                match preshape_ros::session::plan_pair(
+                    &pair,
+                    "world",
+                    &Default::default(),
+                    &p,
+                    1 << 22,
+                ) {
                     Err(_) => 1,
                     Ok(_) => 2,
                 }

@@ -1,10 +1,10 @@
 //! The striper simulator against projections worked out by hand, and its files.
 
 use nalgebra::Isometry3;
-use preshape::ros::pointcloud;
-use preshape::sim::Scene;
-use preshape::sim::Solid;
-use preshape::sim::{default_views, scan, StriperConfig};
+use preshape_ros::wire::pointcloud;
+use preshape_sim::Scene;
+use preshape_sim::Solid;
+use preshape_sim::{default_views, scan, StriperConfig};
 
 #[test]
 fn face_pixel_counts_match_projected_areas() {
@@ -54,8 +54,8 @@ fn scans_survive_pcd_and_pointcloud2_round_trips() {
         },
     );
     let mut buf = Vec::new();
-    preshape::sim::pcd::write(&s, &mut buf).unwrap();
-    let back = preshape::sim::pcd::read(&mut std::io::Cursor::new(&buf)).unwrap();
+    preshape_sim::pcd::write(&s, &mut buf).unwrap();
+    let back = preshape_sim::pcd::read(&mut std::io::Cursor::new(&buf)).unwrap();
     assert_eq!((back.width, back.height), (256, 256));
     assert_eq!(back.labels, s.labels);
     for (a, b) in back.points.iter().zip(&s.points) {
@@ -66,7 +66,7 @@ fn scans_survive_pcd_and_pointcloud2_round_trips() {
     );
     assert!(back.sensor_pose.rotation.angle_to(&s.sensor_pose.rotation) < 1e-9);
     // Truncated data is an error, not a panic.
-    assert!(preshape::sim::pcd::read(&mut std::io::Cursor::new(&buf[..buf.len() - 5])).is_err());
+    assert!(preshape_sim::pcd::read(&mut std::io::Cursor::new(&buf[..buf.len() - 5])).is_err());
     // A VIEWPOINT that is no pose is refused, not read as a NaN sensor pose.
     let header_end = buf.windows(12).position(|w| w == b"DATA binary\n").unwrap();
     let text = String::from_utf8(buf[..header_end].to_vec()).unwrap();
@@ -78,7 +78,7 @@ fn scans_survive_pcd_and_pointcloud2_round_trips() {
             &buf[text.find(vp).unwrap() + vp.len()..],
         ]
         .concat();
-        let Err(e) = preshape::sim::pcd::read(&mut std::io::Cursor::new(&edited)) else {
+        let Err(e) = preshape_sim::pcd::read(&mut std::io::Cursor::new(&edited)) else {
             panic!("{bad} was read as a pose");
         };
         assert!(e.to_string().contains("VIEWPOINT"), "{e}");

@@ -6,12 +6,12 @@
 
 use crate::common::{digit_points, triangle_distance};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use preshape::geometry::{PlaneBasis, Polygon2, P2, P3, V3};
-use preshape::hand::{DigitJoints, HandPosture};
-use preshape::sim::{default_views, scan_views, Scene, Solid, StriperConfig};
-use preshape::surface::Surface;
-use preshape::{obstacles_of, plan_among, PlannedGrasp, PlannerConfig, SegmentationParams};
-use preshape::{segment_views, ViewInput};
+use preshape_core::geometry::{PlaneBasis, Polygon2, P2, P3, V3};
+use preshape_core::hand::{DigitJoints, HandPosture};
+use preshape_core::surface::Surface;
+use preshape_core::{obstacles_of, plan_among, PlannedGrasp, PlannerConfig, SegmentationParams};
+use preshape_core::{segment_views, ViewInput};
+use preshape_sim::{default_views, scan_views, Scene, Solid, StriperConfig};
 
 const FINGERTIP: f64 = 0.008;
 const LINK: f64 = 0.008;

@@ -1,0 +1,50 @@
+//! Preshape: dextrous-hand precision grasps from range data, after Wren & Fisher, "Planning
+//! dextrous hand precision grasps from range data, using preshaping and finger trajectories".
+//!
+//! The core's modules, lowest first:
+//! - [`geometry`], [`config`], [`hand`]: vocabulary, parameters, the hand and its strategies;
+//! - [`segmentation`]: range views → [`SurfacePatch`]es ([`surface`], the perception → planning
+//!   boundary); [`objects`]: the patches above the support split into objects;
+//! - [`planning`]: features → candidate sets → preshape → fitting → verification → quality,
+//!   entered through [`plan`], [`plan_among`] and [`reclose`]; each stage is a module of its own;
+//! - [`obstacles_of`]: what the views measured, as the obstacles [`plan_among`] checks.
+//!
+//! This crate is pure: no DDS, no files, no async runtime, no drawing. The simulators are
+//! `preshape-sim`'s, the ROS 2 node `preshape-ros`'s.
+//!
+//! Units are SI throughout; the planning frame has z up (DESIGN.md §1).
+//!
+//! ```no_run
+//! use preshape_core::{plan, segment_views, PlannerConfig, SegmentationParams, ViewInput};
+//! # fn views() -> Vec<ViewInput<'static>> { vec![] }
+//! let views: Vec<ViewInput> = views(); // organized or unorganized points, sensor pose
+//! let segs = segment_views(&views, &SegmentationParams::default())?;
+//! let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
+//! let cfg = PlannerConfig::default();
+//! let best = plan(&patches, &cfg.hand, &cfg.planner)?.grasps.into_iter().next();
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod geometry;
+pub mod hand;
+pub mod objects;
+mod obstacles;
+pub mod planning;
+pub mod segmentation;
+pub mod surface;
+
+pub use config::{PlannerConfig, PlannerParams};
+pub use hand::{Digit, HandModel, Strategy};
+pub use obstacles::{obstacle_points, obstacles_of};
+pub use planning::collision::Obstacles;
+pub use planning::failure::Failure;
+pub use planning::planner::{
+    plan, plan_among, plan_objects, reclose, reclose_each, Plan, PlanAttempt, PlanError,
+    PlannedGrasp,
+};
+pub use segmentation::{
+    segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput, ViewSegmentation,
+};
+pub use surface::SurfacePatch;

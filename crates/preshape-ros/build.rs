@@ -1,0 +1,371 @@
+//! Generates the message types from the `.msg` files (the single source of truth): a Rust struct
+//! per message, field for field and in order (so serde's CDR encoding is the ROS 2 wire format),
+//! its constants, and the `ros2msg` schema text MCAP bags embed (the message's own definition,
+//! then each dependency after a line of 80 `=` and `MSG: pkg/Type`, as rosbag2 writes it).
+//!
+//! `msg/msg/*.msg` is the `preshape_msgs` package; `msg/standard/<pkg>/*.msg` are the standard
+//! ROS 2 types the node uses.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::Path;
+
+#[derive(Debug, Clone)]
+struct Field {
+    ty: FieldType,
+    name: String,
+    default: Option<String>,
+}
+
+#[derive(Debug, Clone)]
+struct FieldType {
+    /// Primitive name, or (package, message).
+    base: Base,
+    array: Array,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+enum Base {
+    Primitive(String),
+    Message(String, String),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Array {
+    None,
+    Unbounded,
+    Bounded,
+    Fixed(usize),
+}
+
+#[derive(Debug)]
+struct Msg {
+    package: String,
+    /// `msg`, or `srv` / `action` for the parts of a service or an action.
+    kind: &'static str,
+    /// `Type`, or `Type_Request`, `Type_Goal`...: the ROS 2 name of a part.
+    name: String,
+    text: String,
+    fields: Vec<Field>,
+    constants: Vec<(String, String, String)>,
+}
+
+const PRIMITIVES: &[&str] = &[
+    "bool", "byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64",
+    "uint64", "float32", "float64", "string", "wstring",
+];
+
+fn rust_primitive(p: &str) -> &'static str {
+    match p {
+        "bool" => "bool",
+        "byte" | "char" | "uint8" => "u8",
+        "int8" => "i8",
+        "int16" => "i16",
+        "uint16" => "u16",
+        "int32" => "i32",
+        "uint32" => "u32",
+        "int64" => "i64",
+        "uint64" => "u64",
+        "float32" => "f32",
+        "float64" => "f64",
+        _ => "String",
+    }
+}
+
+fn parse_type(raw: &str, package: &str, known: &BTreeSet<(String, String)>) -> FieldType {
+    let (base, array) = match raw.find('[') {
+        Some(i) => {
+            let inner = &raw[i + 1..raw.len() - 1];
+            let array = if inner.is_empty() {
+                Array::Unbounded
+            } else if let Some(n) = inner.strip_prefix("<=") {
+                let _ = n;
+                Array::Bounded
+            } else {
+                Array::Fixed(
+                    inner
+                        .parse()
+                        .unwrap_or_else(|_| panic!("bad array size in {raw}")),
+                )
+            };
+            (&raw[..i], array)
+        }
+        None => (raw, Array::None),
+    };
+    // Bounded strings (string<=N) are strings.
+    let base = base.split("<=").next().unwrap();
+    let base = if PRIMITIVES.contains(&base) {
+        Base::Primitive(base.to_string())
+    } else if let Some((pkg, name)) = base.split_once('/') {
+        let name = name.rsplit('/').next().unwrap();
+        Base::Message(pkg.to_string(), name.to_string())
+    } else if known.contains(&(package.to_string(), base.to_string())) {
+        Base::Message(package.to_string(), base.to_string())
+    } else if base == "Header" {
+        Base::Message("std_msgs".into(), "Header".into())
+    } else {
+        panic!("unknown type {base} in package {package}")
+    };
+    FieldType { base, array }
+}
+
+fn parse(
+    package: &str,
+    kind: &'static str,
+    name: &str,
+    text: &str,
+    known: &BTreeSet<(String, String)>,
+) -> Msg {
+    let mut fields = Vec::new();
+    let mut constants = Vec::new();
+    for line in text.lines() {
+        let line = match line.find('#') {
+            Some(i) => &line[..i],
+            None => line,
+        }
+        .trim();
+        if line.is_empty() {
+            continue;
+        }
+        let (ty, rest) = line
+            .split_once(char::is_whitespace)
+            .unwrap_or_else(|| panic!("bad line in {package}/{name}: {line}"));
+        let rest = rest.trim();
+        if let Some((cname, value)) = rest.split_once('=') {
+            constants.push((
+                ty.to_string(),
+                cname.trim().to_string(),
+                value.trim().to_string(),
+            ));
+            continue;
+        }
+        let mut it = rest.split_whitespace();
+        let fname = it.next().unwrap().to_string();
+        let default = it.next().map(str::to_string);
+        fields.push(Field {
+            ty: parse_type(ty, package, known),
+            name: fname,
+            default,
+        });
+    }
+    Msg {
+        package: package.into(),
+        kind,
+        name: name.into(),
+        text: text.to_string(),
+        fields,
+        constants,
+    }
+}
+
+fn rust_type(t: &FieldType) -> String {
+    let base = match &t.base {
+        Base::Primitive(p) => rust_primitive(p).to_string(),
+        Base::Message(pkg, name) => format!("crate::wire::msgs::{pkg}::msg::{name}"),
+    };
+    match t.array {
+        Array::None => base,
+        Array::Unbounded | Array::Bounded => format!("Vec<{base}>"),
+        Array::Fixed(n) => format!("[{base}; {n}]"),
+    }
+}
+
+fn ident(name: &str) -> String {
+    match name {
+        "type" | "struct" | "enum" | "fn" | "mod" | "ref" | "self" | "use" | "match" | "loop"
+        | "move" | "box" => {
+            format!("r#{name}")
+        }
+        _ => name.to_string(),
+    }
+}
+
+fn deps(
+    msgs: &BTreeMap<(String, String), Msg>,
+    key: &(String, String),
+    out: &mut Vec<(String, String)>,
+) {
+    for f in &msgs[key].fields {
+        if let Base::Message(p, n) = &f.ty.base {
+            let k = (p.clone(), n.clone());
+            if !out.contains(&k) {
+                out.push(k.clone());
+                deps(msgs, &k, out);
+            }
+        }
+    }
+}
+
+fn main() {
+    // msg/ stays at the repository root: it is the preshape_msgs ROS package that colcon builds.
+    let msg_root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../msg");
+    println!("cargo:rerun-if-changed={}", msg_root.display());
+    // (package, kind, name, text); a service's or an action's parts are messages of their own,
+    // named as ROS 2 names them (`Type_Request`, `Type_Goal`...).
+    type File = (String, &'static str, String, String);
+    let mut files: Vec<File> = Vec::new();
+    let read_dir = |dir: &Path, pkg: &str, files: &mut Vec<File>| {
+        let mut entries: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        entries.sort();
+        for p in entries {
+            let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+            let text = || std::fs::read_to_string(&p).unwrap();
+            let (kind, parts): (&'static str, &[&str]) =
+                match p.extension().and_then(|e| e.to_str()) {
+                    Some("msg") => ("msg", &[""]),
+                    Some("srv") => ("srv", &["_Request", "_Response"]),
+                    Some("action") => ("action", &["_Goal", "_Result", "_Feedback"]),
+                    _ => continue,
+                };
+            let text = text();
+            let sections: Vec<&str> = text.split("\n---\n").collect();
+            assert_eq!(sections.len(), parts.len(), "{}: parts", p.display());
+            for (part, body) in parts.iter().zip(sections) {
+                files.push((
+                    pkg.to_string(),
+                    kind,
+                    format!("{name}{part}"),
+                    body.to_string(),
+                ));
+            }
+        }
+    };
+    read_dir(msg_root.join("msg").as_path(), "preshape_msgs", &mut files);
+    let mut pkgs: Vec<_> = std::fs::read_dir(msg_root.join("standard"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
+    pkgs.sort();
+    for p in pkgs {
+        let pkg = p.file_name().unwrap().to_string_lossy().into_owned();
+        read_dir(&p, &pkg, &mut files);
+    }
+    let known: BTreeSet<(String, String)> = files
+        .iter()
+        .map(|(p, _, n, _)| (p.clone(), n.clone()))
+        .collect();
+    let msgs: BTreeMap<(String, String), Msg> = files
+        .iter()
+        .map(|(p, k, n, t)| ((p.clone(), n.clone()), parse(p, k, n, t, &known)))
+        .collect();
+
+    let mut out = String::from("// Generated by build.rs from msg/; do not edit.\n");
+    let mut by_pkg: BTreeMap<(&str, &str), Vec<&Msg>> = BTreeMap::new();
+    for m in msgs.values() {
+        by_pkg.entry((&m.package, m.kind)).or_default().push(m);
+    }
+    let mut open_pkg = "";
+    for ((pkg, kind), list) in by_pkg {
+        if pkg != open_pkg {
+            if !open_pkg.is_empty() {
+                writeln!(out, "}}").unwrap();
+            }
+            writeln!(out, "pub mod {pkg} {{").unwrap();
+            open_pkg = pkg;
+        }
+        writeln!(out, "pub mod {kind} {{").unwrap();
+        for m in list {
+            // `GraspPlanning_Request` is `GraspPlanningRequest` in Rust.
+            let rust_name = m.name.replace('_', "");
+            let has_defaults = m.fields.iter().any(|f| f.default.is_some());
+            let derive_default = if has_defaults { "" } else { "Default, " };
+            writeln!(out, "#[derive(Debug, Clone, {derive_default}PartialEq, serde::Serialize, serde::Deserialize)]").unwrap();
+            writeln!(out, "pub struct {rust_name} {{").unwrap();
+            for f in &m.fields {
+                let bytes = f.ty.base == Base::Primitive("uint8".into())
+                    || f.ty.base == Base::Primitive("byte".into());
+                if bytes && matches!(f.ty.array, Array::Unbounded | Array::Bounded) {
+                    writeln!(out, "    #[serde(with = \"serde_bytes\")]").unwrap();
+                }
+                writeln!(out, "    pub {}: {},", ident(&f.name), rust_type(&f.ty)).unwrap();
+            }
+            writeln!(out, "}}").unwrap();
+            if has_defaults {
+                writeln!(
+                    out,
+                    "impl Default for {rust_name} {{ fn default() -> Self {{ Self {{"
+                )
+                .unwrap();
+                for f in &m.fields {
+                    match &f.default {
+                        Some(v) if matches!(&f.ty.base, Base::Primitive(p) if p.starts_with("float")) =>
+                        {
+                            let v = if v.contains('.') {
+                                v.clone()
+                            } else {
+                                format!("{v}.0")
+                            };
+                            writeln!(out, "    {}: {v},", ident(&f.name)).unwrap();
+                        }
+                        Some(v) => writeln!(out, "    {}: {v},", ident(&f.name)).unwrap(),
+                        None => {
+                            writeln!(out, "    {}: Default::default(),", ident(&f.name)).unwrap()
+                        }
+                    }
+                }
+                writeln!(out, "}} }} }}").unwrap();
+            }
+            let mut dep_list = Vec::new();
+            deps(&msgs, &(m.package.clone(), m.name.clone()), &mut dep_list);
+            let mut definition = m.text.trim_end().to_string();
+            for (p, n) in &dep_list {
+                definition.push_str(&format!(
+                    "\n{}\nMSG: {p}/{n}\n{}",
+                    "=".repeat(80),
+                    msgs[&(p.clone(), n.clone())].text.trim_end()
+                ));
+            }
+            definition.push('\n');
+            writeln!(out, "impl {rust_name} {{").unwrap();
+            for (ty, name, value) in &m.constants {
+                let rt = rust_primitive(ty);
+                if rt == "String" {
+                    writeln!(out, "    pub const {name}: &'static str = {value:?};").unwrap();
+                } else {
+                    writeln!(out, "    pub const {name}: {rt} = {value};").unwrap();
+                }
+            }
+            writeln!(out, "}}").unwrap();
+            writeln!(out, "impl ros2_client::Message for {rust_name} {{}}").unwrap();
+            writeln!(
+                out,
+                "impl crate::wire::msgs::RosMessage for {rust_name} {{\n    const TYPE_NAME: &'static str = \"{}/{}/{}\";\n    const DEFINITION: &'static str = {definition:?};\n}}",
+                m.package, m.kind, m.name
+            )
+            .unwrap();
+        }
+        writeln!(out, "}}").unwrap();
+    }
+    if !open_pkg.is_empty() {
+        writeln!(out, "}}").unwrap();
+    }
+    let dest = Path::new(&std::env::var("OUT_DIR").unwrap()).join("msgs.rs");
+    std::fs::write(dest, out).unwrap();
+
+    // The node's dispatch from a type name to its Rust type (`play`, `echo`, `record`): one arm
+    // per message above, so every type under msg/ is known there too.
+    let mut known = String::from(
+        "// Generated by build.rs from msg/; do not edit.\n\
+         /// Runs `$body` with `$T` the message type named `$name` (`pkg/msg/Type`), for every type\n\
+         /// under msg/, or gives `$otherwise`.\n\
+         macro_rules! with_known_type {\n    \
+         ($name:expr, $T:ident => $body:expr, $otherwise:expr) => {{\n        \
+         match $name {\n",
+    );
+    for m in msgs.values().filter(|m| m.kind == "msg") {
+        writeln!(
+            known,
+            "            \"{p}/msg/{n}\" => {{\n                type $T = crate::wire::msgs::{p}::msg::{n};\n                $body\n            }}",
+            p = m.package,
+            n = m.name
+        )
+        .unwrap();
+    }
+    known.push_str("            _ => $otherwise,\n        }\n    }};\n}\n");
+    let dest = Path::new(&std::env::var("OUT_DIR").unwrap()).join("known_types.rs");
+    std::fs::write(dest, known).unwrap();
+}

@@ -1,0 +1,403 @@
+//! The node's parameters: ROS 2 parameter names (nested maps as dotted names), read from
+//! `--params-file` YAML and `-p name:=value`, checked, and declared to the parameter services.
+
+use crate::node::args::{self, RosArgs};
+use crate::session::SessionConfig;
+use crate::wire::moveit::GraspExport;
+use crate::RosError;
+use preshape_core::config::{PlannerConfig, PlannerParams};
+use preshape_core::hand::HandModel;
+use preshape_core::objects::ObjectParams;
+use preshape_core::segmentation::SegmentationParams;
+use serde::Deserialize;
+
+/// The node's parameters (ROS 2 parameter names; nested maps are dotted names).
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NodeParams {
+    /// The frame plans are made in.
+    pub planning_frame: String,
+    /// The striper views' cloud topics (remappable like any topic).
+    pub cloud_topics: Vec<String>,
+    /// Depth cameras' sensor_msgs/Image topics (16UC1 mm or 32FC1 m), views after the cloud
+    /// topics; each with its sensor_msgs/CameraInfo on the sibling `camera_info` topic.
+    pub depth_topics: Vec<String>,
+    /// Largest stamp difference within a pair, s.
+    pub pair_tolerance: f64,
+    /// Plan from one view when the other view's cloud comes too late to pair with it.
+    pub plan_single_view: bool,
+    /// Clouds with more points are refused.
+    pub max_points: u64,
+    /// Publish the best grasp's preshape as sensor_msgs/JointState on `~/best_grasp/joint_states`
+    /// (for `robot_state_publisher` with `preshape urdf`'s hand).
+    pub publish_best_grasp_joints: bool,
+    /// Publish the best grasp's wrist pose on `/tf`, planning frame → `best_grasp_frame`.
+    pub publish_best_grasp_tf: bool,
+    /// The frame the best grasp's palm gets on `/tf` (the URDF's root link goes there).
+    pub best_grasp_frame: String,
+    /// When to plan: every pair as it comes, or only for a service call or an action goal.
+    pub mode: Mode,
+    /// `moveit_msgs/Grasp.post_grasp_retreat.desired_distance`: the lift off the support, m.
+    pub retreat_distance: f64,
+    /// `post_grasp_retreat.min_distance`, m.
+    pub retreat_min_distance: f64,
+    /// `moveit_msgs/Grasp.max_contact_force`, N (0: no limit).
+    pub max_contact_force: f64,
+    /// How the planning service and action put request ids on the wire: as the clients of the
+    /// RMW the robot stack runs do.
+    pub service_mapping: WireMapping,
+    /// `hand.*`.
+    pub hand: HandModel,
+    /// `planner.*`.
+    pub planner: PlannerParams,
+    /// `segmentation.*`.
+    pub segmentation: SegmentationParams,
+    /// `objects.*`.
+    pub objects: ObjectParams,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        let s = SessionConfig::default();
+        NodeParams {
+            planning_frame: s.planning_frame,
+            cloud_topics: s.cloud_topics,
+            depth_topics: Vec::new(),
+            pair_tolerance: s.pair_tolerance,
+            plan_single_view: s.plan_single_view,
+            max_points: s.max_points,
+            publish_best_grasp_joints: false,
+            publish_best_grasp_tf: false,
+            best_grasp_frame: "preshape/best_grasp".into(),
+            mode: Mode::Continuous,
+            retreat_distance: GraspExport::default().retreat_distance,
+            retreat_min_distance: GraspExport::default().retreat_min_distance,
+            max_contact_force: GraspExport::default().max_contact_force,
+            service_mapping: WireMapping::Enhanced,
+            hand: HandModel::default(),
+            planner: PlannerParams::default(),
+            segmentation: SegmentationParams::default(),
+            objects: ObjectParams::default(),
+        }
+    }
+}
+
+/// When the node plans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Every pair as it arrives (a newer pair replaces one waiting); requests get the plan of
+    /// the latest pair.
+    Continuous,
+    /// Only for a planning service call or action goal, on the latest pair (or the goal's
+    /// cloud): the robot stack decides when CPU is spent.
+    OnRequest,
+}
+
+/// The RPC-over-DDS mapping of services and actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WireMapping {
+    /// The request id is the request sample's identity (rmw_fastrtps, Jazzy's default RMW;
+    /// rmw_connextdds).
+    Enhanced,
+    /// A 16-byte request header in the payload (rmw_cyclonedds).
+    Cyclone,
+}
+
+/// Node name, namespace and parameters from `--ros-args` and parameter files.
+pub fn configure(
+    ros: &RosArgs,
+    default_name: &str,
+) -> Result<(String, String, NodeParams), RosError> {
+    let name = ros
+        .node_name
+        .clone()
+        .unwrap_or_else(|| default_name.to_string());
+    let ns = ros.namespace.clone().unwrap_or_else(|| "/".to_string());
+    let mut map = serde_yaml_ng::Mapping::new();
+    for f in &ros.params_files {
+        let text =
+            preshape_files::read_text(std::path::Path::new(f), preshape_files::MAX_TEXT_FILE)
+                .map_err(|e| RosError::ParamsFile {
+                    file: f.clone(),
+                    reason: e.why,
+                })?;
+        let p = args::node_parameters(&text, &ns, &name).map_err(|e| RosError::ParamsFile {
+            file: f.clone(),
+            reason: e.to_string(),
+        })?;
+        for (k, v) in p {
+            map.insert(k, v);
+        }
+    }
+    for (k, v) in &ros.params {
+        args::set_dotted(&mut map, k, v.clone());
+    }
+    let params: NodeParams = serde_yaml_ng::from_value(serde_yaml_ng::Value::Mapping(map))
+        .map_err(|e| RosError::Params(e.to_string()))?;
+    params.hand.validate()?;
+    params.planner.validate()?;
+    params
+        .segmentation
+        .validate()
+        .map_err(|e| RosError::Params(e.to_string()))?;
+    params
+        .objects
+        .validate()
+        .map_err(|e| RosError::Params(e.to_string()))?;
+    if params.cloud_topics.is_empty() && params.depth_topics.is_empty() {
+        return Err(RosError::NoCloudTopics);
+    }
+    let t = params.pair_tolerance;
+    if !(t.is_finite() && t > 0.0 && t <= MAX_PAIR_TOLERANCE) {
+        return Err(RosError::Params(format!(
+            "pair_tolerance = {t}: must be a number of seconds in (0, {MAX_PAIR_TOLERANCE}]"
+        )));
+    }
+    let f = &params.best_grasp_frame;
+    if f.is_empty() || f.len() > crate::session::MAX_FRAME_NAME || f == &params.planning_frame {
+        return Err(RosError::Params(format!(
+            "best_grasp_frame = {f:?}: must be a frame name of 1 to {} bytes other than planning_frame",
+            crate::session::MAX_FRAME_NAME
+        )));
+    }
+    let (r, rmin, f) = (
+        params.retreat_distance,
+        params.retreat_min_distance,
+        params.max_contact_force,
+    );
+    if !(r.is_finite() && r > 0.0 && r <= 1.0 && rmin.is_finite() && rmin >= 0.0 && rmin <= r) {
+        return Err(RosError::Params(format!(
+            "retreat_distance = {r}, retreat_min_distance = {rmin}: must be 0 <= min <= distance <= 1 m, distance > 0"
+        )));
+    }
+    if !(f.is_finite() && (0.0..=1e4).contains(&f)) {
+        return Err(RosError::Params(format!(
+            "max_contact_force = {f}: must be a force in [0, 10000] N (0: no limit)"
+        )));
+    }
+    if params.max_points == 0 {
+        return Err(RosError::Params(
+            "max_points = 0: must be at least 1".into(),
+        ));
+    }
+    Ok((name, ns, params))
+}
+
+/// The widest `pair_tolerance`, s: views further apart than this are not one scene.
+pub const MAX_PAIR_TOLERANCE: f64 = 10.0;
+
+/// The parameters as ROS 2 parameters: nested maps become dotted names.
+pub fn declared_parameters(params: &NodeParams) -> Vec<(String, ros2_client::ParameterValue)> {
+    use ros2_client::ParameterValue as P;
+    use serde_yaml_ng::Value;
+    fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, P)>) {
+        let value = match v {
+            Value::Mapping(m) => {
+                for (k, v) in m {
+                    let key = k.as_str().unwrap_or_default();
+                    let name = if prefix.is_empty() {
+                        key.to_string()
+                    } else {
+                        format!("{prefix}.{key}")
+                    };
+                    walk(&name, v, out);
+                }
+                return;
+            }
+            Value::Bool(b) => P::Boolean(*b),
+            Value::Number(n) if n.is_i64() || n.is_u64() => {
+                P::Integer(n.as_i64().unwrap_or(i64::MAX))
+            }
+            Value::Number(n) => P::Double(n.as_f64().unwrap_or(f64::NAN)),
+            Value::String(s) => P::String(s.clone()),
+            Value::Sequence(items) if items.iter().all(|i| i.is_string()) => P::StringArray(
+                items
+                    .iter()
+                    .filter_map(|i| i.as_str().map(str::to_string))
+                    .collect(),
+            ),
+            Value::Sequence(items) => {
+                P::DoubleArray(items.iter().filter_map(|i| i.as_f64()).collect())
+            }
+            _ => return,
+        };
+        out.push((prefix.to_string(), value));
+    }
+    let mut out = Vec::new();
+    if let Ok(v) = serde_yaml_ng::to_value(params) {
+        walk("", &v, &mut out);
+    }
+    out
+}
+
+impl NodeParams {
+    /// Every view's topic: the cloud topics, then the depth image topics.
+    pub fn view_topics(&self) -> Vec<String> {
+        self.cloud_topics
+            .iter()
+            .chain(&self.depth_topics)
+            .cloned()
+            .collect()
+    }
+
+    /// The session part: topics, frame, pairing and size limit.
+    pub fn session(&self) -> SessionConfig {
+        SessionConfig {
+            cloud_topics: self.view_topics(),
+            planning_frame: self.planning_frame.clone(),
+            pair_tolerance: self.pair_tolerance,
+            max_points: self.max_points,
+            plan_single_view: self.plan_single_view,
+        }
+    }
+
+    /// What each moveit_msgs/Grasp says beyond the plan.
+    pub fn grasp_export(&self) -> GraspExport {
+        GraspExport {
+            retreat_distance: self.retreat_distance,
+            retreat_min_distance: self.retreat_min_distance,
+            max_contact_force: self.max_contact_force,
+            ..GraspExport::default()
+        }
+    }
+
+    /// The planning part: the hand and the planner's parameters.
+    pub fn planner_config(&self) -> PlannerConfig {
+        PlannerConfig {
+            hand: self.hand,
+            planner: self.planner,
+            objects: self.objects,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_parameter_is_declared_with_a_dotted_name() {
+        let d = declared_parameters(&NodeParams::default());
+        let names: Vec<&str> = d.iter().map(|(n, _)| n.as_str()).collect();
+        for want in [
+            "planning_frame",
+            "pair_tolerance",
+            "hand.leeway",
+            "hand.link_lengths",
+            "hand.joint_limits.abduction",
+            "planner.sampling_resolution",
+            "segmentation.window",
+            "objects.selection",
+            "objects.point",
+        ] {
+            assert!(names.contains(&want), "{want} missing from {names:?}");
+        }
+        let leeway = d.iter().find(|(n, _)| n == "hand.leeway").unwrap();
+        assert_eq!(leeway.1, ros2_client::ParameterValue::Double(0.005));
+    }
+
+    fn configured(params: &[&str]) -> Result<NodeParams, RosError> {
+        let mut argv = vec!["--ros-args".to_string()];
+        for p in params {
+            argv.push("-p".into());
+            argv.push(p.to_string());
+        }
+        let ros = args::parse(&argv).unwrap();
+        configure(&ros, "preshape").map(|(_, _, p)| p)
+    }
+
+    #[test]
+    fn the_object_parameters_reach_the_planner_and_bad_ones_are_named() {
+        use preshape_core::objects::Selection;
+        let p = configured(&[
+            "objects.selection:=nearest",
+            "objects.point:=[0.1, -0.2, 0.05]",
+            "objects.hidden_faces:=true",
+        ])
+        .unwrap();
+        let cfg = p.planner_config();
+        assert_eq!(cfg.objects.selection, Selection::Nearest);
+        assert_eq!(cfg.objects.point, [0.1, -0.2, 0.05]);
+        assert!(cfg.objects.hidden_faces);
+        assert!(!NodeParams::default().planner_config().objects.hidden_faces);
+        for (bad, name) in [
+            ("objects.separation:=.nan", "objects.separation"),
+            ("objects.min_height:=-1.0", "objects.min_height"),
+            // serde names the value and the choices, not the parameter.
+            (
+                "objects.selection:=biggest",
+                "`biggest`, expected one of `all`, `largest`, `nearest`",
+            ),
+        ] {
+            let e = configured(&[bad]).unwrap_err().to_string();
+            assert!(e.contains(name), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn side_approach_parameters_reach_the_planner_and_bad_ones_are_named() {
+        let p = configured(&[
+            "planner.side_approaches:=4",
+            "planner.approach_axis:=[1.0, 0.0, 0.0]",
+            "planner.approach_cone:=0.5",
+            "planner.side_weight:=0.5",
+        ])
+        .unwrap();
+        let cfg = p.planner_config();
+        assert_eq!(cfg.planner.side_approaches, 4);
+        assert_eq!(cfg.planner.approach_axis, [1.0, 0.0, 0.0]);
+        assert_eq!(
+            (cfg.planner.approach_cone, cfg.planner.side_weight),
+            (0.5, 0.5)
+        );
+        assert_eq!(
+            NodeParams::default()
+                .planner_config()
+                .planner
+                .side_approaches,
+            0
+        );
+        for (bad, name) in [
+            ("planner.side_approaches:=17", "side_approaches"),
+            ("planner.approach_axis:=[0.0, 0.0, 0.0]", "approach_axis"),
+            ("planner.approach_cone:=4.0", "approach_cone"),
+            ("planner.side_weight:=0.0", "side_weight"),
+        ] {
+            let e = configured(&[bad]).unwrap_err().to_string();
+            assert!(e.contains(name), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn decimation_reaches_the_segmentation_and_bad_values_are_refused_at_start() {
+        assert_eq!(NodeParams::default().segmentation.decimation, 2);
+        let p = configured(&["segmentation.decimation:=1"]).unwrap();
+        assert_eq!(p.segmentation.decimation, 1);
+        for bad in ["0", "5", "-1", "2.5"] {
+            let e = configured(&[&format!("segmentation.decimation:={bad}")]);
+            assert!(e.is_err(), "decimation {bad} accepted");
+        }
+        let e = configured(&["segmentation.decimation:=8"]).unwrap_err();
+        assert!(e.to_string().contains("decimation must be 1..=4"), "{e}");
+    }
+
+    #[test]
+    fn wall_sizes_reach_the_segmentation_and_bad_values_are_refused_by_name() {
+        let p = configured(&[
+            "segmentation.wall_min_width:=0.5",
+            "segmentation.wall_min_height:=0.25",
+        ])
+        .unwrap();
+        assert_eq!(p.segmentation.wall_min_width, 0.5);
+        assert_eq!(p.segmentation.wall_min_height, 0.25);
+        for (bad, name) in [
+            ("segmentation.wall_min_width:=0.0", "wall_min_width"),
+            ("segmentation.wall_min_height:=.nan", "wall_min_height"),
+        ] {
+            let e = configured(&[bad]).unwrap_err().to_string();
+            assert!(e.contains(name), "{bad}: {e}");
+        }
+    }
+}
