@@ -163,7 +163,7 @@ fn main() -> std::process::ExitCode {
 }
 
 /// The error and its causes, each once: the library's errors already say their cause in their
-/// own text (`config: planner parameter …`), so a cause repeated there is not printed again.
+/// own text (`config: planner.edge_margin = …`), so a cause repeated there is not printed again.
 fn describe(e: &anyhow::Error) -> String {
     let mut text = e.to_string();
     for cause in e.chain().skip(1) {

@@ -185,10 +185,12 @@ fn pair_summary(res: &PairOutput, log_time: u64) -> serde_json::Value {
 }
 
 /// A pair tolerance in seconds: finite, in (0, 10] (the node's parameter has the same range).
-fn pair_tolerance(s: &str) -> std::result::Result<f64, String> {
+fn pair_tolerance(s: &str) -> Result<f64> {
     let max = preshape_ros::node::MAX_PAIR_TOLERANCE;
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 && v <= max => Ok(v),
-        _ => Err(format!("{s}: must be a number of seconds in (0, {max}]")),
+        _ => Err(anyhow::anyhow!(
+            "{s}: must be a number of seconds in (0, {max}]"
+        )),
     }
 }

@@ -97,18 +97,18 @@ pub struct SceneArgs {
 }
 
 /// A wall's distance in metres: a number in (0, 1].
-fn wall_distance(s: &str) -> std::result::Result<f64, String> {
+fn wall_distance(s: &str) -> Result<f64> {
     match s.parse::<f64>() {
         Ok(v) if v > 0.0 && v <= 1.0 => Ok(v),
-        _ => Err(format!("{s} is not a distance in (0, 1] m")),
+        _ => Err(anyhow::anyhow!("{s} is not a distance in (0, 1] m")),
     }
 }
 
 /// An angle in degrees that is a number (clap would take NaN and infinities as f64).
-fn finite_angle(s: &str) -> std::result::Result<f64, String> {
+fn finite_angle(s: &str) -> Result<f64> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(format!("{s} is not a finite angle in degrees")),
+        _ => Err(anyhow::anyhow!("{s} is not a finite angle in degrees")),
     }
 }
 
@@ -174,7 +174,7 @@ impl SceneArgs {
             seed,
             ..Default::default()
         };
-        cam.validate().map_err(anyhow::Error::msg)?;
+        cam.validate()?;
         Ok(cam)
     }
 

@@ -105,7 +105,10 @@ fn node_parameters_are_checked_when_it_starts() {
     for (p, why) in [
         ("pair_tolerance:=.nan", "pair_tolerance = NaN"),
         ("pair_tolerance:=0.0", "pair_tolerance = 0"),
-        ("segmentation.window:=4", "window must be odd"),
+        (
+            "segmentation.window:=4",
+            "segmentation.window = 4: must be odd",
+        ),
         ("segmentation.grid_resolution:=0.0", "grid_resolution"),
         ("max_points:=0", "max_points = 0"),
     ] {

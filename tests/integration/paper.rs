@@ -535,7 +535,7 @@ fn plot_draws_grasps_and_the_figure_4d_miss_as_svg_and_png() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert_eq!(
-        err.matches("planner parameter max_height_shift = 1000000000 must be at most")
+        err.matches("planner.max_height_shift = 1000000000: must be at most")
             .count(),
         1,
         "{err}"

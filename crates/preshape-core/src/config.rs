@@ -3,6 +3,7 @@
 
 use crate::hand::HandModel;
 use crate::objects::ObjectParams;
+use crate::param::ParamError;
 use serde::{Deserialize, Serialize};
 
 /// The planner's parameters (`config/planner.yaml`'s `planner:` section), SI units.
@@ -110,18 +111,6 @@ impl Default for PlannerParams {
     }
 }
 
-/// A planner parameter out of its range, by name.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("planner parameter {name} = {value} {why}")]
-pub struct ParamError {
-    /// The parameter's name in `planner:`.
-    pub name: &'static str,
-    /// Its value.
-    pub value: f64,
-    /// What it must be instead.
-    pub why: &'static str,
-}
-
 impl PlannerParams {
     /// How far inside its segmented boundary a contact must be: `edge_margin` from the true
     /// edge, which may lie `boundary_overshoot` inside the segmented one.
@@ -131,13 +120,7 @@ impl PlannerParams {
 
     /// Checks every parameter's range (values that would exhaust time or memory too).
     pub fn validate(&self) -> Result<(), ParamError> {
-        let check = |name, value: f64, ok: bool, why| {
-            if value.is_finite() && ok {
-                Ok(())
-            } else {
-                Err(ParamError { name, value, why })
-            }
-        };
+        let check = |name, value, ok, why| ParamError::check("planner", name, value, ok, why);
         let p = self;
         check(
             "sampling_resolution",
@@ -301,12 +284,9 @@ pub enum ConfigError {
     /// A hand that cannot be built.
     #[error("config: {0}")]
     Hand(#[from] crate::hand::HandError),
-    /// A planner parameter out of range.
+    /// A parameter out of its range.
     #[error("config: {0}")]
     Param(#[from] ParamError),
-    /// An object parameter out of range.
-    #[error("config: {0}")]
-    Objects(#[from] crate::objects::ObjectParamError),
 }
 
 impl PlannerConfig {

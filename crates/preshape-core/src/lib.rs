@@ -31,6 +31,7 @@ pub mod geometry;
 pub mod hand;
 pub mod objects;
 mod obstacles;
+pub mod param;
 pub mod planning;
 pub mod segmentation;
 pub mod surface;
@@ -38,6 +39,7 @@ pub mod surface;
 pub use config::{PlannerConfig, PlannerParams};
 pub use hand::{Digit, HandModel, Strategy};
 pub use obstacles::{obstacle_points, obstacles_of};
+pub use param::ParamError;
 pub use planning::collision::Obstacles;
 pub use planning::failure::Failure;
 pub use planning::planner::{

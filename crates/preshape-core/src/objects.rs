@@ -14,6 +14,7 @@ mod hidden;
 pub use hidden::infer_hidden_faces;
 
 use crate::geometry::{P3, V3};
+use crate::param::ParamError;
 use crate::surface::SurfacePatch;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
@@ -61,23 +62,18 @@ impl Default for ObjectParams {
     }
 }
 
-/// An object parameter out of range, by name.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("objects.{name} = {value}: {why}")]
-pub struct ObjectParamError {
-    /// The parameter.
-    pub name: &'static str,
-    /// Its value.
-    pub value: f64,
-    /// Why it cannot be used.
-    pub why: &'static str,
-}
-
 impl ObjectParams {
     /// Every parameter usable: finite, and the separation large enough that a 1 mm-sampled
     /// surface stays one object and small enough that the grid stays small.
-    pub fn validate(&self) -> Result<(), ObjectParamError> {
-        let bad = |name, value, why| Err(ObjectParamError { name, value, why });
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let bad = |name, value, why| {
+            Err(ParamError {
+                section: "objects",
+                name,
+                value,
+                why,
+            })
+        };
         if !(self.separation.is_finite() && (0.005..=1.0).contains(&self.separation)) {
             return bad("separation", self.separation, "must be 0.005 to 1 m");
         }

@@ -2,8 +2,8 @@
 //! about, so a log line says where to look.
 
 use crate::bag::BagError;
-use preshape_core::config::ParamError;
 use preshape_core::hand::HandError;
+use preshape_core::ParamError;
 
 /// Why the node or a command-line tool (play, echo, record, param) could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -22,9 +22,9 @@ pub enum RosError {
     /// A hand that cannot be built.
     #[error("{0}")]
     Hand(#[from] HandError),
-    /// Planner parameters out of their range.
+    /// A parameter out of its range.
     #[error("{0}")]
-    Planner(#[from] ParamError),
+    Param(#[from] ParamError),
     /// `cloud_topics` and `depth_topics` both empty.
     #[error("parameters cloud_topics and depth_topics: at least one view")]
     NoCloudTopics,
@@ -62,6 +62,9 @@ pub enum RosError {
     /// A bag that could not be read or written.
     #[error("{0}")]
     Bag(#[from] BagError),
+    /// A message whose bytes are not its type's CDR encoding.
+    #[error("{0}")]
+    Cdr(#[from] crate::wire::msgs::CdrError),
     /// A message type preshape has no definition for (none under `msg/`).
     #[error("{tool}: type {ty} {context}is not one preshape knows")]
     UnknownType {

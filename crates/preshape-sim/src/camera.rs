@@ -7,6 +7,7 @@ use crate::striper::{rasterize, RangeScan};
 use crate::Scene;
 use nalgebra::{Isometry3, Vector3};
 use preshape_core::geometry::P3;
+use preshape_core::ParamError;
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -71,28 +72,41 @@ impl Default for CameraConfig {
 
 impl CameraConfig {
     /// Why the configuration cannot be a camera, if it cannot.
-    pub fn validate(&self) -> Result<(), String> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        let unit = |v: f64| v.is_finite() && (0.0..=1.0).contains(&v);
-        if !(1..=4096).contains(&self.width) || !(1..=4096).contains(&self.height) {
-            return Err("camera width and height must be 1..=4096 pixels".into());
-        }
-        if !(pos(self.fx) && pos(self.fy) && self.cx.is_finite() && self.cy.is_finite()) {
-            return Err("camera focal lengths must be positive and the centre finite".into());
-        }
-        if !(pos(self.near) && self.far.is_finite() && self.far > self.near) {
-            return Err("camera near must be positive and far beyond it".into());
-        }
-        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
-        if !(nonneg(self.noise_at_half_metre) && nonneg(self.depth_unit)) {
-            return Err("camera noise and depth unit must be non-negative".into());
-        }
-        if !(pos(self.grazing_limit) && unit(self.dropout) && unit(self.flying_pixels)) {
-            return Err(
-                "camera grazing limit must be positive, dropout and flying pixels 0..=1".into(),
-            );
-        }
-        Ok(())
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let check = |name, value, ok, why| ParamError::check("camera", name, value, ok, why);
+        let pixels = |n: usize| (1..=4096).contains(&n);
+        check(
+            "width",
+            self.width as f64,
+            pixels(self.width),
+            "must be 1..=4096 pixels",
+        )?;
+        check(
+            "height",
+            self.height as f64,
+            pixels(self.height),
+            "must be 1..=4096 pixels",
+        )?;
+        check("fx", self.fx, self.fx > 0.0, "must be positive")?;
+        check("fy", self.fy, self.fy > 0.0, "must be positive")?;
+        check("cx", self.cx, true, "must be finite")?;
+        check("cy", self.cy, true, "must be finite")?;
+        check("near", self.near, self.near > 0.0, "must be positive")?;
+        check("far", self.far, self.far > self.near, "must be beyond near")?;
+        let n = self.noise_at_half_metre;
+        check("noise_at_half_metre", n, n >= 0.0, "must be non-negative")?;
+        check(
+            "depth_unit",
+            self.depth_unit,
+            self.depth_unit >= 0.0,
+            "must be non-negative",
+        )?;
+        let g = self.grazing_limit;
+        check("grazing_limit", g, g > 0.0, "must be positive")?;
+        let unit = |v: f64| (0.0..=1.0).contains(&v);
+        check("dropout", self.dropout, unit(self.dropout), "must be 0..=1")?;
+        let f = self.flying_pixels;
+        check("flying_pixels", f, unit(f), "must be 0..=1")
     }
 }
 

@@ -4,9 +4,9 @@ use crate::Mesh;
 use preshape_core::geometry::P3;
 
 /// Reads a Wavefront OBJ file's triangles (all objects merged; polygons are triangulated).
-pub fn load_obj(path: &std::path::Path) -> Result<Mesh, crate::FileError> {
+pub fn load_obj(path: &std::path::Path) -> Result<Mesh, crate::SimError> {
     preshape_files::check(path, preshape_files::MAX_DATA_FILE)
-        .map_err(|e| crate::FileError(e.to_string()))?;
+        .map_err(|e| crate::SimError::File(e.to_string()))?;
     let (models, _) = tobj::load_obj(
         path,
         &tobj::LoadOptions {
@@ -15,13 +15,13 @@ pub fn load_obj(path: &std::path::Path) -> Result<Mesh, crate::FileError> {
             ..Default::default()
         },
     )
-    .map_err(|e| crate::FileError(format!("{}: {e}", path.display())))?;
+    .map_err(|e| crate::SimError::File(format!("{}: {e}", path.display())))?;
     let mut mesh = Mesh::default();
     for m in models {
         let base = mesh.vertices.len() as u32;
         let pos = &m.mesh.positions;
         if pos.iter().any(|c| !c.is_finite()) {
-            return Err(crate::FileError(format!(
+            return Err(crate::SimError::File(format!(
                 "{}: non-finite vertex coordinates",
                 path.display()
             )));
@@ -33,7 +33,7 @@ pub fn load_obj(path: &std::path::Path) -> Result<Mesh, crate::FileError> {
         let n = (pos.len() / 3) as u32;
         for t in m.mesh.indices.chunks_exact(3) {
             if t.iter().any(|&i| i >= n) {
-                return Err(crate::FileError(format!(
+                return Err(crate::SimError::File(format!(
                     "{}: face index out of range",
                     path.display()
                 )));
@@ -43,7 +43,10 @@ pub fn load_obj(path: &std::path::Path) -> Result<Mesh, crate::FileError> {
         }
     }
     if mesh.triangles.is_empty() {
-        return Err(crate::FileError(format!("{}: no faces", path.display())));
+        return Err(crate::SimError::File(format!(
+            "{}: no faces",
+            path.display()
+        )));
     }
     Ok(mesh)
 }

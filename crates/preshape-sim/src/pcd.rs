@@ -40,16 +40,16 @@ pub struct PcdScan {
 }
 
 /// Reads a file written by [`write`] (binary x y z label, VIEWPOINT).
-pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::FileError> {
+pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::SimError> {
     let (mut w, mut h, mut pose) = (0usize, 0usize, Isometry3::identity());
     loop {
         let mut line = String::new();
         if input
             .read_line(&mut line)
-            .map_err(|e| crate::FileError(e.to_string()))?
+            .map_err(|e| crate::SimError::File(e.to_string()))?
             == 0
         {
-            return Err(crate::FileError("PCD header ends before DATA".into()));
+            return Err(crate::SimError::File("PCD header ends before DATA".into()));
         }
         let mut it = line.split_whitespace();
         match it.next() {
@@ -57,7 +57,7 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::FileError> {
                 if line.split_whitespace().skip(1).collect::<Vec<_>>()
                     != ["x", "y", "z", "label"] =>
             {
-                return Err(crate::FileError(format!(
+                return Err(crate::SimError::File(format!(
                     "PCD fields must be x y z label, not: {}",
                     line.trim()
                 )));
@@ -66,23 +66,25 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::FileError> {
                 w = it
                     .next()
                     .and_then(|v| v.parse().ok())
-                    .ok_or_else(|| crate::FileError("bad WIDTH".into()))?
+                    .ok_or_else(|| crate::SimError::File("bad WIDTH".into()))?
             }
             Some("HEIGHT") => {
                 h = it
                     .next()
                     .and_then(|v| v.parse().ok())
-                    .ok_or_else(|| crate::FileError("bad HEIGHT".into()))?
+                    .ok_or_else(|| crate::SimError::File("bad HEIGHT".into()))?
             }
             Some("VIEWPOINT") => {
                 let v: Vec<f64> = it.filter_map(|s| s.parse().ok()).collect();
                 if v.len() != 7 || v.iter().any(|c| !c.is_finite()) {
-                    return Err(crate::FileError("VIEWPOINT needs 7 finite numbers".into()));
+                    return Err(crate::SimError::File(
+                        "VIEWPOINT needs 7 finite numbers".into(),
+                    ));
                 }
                 // Any non-zero quaternion is normalised; a zero one is no rotation at all.
                 let q = Quaternion::new(v[3], v[4], v[5], v[6]);
                 if q.norm() < 1e-6 {
-                    return Err(crate::FileError(format!(
+                    return Err(crate::SimError::File(format!(
                         "VIEWPOINT rotation (w x y z) is zero: {}",
                         line.trim()
                     )));
@@ -94,7 +96,9 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::FileError> {
             }
             Some("DATA") => {
                 if it.next() != Some("binary") {
-                    return Err(crate::FileError("only DATA binary is supported".into()));
+                    return Err(crate::SimError::File(
+                        "only DATA binary is supported".into(),
+                    ));
                 }
                 break;
             }
@@ -104,11 +108,11 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::FileError> {
     let n = w
         .checked_mul(h)
         .filter(|n| *n <= 64 << 20)
-        .ok_or_else(|| crate::FileError("WIDTH × HEIGHT too large".into()))?;
+        .ok_or_else(|| crate::SimError::File("WIDTH × HEIGHT too large".into()))?;
     let mut buf = vec![0u8; n * 16];
     input
         .read_exact(&mut buf)
-        .map_err(|e| crate::FileError(format!("PCD data truncated: {e}")))?;
+        .map_err(|e| crate::SimError::File(format!("PCD data truncated: {e}")))?;
     let f = |i: usize| f32::from_le_bytes(buf[i..i + 4].try_into().expect("4 bytes"));
     let points = (0..n)
         .map(|k| [f(16 * k), f(16 * k + 4), f(16 * k + 8)])

@@ -7,7 +7,7 @@
 //! and μ all work in the chosen plane unchanged.
 
 use crate::geometry::V3;
-use crate::planning::planner::PlannedGrasp;
+use crate::planning::plan::PlannedGrasp;
 use crate::surface::{implicit_coefficients, Shape, Surface, SurfacePatch};
 use crate::PlannerParams;
 use nalgebra::{Isometry3, Matrix4, Rotation3, Unit, UnitQuaternion};

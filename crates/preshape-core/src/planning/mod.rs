@@ -9,6 +9,7 @@ pub mod collision;
 pub mod failure;
 pub mod features;
 pub mod fitting;
+pub mod plan;
 pub mod planner;
 pub mod preshape_choice;
 pub mod quality;

@@ -171,8 +171,8 @@ pub enum SegmentationError {
         view: u32,
     },
     /// A parameter out of its range.
-    #[error("segmentation parameter {0}")]
-    Param(String),
+    #[error("{0}")]
+    Param(#[from] crate::param::ParamError),
 }
 
 /// The result for one view.
@@ -190,20 +190,29 @@ pub struct ViewSegmentation {
     pub seeds: usize,
 }
 
+use crate::param::ParamError;
+
 impl SegmentationParams {
     /// Checks every parameter's range: the node checks them when it starts, not at its first
     /// pair.
     pub fn validate(&self) -> Result<(), SegmentationError> {
-        let bad = |s: &str| Err(SegmentationError::Param(s.into()));
-        if self.window < 3 || self.window.is_multiple_of(2) || self.window > 15 {
-            return bad("window must be odd, 3..=15");
-        }
-        if !(1..=4).contains(&self.decimation) {
-            return bad("decimation must be 1..=4");
-        }
-        if !(self.grid_resolution.is_finite() && self.grid_resolution > 1e-5) {
-            return bad("grid_resolution must be > 1e-5 m");
-        }
+        let check = |name, value, ok, why| ParamError::check("segmentation", name, value, ok, why);
+        let w = self.window;
+        check(
+            "window",
+            w as f64,
+            (3..=15).contains(&w) && w % 2 == 1,
+            "must be odd, 3..=15",
+        )?;
+        let n = self.decimation;
+        check(
+            "decimation",
+            n as f64,
+            (1..=4).contains(&n),
+            "must be 1..=4",
+        )?;
+        let r = self.grid_resolution;
+        check("grid_resolution", r, r > 1e-5, "must be > 1e-5 m")?;
         for (n, v) in [
             ("residual_sigmas", self.residual_sigmas),
             ("curvature_sigmas", self.curvature_sigmas),
@@ -214,9 +223,7 @@ impl SegmentationParams {
             ("wall_min_height", self.wall_min_height),
             ("boundary_tolerance", self.boundary_tolerance),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(SegmentationError::Param(format!("{n} must be positive")));
-            }
+            check(n, v, v > 0.0, "must be positive")?;
         }
         Ok(())
     }

@@ -5,8 +5,8 @@
 use crate::node::params::{Mode, NodeParams};
 use crate::node::requests::{GoalState, GoalTable, Source, Waiters, MAX_WAITING};
 use crate::node::worker::{Worker, MAX_REQUEST_JOBS};
-use crate::session::PairOutput;
 use crate::session::{Job, Session};
+use crate::session::{PairError, PairOutput};
 use crate::wire::moveit::{object_id, Answer, GraspExport};
 use crate::wire::msgs::grasping_msgs::action::{GraspPlanningGoal, GraspPlanningResult};
 use crate::wire::msgs::moveit_msgs::msg::MoveItErrorCodes;
@@ -206,7 +206,7 @@ impl Requests {
     pub(super) fn done(
         &mut self,
         source: Source,
-        res: &Result<PairOutput, String>,
+        res: &Result<PairOutput, PairError>,
     ) -> (Arc<Answer>, Vec<Caller>) {
         let mut export = self.export.clone();
         if let Source::Request(n) = source {
@@ -216,7 +216,7 @@ impl Requests {
         }
         let answer = Arc::new(match res {
             Ok(out) => Answer::of_plan(&out.grasp_plan, &export),
-            Err(e) => Answer::failed(MoveItErrorCodes::PLANNING_FAILED, e.clone()),
+            Err(e) => Answer::failed(MoveItErrorCodes::PLANNING_FAILED, e.to_string()),
         });
         if let Source::Stream(n) = source {
             if self.last.as_ref().is_none_or(|(m, _)| n >= *m) {

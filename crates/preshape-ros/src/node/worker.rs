@@ -7,7 +7,7 @@
 use crate::node::params::NodeParams;
 use crate::node::requests::Source;
 use crate::session::Job;
-use crate::session::PairOutput;
+use crate::session::{PairError, PairOutput};
 use preshape_core::config::PlannerConfig;
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex};
@@ -24,7 +24,7 @@ struct Slot {
 }
 
 /// A job's plan, or why it failed, with where the job came from.
-pub type JobResult = (Source, Result<PairOutput, String>);
+pub type JobResult = (Source, Result<PairOutput, PairError>);
 
 /// The worker thread and its queue.
 pub struct Worker {
@@ -41,14 +41,12 @@ impl Worker {
         let cfg: PlannerConfig = params.planner_config();
         let thread = std::thread::spawn(move || {
             while let Some((source, job)) = Self::next(&shared) {
-                let res = job
-                    .plan(
-                        &params.planning_frame,
-                        &cfg,
-                        &params.segmentation,
-                        params.max_points,
-                    )
-                    .map_err(|e| e.to_string());
+                let res = job.plan(
+                    &params.planning_frame,
+                    &cfg,
+                    &params.segmentation,
+                    params.max_points,
+                );
                 if tx.blocking_send((source, res)).is_err() {
                     return;
                 }

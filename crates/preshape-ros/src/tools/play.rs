@@ -4,7 +4,7 @@
 use crate::wire::{dds, qos};
 use crate::RosError;
 
-type Sender = Box<dyn Fn(&[u8]) -> Result<(), String>>;
+type Sender = Box<dyn Fn(&[u8]) -> Result<(), RosError>>;
 
 /// Publishes a bag's messages on DDS with their recorded timing (like `ros2 bag play`), after
 /// `delay` seconds for discovery. Topics of unknown types are skipped with a warning.
@@ -46,9 +46,10 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
         )?;
         let sender: Option<Sender> = with_known_type!(schema_name.as_str(), T => {
             let p = node.create_publisher::<T>(&topic, None).map_err(|e| RosError::topic(name, e))?;
+            let topic_name = name.clone();
             Some(Box::new(move |data: &[u8]| {
-                let msg: T = crate::wire::msgs::decode(data).map_err(|e| e.to_string())?;
-                p.publish(msg).map_err(|e| format!("{e:?}"))
+                let msg: T = crate::wire::msgs::decode(data)?;
+                p.publish(msg).map_err(|e| RosError::topic(&topic_name, e))
             }) as Sender)
         }, {
             eprintln!("[play] skipping {name} ({schema_name}): type not known to preshape");
