@@ -120,6 +120,13 @@ impl PlannerParams {
 
     /// Checks every parameter's range (values that would exhaust time or memory too).
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.validate_search()?;
+        self.validate_verification()?;
+        self.validate_approaches()
+    }
+
+    /// The fitting search: sampling, feature and opposition limits, friction, height shifts.
+    fn validate_search(&self) -> Result<(), ParamError> {
         let check = |name, value, ok, why| ParamError::check("planner", name, value, ok, why);
         let p = self;
         check(
@@ -179,6 +186,13 @@ impl PlannerParams {
             p.max_height_shift <= 1000.0 * p.shift_step(),
             "must be at most 1000 height-shift steps (height_shift_step, or sampling_resolution when that is 0)",
         )?;
+        Ok(())
+    }
+
+    /// The verification: sweep step, trajectory points, distances and contact support.
+    fn validate_verification(&self) -> Result<(), ParamError> {
+        let check = |name, value, ok, why| ParamError::check("planner", name, value, ok, why);
+        let p = self;
         check(
             "sweep_step",
             p.sweep_step,
@@ -217,6 +231,13 @@ impl PlannerParams {
             (1..=1000).contains(&p.fit_candidates),
             "must lie in [1, 1000]",
         )?;
+        Ok(())
+    }
+
+    /// The approaches: side approaches, axis tilts, the approach cone and the side weight.
+    fn validate_approaches(&self) -> Result<(), ParamError> {
+        let check = |name, value, ok, why| ParamError::check("planner", name, value, ok, why);
+        let p = self;
         check(
             "side_approaches",
             p.side_approaches as f64,

@@ -13,7 +13,7 @@ mod hidden;
 
 pub use hidden::infer_hidden_faces;
 
-use crate::geometry::{P3, V3};
+use crate::geometry::{Plane, P3, V3};
 use crate::param::ParamError;
 use crate::surface::SurfacePatch;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
@@ -144,96 +144,11 @@ pub fn group(
 ) -> Vec<SceneObject> {
     let support = patches.iter().find(|p| p.support).and_then(|p| p.plane());
     let up = support.as_ref().map_or(V3::z(), |s| s.normal.into_inner());
-    let height = |p: &P3| {
-        support
-            .as_ref()
-            .map_or(f64::INFINITY, |s| s.signed_distance(p))
-    };
-    let max_id = patches.iter().map(|p| p.id).max().unwrap_or(0) as usize;
-    let mut in_object = vec![false; max_id + 1];
-    for p in patches.iter().filter(|p| !p.support && !p.wall) {
-        in_object[p.id as usize] = true;
-    }
-    let cell_size = params.separation / (2.0 * 3f64.sqrt());
-    let cell_of = |p: &P3| -> Option<Cell> {
-        let c = p.coords / cell_size;
-        let ok = c.iter().all(|v| v.is_finite() && v.abs() < 1e6);
-        ok.then(|| (c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32))
-    };
-    // Every point that takes part, by its cell. Sorting (not hashing) keeps the cost n log n
-    // whatever the coordinates a peer sends.
-    let mut keyed: Vec<(Cell, u32)> = points
-        .iter()
-        .enumerate()
-        .filter(|(_, (p, label))| {
-            let l = *label as usize;
-            l != 0 && in_object.get(l).copied().unwrap_or(false) && height(p) >= params.min_height
-        })
-        .filter_map(|(i, (p, _))| cell_of(p).map(|c| (c, i as u32)))
-        .collect();
-    keyed.sort_unstable();
-    let mut cells: Vec<Cell> = Vec::new();
-    let mut cell_of_member: Vec<u32> = Vec::with_capacity(keyed.len());
-    for (c, _) in &keyed {
-        if cells.last() != Some(c) {
-            cells.push(*c);
-        }
-        cell_of_member.push(cells.len() as u32 - 1);
-    }
-    let mut sets = DisjointSets::new(cells.len());
-    for (a, &(x, y, z)) in cells.iter().enumerate() {
-        for (dx, dy, dz) in FORWARD {
-            if let Ok(b) = cells.binary_search(&(x + dx, y + dy, z + dz)) {
-                sets.union(a, b);
-            }
-        }
-    }
-    // Each cell's component (numbered in cell order), each component's points, and each patch's
-    // points per component (counted a cell at a time: the points of a cell are adjacent).
-    let mut component_of_root = vec![usize::MAX; cells.len()];
-    let mut component_of_cell = Vec::with_capacity(cells.len());
-    let mut component_points: Vec<Vec<usize>> = Vec::new();
-    for cell in 0..cells.len() {
-        let root = sets.find(cell);
-        if component_of_root[root] == usize::MAX {
-            component_of_root[root] = component_points.len();
-            component_points.push(Vec::new());
-        }
-        component_of_cell.push(component_of_root[root]);
-    }
-    let mut votes: HashMap<(u32, usize), u32> = HashMap::new();
-    let mut run: Vec<(u32, u32)> = Vec::new();
-    let mut k = 0;
-    while k < keyed.len() {
-        let cell = cell_of_member[k] as usize;
-        let c = component_of_cell[cell];
-        run.clear();
-        while k < keyed.len() && cell_of_member[k] as usize == cell {
-            let i = keyed[k].1 as usize;
-            component_points[c].push(i);
-            let label = points[i].1;
-            match run.iter_mut().find(|(l, _)| *l == label) {
-                Some(e) => e.1 += 1,
-                None => run.push((label, 1)),
-            }
-            k += 1;
-        }
-        for &(label, n) in &run {
-            *votes.entry((label, c)).or_default() += n;
-        }
-    }
-    // Each patch goes to the component holding most of its points.
-    let mut best: HashMap<u32, (usize, u32)> = HashMap::new();
-    for (&(patch, c), &n) in &votes {
-        let e = best.entry(patch).or_insert((c, n));
-        if n > e.1 || (n == e.1 && c < e.0) {
-            *e = (c, n);
-        }
-    }
-    let mut patches_of: Vec<Vec<u32>> = vec![Vec::new(); component_points.len()];
-    for (&patch, &(c, _)) in &best {
-        patches_of[c].push(patch);
-    }
+    let keyed = keyed_points(points, patches, params, support.as_ref());
+    let (cell_of_member, component_of_cell, components) = connected_cells(&keyed);
+    let (component_points, votes) =
+        points_and_votes(points, &keyed, &cell_of_member, &component_of_cell, components);
+    let patches_of = patches_by_component(&votes, components);
     let mut objects: Vec<SceneObject> = component_points
         .iter()
         .zip(patches_of)
@@ -260,6 +175,124 @@ pub fn group(
         o.id = k as u32 + 1;
     }
     objects
+}
+
+/// Every point that takes part (in an object's patch, at least `min_height` above the
+/// support), keyed by its cell and sorted. Sorting (not hashing) keeps the cost n log n
+/// whatever the coordinates a peer sends.
+fn keyed_points(
+    points: &[(P3, u32)],
+    patches: &[SurfacePatch],
+    params: &ObjectParams,
+    support: Option<&Plane>,
+) -> Vec<(Cell, u32)> {
+    let height = |p: &P3| support.map_or(f64::INFINITY, |s| s.signed_distance(p));
+    let max_id = patches.iter().map(|p| p.id).max().unwrap_or(0) as usize;
+    let mut in_object = vec![false; max_id + 1];
+    for p in patches.iter().filter(|p| !p.support && !p.wall) {
+        in_object[p.id as usize] = true;
+    }
+    let cell_size = params.separation / (2.0 * 3f64.sqrt());
+    let cell_of = |p: &P3| -> Option<Cell> {
+        let c = p.coords / cell_size;
+        let ok = c.iter().all(|v| v.is_finite() && v.abs() < 1e6);
+        ok.then(|| (c.x.floor() as i32, c.y.floor() as i32, c.z.floor() as i32))
+    };
+    let mut keyed: Vec<(Cell, u32)> = points
+        .iter()
+        .enumerate()
+        .filter(|(_, (p, label))| {
+            let l = *label as usize;
+            l != 0 && in_object.get(l).copied().unwrap_or(false) && height(p) >= params.min_height
+        })
+        .filter_map(|(i, (p, _))| cell_of(p).map(|c| (c, i as u32)))
+        .collect();
+    keyed.sort_unstable();
+    keyed
+}
+
+/// The occupied cells joined with their neighbours: each keyed point's cell, each cell's
+/// component (numbered in cell order), and how many components.
+fn connected_cells(keyed: &[(Cell, u32)]) -> (Vec<u32>, Vec<usize>, usize) {
+    let mut cells: Vec<Cell> = Vec::new();
+    let mut cell_of_member: Vec<u32> = Vec::with_capacity(keyed.len());
+    for (c, _) in keyed {
+        if cells.last() != Some(c) {
+            cells.push(*c);
+        }
+        cell_of_member.push(cells.len() as u32 - 1);
+    }
+    let mut sets = DisjointSets::new(cells.len());
+    for (a, &(x, y, z)) in cells.iter().enumerate() {
+        for (dx, dy, dz) in FORWARD {
+            if let Ok(b) = cells.binary_search(&(x + dx, y + dy, z + dz)) {
+                sets.union(a, b);
+            }
+        }
+    }
+    let mut component_of_root = vec![usize::MAX; cells.len()];
+    let mut component_of_cell = Vec::with_capacity(cells.len());
+    let mut components = 0;
+    for cell in 0..cells.len() {
+        let root = sets.find(cell);
+        if component_of_root[root] == usize::MAX {
+            component_of_root[root] = components;
+            components += 1;
+        }
+        component_of_cell.push(component_of_root[root]);
+    }
+    (cell_of_member, component_of_cell, components)
+}
+
+/// Each component's points, and each patch's points per component (counted a cell at a time:
+/// the points of a cell are adjacent).
+#[allow(clippy::type_complexity)]
+fn points_and_votes(
+    points: &[(P3, u32)],
+    keyed: &[(Cell, u32)],
+    cell_of_member: &[u32],
+    component_of_cell: &[usize],
+    components: usize,
+) -> (Vec<Vec<usize>>, HashMap<(u32, usize), u32>) {
+    let mut component_points: Vec<Vec<usize>> = vec![Vec::new(); components];
+    let mut votes: HashMap<(u32, usize), u32> = HashMap::new();
+    let mut run: Vec<(u32, u32)> = Vec::new();
+    let mut k = 0;
+    while k < keyed.len() {
+        let cell = cell_of_member[k] as usize;
+        let c = component_of_cell[cell];
+        run.clear();
+        while k < keyed.len() && cell_of_member[k] as usize == cell {
+            let i = keyed[k].1 as usize;
+            component_points[c].push(i);
+            let label = points[i].1;
+            match run.iter_mut().find(|(l, _)| *l == label) {
+                Some(e) => e.1 += 1,
+                None => run.push((label, 1)),
+            }
+            k += 1;
+        }
+        for &(label, n) in &run {
+            *votes.entry((label, c)).or_default() += n;
+        }
+    }
+    (component_points, votes)
+}
+
+/// Each component's patches: a patch goes to the component holding most of its points.
+fn patches_by_component(votes: &HashMap<(u32, usize), u32>, components: usize) -> Vec<Vec<u32>> {
+    let mut best: HashMap<u32, (usize, u32)> = HashMap::new();
+    for (&(patch, c), &n) in votes {
+        let e = best.entry(patch).or_insert((c, n));
+        if n > e.1 || (n == e.1 && c < e.0) {
+            *e = (c, n);
+        }
+    }
+    let mut patches_of: Vec<Vec<u32>> = vec![Vec::new(); components];
+    for (&patch, &(c, _)) in &best {
+        patches_of[c].push(patch);
+    }
+    patches_of
 }
 
 /// The objects `params.selection` picks, in the order their grasps rank (all: by id).

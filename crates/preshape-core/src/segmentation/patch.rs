@@ -10,6 +10,10 @@ use crate::geometry::P3;
 use crate::surface::{QuadricClass, Surface, SurfacePatch};
 use nalgebra::{Matrix4, Vector3};
 
+/// A region's outline on the grid: its boundary pixels traced from the top-most, left-most
+/// one, and the corners that simplify it (at least three).
+type Outline = (Vec<(isize, isize)>, Vec<usize>);
+
 #[allow(clippy::too_many_arguments)]
 pub(super) fn make_patch(
     g: &DepthGrid,
@@ -30,33 +34,8 @@ pub(super) fn make_patch(
     let pts = &pts[..];
     let plane = fit_plane_facing(pts, g)?;
     let plane_rms = rms(&plane, pts);
-    // Boundary pixels, traced from the top-most, left-most one.
-    let (w, h) = (g.width() as isize, g.height() as isize);
-    let inside = |x: isize, y: isize| {
-        x >= 0 && y >= 0 && x < w && y < h && region[(y * w + x) as usize] == r
-    };
-    let start = pix.iter().min()?;
-    let contour = boundary::trace(
-        &inside,
-        ((*start as isize) % w, (*start as isize) / w),
-        4 * pix.len() + 8,
-    );
-    let c2: Vec<(f64, f64)> = contour.iter().map(|&(x, y)| (x as f64, y as f64)).collect();
-    let keep = boundary::simplify_closed(&c2, params.boundary_tolerance);
-    if keep.len() < 3 {
-        return None;
-    }
+    let (contour, keep) = outline(g, region, r, pix, params)?;
     let to_world = |p: P| pose * P3::new(p[0], p[1], p[2]);
-    let with_normal = pix.iter().filter(|&&k| d.is_valid(k)).count();
-    // Plane or quadric is decided on a sample (a large table need not be fitted twice in full).
-    let stride = pts.len().div_ceil(5000).max(1);
-    let sample: Vec<P> = pts.iter().copied().step_by(stride).collect();
-    let sample_plane = fit_plane_facing(&sample, g)?;
-    let graph = fit_graph(&sample);
-    let flat = with_normal < 10
-        || graph
-            .as_ref()
-            .is_none_or(|q| !prefers_quadric(rms(&sample_plane, &sample), rms(q, &sample)));
     let planar_patch = || {
         let Model::Plane { n, d: off } = plane else {
             return None;
@@ -75,7 +54,7 @@ pub(super) fn make_patch(
         p.fit_rms = plane_rms;
         Some(p)
     };
-    if flat {
+    if is_flat(g, d, pix, pts)? {
         return planar_patch();
     }
     // A quadric patch: cylinder, sphere or a general graph quadric.
@@ -90,7 +69,90 @@ pub(super) fn make_patch(
     let tau = params.residual_sigmas * noise.sigma(centroid_s.z);
     let n_c = graph.normal(&[centroid_s.x, centroid_s.y, centroid_s.z]);
     let (model, fit_rms) = curved_model(pts, &normals, graph, graph_rms, tau);
-    let (class, q4, radius, convex) = match model {
+    // The graph fitted better, yet no curved model beats the plane: a plane it is.
+    let Some((class, q4, radius, convex)) = quadric_of(model) else {
+        return planar_patch();
+    };
+    // pᵀ Q p = 0 in the sensor frame with p = T⁻¹ p_world.
+    let t_inv = pose.inverse().to_homogeneous();
+    let qw = t_inv.transpose() * q4 * t_inv;
+    let w = g.width() as isize;
+    let boundary: Vec<P3> = keep
+        .iter()
+        .map(|&i| {
+            let (x, y) = contour[i];
+            to_world(g.point((y * w + x) as usize))
+        })
+        .collect();
+    Some(SurfacePatch {
+        id,
+        view: input.view,
+        surface: Surface::Quadric {
+            class,
+            coefficients: crate::surface::implicit_coefficients(&qw),
+            radius,
+            convex,
+        },
+        boundary,
+        normal: nalgebra::Unit::new_normalize(pose.rotation * n_c),
+        centroid: pose * P3::from(centroid_s),
+        area: area(g, d, pix),
+        point_count: pix.len() as u32,
+        fit_rms,
+        support: false,
+        inferred: false,
+        wall: false,
+    })
+}
+
+/// The region's boundary pixels, traced from the top-most, left-most one, and the corners of
+/// its simplified outline; `None` for fewer than three.
+fn outline(
+    g: &DepthGrid,
+    region: &[u32],
+    r: u32,
+    pix: &[usize],
+    params: &SegmentationParams,
+) -> Option<Outline> {
+    let (w, h) = (g.width() as isize, g.height() as isize);
+    let inside = |x: isize, y: isize| {
+        x >= 0 && y >= 0 && x < w && y < h && region[(y * w + x) as usize] == r
+    };
+    let start = pix.iter().min()?;
+    let contour = boundary::trace(
+        &inside,
+        ((*start as isize) % w, (*start as isize) / w),
+        4 * pix.len() + 8,
+    );
+    let c2: Vec<(f64, f64)> = contour.iter().map(|&(x, y)| (x as f64, y as f64)).collect();
+    let keep = boundary::simplify_closed(&c2, params.boundary_tolerance);
+    if keep.len() < 3 {
+        return None;
+    }
+    Some((contour, keep))
+}
+
+/// Plane or quadric, decided on a sample (a large table need not be fitted twice in full):
+/// flat when few pixels have a normal, no graph quadric fits, or the quadric does not fit
+/// enough better.
+fn is_flat(g: &DepthGrid, d: &PixelNormals, pix: &[usize], pts: &[P]) -> Option<bool> {
+    let with_normal = pix.iter().filter(|&&k| d.is_valid(k)).count();
+    let stride = pts.len().div_ceil(5000).max(1);
+    let sample: Vec<P> = pts.iter().copied().step_by(stride).collect();
+    let sample_plane = fit_plane_facing(&sample, g)?;
+    let graph = fit_graph(&sample);
+    Some(
+        with_normal < 10
+            || graph
+                .as_ref()
+                .is_none_or(|q| !prefers_quadric(rms(&sample_plane, &sample), rms(q, &sample))),
+    )
+}
+
+/// A curved model's class, its quadric in the sensor frame, its radius (of the largest
+/// curvature, for a general quadric) and whether it is convex; `None` for a plane.
+fn quadric_of(model: Model) -> Option<(QuadricClass, Matrix4<f64>, f64, bool)> {
+    Some(match model {
         Model::Cylinder {
             axis,
             point,
@@ -115,23 +177,14 @@ pub(super) fn make_patch(
                 hh < 0.0,
             )
         }
-        // The graph fitted better, yet no curved model beats the plane: a plane it is.
-        Model::Plane { .. } => return planar_patch(),
-    };
-    // pᵀ Q p = 0 in the sensor frame with p = T⁻¹ p_world.
-    let t_inv = pose.inverse().to_homogeneous();
-    let qw = t_inv.transpose() * q4 * t_inv;
-    let boundary: Vec<P3> = keep
-        .iter()
-        .map(|&i| {
-            let (x, y) = contour[i];
-            to_world(g.point((y * w + x) as usize))
-        })
-        .collect();
-    // Each pixel's footprint over the cosine of its incidence (n · ray, the ray at unit depth:
-    // a pinhole pixel's solid angle times its range² comes to the same).
-    let area = pix
-        .iter()
+        Model::Plane { .. } => return None,
+    })
+}
+
+/// The region's area: each pixel's footprint over the cosine of its incidence (n · ray, the
+/// ray at unit depth: a pinhole pixel's solid angle times its range² comes to the same).
+fn area(g: &DepthGrid, d: &PixelNormals, pix: &[usize]) -> f64 {
+    pix.iter()
         .map(|&k| {
             let [fx, fy] = g.footprint(k);
             match d.normal(k) {
@@ -142,26 +195,7 @@ pub(super) fn make_patch(
                 None => fx * fy,
             }
         })
-        .sum();
-    Some(SurfacePatch {
-        id,
-        view: input.view,
-        surface: Surface::Quadric {
-            class,
-            coefficients: crate::surface::implicit_coefficients(&qw),
-            radius,
-            convex,
-        },
-        boundary,
-        normal: nalgebra::Unit::new_normalize(pose.rotation * n_c),
-        centroid: pose * P3::from(centroid_s),
-        area,
-        point_count: pix.len() as u32,
-        fit_rms,
-        support: false,
-        inferred: false,
-        wall: false,
-    })
+        .sum()
 }
 
 /// H and K of a graph quadric at its origin (Besl & Jain's height convention).

@@ -6,6 +6,7 @@
 
 pub mod args;
 mod clock;
+mod endpoints;
 mod event_loop;
 mod parameter_services;
 pub mod params;

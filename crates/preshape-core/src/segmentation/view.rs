@@ -1,0 +1,363 @@
+//! One view segmented: the grid, region growing (at block scale first for a depth camera),
+//! the regions back on the pixels, the leftover faces, the patches and each point's label; and
+//! several views, each on its own thread.
+
+use crate::surface::SurfacePatch;
+use super::decimation::{decimate, keep_largest_pieces, refine};
+use super::derivatives::{
+    estimate_noise, PixelNormals,
+};
+use super::flying::reject_flying_pixels;
+use super::grow::Tolerance;
+use super::margins::{fill_margins, leftover_planes};
+use nalgebra::Isometry3;
+use super::patch::make_patch;
+use super::projection::{to_grid, Cells};
+use super::support::{mark_support, mark_walls};
+use super::{derivatives, fit, grid};
+use super::regions::{grow_regions, median_depth, Grown};
+use super::SegmentationParams;
+
+/// One view's cloud in its sensor frame.
+#[derive(Debug, Clone, Copy)]
+pub struct ViewInput<'a> {
+    /// The view's index (patches say which view they came from).
+    pub view: u32,
+    /// 1 for an unorganized cloud.
+    pub height: usize,
+    /// Points per row; the point count for an unorganized cloud.
+    pub width: usize,
+    /// Points in the sensor frame, m, row by row; NaN where there is no return.
+    pub points: &'a [[f32; 3]],
+    /// The sensor frame's pose in the planning frame.
+    pub sensor_pose: Isometry3<f64>,
+}
+
+/// Why a view could not be segmented.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SegmentationError {
+    /// No point with a return.
+    #[error("view {view}: the cloud is empty")]
+    Empty {
+        /// The view.
+        view: u32,
+    },
+    /// Width × height does not match the point count.
+    #[error("view {view}: width × height = {width} × {height} does not match {points} points")]
+    Dimensions {
+        /// The view.
+        view: u32,
+        /// Its width.
+        width: usize,
+        /// Its height.
+        height: usize,
+        /// The points it has.
+        points: usize,
+    },
+    /// Fewer valid points than one derivative window needs.
+    #[error("view {view}: only {valid} valid points, fewer than one {window} × {window} window")]
+    TooFewPoints {
+        /// The view.
+        view: u32,
+        /// Its valid points.
+        valid: usize,
+        /// The derivative window, pixels.
+        window: usize,
+    },
+    #[error(
+        "view {view}: the cloud spans {:.3e} × {:.3e} m, {cells:.3e} grid cells at {resolution} m, \
+         more than {max} for its {points} points (a stray point far off, or a sparse cloud?)",
+        extent[0],
+        extent[1]
+    )]
+    /// The projected grid would be too large (a stray point far off).
+    TooLarge {
+        /// The view.
+        view: u32,
+        /// x and y extent of the finite points, m.
+        extent: [f64; 2],
+        /// Cells the grid would have.
+        cells: f64,
+        /// The grid's resolution, m.
+        resolution: f64,
+        /// The most cells allowed for this many points.
+        max: usize,
+        /// The view's valid points.
+        points: usize,
+    },
+    /// The sensor pose is not a pose (non-finite, or a zero quaternion).
+    #[error("view {view}: the sensor pose is not finite")]
+    SensorPose {
+        /// The view.
+        view: u32,
+    },
+    /// A parameter out of its range.
+    #[error("{0}")]
+    Param(#[from] crate::param::ParamError),
+}
+
+/// The result for one view.
+#[derive(Debug, Clone)]
+pub struct ViewSegmentation {
+    /// The view's index.
+    pub view: u32,
+    /// Its patches, in the planning frame.
+    pub patches: Vec<SurfacePatch>,
+    /// Patch id per input point (0: unlabelled).
+    pub labels: Vec<u32>,
+    /// Estimated depth noise σ, m (a depth camera's at the view's median depth: it grows as z²).
+    pub noise: f64,
+    /// How many seeds region growing started from.
+    pub seeds: usize,
+}
+
+/// Segments one view. Patch ids start at `first_id`.
+pub fn segment_view(
+    input: &ViewInput,
+    first_id: u32,
+    params: &SegmentationParams,
+) -> Result<ViewSegmentation, SegmentationError> {
+    params.validate()?;
+    let (mut g, cells) = to_grid(input, params)?;
+    let (w, h) = (g.width(), g.height());
+    // A depth camera's mixed pixels at depth steps lie on no surface: they go first.
+    if g.is_pinhole() {
+        reject_flying_pixels(&mut g);
+    }
+    let n = params.decimation;
+    let coarse = (g.is_pinhole() && n > 1 && w / n >= MIN_COARSE && h / n >= MIN_COARSE)
+        .then(|| decimate(&g, n));
+    let (grown, noise) = match &coarse {
+        Some(c) => grow_blocks(&g, c, params),
+        None => {
+            let grown = grow_regions(&g, params);
+            let noise = grown.noise;
+            (grown, noise)
+        }
+    };
+    let tau = Tolerance {
+        sigmas: params.residual_sigmas,
+        noise,
+    };
+    let fill_tau = Tolerance {
+        sigmas: 1.5 * params.residual_sigmas,
+        noise,
+    };
+    let seeds = grown.seeds;
+    let (mut region, mut models, d) = on_pixels(&g, coarse.as_ref(), grown, n, tau, fill_tau);
+    // Faces seen nearly edge-on can be narrower in the image than any derivative window: what
+    // is still unclaimed gets a RANSAC plane per connected piece.
+    let before = models.len();
+    leftover_planes(&g, &mut region, &mut models, tau, params);
+    if models.len() > before {
+        fill_margins(&g, &mut region, &models, fill_tau, before as u32);
+    }
+    let z_typical = if g.is_pinhole() {
+        median_depth(&g)
+    } else {
+        0.0
+    };
+    let (mut patches, relabel) =
+        patches_of(&g, &d, &region, models.len(), first_id, input, params, noise);
+    mark_support(&mut patches, params.support_tilt);
+    mark_walls(
+        &mut patches,
+        params.support_tilt,
+        params.wall_min_width,
+        params.wall_min_height,
+    );
+    let labels = labels_of(&cells, &region, &relabel, &g, input, tau);
+    Ok(ViewSegmentation {
+        view: input.view,
+        patches,
+        labels,
+        noise: noise.sigma(z_typical),
+        seeds,
+    })
+}
+
+/// Region growing on n × n blocks. Small faces get no seed at block scale as they do at pixel
+/// scale: what growth left gets its RANSAC planes at block scale too. The noise is the
+/// pixels'.
+fn grow_blocks(
+    g: &grid::DepthGrid,
+    c: &grid::DepthGrid,
+    params: &SegmentationParams,
+) -> (Grown, derivatives::Noise) {
+    let block_params = params.per_block(params.decimation);
+    let mut grown = grow_regions(c, &block_params);
+    let tau = Tolerance {
+        sigmas: params.residual_sigmas,
+        noise: grown.noise,
+    };
+    let before = grown.models.len();
+    leftover_planes(c, &mut grown.region, &mut grown.models, tau, &block_params);
+    if grown.models.len() > before {
+        let fill_tau = Tolerance {
+            sigmas: 1.5 * params.residual_sigmas,
+            noise: grown.noise,
+        };
+        fill_margins(c, &mut grown.region, &grown.models, fill_tau, before as u32);
+    }
+    (grown, estimate_noise(g))
+}
+
+/// The regions on the view's own pixels: as grown, or (grown on blocks) each region back on
+/// the camera's pixels by its surface, and its margins filled there.
+fn on_pixels(
+    g: &grid::DepthGrid,
+    coarse: Option<&grid::DepthGrid>,
+    grown: Grown,
+    n: usize,
+    tau: Tolerance,
+    fill_tau: Tolerance,
+) -> (Vec<u32>, Vec<fit::Model>, PixelNormals) {
+    let models = grown.models;
+    match coarse {
+        Some(c) => {
+            let (mut region, of) = refine(
+                g,
+                n,
+                c.width(),
+                &grown.region,
+                &grown.normals,
+                &models,
+                tau,
+            );
+            keep_largest_pieces(&mut region, g.lattice(), models.len());
+            fill_margins(g, &mut region, &models, fill_tau, 1);
+            let blocks = grown.normals;
+            (region, models, PixelNormals::Blocks { blocks, of })
+        }
+        None => (grown.region, models, PixelNormals::Own(grown.normals)),
+    }
+}
+
+/// The patches of the regions large enough, in the planning frame, and each region's patch id
+/// (0: none).
+#[allow(clippy::too_many_arguments)]
+fn patches_of(
+    g: &grid::DepthGrid,
+    d: &PixelNormals,
+    region: &[u32],
+    regions: usize,
+    first_id: u32,
+    input: &ViewInput,
+    params: &SegmentationParams,
+    noise: derivatives::Noise,
+) -> (Vec<SurfacePatch>, Vec<u32>) {
+    // Each region's pixels in ascending order, all in one buffer (a counting sort).
+    let mut start = vec![0usize; regions + 1];
+    for &r in region {
+        start[r as usize + 1] += 1;
+    }
+    for r in 1..start.len() {
+        start[r] += start[r - 1];
+    }
+    let mut next = start.clone();
+    let mut members = vec![0usize; g.width() * g.height()];
+    for (k, &r) in region.iter().enumerate() {
+        members[next[r as usize]] = k;
+        next[r as usize] += 1;
+    }
+    let mut patches = Vec::new();
+    let mut relabel = vec![0u32; regions];
+    let mut pts = Vec::new();
+    for r in 1..regions {
+        let pix = &members[start[r]..start[r + 1]];
+        if pix.len() < params.min_region {
+            continue;
+        }
+        let id = first_id + patches.len() as u32;
+        let made = make_patch(
+            g, d, region, r as u32, pix, &mut pts, id, input, params, noise,
+        );
+        if let Some(p) = made {
+            relabel[r] = id;
+            patches.push(p);
+        }
+    }
+    (patches, relabel)
+}
+
+/// Each input point's patch id.
+fn labels_of(
+    cells: &Cells,
+    region: &[u32],
+    relabel: &[u32],
+    g: &grid::DepthGrid,
+    input: &ViewInput,
+    tau: Tolerance,
+) -> Vec<u32> {
+    match cells {
+        Cells::Identity => region.iter().map(|r| relabel[*r as usize]).collect(),
+        Cells::Projected(cells) => cells
+            .iter()
+            .enumerate()
+            .map(|(i, c)| match c {
+                // An unorganized point shares its cell's label if it lies on that surface.
+                Some(k) => {
+                    let r = relabel[region[*k] as usize];
+                    let z = g.depth()[*k];
+                    let near =
+                        (input.points[i][2] as f64 - z).abs() <= 2.0 * tau.at(z).max(g.steps()[0]);
+                    if r != 0 && near {
+                        r
+                    } else {
+                        0
+                    }
+                }
+                None => 0,
+            })
+            .collect(),
+    }
+}
+
+/// A decimated grid narrower or lower than this many blocks is segmented at full resolution.
+const MIN_COARSE: usize = 32;
+
+/// Segments several views; patch ids run on across views from 1. The views are independent, so
+/// with more than one core each gets its own thread (a pair then takes about one view's time);
+/// the result is the same as segmenting them one after another.
+pub fn segment_views(
+    views: &[ViewInput],
+    params: &SegmentationParams,
+) -> Result<Vec<ViewSegmentation>, SegmentationError> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let each: Vec<Result<ViewSegmentation, SegmentationError>> = if views.len() > 1 && cores > 1 {
+        std::thread::scope(|scope| {
+            let running: Vec<_> = views
+                .iter()
+                .map(|v| scope.spawn(move || segment_view(v, 1, params)))
+                .collect();
+            running
+                .into_iter()
+                .map(|t| t.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        })
+    } else {
+        views.iter().map(|v| segment_view(v, 1, params)).collect()
+    };
+    let mut next = 1;
+    let mut out = Vec::with_capacity(views.len());
+    for s in each {
+        let mut s = s?;
+        renumber(&mut s, next - 1);
+        next += s.patches.len() as u32;
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// Shifts a view's patch ids (and its labels with them) by `offset`.
+fn renumber(s: &mut ViewSegmentation, offset: u32) {
+    if offset == 0 {
+        return;
+    }
+    for p in &mut s.patches {
+        p.id += offset;
+    }
+    for l in s.labels.iter_mut().filter(|l| **l != 0) {
+        *l += offset;
+    }
+}

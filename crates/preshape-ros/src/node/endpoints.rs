@@ -1,0 +1,229 @@
+//! Every topic, service and action the node serves, made from its parameters and remaps, and
+//! a plan published on them.
+
+use crate::node::parameter_services;
+use crate::node::params::{NodeParams, WireMapping};
+use crate::session::{view_name, PairOutput};
+use crate::wire::msgs::grasping_msgs::action::{
+    GraspPlanningFeedback, GraspPlanningGoal, GraspPlanningResult,
+};
+use crate::wire::msgs::moveit_msgs::srv::{GraspPlanningRequest, GraspPlanningResponse};
+use crate::wire::msgs::preshape_msgs::msg::{GraspList, GraspPlan};
+use crate::wire::msgs::sensor_msgs::msg::{CameraInfo, Image, JointState, PointCloud2};
+use crate::wire::msgs::tf2_msgs::msg::TFMessage;
+use crate::wire::msgs::visualization_msgs::msg::MarkerArray;
+use crate::wire::{convert, dds, qos};
+use crate::RosError;
+use ros2_client::action::ActionServer;
+use ros2_client::service::{Server, ServiceMapping};
+use ros2_client::{ActionTypeName, Name, Publisher, ServiceTypeName, Subscription};
+
+/// A depth view's image and camera info subscriptions.
+type DepthView = (Subscription<Image>, Subscription<CameraInfo>);
+type PlanningServer = Server<GraspPlanningRequest, GraspPlanningResponse>;
+type PlanningAction = ActionServer<GraspPlanningGoal, GraspPlanningResult, GraspPlanningFeedback>;
+
+/// Every topic, service and action the node serves.
+pub(super) struct Endpoints {
+    /// Every view's topic, the cloud topics first.
+    pub(super) cloud_topics: Vec<String>,
+    pub(super) clouds: Vec<Subscription<PointCloud2>>,
+    /// The depth views' images and camera infos, after the cloud views.
+    pub(super) depths: Vec<DepthView>,
+    pub(super) tf_static: Subscription<TFMessage>,
+    pub(super) tf: Subscription<TFMessage>,
+    pub(super) plan: Publisher<GraspPlan>,
+    pub(super) grasps: Publisher<GraspList>,
+    pub(super) markers: Publisher<MarkerArray>,
+    pub(super) labels: Vec<Publisher<PointCloud2>>,
+    /// `~/best_grasp/joint_states`, when `publish_best_grasp_joints`.
+    pub(super) best_joints: Option<Publisher<JointState>>,
+    /// `/tf` and the frame name, when `publish_best_grasp_tf`.
+    pub(super) best_tf: Option<(Publisher<TFMessage>, String)>,
+    /// `~/plan_grasps`.
+    pub(super) service: PlanningServer,
+    /// `~/grasp_planning`.
+    pub(super) action: PlanningAction,
+    /// `~/get_parameters`, `~/set_parameters`, …
+    pub(super) parameter_services: parameter_services::Services,
+}
+
+/// The RPC-over-DDS mapping the service and the action speak (`service_mapping`).
+fn service_mapping(params: &NodeParams) -> ServiceMapping {
+    match params.service_mapping {
+        WireMapping::Enhanced => ServiceMapping::Enhanced,
+        WireMapping::Cyclone => ServiceMapping::Cyclone,
+    }
+}
+
+impl Endpoints {
+    pub(super) fn new(
+        node: &mut dds::DdsNode,
+        params: &NodeParams,
+        resolve: &dyn Fn(&str) -> String,
+    ) -> Result<Self, RosError> {
+        let (cloud_topics, clouds, depths, labels) = Self::views(node, params, resolve)?;
+        let (service, action) = Self::planning(node, params, resolve)?;
+        // rclcpp's parameter services QoS (rmw_qos_profile_parameters: reliable, keep last 1000).
+        let parameter_services =
+            parameter_services::Services::new(node, ServiceMapping::Enhanced, qos::reliable(1000))?;
+        let best_joints = match params.publish_best_grasp_joints {
+            true => Some(dds::publisher(
+                node,
+                &resolve("~/best_grasp/joint_states"),
+                qos::plans(),
+            )?),
+            false => None,
+        };
+        let best_tf = match params.publish_best_grasp_tf {
+            true => Some((
+                dds::publisher(node, "/tf", qos::transforms())?,
+                params.best_grasp_frame.clone(),
+            )),
+            false => None,
+        };
+        Ok(Endpoints {
+            tf_static: dds::subscribe(node, "/tf_static", qos::latched())?,
+            tf: dds::subscribe(node, "/tf", qos::transforms())?,
+            plan: dds::publisher(node, &resolve("~/grasp_plan"), qos::plans())?,
+            grasps: dds::publisher(node, &resolve("~/grasps"), qos::plans())?,
+            markers: dds::publisher(node, &resolve("~/markers"), qos::plans())?,
+            best_joints,
+            best_tf,
+            cloud_topics,
+            clouds,
+            depths,
+            labels,
+            service,
+            action,
+            parameter_services,
+        })
+    }
+
+    /// Every view's topic, the cloud views' subscriptions, the depth views' (image and camera
+    /// info), and each view's labelled-cloud publisher.
+    #[allow(clippy::type_complexity)]
+    fn views(
+        node: &mut dds::DdsNode,
+        params: &NodeParams,
+        resolve: &dyn Fn(&str) -> String,
+    ) -> Result<
+        (
+            Vec<String>,
+            Vec<Subscription<PointCloud2>>,
+            Vec<DepthView>,
+            Vec<Publisher<PointCloud2>>,
+        ),
+        RosError,
+    > {
+        let views = params.view_topics();
+        let cloud_topics: Vec<String> = views.iter().map(|t| resolve(t)).collect();
+        let mut clouds = Vec::new();
+        for t in &cloud_topics[..params.cloud_topics.len()] {
+            clouds.push(dds::subscribe(node, t, qos::sensor_data())?);
+        }
+        let mut depths = Vec::new();
+        for t in &cloud_topics[params.cloud_topics.len()..] {
+            let info = camera_info_topic(t);
+            depths.push((
+                dds::subscribe(node, t, qos::sensor_data())?,
+                dds::subscribe(node, &info, qos::sensor_data())?,
+            ));
+        }
+        let mut labels = Vec::new();
+        for t in &views {
+            let topic = resolve(&format!("~/labels/{}", view_name(t)));
+            labels.push(dds::publisher(node, &topic, qos::clouds())?);
+        }
+        Ok((cloud_topics, clouds, depths, labels))
+    }
+
+    /// `~/plan_grasps` and `~/grasp_planning`.
+    fn planning(
+        node: &mut dds::DdsNode,
+        params: &NodeParams,
+        resolve: &dyn Fn(&str) -> String,
+    ) -> Result<(PlanningServer, PlanningAction), RosError> {
+        let name = |t: &str| {
+            let full = resolve(t);
+            Name::parse(&full).map_err(|e| RosError::topic(&full, e))
+        };
+        let service = node
+            .create_server(
+                service_mapping(params),
+                &name("~/plan_grasps")?,
+                &ServiceTypeName::new("moveit_msgs", "GraspPlanning"),
+                qos::services(),
+                qos::services(),
+            )
+            .map_err(|e| RosError::dds("service ~/plan_grasps", e))?;
+        let action = node
+            .create_action_server(
+                service_mapping(params),
+                &name("~/grasp_planning")?,
+                &ActionTypeName::new("grasping_msgs", "GraspPlanning"),
+                ros2_client::action::ActionServerQosPolicies {
+                    goal_service: qos::services(),
+                    result_service: qos::services(),
+                    cancel_service: qos::services(),
+                    feedback_publisher: qos::services(),
+                    status_publisher: qos::action_status(),
+                },
+            )
+            .map_err(|e| RosError::dds("action ~/grasp_planning", e))?;
+        Ok((service, action))
+    }
+
+    /// Publishes a plan: GraspPlan, its grasps as moveit_msgs/Grasp, markers; for a pair of the
+    /// stream also the labelled views and the best grasp's hand. Returns the outputs a write
+    /// failed on: a subscriber that left the writer's window unacknowledged (stalled, or gone
+    /// without a word) costs it that sample, never the others their plans.
+    pub(super) fn publish(
+        &self,
+        out: PairOutput,
+        grasps: GraspList,
+        stream: bool,
+    ) -> Vec<&'static str> {
+        let mut failed = Vec::new();
+        let mut check = |what: &'static str, sent: bool| {
+            if !sent {
+                failed.push(what);
+            }
+        };
+        // The best grasp's hand for RViz: its preshape and wrist, stamped as its plan.
+        if let (true, Some(g)) = (stream, out.plan.grasps.first()) {
+            let header = &out.grasp_plan.header;
+            if let Some(p) = &self.best_joints {
+                check(
+                    "~/best_grasp/joint_states",
+                    p.publish(convert::preshape_joint_state(g, header)).is_ok(),
+                );
+            }
+            if let Some((p, frame)) = &self.best_tf {
+                check(
+                    "/tf",
+                    p.publish(convert::wrist_transform(g, header, frame))
+                        .is_ok(),
+                );
+            }
+        }
+        check("~/grasp_plan", self.plan.publish(out.grasp_plan).is_ok());
+        check("~/grasps", self.grasps.publish(grasps).is_ok());
+        check("~/markers", self.markers.publish(out.markers).is_ok());
+        if stream {
+            for (p, l) in self.labels.iter().zip(out.labels) {
+                check("~/labels/*", p.publish(l).is_ok());
+            }
+        }
+        failed
+    }
+}
+
+/// A depth image topic's camera info, as image_transport pairs them: the sibling `camera_info`
+/// (`/camera/depth/image_rect_raw` → `/camera/depth/camera_info`).
+pub(super) fn camera_info_topic(image: &str) -> String {
+    match image.rsplit_once('/') {
+        Some((ns, _)) => format!("{ns}/camera_info"),
+        None => "camera_info".into(),
+    }
+}
