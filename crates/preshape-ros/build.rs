@@ -254,7 +254,12 @@ fn read_package(dir: &Path, pkg: &str, files: &mut Vec<File>) {
         let sections: Vec<&str> = text.split("\n---\n").collect();
         assert_eq!(sections.len(), parts.len(), "{}: parts", p.display());
         for (part, body) in parts.iter().zip(sections) {
-            files.push((pkg.to_string(), kind, format!("{name}{part}"), body.to_string()));
+            files.push((
+                pkg.to_string(),
+                kind,
+                format!("{name}{part}"),
+                body.to_string(),
+            ));
         }
     }
 }
@@ -294,7 +299,11 @@ fn write_message(out: &mut String, m: &Msg, msgs: &BTreeMap<(String, String), Ms
     let rust_name = m.name.replace('_', "");
     let has_defaults = m.fields.iter().any(|f| f.default.is_some());
     let derive_default = if has_defaults { "" } else { "Default, " };
-    writeln!(out, "#[derive(Debug, Clone, {derive_default}PartialEq, serde::Serialize, serde::Deserialize)]").unwrap();
+    writeln!(
+        out,
+        "#[derive(Debug, Clone, {derive_default}PartialEq, serde::Serialize, serde::Deserialize)]"
+    )
+    .unwrap();
     writeln!(out, "pub struct {rust_name} {{").unwrap();
     for f in &m.fields {
         let bytes = f.ty.base == Base::Primitive("uint8".into())
@@ -328,11 +337,19 @@ fn write_message(out: &mut String, m: &Msg, msgs: &BTreeMap<(String, String), Ms
 }
 
 fn write_default(out: &mut String, rust_name: &str, m: &Msg) {
-    writeln!(out, "impl Default for {rust_name} {{ fn default() -> Self {{ Self {{").unwrap();
+    writeln!(
+        out,
+        "impl Default for {rust_name} {{ fn default() -> Self {{ Self {{"
+    )
+    .unwrap();
     for f in &m.fields {
         match &f.default {
             Some(v) if matches!(&f.ty.base, Base::Primitive(p) if p.starts_with("float")) => {
-                let v = if v.contains('.') { v.clone() } else { format!("{v}.0") };
+                let v = if v.contains('.') {
+                    v.clone()
+                } else {
+                    format!("{v}.0")
+                };
                 writeln!(out, "    {}: {v},", ident(&f.name)).unwrap();
             }
             Some(v) => writeln!(out, "    {}: {v},", ident(&f.name)).unwrap(),

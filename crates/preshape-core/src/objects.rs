@@ -146,8 +146,13 @@ pub fn group(
     let up = support.as_ref().map_or(V3::z(), |s| s.normal.into_inner());
     let keyed = keyed_points(points, patches, params, support.as_ref());
     let (cell_of_member, component_of_cell, components) = connected_cells(&keyed);
-    let (component_points, votes) =
-        points_and_votes(points, &keyed, &cell_of_member, &component_of_cell, components);
+    let (component_points, votes) = points_and_votes(
+        points,
+        &keyed,
+        &cell_of_member,
+        &component_of_cell,
+        components,
+    );
     let patches_of = patches_by_component(&votes, components);
     let mut objects: Vec<SceneObject> = component_points
         .iter()

@@ -62,7 +62,6 @@ impl Default for SegmentationParams {
     }
 }
 
-
 impl SegmentationParams {
     /// Checks every parameter's range: the node checks them when it starts, not at its first
     /// pair.

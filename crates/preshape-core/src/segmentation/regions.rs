@@ -122,7 +122,6 @@ fn normals_and_types(
     (d, types)
 }
 
-
 /// Normals from a window's fit should scatter by no more than this (rad): region growing
 /// tests them against a 10° tolerance.
 const NORMAL_SCATTER: f64 = 0.035;

@@ -2,21 +2,19 @@
 //! the regions back on the pixels, the leftover faces, the patches and each point's label; and
 //! several views, each on its own thread.
 
-use crate::surface::SurfacePatch;
 use super::decimation::{decimate, keep_largest_pieces, refine};
-use super::derivatives::{
-    estimate_noise, PixelNormals,
-};
+use super::derivatives::{estimate_noise, PixelNormals};
 use super::flying::reject_flying_pixels;
 use super::grow::Tolerance;
 use super::margins::{fill_margins, leftover_planes};
-use nalgebra::Isometry3;
 use super::patch::make_patch;
 use super::projection::{to_grid, Cells};
-use super::support::{mark_support, mark_walls};
-use super::{derivatives, fit, grid};
 use super::regions::{grow_regions, median_depth, Grown};
+use super::support::{mark_support, mark_walls};
 use super::SegmentationParams;
+use super::{derivatives, fit, grid};
+use crate::surface::SurfacePatch;
+use nalgebra::Isometry3;
 
 /// One view's cloud in its sensor frame.
 #[derive(Debug, Clone, Copy)]
@@ -157,8 +155,16 @@ pub fn segment_view(
     } else {
         0.0
     };
-    let (mut patches, relabel) =
-        patches_of(&g, &d, &region, models.len(), first_id, input, params, noise);
+    let (mut patches, relabel) = patches_of(
+        &g,
+        &d,
+        &region,
+        models.len(),
+        first_id,
+        input,
+        params,
+        noise,
+    );
     mark_support(&mut patches, params.support_tilt);
     mark_walls(
         &mut patches,
@@ -215,15 +221,8 @@ fn on_pixels(
     let models = grown.models;
     match coarse {
         Some(c) => {
-            let (mut region, of) = refine(
-                g,
-                n,
-                c.width(),
-                &grown.region,
-                &grown.normals,
-                &models,
-                tau,
-            );
+            let (mut region, of) =
+                refine(g, n, c.width(), &grown.region, &grown.normals, &models, tau);
             keep_largest_pieces(&mut region, g.lattice(), models.len());
             fill_margins(g, &mut region, &models, fill_tau, 1);
             let blocks = grown.normals;

@@ -9,7 +9,8 @@
 //! touches the surface. That distance is no longer affine in the thumb's, so the least-variance
 //! placement is found by Newton steps on its linearisation (exact in one step on planes).
 
-use super::{height_band, rank, trajectories, DigitTrajectory, Fit, Reject, Tally, VarianceForm};
+use super::search::{bounds, rank, Fit, Reject, Tally, VarianceForm};
+use super::trajectory::{height_band, trajectories, trajectories_at_preshape, DigitTrajectory};
 use crate::config::PlannerParams;
 use crate::geometry::{horizontal_direction, P2, P3, V3};
 use crate::hand::{HandModel, Preshape, Strategy};
@@ -184,7 +185,7 @@ fn fit_margin(params: &PlannerParams) -> f64 {
     }
 }
 
-/// [`super::fit_ranked`] for candidate sets with a curved feature.
+/// [`super::fit_ranked`](super::planar::fit_ranked) for candidate sets with a curved feature.
 pub(super) fn fit_ranked(
     hand: &HandModel,
     preshape: &Preshape,
@@ -205,7 +206,7 @@ pub(super) fn fit_ranked(
     let thumb = &regions[0];
     let fixed_axes = targets[0].is_planar().then_some(&choice.axes);
     let res = params.sampling_resolution;
-    let (umin, umax, vmin, vmax) = super::bounds(&thumb.polygon.vertices);
+    let (umin, umax, vmin, vmax) = bounds(&thumb.polygon.vertices);
     let clearance = hand.leeway * (1.0 - 1e-9);
     let margin = fit_margin(params);
     let zband = (band.0 - 0.5 * res, band.1 + 0.5 * res);
@@ -339,7 +340,7 @@ pub fn refine_abduction(
         let mut c = ch.clone();
         c.abduction = alpha;
         let p = preshape_choice::for_strategy(&c, strategy, hand).ok()?;
-        let traj = super::trajectories_at_preshape(hand, &p);
+        let traj = trajectories_at_preshape(hand, &p);
         let fingers = Fingers {
             regions: [&regions[1], &regions[2]],
             traj: &traj,
