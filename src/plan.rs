@@ -20,6 +20,20 @@ pub fn print_plan(name: &str, plan: &Plan, patches: &[SurfacePatch]) {
         "{name}: {} two-feature and {} three-feature candidate sets",
         plan.counts.two_feature, plan.counts.three_feature
     );
+    print_objects_and_patches(plan, patches);
+    print_attempts(plan);
+    println!(
+        "graspable (by P1 or P2): {} of {} two-feature sets, {} of {} three-feature sets",
+        plan.graspable_sets(1),
+        plan.counts.two_feature,
+        plan.graspable_sets(2),
+        plan.counts.three_feature
+    );
+    print_grasps(plan);
+}
+
+/// Each object, planned or not, and each patch's verdict.
+fn print_objects_and_patches(plan: &Plan, patches: &[SurfacePatch]) {
     for o in &plan.objects {
         let planned = if plan.planned_objects.contains(&o.id) {
             "planned"
@@ -41,6 +55,10 @@ pub fn print_plan(name: &str, plan: &Plan, patches: &[SurfacePatch]) {
         };
         println!("  patch {id:>3}: {v}{seen}");
     }
+}
+
+/// Every candidate set × strategy with its result or the reason it failed.
+fn print_attempts(plan: &Plan) {
     println!("\n{:<26} {:<3} result", "candidate set", "");
     for a in &plan.attempts {
         // Side attempts say where they come from.
@@ -65,13 +83,10 @@ pub fn print_plan(name: &str, plan: &Plan, patches: &[SurfacePatch]) {
             ),
         }
     }
-    println!(
-        "graspable (by P1 or P2): {} of {} two-feature sets, {} of {} three-feature sets",
-        plan.graspable_sets(1),
-        plan.counts.two_feature,
-        plan.graspable_sets(2),
-        plan.counts.three_feature
-    );
+}
+
+/// The ranked grasps, a row each.
+fn print_grasps(plan: &Plan) {
     println!(
         "\n{:<14} {:>6} {:>8} {:>8} {:>24} {:>10} {:>6} {:>7}  contacts",
         "grasp",

@@ -53,6 +53,15 @@ pub struct Figure {
 
 const LEGEND: &str = "links as lines, joints and fingertips as circles, the palm box dashed; blue: fingertip paths to the contacts (dots); orange: aperture plane, approach";
 const TABLE_FILL: &str = "#f2f2f2";
+/// Font sizes of the title and the notes, px.
+const TITLE_SIZE: f64 = 17.0;
+const NOTE_SIZE: f64 = 14.0;
+/// Space kept clear at each side of a line of text, px.
+const TEXT_MARGIN: f64 = 10.0;
+/// The widest a character of the sans-serif fonts the SVG names is on average, in ems: DejaVu
+/// Sans, the widest of them, averages about 0.55 em over English text; 0.62 leaves room for
+/// digits, capitals and symbols.
+const EM_PER_CHAR: f64 = 0.62;
 const FEATURE_FILL: &str = "#cfe2f3";
 const PATCH_STROKE: &str = "#4d4d4d";
 const HAND: &str = "#1a1a1a";
@@ -162,27 +171,8 @@ impl Figure {
                 fill: REACHED,
             });
         }
-        // The aperture plane (normal to z_palm, through the contacts), 100 mm across, and the
-        // approach: the last 60 mm of the palm's way in along z_palm.
-        let r = grasp.wrist_pose.rotation;
-        let (x, y, z) = (r * V3::x(), r * V3::y(), grasp.approach());
-        let centre = grasp.contact_centroid();
-        let half = 0.05;
-        f.shapes.push(Shape::Polygon {
-            points: [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-                .iter()
-                .map(|(a, b)| centre + x * (a * half) + y * (b * half))
-                .collect(),
-            stroke: APPROACH,
-            fill: "none",
-        });
-        let wrist = P3::from(grasp.wrist_pose.translation.vector);
-        f.shapes.push(Shape::Line {
-            points: vec![wrist - z * 0.06, wrist],
-            stroke: APPROACH,
-            width: 1.5,
-            dashed: true,
-        });
+        f.aperture_and_approach(grasp);
+        let z = grasp.approach();
         let kinds: Vec<String> = grasp
             .contacts
             .iter()
@@ -220,6 +210,30 @@ impl Figure {
                 + " mm"
         ));
         f
+    }
+
+    /// The aperture plane (normal to z_palm, through the contacts), 100 mm across, and the
+    /// approach: the last 60 mm of the palm's way in along z_palm.
+    fn aperture_and_approach(&mut self, grasp: &PlannedGrasp) {
+        let r = grasp.wrist_pose.rotation;
+        let (x, y, z) = (r * V3::x(), r * V3::y(), grasp.approach());
+        let centre = grasp.contact_centroid();
+        let half = 0.05;
+        self.shapes.push(Shape::Polygon {
+            points: [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                .iter()
+                .map(|(a, b)| centre + x * (a * half) + y * (b * half))
+                .collect(),
+            stroke: APPROACH,
+            fill: "none",
+        });
+        let wrist = P3::from(grasp.wrist_pose.translation.vector);
+        self.shapes.push(Shape::Line {
+            points: vec![wrist - z * 0.06, wrist],
+            stroke: APPROACH,
+            width: 1.5,
+            dashed: true,
+        });
     }
 
     /// The paper's Figure 4(d): `grasp`'s preshape and wrist pose, closed along `by`'s
@@ -386,8 +400,15 @@ impl Figure {
     pub fn svg(&self, width: u32) -> String {
         let w = width.max(300) as f64;
         let panel = w / 2.0;
-        let top = 40.0;
-        let bottom = 22.0 * self.notes.len() as f64 + 16.0;
+        // Title and notes wrapped to the picture's width, so that no line runs past its edges.
+        let title = wrap(&self.title, w - 2.0 * TEXT_MARGIN, TITLE_SIZE);
+        let notes: Vec<String> = self
+            .notes
+            .iter()
+            .flat_map(|n| wrap(n, w - 2.0 * TEXT_MARGIN, NOTE_SIZE))
+            .collect();
+        let top = 20.0 + 20.0 * title.len() as f64;
+        let bottom = 22.0 * notes.len() as f64 + 16.0;
         let h = panel * 0.9 + top + bottom;
         let mut s = String::new();
         let _ = writeln!(
@@ -395,12 +416,15 @@ impl Figure {
             r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{h:.0}" viewBox="0 0 {w:.0} {h:.0}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif">"#
         );
         let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-        let _ = writeln!(
-            s,
-            r#"<text x="{:.1}" y="26" font-size="17" text-anchor="middle">{}</text>"#,
-            w / 2.0,
-            escape(&self.title)
-        );
+        for (k, line) in title.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                r#"<text x="{:.1}" y="{:.1}" font-size="{TITLE_SIZE}" text-anchor="middle">{}</text>"#,
+                w / 2.0,
+                26.0 + 20.0 * k as f64,
+                escape(line)
+            );
+        }
         let (az, el) = (-60f64.to_radians(), 30f64.to_radians());
         let right = V3::new(-az.sin(), az.cos(), 0.0);
         let toward = V3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
@@ -426,10 +450,10 @@ impl Figure {
                 frame.draw(&mut s, shape, project);
             }
         }
-        for (k, n) in self.notes.iter().enumerate() {
+        for (k, n) in notes.iter().enumerate() {
             let _ = writeln!(
                 s,
-                r#"<text x="{:.1}" y="{:.1}" font-size="14" text-anchor="middle">{}</text>"#,
+                r#"<text x="{:.1}" y="{:.1}" font-size="{NOTE_SIZE}" text-anchor="middle">{}</text>"#,
                 w / 2.0,
                 top + panel * 0.9 + 18.0 + 22.0 * k as f64,
                 escape(n)
@@ -593,6 +617,36 @@ impl Frame {
     }
 }
 
+/// `text` broken at spaces into lines that fit `width` px at `size` px (a word longer than a
+/// line is broken inside).
+fn wrap(text: &str, width: f64, size: f64) -> Vec<String> {
+    let max = ((width / (EM_PER_CHAR * size)).floor() as usize).max(8);
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let mut word: Vec<char> = word.chars().collect();
+        while word.len() > max {
+            if !line.is_empty() {
+                lines.push(std::mem::take(&mut line));
+            }
+            lines.push(word.drain(..max).collect());
+        }
+        let word: String = word.into_iter().collect();
+        let len = line.chars().count();
+        if len > 0 && len + 1 + word.chars().count() > max {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(&word);
+    }
+    if !line.is_empty() || lines.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -657,5 +711,70 @@ mod tests {
             .png(600)
             .unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    }
+
+    /// A line's width in DejaVu Sans (the widest of the fonts the SVG names), from its glyphs'
+    /// advance widths in ems, rounded up by class: digits 0.64, capitals 0.72, lower case
+    /// 0.56 (m and w 0.92), space 0.32, anything else 0.64.
+    fn dejavu_width(text: &str, size: f64) -> f64 {
+        let em = |c: char| match c {
+            '0'..='9' => 0.64,
+            'A'..='Z' => 0.72,
+            'm' | 'w' => 0.92,
+            'a'..='z' => 0.56,
+            ' ' => 0.32,
+            _ => 0.64,
+        };
+        text.chars().map(em).sum::<f64>() * size
+    }
+
+    #[test]
+    fn every_line_of_text_fits_the_picture() {
+        let (p, g) = cuboid_grasp();
+        let f = Figure::grasp(&p, &g, &HandModel::default());
+        for width in [300u32, 600, 1000, 1600] {
+            let svg = f.svg(width);
+            let texts: Vec<(f64, String)> = svg
+                .lines()
+                .filter(|l| l.starts_with("<text"))
+                .map(|l| {
+                    let size: f64 = l
+                        .split("font-size=\"")
+                        .nth(1)
+                        .unwrap()
+                        .split('"')
+                        .next()
+                        .unwrap()
+                        .parse()
+                        .unwrap();
+                    let text = l.split('>').nth(1).unwrap().split('<').next().unwrap();
+                    (
+                        size,
+                        text.replace("&amp;", "&")
+                            .replace("&lt;", "<")
+                            .replace("&gt;", ">"),
+                    )
+                })
+                .collect();
+            assert!(texts.len() >= 6, "{width}: {texts:?}");
+            for (size, t) in &texts {
+                let w = dejavu_width(t, *size);
+                assert!(w <= width as f64, "{width} px: {w:.0} px of text: {t}");
+            }
+            // Nothing is lost to the wrapping: every word of the title and the notes is drawn.
+            let drawn: Vec<&str> = texts.iter().flat_map(|(_, t)| t.split(' ')).collect();
+            for word in f
+                .title
+                .split(' ')
+                .chain(f.notes.iter().flat_map(|n| n.split(' ')))
+            {
+                if word.chars().count() < 8 {
+                    assert!(drawn.contains(&word), "{width}: {word:?} missing");
+                }
+            }
+        }
+        // The old caption at 1000 px: one line of the notes alone was wider than the picture.
+        let legend = dejavu_width(LEGEND, NOTE_SIZE);
+        assert!(legend > 1000.0, "{legend}");
     }
 }

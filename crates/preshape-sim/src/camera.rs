@@ -134,63 +134,11 @@ pub fn default_camera_views() -> [Isometry3<f64>; 2] {
 /// [`crate::look_at`]): an organized cloud, labelled with each pixel's ground-truth face.
 pub fn capture(scene: &Scene, pose: &Isometry3<f64>, view: u32, cfg: &CameraConfig) -> RangeScan {
     let (w, h) = (cfg.width, cfg.height);
-    let inv = pose.inverse();
-    let verts: Vec<P3> = scene.mesh.vertices.iter().map(|p| inv * p).collect();
-    let mut depth = vec![f64::INFINITY; w * h];
-    let mut label = vec![0u32; w * h];
-    let mut cosine = vec![0.0f64; w * h];
+    let (depth, label, cosine) = render(scene, pose, cfg);
     let ray = |u: f64, v: f64| Vector3::new((u - cfg.cx) / cfg.fx, (v - cfg.cy) / cfg.fy, 1.0);
-    for (t, tri) in scene.mesh.triangles.iter().enumerate() {
-        let [a, b, c] = tri.map(|i| verts[i as usize]);
-        // Triangles reaching behind the near plane are not in view (scenes sit well in front).
-        if a.z < cfg.near || b.z < cfg.near || c.z < cfg.near {
-            continue;
-        }
-        let n = (b - a).cross(&(c - a));
-        if n.norm() < 1e-18 {
-            continue;
-        }
-        let n = n.normalize();
-        let px = |p: &P3| (cfg.fx * p.x / p.z + cfg.cx, cfg.fy * p.y / p.z + cfg.cy);
-        rasterize([px(&a), px(&b), px(&c)], w, h, |col, row, [l1, l2, l3]| {
-            // 1/z is linear in the image (perspective-correct depth).
-            let z = 1.0 / (l1 / a.z + l2 / b.z + l3 / c.z);
-            let k = row * w + col;
-            if z < depth[k] {
-                let r = ray(col as f64, row as f64);
-                depth[k] = z;
-                label[k] = scene.mesh.labels[t];
-                cosine[k] = n.dot(&r).abs() / r.norm();
-            }
-        });
-    }
     let mut rng =
         StdRng::seed_from_u64(cfg.seed ^ (view as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    // Flying pixels, decided on the clean depths: the near pixel of a step takes a depth
-    // between its surface and the far one.
-    let mut mixed = vec![f64::NAN; w * h];
-    if cfg.flying_pixels > 0.0 {
-        for k in 0..w * h {
-            if !depth[k].is_finite() {
-                continue;
-            }
-            let (x, y) = (k % w, k / w);
-            let far = [
-                (x > 0).then(|| k - 1),
-                (x + 1 < w).then(|| k + 1),
-                (y > 0).then(|| k - w),
-                (y + 1 < h).then(|| k + w),
-            ]
-            .into_iter()
-            .flatten()
-            .map(|q| depth[q])
-            .filter(|zq| zq.is_finite() && *zq - depth[k] > 0.02)
-            .fold(f64::NAN, f64::max);
-            if far.is_finite() && rng.random::<f64>() < cfg.flying_pixels {
-                mixed[k] = depth[k] + rng.random_range(0.2..0.8) * (far - depth[k]);
-            }
-        }
-    }
+    let mixed = flying_pixels(&depth, cfg, &mut rng);
     let unit = Normal::new(0.0, 1.0).expect("unit normal");
     let cos_limit = cfg.grazing_limit.cos();
     let mut points = vec![[f32::NAN; 3]; w * h];
@@ -228,4 +176,75 @@ pub fn capture(scene: &Scene, pose: &Isometry3<f64>, view: u32, cfg: &CameraConf
         sensor_pose: *pose,
         depth_step: cfg.depth_unit,
     }
+}
+
+/// The scene's depth, label and incidence cosine at each pixel: its triangles rasterised,
+/// nearest first.
+fn render(
+    scene: &Scene,
+    pose: &Isometry3<f64>,
+    cfg: &CameraConfig,
+) -> (Vec<f64>, Vec<u32>, Vec<f64>) {
+    let (w, h) = (cfg.width, cfg.height);
+    let inv = pose.inverse();
+    let verts: Vec<P3> = scene.mesh.vertices.iter().map(|p| inv * p).collect();
+    let mut depth = vec![f64::INFINITY; w * h];
+    let mut label = vec![0u32; w * h];
+    let mut cosine = vec![0.0f64; w * h];
+    let ray = |u: f64, v: f64| Vector3::new((u - cfg.cx) / cfg.fx, (v - cfg.cy) / cfg.fy, 1.0);
+    for (t, tri) in scene.mesh.triangles.iter().enumerate() {
+        let [a, b, c] = tri.map(|i| verts[i as usize]);
+        // Triangles reaching behind the near plane are not in view (scenes sit well in front).
+        if a.z < cfg.near || b.z < cfg.near || c.z < cfg.near {
+            continue;
+        }
+        let n = (b - a).cross(&(c - a));
+        if n.norm() < 1e-18 {
+            continue;
+        }
+        let n = n.normalize();
+        let px = |p: &P3| (cfg.fx * p.x / p.z + cfg.cx, cfg.fy * p.y / p.z + cfg.cy);
+        rasterize([px(&a), px(&b), px(&c)], w, h, |col, row, [l1, l2, l3]| {
+            // 1/z is linear in the image (perspective-correct depth).
+            let z = 1.0 / (l1 / a.z + l2 / b.z + l3 / c.z);
+            let k = row * w + col;
+            if z < depth[k] {
+                let r = ray(col as f64, row as f64);
+                depth[k] = z;
+                label[k] = scene.mesh.labels[t];
+                cosine[k] = n.dot(&r).abs() / r.norm();
+            }
+        });
+    }
+    (depth, label, cosine)
+}
+
+/// Flying pixels, decided on the clean depths: the near pixel of a step takes a depth
+/// between its surface and the far one (NaN where a pixel keeps its own).
+fn flying_pixels(depth: &[f64], cfg: &CameraConfig, rng: &mut StdRng) -> Vec<f64> {
+    let (w, h) = (cfg.width, cfg.height);
+    let mut mixed = vec![f64::NAN; w * h];
+    if cfg.flying_pixels > 0.0 {
+        for k in 0..w * h {
+            if !depth[k].is_finite() {
+                continue;
+            }
+            let (x, y) = (k % w, k / w);
+            let far = [
+                (x > 0).then(|| k - 1),
+                (x + 1 < w).then(|| k + 1),
+                (y > 0).then(|| k - w),
+                (y + 1 < h).then(|| k + w),
+            ]
+            .into_iter()
+            .flatten()
+            .map(|q| depth[q])
+            .filter(|zq| zq.is_finite() && *zq - depth[k] > 0.02)
+            .fold(f64::NAN, f64::max);
+            if far.is_finite() && rng.random::<f64>() < cfg.flying_pixels {
+                mixed[k] = depth[k] + rng.random_range(0.2..0.8) * (far - depth[k]);
+            }
+        }
+    }
+    mixed
 }

@@ -74,26 +74,7 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::SimError> {
                     .and_then(|v| v.parse().ok())
                     .ok_or_else(|| crate::SimError::File("bad HEIGHT".into()))?
             }
-            Some("VIEWPOINT") => {
-                let v: Vec<f64> = it.filter_map(|s| s.parse().ok()).collect();
-                if v.len() != 7 || v.iter().any(|c| !c.is_finite()) {
-                    return Err(crate::SimError::File(
-                        "VIEWPOINT needs 7 finite numbers".into(),
-                    ));
-                }
-                // Any non-zero quaternion is normalised; a zero one is no rotation at all.
-                let q = Quaternion::new(v[3], v[4], v[5], v[6]);
-                if q.norm() < 1e-6 {
-                    return Err(crate::SimError::File(format!(
-                        "VIEWPOINT rotation (w x y z) is zero: {}",
-                        line.trim()
-                    )));
-                }
-                pose = Isometry3::from_parts(
-                    Translation3::new(v[0], v[1], v[2]),
-                    UnitQuaternion::from_quaternion(q),
-                );
-            }
+            Some("VIEWPOINT") => pose = viewpoint(it, &line)?,
             Some("DATA") => {
                 if it.next() != Some("binary") {
                     return Err(crate::SimError::File(
@@ -109,6 +90,47 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::SimError> {
         .checked_mul(h)
         .filter(|n| *n <= 64 << 20)
         .ok_or_else(|| crate::SimError::File("WIDTH × HEIGHT too large".into()))?;
+    let (points, labels) = binary_data(input, n)?;
+    Ok(PcdScan {
+        width: w,
+        height: h,
+        points,
+        labels,
+        sensor_pose: pose,
+    })
+}
+
+/// The sensor pose of a `VIEWPOINT tx ty tz qw qx qy qz` line: any non-zero quaternion is
+/// normalised; a zero one is no rotation at all.
+fn viewpoint<'a>(
+    values: impl Iterator<Item = &'a str>,
+    line: &str,
+) -> Result<Isometry3<f64>, crate::SimError> {
+    let v: Vec<f64> = values.filter_map(|s| s.parse().ok()).collect();
+    if v.len() != 7 || v.iter().any(|c| !c.is_finite()) {
+        return Err(crate::SimError::File(
+            "VIEWPOINT needs 7 finite numbers".into(),
+        ));
+    }
+    let q = Quaternion::new(v[3], v[4], v[5], v[6]);
+    if q.norm() < 1e-6 {
+        return Err(crate::SimError::File(format!(
+            "VIEWPOINT rotation (w x y z) is zero: {}",
+            line.trim()
+        )));
+    }
+    Ok(Isometry3::from_parts(
+        Translation3::new(v[0], v[1], v[2]),
+        UnitQuaternion::from_quaternion(q),
+    ))
+}
+
+/// `n` points of binary data: x, y, z as little-endian f32 and the label as u32.
+#[allow(clippy::type_complexity)]
+fn binary_data(
+    input: &mut impl BufRead,
+    n: usize,
+) -> Result<(Vec<[f32; 3]>, Vec<u32>), crate::SimError> {
     let mut buf = vec![0u8; n * 16];
     input
         .read_exact(&mut buf)
@@ -120,11 +142,5 @@ pub fn read(input: &mut impl BufRead) -> Result<PcdScan, crate::SimError> {
     let labels = (0..n)
         .map(|k| u32::from_le_bytes(buf[16 * k + 12..16 * k + 16].try_into().expect("4 bytes")))
         .collect();
-    Ok(PcdScan {
-        width: w,
-        height: h,
-        points,
-        labels,
-        sensor_pose: pose,
-    })
+    Ok((points, labels))
 }

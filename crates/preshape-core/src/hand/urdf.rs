@@ -57,6 +57,16 @@ pub fn urdf(hand: &HandModel, root: &str) -> String {
         );
     }
     let _ = writeln!(out, "  </link>");
+    for d in Digit::ALL {
+        digit_links(&mut out, hand, d, root);
+    }
+    let _ = writeln!(out, "</robot>");
+    out
+}
+
+/// One digit's links and joints: its mount (the thumb's fixed, a finger's abduction), the
+/// proximal, middle and distal links as capsules, and its fingertip frame.
+fn digit_links(out: &mut String, hand: &HandModel, d: Digit, root: &str) {
     let lim = &hand.joint_limits;
     let limits = [lim.proximal, lim.middle, lim.distal];
     let names = ["proximal", "middle", "distal"];
@@ -65,60 +75,56 @@ pub fn urdf(hand: &HandModel, root: &str) -> String {
         hand.link_capsule_radius(),
         hand.fingertip_radius,
     ];
-    for d in Digit::ALL {
-        let digit = d.name();
-        let b = hand.base(d);
-        // The digit's base frame: x along o at zero abduction (thumb −x: yaw π).
-        let yaw = if d == Digit::Thumb {
-            std::f64::consts::PI
-        } else {
-            0.0
-        };
-        let base_link = format!("{digit}_base");
-        let _ = writeln!(out, r#"  <link name="{base_link}"/>"#);
-        match d {
-            Digit::Thumb => {
-                let _ = writeln!(
-                    out,
-                    r#"  <joint name="{digit}_mount" type="fixed"><parent link="{root}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 {yaw}"/></joint>"#,
-                    b.x, b.y, b.z
-                );
-            }
-            _ => {
-                let sense = if d == Digit::Finger1 { 1.0 } else { -1.0 };
-                let _ = writeln!(
-                    out,
-                    r#"  <joint name="{digit}_abduction" type="revolute"><parent link="{root}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 0"/><axis xyz="0 0 {sense}"/><limit lower="{}" upper="{}" effort="10" velocity="2"/></joint>"#,
-                    b.x, b.y, b.z, lim.abduction[0], lim.abduction[1]
-                );
-            }
-        }
-        let mut parent = base_link;
-        for k in 0..3 {
-            let link = format!("{digit}_{}_link", names[k]);
-            let along = if k == 0 {
-                0.0
-            } else {
-                hand.link_lengths[k - 1]
-            };
+    let digit = d.name();
+    let b = hand.base(d);
+    // The digit's base frame: x along o at zero abduction (thumb −x: yaw π).
+    let yaw = if d == Digit::Thumb {
+        std::f64::consts::PI
+    } else {
+        0.0
+    };
+    let base_link = format!("{digit}_base");
+    let _ = writeln!(out, r#"  <link name="{base_link}"/>"#);
+    match d {
+        Digit::Thumb => {
             let _ = writeln!(
                 out,
-                r#"  <joint name="{digit}_{}" type="revolute"><parent link="{parent}"/><child link="{link}"/><origin xyz="{along} 0 0" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit lower="{}" upper="{}" effort="10" velocity="2"/></joint>"#,
-                names[k], limits[k][0], limits[k][1]
+                r#"  <joint name="{digit}_mount" type="fixed"><parent link="{root}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 {yaw}"/></joint>"#,
+                b.x, b.y, b.z
             );
-            let _ = writeln!(out, r#"  <link name="{link}">"#);
-            capsule(&mut out, hand.link_lengths[k], link_r[k]);
-            let _ = writeln!(out, "  </link>");
-            parent = link;
         }
-        // The fingertip centre, a frame to show contacts from.
-        let _ = writeln!(out, r#"  <link name="{digit}_tip"/>"#);
+        _ => {
+            let sense = if d == Digit::Finger1 { 1.0 } else { -1.0 };
+            let _ = writeln!(
+                out,
+                r#"  <joint name="{digit}_abduction" type="revolute"><parent link="{root}"/><child link="{base_link}"/><origin xyz="{} {} {}" rpy="0 0 0"/><axis xyz="0 0 {sense}"/><limit lower="{}" upper="{}" effort="10" velocity="2"/></joint>"#,
+                b.x, b.y, b.z, lim.abduction[0], lim.abduction[1]
+            );
+        }
+    }
+    let mut parent = base_link;
+    for k in 0..3 {
+        let link = format!("{digit}_{}_link", names[k]);
+        let along = if k == 0 {
+            0.0
+        } else {
+            hand.link_lengths[k - 1]
+        };
         let _ = writeln!(
             out,
-            r#"  <joint name="{digit}_tip_fixed" type="fixed"><parent link="{parent}"/><child link="{digit}_tip"/><origin xyz="{} 0 0" rpy="0 0 0"/></joint>"#,
-            hand.link_lengths[2]
+            r#"  <joint name="{digit}_{}" type="revolute"><parent link="{parent}"/><child link="{link}"/><origin xyz="{along} 0 0" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit lower="{}" upper="{}" effort="10" velocity="2"/></joint>"#,
+            names[k], limits[k][0], limits[k][1]
         );
+        let _ = writeln!(out, r#"  <link name="{link}">"#);
+        capsule(out, hand.link_lengths[k], link_r[k]);
+        let _ = writeln!(out, "  </link>");
+        parent = link;
     }
-    let _ = writeln!(out, "</robot>");
-    out
+    // The fingertip centre, a frame to show contacts from.
+    let _ = writeln!(out, r#"  <link name="{digit}_tip"/>"#);
+    let _ = writeln!(
+        out,
+        r#"  <joint name="{digit}_tip_fixed" type="fixed"><parent link="{parent}"/><child link="{digit}_tip"/><origin xyz="{} 0 0" rpy="0 0 0"/></joint>"#,
+        hand.link_lengths[2]
+    );
 }

@@ -69,7 +69,17 @@ pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Appro
         side: 0,
         tilted: false,
     }];
-    let n = params.side_approaches;
+    side_approaches(patches, params.side_approaches, &mut out);
+    axis_tilts(patches, params.axis_tilts, &mut out);
+    let cos = params.approach_cone.cos();
+    out.retain(|a| a.direction.dot(&axis) >= cos - 1e-12);
+    out
+}
+
+/// `n` level approaches around the object, the first facing the largest upright planar face
+/// (or +x), evenly spaced.
+fn side_approaches(patches: &[SurfacePatch], n: usize, out: &mut Vec<Approach>) {
+    let up = V3::z();
     if n > 0 {
         let level = |v: V3| {
             let h = v - up * v.dot(&up);
@@ -93,7 +103,12 @@ pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Appro
             });
         }
     }
-    let m = params.axis_tilts;
+}
+
+/// For each lying cylinder's axis (once, however many patches show it), `m` tilts each side of
+/// vertical of the planes through it.
+fn axis_tilts(patches: &[SurfacePatch], m: usize, out: &mut Vec<Approach>) {
+    let up = V3::z();
     if m > 0 {
         // Each lying axis once (two views' halves of one cylinder agree to a few degrees).
         let mut axes: Vec<V3> = Vec::new();
@@ -128,9 +143,6 @@ pub fn approaches(patches: &[SurfacePatch], params: &PlannerParams) -> Vec<Appro
             }
         }
     }
-    let cos = params.approach_cone.cos();
-    out.retain(|a| a.direction.dot(&axis) >= cos - 1e-12);
-    out
 }
 
 /// A patch turned by `r` about the planning frame's origin.

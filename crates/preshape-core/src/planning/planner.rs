@@ -445,10 +445,22 @@ fn plan_set_timed(
     if !params.accessible_abduction || !why.is_inaccessible() {
         return Err(why);
     }
-    // The nearest abduction on a coarse grid that works, then halving steps back toward the
-    // normals' own: the accessible abduction that deviates least from them, to within a degree.
-    // The search samples thumb positions at twice the spacing (a quarter of the fits' cost); the
-    // abduction it finds is planned again at the full resolution.
+    accessible_abduction(set, strategy, on, times, &normal, why)
+}
+
+/// The nearest abduction on a coarse grid that works, then halving steps back toward the
+/// normals' own: the accessible abduction that deviates least from them, to within a degree.
+/// The search samples thumb positions at twice the spacing (a quarter of the fits' cost); the
+/// abduction it finds is planned again at the full resolution.
+fn accessible_abduction(
+    set: &CandidateSet,
+    strategy: Strategy,
+    on: &Planning,
+    times: &mut StageTimes,
+    normal: &PreshapeChoice,
+    why: Failure,
+) -> Result<PlannedGrasp, Failure> {
+    let (hand, params) = (on.hand, on.params);
     let coarse_params = PlannerParams {
         sampling_resolution: SEARCH_SAMPLING_FACTOR * params.sampling_resolution,
         ..*params
@@ -463,14 +475,14 @@ fn plan_set_timed(
         params: &coarse_params,
     };
     let try_at = |a: f64, times: &mut StageTimes| {
-        let choice = preshape_choice::with_abduction(&normal, a);
+        let choice = preshape_choice::with_abduction(normal, a);
         plan_choice(set, strategy, &coarse, times, choice, RETRY_FIT_CANDIDATES)
     };
     // Verification is what costs (the collision checks): abductions that place the preshape but
     // whose grasps verification refuses count against a budget.
     let mut refused = 0;
     let mut tried = 0;
-    for a in preshape_choice::other_abductions(&normal, hand) {
+    for a in preshape_choice::other_abductions(normal, hand) {
         tried += 1;
         let mut best = match try_at(a, times) {
             Ok(g) => g,
@@ -491,7 +503,7 @@ fn plan_set_timed(
                 Err(_) => fails = mid,
             }
         }
-        let full = preshape_choice::with_abduction(&normal, best.abduction);
+        let full = preshape_choice::with_abduction(normal, best.abduction);
         return Ok(
             plan_choice(set, strategy, on, times, full, params.fit_candidates).unwrap_or(best),
         );

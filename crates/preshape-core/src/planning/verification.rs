@@ -115,32 +115,54 @@ fn sweep(
     d: Digit,
     target: &Target,
 ) -> Result<DigitContact, MissKind> {
-    let (support, params) = (at.support.as_ref(), at.params);
-    let r = at.hand.fingertip_radius;
     let (q0, q1) = at.closure.closure_range();
-    // The clearance to the feature's plane at closure value q, and the joints' and fingertip's
-    // clearance to the support: one forward kinematics for both.
-    let at_q = |q: f64| {
-        let p = at.digit_world(wrist, d, q);
-        let g = target.region.shape.segment_clearance(&p[2], &p[3]).0 - r;
-        let s = support
-            .into_iter()
-            .chain(&at.walls)
-            .flat_map(|s| p[1..].iter().map(move |p| s.signed_distance(p) - r))
-            .fold(f64::INFINITY, f64::min);
-        (g, s)
-    };
-    let g = |q: f64| at_q(q).0;
+    let at_q = |q: f64| clearances(at, wrist, d, target, q);
     let (g0, _) = at_q(q0);
     if g0 < 0.0 {
         return Err(MissKind::StartsInside);
     }
-    // Conservative advancement: no point of the digit moves faster than `speed` per radian of
-    // the closure variable (P2's distal link turns at 5/3 of its rate), so neither clearance
-    // can reach zero within clearance / speed. Steps never shrink below a 16th of the sweep
-    // step, where a grazing touch shorter than that could pass unseen.
+    let ((a, ga), b, gb) = advance(at, &at_q, q0, g0, q1)?;
+    let qc = touch(&|q| at_q(q).0, (a, ga), (b, gb));
+    contact_at(at, wrist, d, target, q0, qc)
+}
+
+/// The clearance to the feature's surface at closure value q, and the joints' and fingertip's
+/// clearance to the support and the walls: one forward kinematics for both.
+fn clearances(
+    at: &Attempt,
+    wrist: &Isometry3<f64>,
+    d: Digit,
+    target: &Target,
+    q: f64,
+) -> (f64, f64) {
+    let r = at.hand.fingertip_radius;
+    let p = at.digit_world(wrist, d, q);
+    let g = target.region.shape.segment_clearance(&p[2], &p[3]).0 - r;
+    let s = at
+        .support
+        .as_ref()
+        .into_iter()
+        .chain(&at.walls)
+        .flat_map(|s| p[1..].iter().map(move |p| s.signed_distance(p) - r))
+        .fold(f64::INFINITY, f64::min);
+    (g, s)
+}
+
+/// The closure swept from q0 until the digit meets its feature: the bracket ((a, g(a)), b,
+/// g(b)) with g(a) > 0 ≥ g(b). Conservative advancement: no point of the digit moves faster
+/// than `speed` per radian of the closure variable (P2's distal link turns at 5/3 of its rate),
+/// so neither clearance can reach zero within clearance / speed. Steps never shrink below a
+/// 16th of the sweep step, where a grazing touch shorter than that could pass unseen.
+#[allow(clippy::type_complexity)]
+fn advance(
+    at: &Attempt,
+    at_q: &dyn Fn(f64) -> (f64, f64),
+    q0: f64,
+    g0: f64,
+    q1: f64,
+) -> Result<((f64, f64), f64, f64), MissKind> {
     let speed = 5.0 / 3.0 * at.hand.link_lengths.iter().sum::<f64>();
-    let min_step = params.sweep_step / 16.0;
+    let min_step = at.params.sweep_step / 16.0;
     let (mut prev, mut q) = ((q0, g0), q0);
     let hit = loop {
         let (gq, sq) = at_q(q);
@@ -156,9 +178,12 @@ fn sweep(
         prev = (q, gq);
         q = (q + (gq.min(sq) / speed).max(min_step)).min(q1);
     };
-    let ((mut a, mut ga), mut b, mut gb) = hit.ok_or(MissKind::NeverReaches)?;
-    // The touch, g = 0, bracketed by g(a) > 0 ≥ g(b): the Illinois method (regula falsi that
-    // halves the stale end's weight), to 1e-13 m of clearance or 1e-11 rad.
+    hit.ok_or(MissKind::NeverReaches)
+}
+
+/// The touch, g = 0, bracketed by g(a) > 0 ≥ g(b): the Illinois method (regula falsi that
+/// halves the stale end's weight), to 1e-13 m of clearance or 1e-11 rad.
+fn touch(g: &dyn Fn(f64) -> f64, (mut a, mut ga): (f64, f64), (mut b, mut gb): (f64, f64)) -> f64 {
     let mut qc = b;
     let mut stale = 0i8;
     for _ in 0..64 {
@@ -187,6 +212,20 @@ fn sweep(
             stale = -1;
         }
     }
+    qc
+}
+
+/// The contact at closure value qc: the point and normal on the feature, inside its boundary,
+/// and whether the fingertip or the distal pad touches.
+fn contact_at(
+    at: &Attempt,
+    wrist: &Isometry3<f64>,
+    d: Digit,
+    target: &Target,
+    q0: f64,
+    qc: f64,
+) -> Result<DigitContact, MissKind> {
+    let r = at.hand.fingertip_radius;
     let pts = at.digit_world(wrist, d, qc);
     let shape = &target.region.shape;
     let (_, axis, _) = shape.segment_clearance(&pts[2], &pts[3]);

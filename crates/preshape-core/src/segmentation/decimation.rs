@@ -88,25 +88,7 @@ pub(super) fn refine(
     if ch == 0 {
         return (region, normals);
     }
-    // The blocks around block (bx, by), itself included, clipped to the grid.
-    let around = |bx: usize, by: usize| {
-        let (x0, x1) = (bx.saturating_sub(1), (bx + 1).min(cw - 1));
-        let (y0, y1) = (by.saturating_sub(1), (by + 1).min(ch - 1));
-        (y0..=y1).flat_map(move |r| (x0..=x1).map(move |c| r * cw + c))
-    };
-    // A block's region where the blocks around are all in it (0 elsewhere): there a pixel has
-    // that one candidate, and most pixels are there.
-    let uniform: Vec<u32> = (0..cw * ch)
-        .map(|c| {
-            let r = coarse_region[c];
-            let all = r != 0 && around(c % cw, c / cw).all(|q| coarse_region[q] == r);
-            if all {
-                r
-            } else {
-                0
-            }
-        })
-        .collect();
+    let uniform = uniform_blocks(coarse_region, cw, ch);
     // Each column's ray slope s; each row's is t.
     let s_of: Vec<f64> = (0..w).map(|x| (x as f64 - cx) / fx).collect();
     let depth = g.depth();
@@ -134,18 +116,8 @@ pub(super) fn refine(
                 continue;
             }
             // Where regions meet: the nearest surface among the blocks around.
-            let mut best: Option<(f64, u32, usize)> = None;
-            for c in around(bx, by) {
-                let r = coarse_region[c];
-                if r == 0 || best.is_some_and(|(_, br, _)| br == r) {
-                    continue;
-                }
-                let res = models[r as usize].depth_residual(&p, &ray).abs();
-                if res <= limit && best.is_none_or(|(b, _, _)| res < b) {
-                    best = Some((res, r, c));
-                }
-            }
-            if let Some((_, r, c)) = best {
+            let near = (coarse_region, models, cw, ch);
+            if let Some((r, c)) = nearest_region(near, bx, by, &p, &ray, limit) {
                 region[k] = r;
                 let c = if coarse_region[own] == r { own } else { c };
                 if coarse_normals.is_valid(c) {
@@ -155,6 +127,53 @@ pub(super) fn refine(
         }
     }
     (region, normals)
+}
+
+/// The blocks around block (bx, by), itself included, clipped to the cw × ch grid of blocks.
+fn around(bx: usize, by: usize, cw: usize, ch: usize) -> impl Iterator<Item = usize> {
+    let (x0, x1) = (bx.saturating_sub(1), (bx + 1).min(cw - 1));
+    let (y0, y1) = (by.saturating_sub(1), (by + 1).min(ch - 1));
+    (y0..=y1).flat_map(move |r| (x0..=x1).map(move |c| r * cw + c))
+}
+
+/// Each block's region where the blocks around are all in it (0 elsewhere): there a pixel has
+/// that one candidate, and most pixels are there.
+fn uniform_blocks(coarse_region: &[u32], cw: usize, ch: usize) -> Vec<u32> {
+    (0..cw * ch)
+        .map(|c| {
+            let r = coarse_region[c];
+            let all = r != 0 && around(c % cw, c / cw, cw, ch).all(|q| coarse_region[q] == r);
+            if all {
+                r
+            } else {
+                0
+            }
+        })
+        .collect()
+}
+
+/// Of the regions of the blocks around (bx, by), the one whose surface lies nearest the point
+/// along its ray, within `limit`, with the block it was found in.
+fn nearest_region(
+    (coarse_region, models, cw, ch): (&[u32], &[Model], usize, usize),
+    bx: usize,
+    by: usize,
+    p: &[f64; 3],
+    ray: &[f64; 3],
+    limit: f64,
+) -> Option<(u32, usize)> {
+    let mut best: Option<(f64, u32, usize)> = None;
+    for c in around(bx, by, cw, ch) {
+        let r = coarse_region[c];
+        if r == 0 || best.is_some_and(|(_, br, _)| br == r) {
+            continue;
+        }
+        let res = models[r as usize].depth_residual(p, ray).abs();
+        if res <= limit && best.is_none_or(|(b, _, _)| res < b) {
+            best = Some((res, r, c));
+        }
+    }
+    best.map(|(_, r, c)| (r, c))
 }
 
 /// Keeps each region's largest 4-connected piece and unclaims the rest: a pixel that joined a

@@ -232,27 +232,7 @@ pub fn local_fits(g: &DepthGrid, window: usize, visit: impl FnMut(usize, &LocalF
 #[allow(clippy::needless_range_loop)]
 fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &LocalFit)) {
     let (w, h) = (g.width(), g.height());
-    let k = (N / 2) as isize;
-    let n = N as f64;
-    // Taps along rows (x, columns) and along columns (y, rows): a pinhole's steps differ
-    // when fx ≠ fy.
-    let [dx, dy] = g.steps();
-    let taps = |d: f64| {
-        let t: [f64; N] = std::array::from_fn(|i| (i as isize - k) as f64 * d);
-        let st2: f64 = t.iter().map(|v| v * v).sum();
-        let mean_t2 = st2 / n;
-        let p2: [f64; N] = t.map(|v| v * v - mean_t2);
-        let sp2: f64 = p2.iter().map(|v| v * v).sum();
-        (t, p2, st2, sp2)
-    };
-    let (t, p2, st2, sp2) = taps(dx);
-    let (ty, p2y, st2y, sp2y) = taps(dy);
-    // The projections' normalisations, as factors: a division per pixel and coefficient would
-    // cost more than the sums.
-    let (inv_n2, inv_nst2, inv_nsp2) = (1.0 / (n * n), 1.0 / (n * st2), 1.0 / (n * sp2));
-    let (inv_nst2y, inv_nsp2y) = (1.0 / (n * st2y), 1.0 / (n * sp2y));
-    let (inv_st2st2, inv_dof) = (1.0 / (st2 * st2y), 1.0 / (n * n - 6.0));
-
+    let basis = Basis::<N>::new(g.steps());
     // Windows with a missing pixel give nothing: the valid pixels in each column of the last N
     // rows, summed over N columns, must number N².
     let mut col_valid = vec![0u32; w];
@@ -265,7 +245,7 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
         .copied()
         .find(|v| v.is_finite())
         .unwrap_or(0.0);
-    let ku = k as usize;
+    let ku = N / 2;
     // Row passes (Σ z, Σ t z, Σ P2(t) z, Σ z² over the horizontal window) go into a ring of the
     // last N rows, and each output row's column pass reads them from there: the working set
     // stays in cache instead of four full-size images.
@@ -282,19 +262,7 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
             }
         }
         let slot = (yy % N) * w;
-        let ring_row = &mut ring[slot..slot + w];
-        for (x0, win) in zc.windows(N).enumerate() {
-            let win: &[f64; N] = win.try_into().expect("N taps");
-            let (mut a, mut b, mut c, mut e) = (0.0, 0.0, 0.0, 0.0);
-            for j in 0..N {
-                let v = win[j];
-                a += v;
-                b += t[j] * v;
-                c += p2[j] * v;
-                e += v * v;
-            }
-            ring_row[x0 + ku] = [a, b, c, e];
-        }
+        basis.row_pass(&zc, &mut ring[slot..slot + w]);
         // Output row y needs rows y − k ..= y + k, all in the ring once yy = y + k.
         if yy < 2 * ku {
             continue;
@@ -313,39 +281,107 @@ fn local_fits_n<const N: usize>(g: &DepthGrid, mut visit: impl FnMut(usize, &Loc
             full[x] = in_window == (N * N) as u32;
         }
         for x in ku..w.saturating_sub(ku) {
-            if !full[x] {
-                continue;
+            if full[x] {
+                visit(y * w + x, &basis.column_pass(&rows, x));
             }
-            let (mut s1, mut sy0, mut s2, mut sp0, mut sy1) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            let (mut s0, mut szz) = (0.0, 0.0);
+        }
+    }
+}
+
+/// An N × N window's orthogonal polynomial basis: taps t along rows (x, columns) and along
+/// columns (y, rows), P2(t) = t² − mean(t²), and the projections' normalisations as factors
+/// (a division per pixel and coefficient would cost more than the sums). A pinhole's steps
+/// differ when fx ≠ fy.
+struct Basis<const N: usize> {
+    t: [f64; N],
+    p2: [f64; N],
+    ty: [f64; N],
+    p2y: [f64; N],
+    inv_n2: f64,
+    inv_nst2: f64,
+    inv_nsp2: f64,
+    inv_nst2y: f64,
+    inv_nsp2y: f64,
+    inv_st2st2: f64,
+    inv_dof: f64,
+}
+
+impl<const N: usize> Basis<N> {
+    fn new([dx, dy]: [f64; 2]) -> Self {
+        let k = (N / 2) as isize;
+        let n = N as f64;
+        let taps = |d: f64| {
+            let t: [f64; N] = std::array::from_fn(|i| (i as isize - k) as f64 * d);
+            let st2: f64 = t.iter().map(|v| v * v).sum();
+            let mean_t2 = st2 / n;
+            let p2: [f64; N] = t.map(|v| v * v - mean_t2);
+            let sp2: f64 = p2.iter().map(|v| v * v).sum();
+            (t, p2, st2, sp2)
+        };
+        let (t, p2, st2, sp2) = taps(dx);
+        let (ty, p2y, st2y, sp2y) = taps(dy);
+        Basis {
+            t,
+            p2,
+            ty,
+            p2y,
+            inv_n2: 1.0 / (n * n),
+            inv_nst2: 1.0 / (n * st2),
+            inv_nsp2: 1.0 / (n * sp2),
+            inv_nst2y: 1.0 / (n * st2y),
+            inv_nsp2y: 1.0 / (n * sp2y),
+            inv_st2st2: 1.0 / (st2 * st2y),
+            inv_dof: 1.0 / (n * n - 6.0),
+        }
+    }
+
+    /// One row's horizontal sums at each window centre: Σ z, Σ t z, Σ P2(t) z, Σ z².
+    #[inline(always)]
+    fn row_pass(&self, zc: &[f64], ring_row: &mut [[f64; 4]]) {
+        let ku = N / 2;
+        for (x0, win) in zc.windows(N).enumerate() {
+            let win: &[f64; N] = win.try_into().expect("N taps");
+            let (mut a, mut b, mut c, mut e) = (0.0, 0.0, 0.0, 0.0);
             for j in 0..N {
-                let [q0, q1, q2, q3] = rows[j][x];
-                s1 += q1;
-                sy0 += ty[j] * q0;
-                s2 += q2;
-                sp0 += p2y[j] * q0;
-                sy1 += ty[j] * q1;
-                s0 += q0;
-                szz += q3;
+                let v = win[j];
+                a += v;
+                b += self.t[j] * v;
+                c += self.p2[j] * v;
+                e += v * v;
             }
-            // Residual sum of squares: Σz² less the energy in the six orthogonal basis functions.
-            let explained = s0 * s0 * inv_n2
-                + s1 * s1 * inv_nst2
-                + sy0 * sy0 * inv_nst2y
-                + s2 * s2 * inv_nsp2
-                + sp0 * sp0 * inv_nsp2y
-                + sy1 * sy1 * inv_st2st2;
-            visit(
-                y * w + x,
-                &LocalFit {
-                    zx: s1 * inv_nst2,
-                    zy: sy0 * inv_nst2y,
-                    zxx: 2.0 * s2 * inv_nsp2,
-                    zyy: 2.0 * sp0 * inv_nsp2y,
-                    zxy: sy1 * inv_st2st2,
-                    mean_square: (szz - explained).max(0.0) * inv_dof,
-                },
-            );
+            ring_row[x0 + ku] = [a, b, c, e];
+        }
+    }
+
+    /// The fit at column x of the window whose rows' sums are `rows`.
+    #[inline(always)]
+    fn column_pass(&self, rows: &[&[[f64; 4]]; N], x: usize) -> LocalFit {
+        let (mut s1, mut sy0, mut s2, mut sp0, mut sy1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut s0, mut szz) = (0.0, 0.0);
+        for j in 0..N {
+            let [q0, q1, q2, q3] = rows[j][x];
+            s1 += q1;
+            sy0 += self.ty[j] * q0;
+            s2 += q2;
+            sp0 += self.p2y[j] * q0;
+            sy1 += self.ty[j] * q1;
+            s0 += q0;
+            szz += q3;
+        }
+        // Residual sum of squares: Σz² less the energy in the six orthogonal basis functions.
+        let explained = s0 * s0 * self.inv_n2
+            + s1 * s1 * self.inv_nst2
+            + sy0 * sy0 * self.inv_nst2y
+            + s2 * s2 * self.inv_nsp2
+            + sp0 * sp0 * self.inv_nsp2y
+            + sy1 * sy1 * self.inv_st2st2;
+        LocalFit {
+            zx: s1 * self.inv_nst2,
+            zy: sy0 * self.inv_nst2y,
+            zxx: 2.0 * s2 * self.inv_nsp2,
+            zyy: 2.0 * sp0 * self.inv_nsp2y,
+            zxy: sy1 * self.inv_st2st2,
+            mean_square: (szz - explained).max(0.0) * self.inv_dof,
         }
     }
 }

@@ -50,7 +50,7 @@ pub struct ShapeError {
     /// The patch.
     pub id: u32,
     /// What is wrong.
-    pub why: String,
+    pub why: &'static str,
 }
 
 fn homogeneous(c: &[f64; 10]) -> Matrix4<f64> {
@@ -93,15 +93,57 @@ pub fn implicit_coefficients(q: &Matrix4<f64>) -> [f64; 10] {
     ]
 }
 
+/// A cylinder's point on its axis, its axis and its radius from its homogeneous quadric:
+/// the axis is the eigenvector of the least eigenvalue, which must be nought.
+fn cylinder_of(q: &Matrix4<f64>) -> Result<(P3, Unit<V3>, f64), &'static str> {
+    let a: Matrix3<f64> = q.fixed_view::<3, 3>(0, 0).into_owned();
+    let l = q.fixed_view::<3, 1>(0, 3).into_owned();
+    let j = q[(3, 3)];
+    let eig = SymmetricEigen::new(a);
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&x, &y| {
+        eig.eigenvalues[x]
+            .abs()
+            .total_cmp(&eig.eigenvalues[y].abs())
+    });
+    let s = 0.5 * (eig.eigenvalues[idx[1]] + eig.eigenvalues[idx[2]]);
+    if s.abs() <= 1e-12 || eig.eigenvalues[idx[0]].abs() > 1e-6 * s.abs() {
+        return Err("cylinder coefficients have no axis");
+    }
+    let axis = Unit::new_normalize(eig.eigenvectors.column(idx[0]).into_owned());
+    // A p0 = −l on the plane normal to the axis: p0 = −(l projected) / s.
+    let lp = l - axis.into_inner() * l.dot(&axis);
+    let point = P3::from(-lp / s);
+    let r2 = (point.coords.dot(&(a * point.coords)) - j) / s;
+    if r2.is_nan() || r2 <= 0.0 {
+        return Err("cylinder coefficients give no radius");
+    }
+    Ok((point, axis, r2.sqrt()))
+}
+
+/// A sphere's centre and radius from its homogeneous quadric.
+fn sphere_of(q: &Matrix4<f64>) -> Result<(P3, f64), &'static str> {
+    let a: Matrix3<f64> = q.fixed_view::<3, 3>(0, 0).into_owned();
+    let l = q.fixed_view::<3, 1>(0, 3).into_owned();
+    let j = q[(3, 3)];
+    let s = a.trace() / 3.0;
+    if s.abs() <= 1e-12 {
+        return Err("sphere coefficients have no centre");
+    }
+    let centre = P3::from(-l / s);
+    let r2 = centre.coords.norm_squared() - j / s;
+    if r2.is_nan() || r2 <= 0.0 {
+        return Err("sphere coefficients give no radius");
+    }
+    Ok((centre, r2.sqrt()))
+}
+
 impl Shape {
     /// The shape of a patch: its plane, or its quadric rebuilt from the ten coefficients (a
     /// cylinder's axis and a sphere's centre recovered exactly), the outward sense taken from
     /// the patch's normal at its centroid.
     pub fn of(patch: &SurfacePatch) -> Result<Shape, ShapeError> {
-        let err = |why: &str| ShapeError {
-            id: patch.id,
-            why: why.into(),
-        };
+        let err = |why: &'static str| ShapeError { id: patch.id, why };
         let (class, coefficients) = match &patch.surface {
             Surface::Plane(_) => {
                 return patch
@@ -119,9 +161,6 @@ impl Shape {
             return Err(err("quadric coefficients are not finite"));
         }
         let q = homogeneous(coefficients);
-        let a: Matrix3<f64> = q.fixed_view::<3, 3>(0, 0).into_owned();
-        let l = q.fixed_view::<3, 1>(0, 3).into_owned();
-        let j = q[(3, 3)];
         let c = patch.centroid;
         let n = patch.normal.into_inner();
         let sense_of = |outward_guess: V3| {
@@ -131,64 +170,37 @@ impl Shape {
                 -1.0
             }
         };
-        let shape = match class {
+        match class {
             QuadricClass::Cylinder => {
-                let eig = SymmetricEigen::new(a);
-                let mut idx = [0usize, 1, 2];
-                idx.sort_by(|&x, &y| {
-                    eig.eigenvalues[x]
-                        .abs()
-                        .total_cmp(&eig.eigenvalues[y].abs())
-                });
-                let s = 0.5 * (eig.eigenvalues[idx[1]] + eig.eigenvalues[idx[2]]);
-                if s.abs() <= 1e-12 || eig.eigenvalues[idx[0]].abs() > 1e-6 * s.abs() {
-                    return Err(err("cylinder coefficients have no axis"));
-                }
-                let axis = Unit::new_normalize(eig.eigenvectors.column(idx[0]).into_owned());
-                // A p0 = −l on the plane normal to the axis: p0 = −(l projected) / s.
-                let lp = l - axis.into_inner() * l.dot(&axis);
-                let point = P3::from(-lp / s);
-                let r2 = (point.coords.dot(&(a * point.coords)) - j) / s;
-                if r2.is_nan() || r2 <= 0.0 {
-                    return Err(err("cylinder coefficients give no radius"));
-                }
+                let (point, axis, radius) = cylinder_of(&q).map_err(err)?;
                 let w = c - point;
                 let radial = w - axis.into_inner() * w.dot(&axis);
-                Shape::Cylinder {
+                Ok(Shape::Cylinder {
                     point,
                     axis,
-                    radius: r2.sqrt(),
+                    radius,
                     sense: sense_of(radial),
-                }
+                })
             }
             QuadricClass::Sphere => {
-                let s = a.trace() / 3.0;
-                if s.abs() <= 1e-12 {
-                    return Err(err("sphere coefficients have no centre"));
-                }
-                let centre = P3::from(-l / s);
-                let r2 = centre.coords.norm_squared() - j / s;
-                if r2.is_nan() || r2 <= 0.0 {
-                    return Err(err("sphere coefficients give no radius"));
-                }
-                Shape::Sphere {
+                let (centre, radius) = sphere_of(&q).map_err(err)?;
+                Ok(Shape::Sphere {
                     centre,
-                    radius: r2.sqrt(),
+                    radius,
                     sense: sense_of(c - centre),
-                }
+                })
             }
             QuadricClass::Other => {
                 let g = gradient(&q, &c);
                 if g.norm() <= 1e-12 {
                     return Err(err("quadric has no gradient at the centroid"));
                 }
-                Shape::Quadric {
+                Ok(Shape::Quadric {
                     q,
                     sense: sense_of(g),
-                }
+                })
             }
-        };
-        Ok(shape)
+        }
     }
 
     /// Whether it is a plane.

@@ -91,23 +91,7 @@ pub fn plan_pair(
     let objects = objects::find(&measured, &mut patches, &cfg.objects);
     let t_objects = t2.elapsed().as_secs_f64();
     let t3 = Instant::now();
-    let plan = if patches.is_empty() {
-        Plan::default()
-    } else {
-        // The index costs a few milliseconds a pair: build it only when it will be used.
-        let obstacles = cfg
-            .planner
-            .collision_checks
-            .then(|| preshape_core::Obstacles::new(measured));
-        planner::plan_objects(
-            &patches,
-            &objects,
-            obstacles.as_ref(),
-            &cfg.hand,
-            &cfg.planner,
-            &cfg.objects,
-        )?
-    };
+    let plan = plan_patches(&patches, &objects, measured, cfg)?;
     let t_plan = t3.elapsed().as_secs_f64();
     let mut timings = vec![
         ("decode", t_decode),
@@ -142,6 +126,32 @@ pub fn plan_pair(
         patches,
         timings,
     })
+}
+
+/// The planner over the pair's patches and objects, the measured points as obstacles when
+/// the collision checks are on (the index costs a few milliseconds a pair: it is built only
+/// when it will be used).
+fn plan_patches(
+    patches: &[SurfacePatch],
+    objects: &[preshape_core::objects::SceneObject],
+    measured: Vec<(preshape_core::geometry::P3, u32)>,
+    cfg: &PlannerConfig,
+) -> Result<Plan, PairError> {
+    if patches.is_empty() {
+        return Ok(Plan::default());
+    }
+    let obstacles = cfg
+        .planner
+        .collision_checks
+        .then(|| preshape_core::Obstacles::new(measured));
+    Ok(planner::plan_objects(
+        patches,
+        objects,
+        obstacles.as_ref(),
+        &cfg.hand,
+        &cfg.planner,
+        &cfg.objects,
+    )?)
 }
 
 /// Every cloud's points, or the first cloud that cannot be read, by view and frame.

@@ -21,44 +21,9 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
     // Two passes over the memory-mapped bag, one message at a time: the topics first (their
     // publishers must exist before the discovery delay), then the publishing.
     let reader = crate::bag::BagReader::open(path)?;
-    let mut channels: Vec<(String, String)> = Vec::new();
-    let (mut t0, mut stopped) = (None, None);
-    for m in reader.messages() {
-        match m {
-            Ok(m) => {
-                t0.get_or_insert(m.log_time);
-                if !channels.iter().any(|(t, _)| *t == m.topic) {
-                    channels.push((m.topic, m.schema_name));
-                }
-            }
-            Err(e) => stopped = Some(e.to_string()),
-        }
-    }
+    let (channels, t0, stopped) = channels(&reader);
     let mut node = dds::tool_node("preshape_play")?;
-    let mut senders: std::collections::HashMap<String, Sender> = std::collections::HashMap::new();
-    for (name, schema_name) in &channels {
-        let topic = dds::topic(
-            &mut node,
-            name,
-            schema_name,
-            &qos::for_tool(name),
-            dds::End::Writer,
-        )?;
-        let sender: Option<Sender> = with_known_type!(schema_name.as_str(), T => {
-            let p = node.create_publisher::<T>(&topic, None).map_err(|e| RosError::topic(name, e))?;
-            let topic_name = name.clone();
-            Some(Box::new(move |data: &[u8]| {
-                let msg: T = crate::wire::msgs::decode(data)?;
-                p.publish(msg).map_err(|e| RosError::topic(&topic_name, e))
-            }) as Sender)
-        }, {
-            eprintln!("[play] skipping {name} ({schema_name}): type not known to preshape");
-            None
-        });
-        if let Some(s) = sender {
-            senders.insert(name.clone(), s);
-        }
-    }
+    let senders = senders(&mut node, &channels)?;
     let rt = dds::runtime(1)?;
     let spinner = node.spinner().map_err(|e| RosError::dds("spinner", e))?;
     let mut published = 0usize;
@@ -98,4 +63,58 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
         }),
         None => Ok(()),
     }
+}
+
+/// The bag's topics with their types, in order of first appearance, the first message's time,
+/// and why reading stopped early, if it did.
+#[allow(clippy::type_complexity)]
+fn channels(
+    reader: &crate::bag::BagReader,
+) -> (Vec<(String, String)>, Option<u64>, Option<String>) {
+    let mut channels: Vec<(String, String)> = Vec::new();
+    let (mut t0, mut stopped) = (None, None);
+    for m in reader.messages() {
+        match m {
+            Ok(m) => {
+                t0.get_or_insert(m.log_time);
+                if !channels.iter().any(|(t, _)| *t == m.topic) {
+                    channels.push((m.topic, m.schema_name));
+                }
+            }
+            Err(e) => stopped = Some(e.to_string()),
+        }
+    }
+    (channels, t0, stopped)
+}
+
+/// A publisher for each topic of a known type, as a function from the recorded bytes.
+fn senders(
+    node: &mut dds::DdsNode,
+    channels: &[(String, String)],
+) -> Result<std::collections::HashMap<String, Sender>, RosError> {
+    let mut senders: std::collections::HashMap<String, Sender> = std::collections::HashMap::new();
+    for (name, schema_name) in channels {
+        let topic = dds::topic(
+            node,
+            name,
+            schema_name,
+            &qos::for_tool(name),
+            dds::End::Writer,
+        )?;
+        let sender: Option<Sender> = with_known_type!(schema_name.as_str(), T => {
+            let p = node.create_publisher::<T>(&topic, None).map_err(|e| RosError::topic(name, e))?;
+            let topic_name = name.clone();
+            Some(Box::new(move |data: &[u8]| {
+                let msg: T = crate::wire::msgs::decode(data)?;
+                p.publish(msg).map_err(|e| RosError::topic(&topic_name, e))
+            }) as Sender)
+        }, {
+            eprintln!("[play] skipping {name} ({schema_name}): type not known to preshape");
+            None
+        });
+        if let Some(s) = sender {
+            senders.insert(name.clone(), s);
+        }
+    }
+    Ok(senders)
 }

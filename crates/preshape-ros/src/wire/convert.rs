@@ -436,9 +436,27 @@ fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Mark
         z: hi[2] - lo[2],
     };
     let mut out = vec![links, joints, capsules, palm];
-    // The aperture plane (normal to z_palm, through the contacts) as a thin translucent square,
-    // and the approach: an arrow along z_palm from where the checked approach starts to the
-    // wrist.
+    out.extend(approach_markers(g, header));
+    for (i, c) in g.contacts.iter().enumerate() {
+        let red = color(0.9, 0.1, 0.1, 1.0);
+        let mut m = marker(
+            header,
+            "fingertip_paths",
+            i as i32,
+            Marker::LINE_STRIP,
+            0.001,
+            red,
+        );
+        m.points = c.path.iter().map(point).collect();
+        out.push(m);
+    }
+    out
+}
+
+/// The aperture plane (normal to z_palm, through the contacts) as a thin translucent square,
+/// and the approach: an arrow along z_palm from where the checked approach starts to the
+/// wrist.
+fn approach_markers(g: &PlannedGrasp, header: &Header) -> [Marker; 2] {
     let z = g.approach();
     let centre = g.contact_centroid().coords;
     let mut plane = marker(
@@ -458,7 +476,6 @@ fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Mark
         y: 0.12,
         z: 0.0005,
     };
-    out.push(plane);
     let back = g.approach_distance.max(0.05);
     let mut arrow = marker(
         header,
@@ -479,21 +496,7 @@ fn hand_markers(g: &PlannedGrasp, hand: &HandModel, header: &Header) -> Vec<Mark
         y: 0.008,
         z: 0.012,
     };
-    out.push(arrow);
-    for (i, c) in g.contacts.iter().enumerate() {
-        let red = color(0.9, 0.1, 0.1, 1.0);
-        let mut m = marker(
-            header,
-            "fingertip_paths",
-            i as i32,
-            Marker::LINE_STRIP,
-            0.001,
-            red,
-        );
-        m.points = c.path.iter().map(point).collect();
-        out.push(m);
-    }
-    out
+    [plane, arrow]
 }
 
 /// A marker to add, of one width and colour, at the identity pose.

@@ -109,6 +109,39 @@ fn intrinsics(info: &CameraInfo) -> Result<[f64; 4], DepthError> {
 /// stamp, and takes the latest when the driver stamps it apart).
 pub fn cloud(image: &Image, info: &CameraInfo, max_points: u64) -> Result<PointCloud2, DepthError> {
     let (w, h) = (image.width, image.height);
+    check_info(image, info)?;
+    let [fx, fy, cx, cy] = intrinsics(info)?;
+    let (bytes, metres) = depth_of(&image.encoding)?;
+    check_layout(image, bytes, max_points)?;
+    let be = image.is_bigendian != 0;
+    let (wu, hu, step, b) = (w as usize, h as usize, image.step as usize, bytes as usize);
+    let mut points = Vec::with_capacity(wu * hu);
+    for v in 0..hu {
+        let row = &image.data[v * step..v * step + wu * b];
+        for u in 0..wu {
+            let mut raw = [0u8; 4];
+            raw[..b].copy_from_slice(&row[u * b..u * b + b]);
+            let z = f64::from(metres(raw, be));
+            points.push([
+                ((u as f64 - cx) * z / fx) as f32,
+                ((v as f64 - cy) * z / fy) as f32,
+                z as f32,
+            ]);
+        }
+    }
+    let labels = vec![0u32; points.len()];
+    Ok(crate::wire::pointcloud::build(
+        image.header.clone(),
+        wu,
+        hu,
+        &points,
+        &labels,
+    ))
+}
+
+/// A camera info that describes the image: the same size, no binning, no region of interest.
+fn check_info(image: &Image, info: &CameraInfo) -> Result<(), DepthError> {
+    let (w, h) = (image.width, image.height);
     if (info.width, info.height) != (w, h) {
         return Err(DepthError::Size {
             info_w: info.width,
@@ -126,8 +159,12 @@ pub fn cloud(image: &Image, info: &CameraInfo, max_points: u64) -> Result<PointC
             y: info.binning_y,
         });
     }
-    let [fx, fy, cx, cy] = intrinsics(info)?;
-    let (bytes, metres): (u32, Depth) = match image.encoding.as_str() {
+    Ok(())
+}
+
+/// The encoding's bytes per pixel and its depth in metres (NaN for no return).
+fn depth_of(encoding: &str) -> Result<(u32, Depth), DepthError> {
+    let (bytes, metres): (u32, Depth) = match encoding {
         "16UC1" | "mono16" => (2, |b, be| {
             let mm = if be {
                 u16::from_be_bytes([b[0], b[1]])
@@ -155,6 +192,12 @@ pub fn cloud(image: &Image, info: &CameraInfo, max_points: u64) -> Result<PointC
         }),
         other => return Err(DepthError::Encoding(other.into())),
     };
+    Ok((bytes, metres))
+}
+
+/// At most `max_points` pixels, rows at least as long as the width, and data for every row.
+fn check_layout(image: &Image, bytes: u32, max_points: u64) -> Result<(), DepthError> {
+    let (w, h) = (image.width, image.height);
     let pixels = u64::from(w) * u64::from(h);
     if pixels > max_points {
         return Err(DepthError::TooLarge {
@@ -178,30 +221,7 @@ pub fn cloud(image: &Image, info: &CameraInfo, max_points: u64) -> Result<PointC
             step: image.step,
         });
     }
-    let be = image.is_bigendian != 0;
-    let (wu, hu, step, b) = (w as usize, h as usize, image.step as usize, bytes as usize);
-    let mut points = Vec::with_capacity(wu * hu);
-    for v in 0..hu {
-        let row = &image.data[v * step..v * step + wu * b];
-        for u in 0..wu {
-            let mut raw = [0u8; 4];
-            raw[..b].copy_from_slice(&row[u * b..u * b + b]);
-            let z = f64::from(metres(raw, be));
-            points.push([
-                ((u as f64 - cx) * z / fx) as f32,
-                ((v as f64 - cy) * z / fy) as f32,
-                z as f32,
-            ]);
-        }
-    }
-    let labels = vec![0u32; points.len()];
-    Ok(crate::wire::pointcloud::build(
-        image.header.clone(),
-        wu,
-        hu,
-        &points,
-        &labels,
-    ))
+    Ok(())
 }
 
 #[cfg(test)]

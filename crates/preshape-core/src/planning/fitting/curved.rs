@@ -84,28 +84,11 @@ impl Fingers<'_> {
             f64::INFINITY
         };
         let mut d = 0.5 * traj[0].capacity;
-        let mut a = [0.0; 2];
-        let mut normals = [V3::zeros(); 2];
-        let mut hits = [P3::origin(); 2];
+        let (mut a, mut normals, mut hits) = ([0.0; 2], [V3::zeros(); 2], [P3::origin(); 2]);
         let mut converged = false;
         for step in 0..NEWTON_STEPS {
-            let tip = c_t - x * d;
-            let mut k = [0.0; 2];
-            for i in 0..2 {
-                let o = tip + delta[i];
-                let shape = &self.regions[i].shape;
-                let ti = shape
-                    .offset_hit(&o, &dirs[i], self.r)
-                    .ok_or(Reject::Misses(i))?;
-                let h = o + dirs[i] * ti;
-                let n = shape.normal_at(&h);
-                let den = n.dot(&dirs[i]);
-                if den > -1e-6 {
-                    return Err(Reject::Misses(i));
-                }
-                // Moving the hand back by δ along x moves the touch by δ (n·x)/(n·dir).
-                (a[i], k[i], normals[i], hits[i]) = (ti, n.dot(&x) / den, n, h);
-            }
+            let k;
+            (a, k, normals, hits) = self.touches(c_t - x * d, &delta, &dirs, &x)?;
             if converged || step == NEWTON_STEPS - 1 {
                 break;
             }
@@ -141,6 +124,37 @@ impl Fingers<'_> {
             thumb_tip: c_t - x * d,
             normals,
         })
+    }
+
+    /// Where each finger's fingertip, its trajectory starting at `tip` + δ_i along `dirs[i]`,
+    /// touches its surface: the distance a_i, the rate k_i at which the touch moves as the hand
+    /// moves back along x, the normal and the point there.
+    #[allow(clippy::type_complexity)]
+    fn touches(
+        &self,
+        tip: P3,
+        delta: &[V3; 2],
+        dirs: &[V3; 2],
+        x: &V3,
+    ) -> Result<([f64; 2], [f64; 2], [V3; 2], [P3; 2]), Reject> {
+        let (mut a, mut k) = ([0.0; 2], [0.0; 2]);
+        let (mut normals, mut hits) = ([V3::zeros(); 2], [P3::origin(); 2]);
+        for i in 0..2 {
+            let o = tip + delta[i];
+            let shape = &self.regions[i].shape;
+            let ti = shape
+                .offset_hit(&o, &dirs[i], self.r)
+                .ok_or(Reject::Misses(i))?;
+            let h = o + dirs[i] * ti;
+            let n = shape.normal_at(&h);
+            let den = n.dot(&dirs[i]);
+            if den > -1e-6 {
+                return Err(Reject::Misses(i));
+            }
+            // Moving the hand back by δ along x moves the touch by δ (n·x)/(n·dir).
+            (a[i], k[i], normals[i], hits[i]) = (ti, n.dot(x) / den, n, h);
+        }
+        Ok((a, k, normals, hits))
     }
 }
 
@@ -203,74 +217,27 @@ pub(super) fn fit_ranked(
         traj: &traj,
         r,
     };
-    let thumb = &regions[0];
-    let fixed_axes = targets[0].is_planar().then_some(&choice.axes);
     let res = params.sampling_resolution;
-    let (umin, umax, vmin, vmax) = bounds(&thumb.polygon.vertices);
-    let clearance = hand.leeway * (1.0 - 1e-9);
-    let margin = fit_margin(params);
-    let zband = (band.0 - 0.5 * res, band.1 + 0.5 * res);
-    let mut tally = Tally::default();
-    let mut feasible: Vec<((i64, i64), ThumbSample, Placement)> = Vec::new();
-    let mut seen = std::collections::HashSet::new();
-    let mut try_at = |i: i64, j: i64, tally: &mut Tally, feasible: &mut Vec<_>| {
-        if !seen.insert((i, j)) {
-            return;
-        }
-        let q = P2::new(i as f64 * res, j as f64 * res);
-        if !thumb.polygon.contains(&q, 0.0) {
-            return;
-        }
-        let Some(t) = thumb_sample(thumb, fixed_axes, q, r, zband, params.max_normal_tilt) else {
-            tally.other += 1;
-            return;
-        };
-        tally.samples += 1;
-        if !thumb.polygon.inside_by(&q, margin) {
-            tally.edge += 1;
-            return;
-        }
-        match fingers.place(&t, Some(clearance), margin) {
-            Ok(p) => feasible.push(((i, j), t, p)),
-            Err(r) => tally.count(r),
-        }
+    let mut search = Search {
+        thumb: &regions[0],
+        fingers: &fingers,
+        fixed_axes: targets[0].is_planar().then_some(&choice.axes),
+        res,
+        r,
+        zband: (band.0 - 0.5 * res, band.1 + 0.5 * res),
+        max_tilt: params.max_normal_tilt,
+        clearance: hand.leeway * (1.0 - 1e-9),
+        margin: fit_margin(params),
+        tally: Tally::default(),
+        feasible: Vec::new(),
+        seen: std::collections::HashSet::new(),
     };
-    // Coarse to fine: the grid at a stride that gives about COARSE_SAMPLES samples, halved
-    // until something is feasible (a small patch, a feasible strip narrower than the stride);
-    // then, the stride halving again down to the full grid, the eight neighbours of the best so
-    // far. The variance varies smoothly over a patch, so this finds what the full grid would
-    // at a fraction of the samples.
-    let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
-    let (j0, j1) = ((vmin / res).ceil() as i64, (vmax / res).floor() as i64);
-    let cells = ((i1 - i0 + 1).max(1) * (j1 - j0 + 1).max(1)) as f64;
-    let mut stride: i64 = 1;
-    while stride < MAX_STRIDE && cells / ((stride * stride) as f64) > COARSE_SAMPLES {
-        stride *= 2;
-    }
-    loop {
-        let on = |k: i64| k.rem_euclid(stride) == 0;
-        for j in (j0..=j1).filter(|j| on(*j)) {
-            for i in (i0..=i1).filter(|i| on(*i)) {
-                try_at(i, j, &mut tally, &mut feasible);
-            }
-        }
-        if !feasible.is_empty() || stride == 1 {
-            break;
-        }
-        stride /= 2;
-    }
-    let key =
-        |f: &((i64, i64), ThumbSample, Placement)| (f.1.q.coords.norm_squared(), f.2.variance);
-    while stride > 1 && !feasible.is_empty() {
-        stride /= 2;
-        rank(&mut feasible, key, params.useful_decrease, 1);
-        let (ci, cj) = feasible[0].0;
-        for dj in [-stride, 0, stride] {
-            for di in [-stride, 0, stride] {
-                try_at(ci + di, cj + dj, &mut tally, &mut feasible);
-            }
-        }
-    }
+    search.coarse_to_fine(params.useful_decrease);
+    let Search {
+        tally,
+        mut feasible,
+        ..
+    } = search;
     if feasible.is_empty() {
         let no_samples = format!(
             "no point of the thumb feature faces the aperture plane within max_normal_tilt at heights {:.4}..{:.4} m ({} outside)",
@@ -280,7 +247,12 @@ pub(super) fn fit_ranked(
     }
     let samples = tally.samples;
     let n_feasible = feasible.len();
-    rank(&mut feasible, key, params.useful_decrease, candidates);
+    rank(
+        &mut feasible,
+        Search::key,
+        params.useful_decrease,
+        candidates,
+    );
     Ok(feasible
         .iter()
         .take(candidates.max(1))
@@ -300,6 +272,103 @@ pub(super) fn fit_ranked(
             }
         })
         .collect())
+}
+
+/// A feasible thumb sample: its grid cell, the sample and the placement there.
+type Candidate = ((i64, i64), ThumbSample, Placement);
+
+/// The thumb samples of a curved fit: which grid cells were tried, the feasible ones, and
+/// how the others failed.
+struct Search<'a> {
+    thumb: &'a SurfaceRegion,
+    fingers: &'a Fingers<'a>,
+    fixed_axes: Option<&'a PalmAxes>,
+    res: f64,
+    r: f64,
+    zband: (f64, f64),
+    max_tilt: f64,
+    clearance: f64,
+    margin: f64,
+    tally: Tally,
+    feasible: Vec<Candidate>,
+    seen: std::collections::HashSet<(i64, i64)>,
+}
+
+impl Search<'_> {
+    /// Ranking: nearest the chart's centre, then least variance.
+    fn key(f: &Candidate) -> (f64, f64) {
+        (f.1.q.coords.norm_squared(), f.2.variance)
+    }
+
+    fn try_at(&mut self, i: i64, j: i64) {
+        if !self.seen.insert((i, j)) {
+            return;
+        }
+        let q = P2::new(i as f64 * self.res, j as f64 * self.res);
+        if !self.thumb.polygon.contains(&q, 0.0) {
+            return;
+        }
+        let sample = thumb_sample(
+            self.thumb,
+            self.fixed_axes,
+            q,
+            self.r,
+            self.zband,
+            self.max_tilt,
+        );
+        let Some(t) = sample else {
+            self.tally.other += 1;
+            return;
+        };
+        self.tally.samples += 1;
+        if !self.thumb.polygon.inside_by(&q, self.margin) {
+            self.tally.edge += 1;
+            return;
+        }
+        match self.fingers.place(&t, Some(self.clearance), self.margin) {
+            Ok(p) => self.feasible.push(((i, j), t, p)),
+            Err(r) => self.tally.count(r),
+        }
+    }
+
+    /// Coarse to fine: the grid at a stride that gives about COARSE_SAMPLES samples, halved
+    /// until something is feasible (a small patch, a feasible strip narrower than the stride);
+    /// then, the stride halving again down to the full grid, the eight neighbours of the best
+    /// so far. The variance varies smoothly over a patch, so this finds what the full grid
+    /// would at a fraction of the samples.
+    fn coarse_to_fine(&mut self, useful_decrease: f64) {
+        let res = self.res;
+        let (umin, umax, vmin, vmax) = bounds(&self.thumb.polygon.vertices);
+        let (i0, i1) = ((umin / res).ceil() as i64, (umax / res).floor() as i64);
+        let (j0, j1) = ((vmin / res).ceil() as i64, (vmax / res).floor() as i64);
+        let cells = ((i1 - i0 + 1).max(1) * (j1 - j0 + 1).max(1)) as f64;
+        let mut stride: i64 = 1;
+        while stride < MAX_STRIDE && cells / ((stride * stride) as f64) > COARSE_SAMPLES {
+            stride *= 2;
+        }
+        loop {
+            let on = |k: i64| k.rem_euclid(stride) == 0;
+            for j in (j0..=j1).filter(|j| on(*j)) {
+                for i in (i0..=i1).filter(|i| on(*i)) {
+                    self.try_at(i, j);
+                }
+            }
+            if !self.feasible.is_empty() || stride == 1 {
+                break;
+            }
+            stride /= 2;
+        }
+        while stride > 1 && !self.feasible.is_empty() {
+            stride /= 2;
+            rank(&mut self.feasible, Self::key, useful_decrease, 1);
+            let (ci, cj) = self.feasible[0].0;
+            for dj in [-stride, 0, stride] {
+                for di in [-stride, 0, stride] {
+                    self.try_at(ci + di, cj + dj);
+                }
+            }
+        }
+    }
 }
 
 /// Abduction for curved finger features (paper §2.2: "the fingers spread around the curve"):
@@ -336,7 +405,7 @@ pub fn refine_abduction(
     // h(α) = (the abduction at which the fingers would meet their contacts' normals) − α, its
     // root by secant steps from a first fixed-point step; each evaluation costs a preshape and
     // one placement (the trajectories' extents are not needed here).
-    let eval = |alpha: f64| -> Option<(f64, [f64; 2], PreshapeChoice, Preshape)> {
+    let eval = |alpha: f64| -> Option<Abduction> {
         let mut c = ch.clone();
         c.abduction = alpha;
         let p = preshape_choice::for_strategy(&c, strategy, hand).ok()?;
@@ -354,9 +423,30 @@ pub fn refine_abduction(
         let ideal = [angle(&pl.normals[0])?, -angle(&pl.normals[1])?];
         Some((0.5 * (ideal[0] + ideal[1]) - alpha, ideal, c, p))
     };
-    let Some(mut cur) = eval(ch.abduction) else {
+    let Some(cur) = eval(ch.abduction) else {
         return Ok((ch, pre));
     };
+    let (_, mut ch, pre, ideal) = secant(&eval, cur, lo, hi);
+    ch.finger_angle_error = [
+        (ideal[0] - ch.abduction).abs(),
+        (ideal[1] - ch.abduction).abs(),
+    ];
+    ch.ideal_abduction = ideal;
+    Ok((ch, pre))
+}
+
+/// h(α) (the abduction at which the fingers would meet their contacts' normals, less α), the
+/// fingers' ideal abductions, and the choice and preshape at α.
+type Abduction = (f64, [f64; 2], PreshapeChoice, Preshape);
+
+/// The root of h by secant steps from a first fixed-point step, at most eight, within the
+/// abduction's limits: the best evaluation as (|h|, choice, preshape, ideal abductions).
+fn secant(
+    eval: &dyn Fn(f64) -> Option<Abduction>,
+    mut cur: Abduction,
+    lo: f64,
+    hi: f64,
+) -> (f64, PreshapeChoice, Preshape, [f64; 2]) {
     let mut prev: Option<(f64, f64)> = None;
     let mut best = (cur.0.abs(), cur.2.clone(), cur.3, cur.1);
     for _ in 0..8 {
@@ -381,13 +471,7 @@ pub fn refine_abduction(
             best = (cur.0.abs(), cur.2.clone(), cur.3, cur.1);
         }
     }
-    let (_, mut ch, pre, ideal) = best;
-    ch.finger_angle_error = [
-        (ideal[0] - ch.abduction).abs(),
-        (ideal[1] - ch.abduction).abs(),
-    ];
-    ch.ideal_abduction = ideal;
-    Ok((ch, pre))
+    best
 }
 
 /// The usable thumb sample nearest the thumb feature's centre, on a 2 mm grid, searched in
