@@ -3,7 +3,7 @@
 //! GraspPlans that come back. Reported per rate: plans per second, pairs the node never planned
 //! (replaced by a newer one while it worked), the longest gap between plans, the node's peak
 //! RSS and how much its RSS moved after the first 10 s, and `play`'s peak anonymous memory (its
-//! bag is memory-mapped, so file pages are left out). Not a timed test: figures for the README.
+//! bag is memory-mapped, so file pages are left out). Not a timed test: figures for docs/PERFORMANCE.md.
 //! Runs itself inside a private network namespace (`unshare -n`, as root), so no DDS packet
 //! leaves the machine.
 

@@ -27,6 +27,7 @@ fn scene(s: &Solid) -> Vec<SurfacePatch> {
 fn bench(c: &mut Criterion) {
     let hand = HandModel::default();
     let params = PlannerParams::default();
+    let checked = preshape_core::Checked::new(&hand, &params).unwrap();
     let cuboid = scene(&Solid::cuboid(0.060, 0.040, 0.080));
     let by_id: HashMap<u32, &SurfacePatch> = cuboid.iter().map(|p| (p.id, p)).collect();
     let support: Option<Plane> = cuboid.last().unwrap().plane();
@@ -36,9 +37,7 @@ fn bench(c: &mut Criterion) {
     };
     for s in Strategy::ALL {
         c.bench_function(&format!("plan_set/cuboid_60x40x80/{s}"), |b| {
-            b.iter(|| {
-                plan_set(black_box(&set), s, &by_id, support.as_ref(), &hand, &params).unwrap()
-            })
+            b.iter(|| plan_set(black_box(&set), s, &by_id, support.as_ref(), checked).unwrap())
         });
     }
     let prism = scene(&Solid::triangular_prism(0.06, 0.05));
@@ -54,8 +53,7 @@ fn bench(c: &mut Criterion) {
                 Strategy::P1,
                 &by_id,
                 support.as_ref(),
-                &hand,
-                &params,
+                checked,
             )
             .unwrap()
         })
@@ -94,6 +92,7 @@ fn bench(c: &mut Criterion) {
     // Range data: the first pair of each shipped bag (both striper views, 0.3 mm noise),
     // segmented once; what is timed is the job's planning stage, the obstacle index included.
     let cfg = preshape_core::PlannerConfig::default();
+    let checked = preshape_core::Checked::new(&cfg.hand, &cfg.planner).unwrap();
     for name in ["polyhedron", "cuboid", "prism", "cylinder"] {
         let bag = preshape_ros::bag::read(std::path::Path::new(&format!(
             "{}/bags/{name}.mcap",
@@ -194,8 +193,7 @@ fn bench(c: &mut Criterion) {
                             &by_id,
                             support.as_ref(),
                             Some(&obstacles),
-                            &cfg.hand,
-                            &cfg.planner,
+                            checked,
                         )
                         .unwrap()
                     })
@@ -227,6 +225,7 @@ fn bench(c: &mut Criterion) {
 /// by both simulated striper views (0.3 mm noise), the thumb on one view's half, the fingers on
 /// the other's. Target: 0.3 ms for both strategies.
 fn curved(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
+    let checked = preshape_core::Checked::new(&cfg.hand, &cfg.planner).unwrap();
     use preshape_sim::{default_views, scan_views, Scene, StriperConfig};
     let scene = Scene::cylinder(0.030, 0.080, 128, nalgebra::Vector3::zeros());
     let striper = StriperConfig {
@@ -254,16 +253,8 @@ fn curved(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
             |b| {
                 b.iter(|| {
                     Strategy::ALL.map(|s| {
-                        plan_set_among(
-                            black_box(&set),
-                            s,
-                            &by_id,
-                            support.as_ref(),
-                            obs,
-                            &cfg.hand,
-                            &cfg.planner,
-                        )
-                        .unwrap()
+                        plan_set_among(black_box(&set), s, &by_id, support.as_ref(), obs, checked)
+                            .unwrap()
                     })
                 })
             },

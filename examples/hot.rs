@@ -10,6 +10,7 @@ fn main() {
     p.push(table_patch(100, 0.3));
     let by: HashMap<u32, _> = p.iter().map(|x| (x.id, x)).collect();
     let sup = p.last().unwrap().plane();
+    let (hand, params) = (HandModel::default(), PlannerParams::default());
     let set = CandidateSet {
         thumb: 5,
         fingers: vec![3],
@@ -20,8 +21,7 @@ fn main() {
             Strategy::P1,
             &by,
             sup.as_ref(),
-            &HandModel::default(),
-            &PlannerParams::default(),
+            preshape_core::Checked::new(&hand, &params).unwrap(),
         )
         .unwrap();
     }

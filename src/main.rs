@@ -178,7 +178,7 @@ fn describe(e: &anyhow::Error) -> String {
 /// Every pair of views allocates the same few megabytes of working images and frees them again.
 /// glibc would hand them back to the kernel each time (unmapping large blocks, trimming the heap
 /// top) and the next pair would fault them in afresh: 2000 page faults a pair. Fixed thresholds
-/// keep them in the heap: a quarter off a replay's time for 1 MB more memory (README, Speed).
+/// keep them in the heap: a quarter off a replay's time for 1 MB more memory (docs/PERFORMANCE.md).
 /// A user's own GLIBC_TUNABLES for malloc win.
 fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]

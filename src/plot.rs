@@ -100,12 +100,13 @@ fn reclosed(
     patches: &[SurfacePatch],
     cfg: &PlannerConfig,
 ) -> Result<preshape_plot::Figure> {
-    let outcome = preshape_core::reclose(g, by, patches, &cfg.hand, &cfg.planner);
+    let checked = preshape_core::Checked::new(&cfg.hand, &cfg.planner)?;
+    let outcome = preshape_core::reclose(g, by, patches, checked);
     match &outcome {
         Ok(_) => println!("{}: {by} trajectories from its preshape reach", g.id),
         Err(e) => println!("{}: {by} trajectories from its preshape fail: {e}", g.id),
     }
-    let each = preshape_core::reclose_each(g, by, patches, &cfg.hand, &cfg.planner)?;
+    let each = preshape_core::reclose_each(g, by, patches, checked)?;
     Ok(preshape_plot::Figure::reclosed(
         patches, g, &cfg.hand, by, &each, &outcome,
     ))

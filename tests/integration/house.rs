@@ -366,6 +366,7 @@ fn cycles(edges: &BTreeMap<PathBuf, BTreeSet<PathBuf>>) -> Vec<Vec<PathBuf>> {
 fn layers(crate_name: &str) -> &'static [&'static str] {
     match crate_name {
         "preshape-core" => &[
+            "param",
             "geometry",
             "hand",
             "surface",

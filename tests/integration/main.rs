@@ -1,6 +1,6 @@
 //! Every integration test in one binary (as ripgrep keeps them): one link of the library and its
 //! dependencies instead of one per file, which on CI's two cores saves link time and over half a
-//! gigabyte of `target/` (README, CI). Each module is what was one test file.
+//! gigabyte of `target/`. Each module is what was one test file.
 
 mod common;
 
@@ -11,6 +11,7 @@ mod camera;
 mod clutter;
 mod curved;
 mod depth;
+mod docs;
 mod friction;
 mod hostile;
 mod house;

@@ -318,8 +318,7 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
             g,
             Strategy::P2,
             &out.patches,
-            &cfg.hand,
-            &cfg.planner,
+            preshape_core::Checked::new(&cfg.hand, &cfg.planner).unwrap(),
         );
         let Err(Failure::Miss { .. }) = r else {
             continue;
@@ -373,7 +372,7 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
     );
 
     // With the defaults (3 mm edge margin inside the segmented boundary, collision checks;
-    // README, Validity) the marginal sets are lost: every set graspable above but not now
+    // docs/VALIDITY.md) the marginal sets are lost: every set graspable above but not now
     // fails for the margin or because a fingertip meets the neighbouring face.
     // (With the paper's abduction: the gains of accessible abduction are tests/abduction.rs's.)
     let mut margins_only = PlannerConfig::default();

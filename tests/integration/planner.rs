@@ -331,8 +331,7 @@ fn six_plane_polyhedron_sets_and_strategies() {
         g,
         Strategy::P2,
         &patches,
-        &HandModel::default(),
-        &paper,
+        preshape_core::Checked::new(&HandModel::default(), &paper).unwrap(),
     );
     assert!(
         matches!(
@@ -351,8 +350,7 @@ fn six_plane_polyhedron_sets_and_strategies() {
         g,
         Strategy::P1,
         &patches,
-        &HandModel::default(),
-        &paper,
+        preshape_core::Checked::new(&HandModel::default(), &paper).unwrap(),
     );
     assert!(own.is_ok());
 

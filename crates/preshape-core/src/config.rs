@@ -42,8 +42,8 @@ pub struct PlannerParams {
     /// Every contact at least this far from its face's true edges, in the face's plane, m: room
     /// for the hand's positioning error.
     pub edge_margin: f64,
-    /// How far a segmented boundary may reach past the face's true edge, m (measured: README,
-    /// Validity). Contacts keep `edge_margin` plus this inside the segmented boundary, so that
+    /// How far a segmented boundary may reach past the face's true edge, m (measured:
+    /// docs/VALIDITY.md). Contacts keep `edge_margin` plus this inside the segmented boundary, so that
     /// `edge_margin` holds from the true edge.
     pub boundary_overshoot: f64,
     /// A contact needs this many measured points of its own patch within `contact_footprint`.

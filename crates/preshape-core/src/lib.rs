@@ -40,6 +40,7 @@ pub use config::{PlannerConfig, PlannerParams};
 pub use hand::{Digit, HandModel, Strategy};
 pub use obstacles::{obstacle_points, obstacles_of};
 pub use param::ParamError;
+pub use planning::checked::Checked;
 pub use planning::collision::Obstacles;
 pub use planning::failure::Failure;
 pub use planning::planner::{

@@ -5,6 +5,7 @@
 
 pub mod aperture;
 pub mod candidates;
+pub mod checked;
 pub mod collision;
 pub mod failure;
 pub mod features;

@@ -8,6 +8,7 @@ use crate::hand::{Closure, Preshape, Strategy};
 use crate::objects::{self, ObjectParams, SceneObject};
 use crate::planning::aperture;
 use crate::planning::candidates::{self, CandidateSet};
+pub use crate::planning::checked::Checked;
 use crate::planning::collision::Obstacles;
 use crate::planning::failure::{Failure, MissKind};
 use crate::planning::features::{self, FeatureVerdict};
@@ -58,8 +59,19 @@ pub fn plan_among(
     if patches.is_empty() {
         return Err(PlanError::NoPatches);
     }
-    hand.validate()?;
-    params.validate()?;
+    plan_checked(patches, obstacles, Checked::new(hand, params)?)
+}
+
+/// [`plan_among`] with the configuration checked.
+fn plan_checked(
+    patches: &[SurfacePatch],
+    obstacles: Option<&Obstacles>,
+    cfg: Checked,
+) -> Result<Plan, PlanError> {
+    if patches.is_empty() {
+        return Err(PlanError::NoPatches);
+    }
+    let params = cfg.params();
     let mut by_id: HashSet<u32> = HashSet::new();
     for p in patches {
         if !by_id.insert(p.id) {
@@ -69,7 +81,7 @@ pub fn plan_among(
     let mut out: Option<Plan> = None;
     for approach in aperture::approaches(patches, params) {
         let mut plan = if approach.side == 0 {
-            plan_level(patches, obstacles, hand, params)?
+            plan_level(patches, obstacles, cfg)?
         } else {
             let r = approach.to_level();
             let turned: Vec<SurfacePatch> = patches
@@ -77,7 +89,7 @@ pub fn plan_among(
                 .map(|p| aperture::rotate_patch(p, &r))
                 .collect();
             let turned_obstacles = obstacles.map(|o| o.rotated(&r));
-            let mut plan = plan_level(&turned, turned_obstacles.as_ref(), hand, params)?;
+            let mut plan = plan_level(&turned, turned_obstacles.as_ref(), cfg)?;
             let back = r.inverse();
             for g in &mut plan.grasps {
                 aperture::rotate_grasp(g, &back);
@@ -117,9 +129,9 @@ pub fn plan_among(
 fn plan_level(
     patches: &[SurfacePatch],
     obstacles: Option<&Obstacles>,
-    hand: &HandModel,
-    params: &PlannerParams,
+    cfg: Checked,
 ) -> Result<Plan, PlanError> {
+    let (hand, params) = (cfg.hand(), cfg.params());
     let by_id: HashMap<u32, &SurfacePatch> = patches.iter().map(|p| (p.id, p)).collect();
     let mut times = StageTimes::default();
     let verdicts: Vec<(u32, FeatureVerdict)> = timed(&mut times.features, || {
@@ -161,8 +173,7 @@ fn plan_level(
             Some(_) => twins(patches.iter(), &feature_ids),
             None => Vec::new(),
         },
-        hand,
-        params,
+        cfg,
     };
     let mut attempts = Vec::new();
     let mut grasps = Vec::new();
@@ -206,8 +217,7 @@ pub fn plan_objects(
     if patches.is_empty() {
         return Err(PlanError::NoPatches);
     }
-    hand.validate()?;
-    params.validate()?;
+    let cfg = Checked::new(hand, params)?;
     choice.validate()?;
     let selected = objects::select(objects, choice);
     let object_of: HashMap<u32, u32> = objects
@@ -225,7 +235,7 @@ pub fn plan_objects(
             .filter(|p| p.support || p.wall || object_of.get(&p.id) == Some(&o.id))
             .cloned()
             .collect();
-        let mut plan = plan_among(&own, obstacles, hand, params)?;
+        let mut plan = plan_checked(&own, obstacles, cfg)?;
         for g in &mut plan.grasps {
             g.object = o.id;
         }
@@ -272,10 +282,9 @@ pub fn reclose(
     grasp: &PlannedGrasp,
     by: Strategy,
     patches: &[SurfacePatch],
-    hand: &HandModel,
-    params: &PlannerParams,
+    cfg: Checked,
 ) -> Result<verification::Verified, Failure> {
-    let (attempt, fitted) = reclose_inputs(grasp, by, patches, hand, params)?;
+    let (attempt, fitted) = reclose_inputs(grasp, by, patches, cfg)?;
     verification::verify(&attempt, &fitted)
 }
 
@@ -285,10 +294,9 @@ pub fn reclose_each(
     grasp: &PlannedGrasp,
     by: Strategy,
     patches: &[SurfacePatch],
-    hand: &HandModel,
-    params: &PlannerParams,
+    cfg: Checked,
 ) -> Result<[Result<DigitContact, MissKind>; 3], Failure> {
-    let (attempt, fitted) = reclose_inputs(grasp, by, patches, hand, params)?;
+    let (attempt, fitted) = reclose_inputs(grasp, by, patches, cfg)?;
     verification::sweep_each(&attempt, &fitted)
 }
 
@@ -297,9 +305,9 @@ fn reclose_inputs<'a>(
     grasp: &PlannedGrasp,
     by: Strategy,
     patches: &'a [SurfacePatch],
-    hand: &'a HandModel,
-    params: &'a PlannerParams,
+    cfg: Checked<'a>,
 ) -> Result<(Attempt<'a>, Isometry3<f64>), Failure> {
+    let (hand, params) = (cfg.hand(), cfg.params());
     let closure = Closure::new(grasp.preshape, by)?;
     let find = |id: u32| {
         patches
@@ -337,10 +345,9 @@ pub fn plan_set(
     strategy: Strategy,
     patches: &HashMap<u32, &SurfacePatch>,
     support: Option<&Plane>,
-    hand: &HandModel,
-    params: &PlannerParams,
+    cfg: Checked,
 ) -> Result<PlannedGrasp, Failure> {
-    plan_set_among(set, strategy, patches, support, None, hand, params)
+    plan_set_among(set, strategy, patches, support, None, cfg)
 }
 
 /// [`plan_set`], checked against everything measured as [`plan_among`] checks every set.
@@ -350,9 +357,9 @@ pub fn plan_set_among(
     patches: &HashMap<u32, &SurfacePatch>,
     support: Option<&Plane>,
     obstacles: Option<&Obstacles>,
-    hand: &HandModel,
-    params: &PlannerParams,
+    cfg: Checked,
 ) -> Result<PlannedGrasp, Failure> {
+    let params = cfg.params();
     let obstacles = obstacles.filter(|_| params.collision_checks);
     let mut ids = set.fingers.clone();
     ids.push(set.thumb);
@@ -365,8 +372,7 @@ pub fn plan_set_among(
             Some(_) => twins(patches.values().copied(), &ids),
             None => Vec::new(),
         },
-        hand,
-        params,
+        cfg,
     };
     plan_set_timed(set, strategy, &on, &mut StageTimes::default())
 }
@@ -388,8 +394,7 @@ struct Planning<'a> {
     obstacles: Option<&'a Obstacles>,
     /// Pairs (a, b) and (b, a) of patches that are one surface, a among the features.
     twins: Vec<(u32, u32)>,
-    hand: &'a HandModel,
-    params: &'a PlannerParams,
+    cfg: Checked<'a>,
 }
 
 /// Every pair of patches, one of them among `of`, that are one surface ([`Shape::same_surface`]),
@@ -422,12 +427,8 @@ fn plan_set_timed(
     on: &Planning,
     times: &mut StageTimes,
 ) -> Result<PlannedGrasp, Failure> {
-    let Planning {
-        patches,
-        hand,
-        params,
-        ..
-    } = *on;
+    let Planning { patches, cfg, .. } = *on;
+    let (hand, params) = (cfg.hand(), cfg.params());
     let thumb = patches[&set.thumb];
     let fingers: Vec<&SurfacePatch> = set.fingers.iter().map(|id| patches[id]).collect();
     let normal = timed(&mut times.preshape, || {
@@ -460,7 +461,7 @@ fn accessible_abduction(
     normal: &PreshapeChoice,
     why: Failure,
 ) -> Result<PlannedGrasp, Failure> {
-    let (hand, params) = (on.hand, on.params);
+    let (hand, params) = (on.cfg.hand(), on.cfg.params());
     let coarse_params = PlannerParams {
         sampling_resolution: SEARCH_SAMPLING_FACTOR * params.sampling_resolution,
         ..*params
@@ -471,8 +472,7 @@ fn accessible_abduction(
         walls: on.walls.clone(),
         obstacles: on.obstacles,
         twins: on.twins.clone(),
-        hand,
-        params: &coarse_params,
+        cfg: on.cfg.with_params(&coarse_params),
     };
     let try_at = |a: f64, times: &mut StageTimes| {
         let choice = preshape_choice::with_abduction(normal, a);
@@ -536,10 +536,10 @@ fn plan_choice(
     let Planning {
         patches,
         support,
-        hand,
-        params,
+        cfg,
         ..
     } = *on;
+    let (hand, params) = (cfg.hand(), cfg.params());
     let (choice, pre, targets) = timed(&mut times.preshape, || {
         let targets = [
             patches[&set.thumb],

@@ -11,6 +11,7 @@
 //! point through its cell.
 
 mod boundary;
+mod data;
 mod decimation;
 mod derivatives;
 mod fit;
@@ -26,5 +27,6 @@ mod seeds;
 mod support;
 mod view;
 
+pub use data::{SegmentationError, ViewInput, ViewSegmentation};
 pub use params::SegmentationParams;
-pub use view::{segment_view, segment_views, SegmentationError, ViewInput, ViewSegmentation};
+pub use view::{segment_view, segment_views};

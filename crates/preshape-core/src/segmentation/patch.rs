@@ -57,21 +57,56 @@ pub(super) fn make_patch(
     if is_flat(g, d, pix, pts)? {
         return planar_patch();
     }
-    // A quadric patch: cylinder, sphere or a general graph quadric.
+    // A quadric patch: cylinder, sphere or a general graph quadric; a plane after all when no
+    // curved model beats it.
+    match quadric_patch(g, d, pix, pts, &contour, &keep, id, input, params, noise) {
+        Curved::Patch(p) => Some(*p),
+        Curved::Plane => planar_patch(),
+        Curved::NoFit => None,
+    }
+}
+
+/// What a region that is not flat gives.
+enum Curved {
+    /// A curved patch.
+    Patch(Box<SurfacePatch>),
+    /// The graph fitted better, yet no curved model beats the plane: a plane it is.
+    Plane,
+    /// No graph quadric fits the region's points: no patch.
+    NoFit,
+}
+
+/// The region as a cylinder, sphere or general graph quadric patch.
+#[allow(clippy::too_many_arguments)]
+fn quadric_patch(
+    g: &DepthGrid,
+    d: &PixelNormals,
+    pix: &[usize],
+    pts: &[P],
+    contour: &[(isize, isize)],
+    keep: &[usize],
+    id: u32,
+    input: &ViewInput,
+    params: &SegmentationParams,
+    noise: Noise,
+) -> Curved {
+    let pose = &input.sensor_pose;
+    let to_world = |p: P| pose * P3::new(p[0], p[1], p[2]);
     let normals: Vec<Vector3<f64>> = pix
         .iter()
         .filter_map(|&k| d.normal(k))
         .map(Vector3::from)
         .collect();
     let centroid_s = fit::centroid(pts);
-    let graph = fit_graph(pts)?;
+    let Some(graph) = fit_graph(pts) else {
+        return Curved::NoFit;
+    };
     let graph_rms = rms(&graph, pts);
     let tau = params.residual_sigmas * noise.sigma(centroid_s.z);
     let n_c = graph.normal(&[centroid_s.x, centroid_s.y, centroid_s.z]);
     let (model, fit_rms) = curved_model(pts, &normals, graph, graph_rms, tau);
-    // The graph fitted better, yet no curved model beats the plane: a plane it is.
     let Some((class, q4, radius, convex)) = quadric_of(model) else {
-        return planar_patch();
+        return Curved::Plane;
     };
     // pᵀ Q p = 0 in the sensor frame with p = T⁻¹ p_world.
     let t_inv = pose.inverse().to_homogeneous();
@@ -84,7 +119,7 @@ pub(super) fn make_patch(
             to_world(g.point((y * w + x) as usize))
         })
         .collect();
-    Some(SurfacePatch {
+    Curved::Patch(Box::new(SurfacePatch {
         id,
         view: input.view,
         surface: Surface::Quadric {
@@ -102,7 +137,7 @@ pub(super) fn make_patch(
         support: false,
         inferred: false,
         wall: false,
-    })
+    }))
 }
 
 /// The region's boundary pixels, traced from the top-most, left-most one, and the corners of

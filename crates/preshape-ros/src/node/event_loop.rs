@@ -19,7 +19,7 @@ use crate::session::tf::RefusedTransform;
 use crate::session::{Arrival, Refusal, Session};
 use crate::session::{PairError, PairOutput};
 use crate::wire::dds;
-use crate::wire::depth;
+use crate::wire::depth::{self, DepthError};
 use crate::wire::moveit::Answer;
 use crate::wire::msgs::grasping_msgs::action::GraspPlanningFeedback;
 use crate::wire::msgs::moveit_msgs::msg::MoveItErrorCodes;
@@ -283,7 +283,7 @@ impl<'a> Serving<'a> {
 
     /// A depth image as an organized cloud, through the view's latest camera info (drivers send
     /// one per image, or latched).
-    fn depth_cloud(&mut self, view: usize, image: &Image) -> Result<PointCloud2, String> {
+    fn depth_cloud(&mut self, view: usize, image: &Image) -> Result<PointCloud2, DepthError> {
         let k = view - self.io.clouds.len();
         let (_, infos) = &self.io.depths[k];
         let info = &mut self.camera_infos[k];
@@ -291,11 +291,10 @@ impl<'a> Serving<'a> {
             *info = Some(i);
         }
         match info {
-            Some(i) => depth::cloud(image, i, self.params.max_points).map_err(|e| e.to_string()),
-            None => Err(format!(
-                "no sensor_msgs/CameraInfo yet on {}",
-                camera_info_topic(&self.io.cloud_topics[view])
-            )),
+            Some(i) => depth::cloud(image, i, self.params.max_points),
+            None => Err(DepthError::NoCameraInfo {
+                topic: camera_info_topic(&self.io.cloud_topics[view]),
+            }),
         }
     }
 

@@ -10,6 +10,12 @@ use crate::wire::msgs::sensor_msgs::msg::{CameraInfo, Image, PointCloud2};
 /// Why a depth image was not turned into a cloud.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DepthError {
+    /// No camera info has come yet on the image's sibling topic.
+    #[error("no sensor_msgs/CameraInfo yet on {topic}")]
+    NoCameraInfo {
+        /// The camera info topic.
+        topic: String,
+    },
     /// An encoding that is not a depth image's.
     #[error("depth encoding {0:?} is not one of 16UC1, mono16 (mm) or 32FC1 (m)")]
     Encoding(String),
