@@ -366,7 +366,7 @@ mod tests {
             ("planner: {height_shift_step: 1.0e-5}", "max_height_shift"),
         ] {
             let e = PlannerConfig::from_yaml(yaml).unwrap_err().to_string();
-            assert!(e.contains(&format!("parameter {name} =")), "{yaml}: {e}");
+            assert!(e.contains(&format!("planner.{name} =")), "{yaml}: {e}");
         }
         // The bound is the count of steps, not the shift: 0.1 m in 1 mm steps is 100 steps.
         PlannerConfig::from_yaml("planner: {max_height_shift: 0.1, height_shift_step: 0.001}")

@@ -91,6 +91,25 @@ pub enum RosError {
     /// Nothing arrived in time.
     #[error("{0}")]
     Timeout(String),
+    /// `--ros-args` or a parameter file that do not say what they must.
+    #[error("{0}")]
+    Args(String),
+    /// A pair's cloud that is not readable as points.
+    #[error("view {view} ({frame}): {source}")]
+    Cloud {
+        /// Its view.
+        view: usize,
+        /// Its frame.
+        frame: String,
+        /// What is wrong with it.
+        source: crate::wire::pointcloud::CloudError,
+    },
+    /// A pair's view that could not be segmented.
+    #[error("{0}")]
+    Segmentation(#[from] preshape_core::SegmentationError),
+    /// The planner could not run on a pair.
+    #[error("planning: {0}")]
+    Plan(#[from] preshape_core::PlanError),
     /// A bag ended early; what came before it was used.
     #[error("reading stopped after {messages} messages: {why}")]
     Stopped {

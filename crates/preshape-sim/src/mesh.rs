@@ -1,4 +1,4 @@
-//! Reading mesh files (shell: the core takes meshes, not files).
+//! Reading mesh files (the core takes meshes, not files).
 
 use crate::Mesh;
 use preshape_core::geometry::P3;

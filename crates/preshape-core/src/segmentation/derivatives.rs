@@ -335,8 +335,10 @@ impl<const N: usize> Basis<N> {
         }
     }
 
-    /// One row's horizontal sums at each window centre: Σ z, Σ t z, Σ P2(t) z, Σ z².
+    /// One row's horizontal sums at each window centre: Σ z, Σ t z, Σ P2(t) z, Σ z². The taps
+    /// are indexed with the window: one loop over both keeps the sums in registers.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn row_pass(&self, zc: &[f64], ring_row: &mut [[f64; 4]]) {
         let ku = N / 2;
         for (x0, win) in zc.windows(N).enumerate() {
@@ -355,6 +357,7 @@ impl<const N: usize> Basis<N> {
 
     /// The fit at column x of the window whose rows' sums are `rows`.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn column_pass(&self, rows: &[&[[f64; 4]]; N], x: usize) -> LocalFit {
         let (mut s1, mut sy0, mut s2, mut sp0, mut sy1) = (0.0, 0.0, 0.0, 0.0, 0.0);
         let (mut s0, mut szz) = (0.0, 0.0);

@@ -1,6 +1,7 @@
 //! ROS 2 command-line conventions: `--ros-args -r from:=to -r __node:=name -r __ns:=/ns
 //! -p name:=value --params-file FILE`, and ROS 2 parameter-file YAML. Pure: text in, data out.
 
+use crate::RosError;
 use serde_yaml_ng::{Mapping, Value};
 
 /// What `--ros-args` said.
@@ -21,24 +22,12 @@ pub struct RosArgs {
 }
 
 /// ROS arguments or a parameter file that do not say what they must, with the reason.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct ArgsError(pub String);
-
-impl From<&str> for ArgsError {
-    fn from(why: &str) -> Self {
-        ArgsError(why.into())
-    }
-}
-
-impl From<String> for ArgsError {
-    fn from(why: String) -> Self {
-        ArgsError(why)
-    }
+fn bad(why: impl Into<String>) -> RosError {
+    RosError::Args(why.into())
 }
 
 /// Parses the arguments after `--ros-args` (up to a lone `--`).
-pub fn parse(args: &[String]) -> Result<RosArgs, ArgsError> {
+pub fn parse(args: &[String]) -> Result<RosArgs, RosError> {
     let mut r = RosArgs::default();
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -46,10 +35,10 @@ pub fn parse(args: &[String]) -> Result<RosArgs, ArgsError> {
             "--ros-args" => {}
             "--" => break,
             "-r" | "--remap" => {
-                let v = it.next().ok_or("-r needs from:=to")?;
+                let v = it.next().ok_or_else(|| bad("-r needs from:=to"))?;
                 let (from, to) = v
                     .split_once(":=")
-                    .ok_or_else(|| format!("remapping {v:?} is not from:=to"))?;
+                    .ok_or_else(|| bad(format!("remapping {v:?} is not from:=to")))?;
                 match from {
                     "__node" | "__name" => r.node_name = Some(to.to_string()),
                     "__ns" => r.namespace = Some(to.to_string()),
@@ -57,24 +46,30 @@ pub fn parse(args: &[String]) -> Result<RosArgs, ArgsError> {
                 }
             }
             "-p" | "--param" => {
-                let v = it.next().ok_or("-p needs name:=value")?;
+                let v = it.next().ok_or_else(|| bad("-p needs name:=value"))?;
                 let (name, value) = v
                     .split_once(":=")
-                    .ok_or_else(|| format!("parameter {v:?} is not name:=value"))?;
-                let value: Value =
-                    serde_yaml_ng::from_str(value).map_err(|e| format!("parameter {name}: {e}"))?;
+                    .ok_or_else(|| bad(format!("parameter {v:?} is not name:=value")))?;
+                let value: Value = serde_yaml_ng::from_str(value)
+                    .map_err(|e| bad(format!("parameter {name}: {e}")))?;
                 r.params.push((name.to_string(), value));
             }
-            "--params-file" => r
-                .params_files
-                .push(it.next().ok_or("--params-file needs a file")?.clone()),
+            "--params-file" => r.params_files.push(
+                it.next()
+                    .ok_or_else(|| bad("--params-file needs a file"))?
+                    .clone(),
+            ),
             "--enclave" | "-e" => {
-                r.enclave = Some(it.next().ok_or("--enclave needs a name")?.clone());
+                r.enclave = Some(
+                    it.next()
+                        .ok_or_else(|| bad("--enclave needs a name"))?
+                        .clone(),
+                );
             }
             "--log-level" => {
                 it.next();
             }
-            other => return Err(format!("unknown ROS argument {other:?}").into()),
+            other => return Err(bad(format!("unknown ROS argument {other:?}"))),
         }
     }
     Ok(r)
@@ -82,10 +77,13 @@ pub fn parse(args: &[String]) -> Result<RosArgs, ArgsError> {
 
 /// The `ros__parameters` of a parameter file that apply to the node `/ns/name` (wildcard `/**`
 /// first, then the node's own entries, later overriding earlier).
-pub fn node_parameters(text: &str, namespace: &str, name: &str) -> Result<Mapping, ArgsError> {
-    let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| format!("parameter file: {e}"))?;
+pub fn node_parameters(text: &str, namespace: &str, name: &str) -> Result<Mapping, RosError> {
+    let doc: Value =
+        serde_yaml_ng::from_str(text).map_err(|e| bad(format!("parameter file: {e}")))?;
     let Value::Mapping(top) = doc else {
-        return Err("parameter file: the top level must be a mapping of node names".into());
+        return Err(bad(
+            "parameter file: the top level must be a mapping of node names",
+        ));
     };
     let full = format!("{}/{}", namespace.trim_end_matches('/'), name);
     let mut out = Mapping::new();

@@ -16,8 +16,8 @@ use crate::node::request_endpoints::{
 use crate::node::requests::{CancelOutcome, ResultNow, Source};
 use crate::node::worker::{JobResult, Worker};
 use crate::session::tf::RefusedTransform;
+use crate::session::PairOutput;
 use crate::session::{Arrival, Refusal, Session};
-use crate::session::{PairError, PairOutput};
 use crate::wire::dds;
 use crate::wire::depth::{self, DepthError};
 use crate::wire::moveit::Answer;
@@ -472,7 +472,7 @@ impl<'a> Serving<'a> {
     }
 
     /// A planned (or refused) pair or goal's cloud: its callers answered, its outputs published.
-    fn on_result(&mut self, source: Source, res: Result<PairOutput, PairError>) {
+    fn on_result(&mut self, source: Source, res: Result<PairOutput, RosError>) {
         let (answer, callers) = self.requests.done(source, &res);
         for c in callers {
             match c {

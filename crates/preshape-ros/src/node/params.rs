@@ -380,7 +380,11 @@ mod tests {
             assert!(e.is_err(), "decimation {bad} accepted");
         }
         let e = configured(&["segmentation.decimation:=8"]).unwrap_err();
-        assert!(e.to_string().contains("decimation must be 1..=4"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("segmentation.decimation = 8: must be 1..=4"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -5,12 +5,13 @@
 use crate::node::params::{Mode, NodeParams};
 use crate::node::requests::{GoalState, GoalTable, Source, Waiters, MAX_WAITING};
 use crate::node::worker::{Worker, MAX_REQUEST_JOBS};
+use crate::session::PairOutput;
 use crate::session::{Job, Session};
-use crate::session::{PairError, PairOutput};
 use crate::wire::moveit::{object_id, Answer, GraspExport};
 use crate::wire::msgs::grasping_msgs::action::{GraspPlanningGoal, GraspPlanningResult};
 use crate::wire::msgs::moveit_msgs::msg::MoveItErrorCodes;
 use crate::wire::msgs::moveit_msgs::srv::{GraspPlanningRequest, GraspPlanningResponse};
+use crate::RosError;
 use ros2_client::action::{GetResultResponse, GoalId, GoalInfo, GoalStatusEnum};
 use ros2_client::action_msgs::{GoalStatus, GoalStatusArray};
 use ros2_client::builtin_interfaces::Time;
@@ -206,7 +207,7 @@ impl Requests {
     pub(super) fn done(
         &mut self,
         source: Source,
-        res: &Result<PairOutput, PairError>,
+        res: &Result<PairOutput, RosError>,
     ) -> (Arc<Answer>, Vec<Caller>) {
         let mut export = self.export.clone();
         if let Source::Request(n) = source {

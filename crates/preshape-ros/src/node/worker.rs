@@ -7,7 +7,8 @@
 use crate::node::params::NodeParams;
 use crate::node::requests::Source;
 use crate::session::Job;
-use crate::session::{PairError, PairOutput};
+use crate::session::PairOutput;
+use crate::RosError;
 use preshape_core::config::PlannerConfig;
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex};
@@ -24,7 +25,7 @@ struct Slot {
 }
 
 /// A job's plan, or why it failed, with where the job came from.
-pub type JobResult = (Source, Result<PairOutput, PairError>);
+pub type JobResult = (Source, Result<PairOutput, RosError>);
 
 /// The worker thread and its queue.
 pub struct Worker {

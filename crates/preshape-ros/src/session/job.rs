@@ -7,14 +7,13 @@ use crate::wire::msgs::preshape_msgs::msg::GraspPlan;
 use crate::wire::msgs::sensor_msgs::msg::PointCloud2;
 use crate::wire::msgs::std_msgs::msg::Header;
 use crate::wire::msgs::visualization_msgs::msg::MarkerArray;
-use crate::wire::pointcloud::{self, CloudError};
+use crate::wire::pointcloud::{self};
+use crate::RosError;
 use nalgebra::Isometry3;
 use preshape_core::config::PlannerConfig;
 use preshape_core::objects;
 use preshape_core::planning::planner::{self, Plan};
-use preshape_core::segmentation::{
-    segment_views, SegmentationError, SegmentationParams, ViewInput,
-};
+use preshape_core::segmentation::{segment_views, SegmentationParams, ViewInput};
 use preshape_core::surface::SurfacePatch;
 use std::time::Instant;
 
@@ -34,27 +33,6 @@ pub struct PairOutput {
     pub timings: Vec<(&'static str, f64)>,
 }
 
-/// Why a pair was not planned.
-#[derive(Debug, thiserror::Error)]
-pub enum PairError {
-    /// A cloud that is not readable as points.
-    #[error("view {view} ({frame}): {source}")]
-    Cloud {
-        /// Its view.
-        view: usize,
-        /// Its frame.
-        frame: String,
-        /// What is wrong with it.
-        source: CloudError,
-    },
-    /// A view that could not be segmented.
-    #[error("{0}")]
-    Segmentation(#[from] SegmentationError),
-    /// The planner could not run.
-    #[error("planning: {0}")]
-    Plan(#[from] planner::PlanError),
-}
-
 /// Plans from the clouds of the views (any number, usually two) with each cloud's sensor pose
 /// in the planning frame.
 pub fn plan_pair(
@@ -63,7 +41,7 @@ pub fn plan_pair(
     cfg: &PlannerConfig,
     seg: &SegmentationParams,
     max_points: u64,
-) -> Result<PairOutput, PairError> {
+) -> Result<PairOutput, RosError> {
     let t0 = Instant::now();
     let read = read_clouds(clouds, max_points)?;
     let t_decode = t0.elapsed().as_secs_f64();
@@ -136,7 +114,7 @@ fn plan_patches(
     objects: &[preshape_core::objects::SceneObject],
     measured: Vec<(preshape_core::geometry::P3, u32)>,
     cfg: &PlannerConfig,
-) -> Result<Plan, PairError> {
+) -> Result<Plan, RosError> {
     if patches.is_empty() {
         return Ok(Plan::default());
     }
@@ -158,12 +136,12 @@ fn plan_patches(
 fn read_clouds(
     clouds: &[(&PointCloud2, Isometry3<f64>)],
     max_points: u64,
-) -> Result<Vec<pointcloud::CloudPoints>, PairError> {
+) -> Result<Vec<pointcloud::CloudPoints>, RosError> {
     clouds
         .iter()
         .enumerate()
         .map(|(view, (c, _))| {
-            pointcloud::read(c, max_points).map_err(|source| PairError::Cloud {
+            pointcloud::read(c, max_points).map_err(|source| RosError::Cloud {
                 view,
                 frame: c.header.frame_id.clone(),
                 source,

@@ -9,7 +9,7 @@ mod replay;
 mod stream;
 pub(crate) mod tf;
 
-pub use job::{plan_pair, PairError, PairOutput};
+pub use job::{plan_pair, PairOutput};
 pub use pairing::{Pairer, Push, JUMP_BACK, MAX_AHEAD};
 pub use replay::{replay, replay_stream, ReplayOptions, ReplayStats};
 pub use stream::{

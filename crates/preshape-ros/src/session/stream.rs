@@ -2,11 +2,12 @@
 //! transforms from `/tf_static` and `/tf` → the views' clouds paired by stamp → a [`Job`], the
 //! pair with each cloud's sensor pose in the planning frame, ready for [`Job::plan`].
 
-use super::job::{plan_pair, PairError, PairOutput};
+use super::job::{plan_pair, PairOutput};
 use crate::session::pairing::{Pairer, Push};
 use crate::session::tf::{RefusedTransform, TfBuffer};
 use crate::wire::msgs::sensor_msgs::msg::PointCloud2;
 use crate::wire::msgs::tf2_msgs::msg::TFMessage;
+use crate::RosError;
 use nalgebra::Isometry3;
 use preshape_core::config::PlannerConfig;
 use preshape_core::segmentation::SegmentationParams;
@@ -78,7 +79,7 @@ impl Job {
         cfg: &PlannerConfig,
         seg: &SegmentationParams,
         max_points: u64,
-    ) -> Result<PairOutput, PairError> {
+    ) -> Result<PairOutput, RosError> {
         let refs: Vec<(&PointCloud2, Isometry3<f64>)> =
             self.clouds.iter().map(|(c, p)| (c, *p)).collect();
         plan_pair(&refs, planning_frame, cfg, seg, max_points)
