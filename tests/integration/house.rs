@@ -681,3 +681,66 @@ fn id_name(meta: &serde_json::Value, id: &str) -> String {
         .map(|p| p["name"].as_str().unwrap().to_string())
         .unwrap_or_default()
 }
+
+/// A hub's line that is not docs, attributes, modules or re-exports: logic in a `mod.rs`, or in
+/// a `lib.rs` whose crate has other files.
+fn hub_logic(code: &[String]) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_use = false;
+    for line in code {
+        let t = line.trim();
+        let starts = [
+            "mod ",
+            "pub mod ",
+            "pub(crate) mod ",
+            "pub use ",
+            "use ",
+            "#![",
+            "#[",
+            "include!(",
+        ];
+        if t.is_empty() || in_use {
+            in_use = in_use && !t.ends_with(';');
+            continue;
+        }
+        if starts.iter().any(|s| t.starts_with(s)) {
+            in_use = (t.starts_with("pub use ") || t.starts_with("use ")) && !t.ends_with(';');
+            continue;
+        }
+        out.push(t.to_string());
+    }
+    out
+}
+
+#[test]
+fn mod_files_hold_docs_and_reexports_only() {
+    let mut found = Vec::new();
+    let mut hubs = 0;
+    for root in source_roots() {
+        let mut files = Vec::new();
+        rust_files(&root, &mut files);
+        for f in files.iter().filter(|f| {
+            let name = f.file_name().and_then(|n| n.to_str());
+            name == Some("mod.rs") || (name == Some("lib.rs") && files.len() > 1)
+        }) {
+            hubs += 1;
+            let code = code_of(&std::fs::read_to_string(f).unwrap());
+            for l in hub_logic(&code) {
+                found.push(format!("{}: {l}", rel(f)));
+            }
+        }
+    }
+    assert!(hubs >= 15, "{hubs} hubs");
+    assert!(found.is_empty(), "logic in hubs: {found:#?}");
+    let code: Vec<String> = [
+        "//! docs",
+        "mod a;",
+        "pub use a::{",
+        "    B,",
+        "};",
+        "fn f() {}",
+    ]
+    .map(String::from)
+    .to_vec();
+    assert_eq!(hub_logic(&code_of(&code.join("\n"))), ["fn f() {}"]);
+}

@@ -6,7 +6,7 @@
 //! `inferred`, with no points. Only asked for (`objects.hidden_faces`): a grasp on one rests on
 //! the hypothesis, and the finger that reaches it moves where no sensor looked.
 
-use super::SceneObject;
+use super::scene_object::SceneObject;
 use crate::geometry::{P3, V3};
 use crate::surface::SurfacePatch;
 
@@ -173,7 +173,7 @@ fn outline_axis(top: &SurfacePatch, up: V3) -> Option<V3> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::OrientedBox;
+    use crate::objects::scene_object::OrientedBox;
     use nalgebra::Isometry3;
 
     fn rect(id: u32, corners: [[f64; 3]; 4], outward: [f64; 3]) -> SurfacePatch {

@@ -309,8 +309,8 @@ mod tests {
         let patch = SurfacePatch {
             id: 1,
             view: 0,
-            surface: super::super::Surface::Quadric {
-                class: super::super::QuadricClass::Cylinder,
+            surface: crate::surface::Surface::Quadric {
+                class: crate::surface::QuadricClass::Cylinder,
                 coefficients,
                 radius: r,
                 convex: true,

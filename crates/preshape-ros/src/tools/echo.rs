@@ -26,7 +26,7 @@ pub fn to_yaml<T: serde::Serialize>(msg: &T) -> String {
 /// Prints a topic's messages as YAML (like `ros2 topic echo`), `count` of them (0: until
 /// interrupted), or fails after `timeout` seconds without one.
 pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), RosError> {
-    super::seconds("echo", "--timeout", timeout)?;
+    super::options::seconds("echo", "--timeout", timeout)?;
     let node = dds::tool_node(&format!("preshape_echo_{}", std::process::id()))?;
     let rt = dds::runtime(1)?;
     if ty == "rcl_interfaces/msg/Log" {

@@ -11,7 +11,7 @@ use ros2_client::{Name, ServiceMapping, ServiceTypeName};
 /// Lists a node's parameters, or prints the values of `names` (like `ros2 param list/get`),
 /// through its parameter services.
 pub fn param(target: &str, names: &[String], timeout: f64) -> Result<Vec<String>, RosError> {
-    let deadline = super::seconds("param", "--timeout", timeout)?;
+    let deadline = super::options::seconds("param", "--timeout", timeout)?;
     let mut node = dds::tool_node(&format!("preshape_param_{}", std::process::id()))?;
     let qos = qos::reliable(10);
     let (ns, base) = target

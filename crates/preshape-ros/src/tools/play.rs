@@ -9,7 +9,7 @@ type Sender = Box<dyn Fn(&[u8]) -> Result<(), RosError>>;
 /// Publishes a bag's messages on DDS with their recorded timing (like `ros2 bag play`), after
 /// `delay` seconds for discovery. Topics of unknown types are skipped with a warning.
 pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosError> {
-    let delay = super::seconds("play", "--delay", delay)?;
+    let delay = super::options::seconds("play", "--delay", delay)?;
     if !(rate.is_finite() && rate > 0.0 && rate <= 1000.0) {
         return Err(RosError::BadValue {
             tool: "play",

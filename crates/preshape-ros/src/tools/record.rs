@@ -12,7 +12,7 @@ pub fn record(
 ) -> Result<(), RosError> {
     use crate::bag::{BagMessage, BagWriter};
     let duration = duration
-        .map(|d| super::seconds("record", "--duration", d))
+        .map(|d| super::options::seconds("record", "--duration", d))
         .transpose()?;
     let mut node = dds::tool_node(&format!("preshape_record_{}", std::process::id()))?;
     let rt = dds::runtime(2)?;

@@ -1,16 +1,11 @@
-//! Surface patches: what segmentation produces and the planner consumes, in the planning frame.
+//! A surface patch: its plane or quadric, boundary, area and fit, as segmentation gives it and
+//! the planner takes it; and a plane patch's boundary for repeated point-in-polygon tests.
 
 use crate::geometry::{
     all_finite, newell_normal, polygon_area_centroid_2d, Plane, PlaneBasis, Polygon2, P2, P3, V3,
 };
 use nalgebra::Unit;
 use serde::{Deserialize, Serialize};
-
-mod region;
-mod shape;
-
-pub use region::{iso_lines, Chart, SurfaceRegion};
-pub use shape::{implicit_coefficients, Shape, ShapeError};
 
 /// The class of a quadric patch (Besl & Jain's surface types that a grasp can use).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -1,118 +1,14 @@
-//! Objects on the support (beyond the paper, which had one object on the table): the measured
-//! points above the support, split where they are further apart than any one object's surface
-//! leaves them, with each patch given to the object that holds its points. The planner then
-//! plans each object on its own patches, with everything else measured as obstacles.
-//!
-//! The split is 3-D connectivity on a voxel grid: points in the same or 26-adjacent cells of
-//! size s / (2√3) are one object, so points closer than that cell always join and points
-//! further apart than the separation s never do. Connectivity over a few thousand occupied
-//! cells costs a small fraction of the segmentation; a clustering crate (DBSCAN and its kin)
-//! would search every point's neighbourhood instead.
+//! The split itself: the measured points on a voxel grid, joined by 26-adjacency with a
+//! disjoint-set forest, each patch given to the component holding most of its points; each
+//! object's upright box; and which objects to plan.
 
-mod hidden;
-
-pub use hidden::infer_hidden_faces;
-
+use super::hidden::infer_hidden_faces;
+use super::params::{ObjectParams, Selection};
+use super::scene_object::{OrientedBox, SceneObject};
 use crate::geometry::{Plane, P3, V3};
-use crate::param::ParamError;
 use crate::surface::SurfacePatch;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
-use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-
-/// Which objects the planner plans (the node's `objects.selection`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Selection {
-    /// Every object; the grasps of all of them ranked together by quality.
-    All,
-    /// The object with the most measured points.
-    Largest,
-    /// The object whose centroid is nearest `objects.point`.
-    Nearest,
-}
-
-/// How the points above the support become objects, and which are planned (`objects.*`), SI.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ObjectParams {
-    /// Which objects to plan.
-    pub selection: Selection,
-    /// The point `nearest` measures from, planning frame, m.
-    pub point: [f64; 3],
-    /// Objects further apart than this are always told apart, m; points closer than a
-    /// 2√3-th of it are always one object.
-    pub separation: f64,
-    /// Points less than this above the support belong to it, not to an object, m.
-    pub min_height: f64,
-    /// Give a box-like object the sides no view saw (`hidden.rs`): off by default, since a
-    /// grasp on them rests on the box hypothesis, not on measurement.
-    pub hidden_faces: bool,
-}
-
-impl Default for ObjectParams {
-    fn default() -> Self {
-        ObjectParams {
-            selection: Selection::All,
-            point: [0.0; 3],
-            separation: 0.030,
-            min_height: 0.006,
-            hidden_faces: false,
-        }
-    }
-}
-
-impl ObjectParams {
-    /// Every parameter usable: finite, and the separation large enough that a 1 mm-sampled
-    /// surface stays one object and small enough that the grid stays small.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        let bad = |name, value, why| {
-            Err(ParamError {
-                section: "objects",
-                name,
-                value,
-                why,
-            })
-        };
-        if !(self.separation.is_finite() && (0.005..=1.0).contains(&self.separation)) {
-            return bad("separation", self.separation, "must be 0.005 to 1 m");
-        }
-        if !(self.min_height.is_finite() && (0.0..=0.5).contains(&self.min_height)) {
-            return bad("min_height", self.min_height, "must be 0 to 0.5 m");
-        }
-        if let Some(v) = self.point.iter().find(|v| !v.is_finite()) {
-            return bad("point", *v, "must be finite");
-        }
-        Ok(())
-    }
-}
-
-/// A box: its centre frame (z along the support's normal) and its edge lengths along that
-/// frame's axes, m.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OrientedBox {
-    /// The box's centre and axes, planning frame.
-    pub pose: Isometry3<f64>,
-    /// Edge lengths along the box's x, y, z, m.
-    pub size: V3,
-}
-
-/// One object on the support.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneObject {
-    /// 1, 2, … by measured points, most first.
-    pub id: u32,
-    /// Its patches' ids, ascending.
-    pub patches: Vec<u32>,
-    /// The mean of its measured points, planning frame.
-    pub centroid: P3,
-    /// Its measured points' bounding box, upright on the support and reaching down to it (the
-    /// side the sensors cannot see is assumed to stand on the support), its horizontal axes
-    /// those of the least-area rectangle around the points seen from above.
-    pub bounding_box: OrientedBox,
-    /// How many measured points it has above the support.
-    pub point_count: u32,
-}
 
 /// Cells are addressed by these; a million-cell span each way is far beyond any workspace.
 type Cell = (i32, i32, i32);
