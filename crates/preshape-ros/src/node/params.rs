@@ -9,6 +9,7 @@ use preshape_core::config::{PlannerConfig, PlannerParams};
 use preshape_core::hand::HandModel;
 use preshape_core::objects::ObjectParams;
 use preshape_core::segmentation::SegmentationParams;
+use preshape_core::ParamError;
 use serde::Deserialize;
 
 /// The node's parameters (ROS 2 parameter names; nested maps are dotted names).
@@ -138,23 +139,21 @@ pub fn configure(
         .map_err(|e| RosError::Params(e.to_string()))?;
     params.hand.validate()?;
     params.planner.validate()?;
-    params
-        .segmentation
-        .validate()
-        .map_err(|e| RosError::Params(e.to_string()))?;
-    params
-        .objects
-        .validate()
-        .map_err(|e| RosError::Params(e.to_string()))?;
+    params.segmentation.validate()?;
+    params.objects.validate()?;
     if params.cloud_topics.is_empty() && params.depth_topics.is_empty() {
         return Err(RosError::NoCloudTopics);
     }
+    check_node_params(&params)?;
+    Ok((name, ns, params))
+}
+
+/// The node's own parameters in their ranges.
+fn check_node_params(params: &NodeParams) -> Result<(), RosError> {
+    let check = |name, value, ok, why| ParamError::check("", name, value, ok, why);
     let t = params.pair_tolerance;
-    if !(t.is_finite() && t > 0.0 && t <= MAX_PAIR_TOLERANCE) {
-        return Err(RosError::Params(format!(
-            "pair_tolerance = {t}: must be a number of seconds in (0, {MAX_PAIR_TOLERANCE}]"
-        )));
-    }
+    let why = "must be a number of seconds in (0, 10]";
+    check("pair_tolerance", t, t > 0.0 && t <= MAX_PAIR_TOLERANCE, why)?;
     let f = &params.best_grasp_frame;
     if f.is_empty() || f.len() > crate::session::MAX_FRAME_NAME || f == &params.planning_frame {
         return Err(RosError::Params(format!(
@@ -162,27 +161,21 @@ pub fn configure(
             crate::session::MAX_FRAME_NAME
         )));
     }
-    let (r, rmin, f) = (
-        params.retreat_distance,
-        params.retreat_min_distance,
-        params.max_contact_force,
-    );
-    if !(r.is_finite() && r > 0.0 && r <= 1.0 && rmin.is_finite() && rmin >= 0.0 && rmin <= r) {
-        return Err(RosError::Params(format!(
-            "retreat_distance = {r}, retreat_min_distance = {rmin}: must be 0 <= min <= distance <= 1 m, distance > 0"
-        )));
-    }
-    if !(f.is_finite() && (0.0..=1e4).contains(&f)) {
-        return Err(RosError::Params(format!(
-            "max_contact_force = {f}: must be a force in [0, 10000] N (0: no limit)"
-        )));
-    }
-    if params.max_points == 0 {
-        return Err(RosError::Params(
-            "max_points = 0: must be at least 1".into(),
-        ));
-    }
-    Ok((name, ns, params))
+    let (r, rmin) = (params.retreat_distance, params.retreat_min_distance);
+    check(
+        "retreat_distance",
+        r,
+        r > 0.0 && r <= 1.0,
+        "must be in (0, 1] m",
+    )?;
+    let why = "must be in [0, retreat_distance] m";
+    check("retreat_min_distance", rmin, rmin >= 0.0 && rmin <= r, why)?;
+    let f = params.max_contact_force;
+    let why = "must be a force in [0, 10000] N (0: no limit)";
+    check("max_contact_force", f, (0.0..=1e4).contains(&f), why)?;
+    let n = params.max_points;
+    check("max_points", n as f64, n > 0, "must be at least 1")?;
+    Ok(())
 }
 
 /// The widest `pair_tolerance`, s: views further apart than this are not one scene.
