@@ -9,9 +9,9 @@ mod clock;
 mod endpoints;
 mod event_loop;
 mod parameter_services;
-pub mod params;
+mod params;
 mod request_endpoints;
-pub mod requests;
+mod requests;
 mod worker;
 
 pub use event_loop::run;

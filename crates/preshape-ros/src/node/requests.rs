@@ -64,11 +64,6 @@ impl<T> Waiters<T> {
     pub fn len(&self) -> usize {
         self.waiting.len()
     }
-
-    /// Whether none is waiting.
-    pub fn is_empty(&self) -> bool {
-        self.waiting.is_empty()
-    }
 }
 
 /// A goal's state, numbered as action_msgs/GoalStatus numbers them.
@@ -321,7 +316,7 @@ mod tests {
         assert_eq!(w.answered_by(Source::Stream(6)), vec!["a"]);
         assert_eq!(w.answered_by(Source::Request(1)), vec!["b"]);
         assert_eq!(w.answered_by(Source::Stream(9)), vec!["c"]);
-        assert!(w.is_empty());
+        assert_eq!(w.len(), 0);
         for _ in 0..MAX_WAITING {
             w.wait(Source::Stream(1), "x").unwrap();
         }
