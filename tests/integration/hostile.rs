@@ -141,10 +141,7 @@ fn a_few_points_spread_wide_are_refused_by_the_grid_bound() {
     let err = preshape_core::segment_view(&view, 1, &preshape_core::SegmentationParams::default())
         .unwrap_err();
     assert!(
-        matches!(
-            err,
-            preshape_core::SegmentationError::TooLarge { points: 49, .. }
-        ),
+        matches!(err, preshape_core::Error::TooLarge { points: 49, .. }),
         "{err}"
     );
     assert!(err.to_string().contains("for its 49 points"), "{err}");

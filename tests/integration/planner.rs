@@ -4,9 +4,10 @@
 use preshape_core::geometry::{Plane, P3, V3};
 use preshape_core::planning::candidates::{candidate_sets, opposes};
 use preshape_core::planning::failure::Failure;
-use preshape_core::planning::planner::{plan, Plan, PlanError, PlannedGrasp};
+use preshape_core::planning::planner::{plan, Plan, PlannedGrasp};
 use preshape_core::planning::verification::ContactKind;
 use preshape_core::surface::SurfacePatch;
+use preshape_core::Error;
 use preshape_core::{Digit, HandModel, PlannerParams, Strategy};
 use preshape_sim::{table_patch, Solid};
 
@@ -400,14 +401,14 @@ fn six_plane_polyhedron_sets_and_strategies() {
 fn bad_input_gives_errors_not_panics() {
     let hand = HandModel::default();
     let params = PlannerParams::default();
-    assert_eq!(plan(&[], &hand, &params).unwrap_err(), PlanError::NoPatches);
+    assert!(matches!(plan(&[], &hand, &params), Err(Error::NoPatches)));
     let mut patches = scene(&Solid::cuboid(0.06, 0.04, 0.08));
     let dup = patches[0].clone();
     patches.push(dup);
-    assert_eq!(
-        plan(&patches, &hand, &params).unwrap_err(),
-        PlanError::DuplicateId(1)
-    );
+    assert!(matches!(
+        plan(&patches, &hand, &params),
+        Err(Error::DuplicateId(1))
+    ));
     patches.pop();
     // A patch whose fields were corrupted after construction is reported, not used.
     let mut bad = patches[1].clone();
@@ -454,7 +455,7 @@ fn bad_input_gives_errors_not_panics() {
     };
     assert!(matches!(
         preshape_core::plan(&patches, &tiny, &params),
-        Err(PlanError::Hand(_))
+        Err(Error::Hand(_))
     ));
     let p = PlannerParams {
         sampling_resolution: 0.0,
@@ -462,6 +463,6 @@ fn bad_input_gives_errors_not_panics() {
     };
     assert!(matches!(
         preshape_core::plan(&patches, &hand, &p),
-        Err(PlanError::Param(_))
+        Err(Error::Param(_))
     ));
 }

@@ -2,10 +2,9 @@
 //! Hoover et al. comparison at T = 0.8.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use preshape_core::segmentation::{
-    segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput,
-};
+use preshape_core::segmentation::{segment_view, segment_views, SegmentationParams, ViewInput};
 use preshape_core::surface::{QuadricClass, Surface};
+use preshape_core::Error;
 use preshape_sim::eval::{angle_between, compare};
 use preshape_sim::Solid;
 use preshape_sim::{default_views, scan, RangeScan, StriperConfig};
@@ -190,21 +189,15 @@ fn bad_clouds_give_errors_or_empty_results() {
             &p,
         )
     };
-    assert!(matches!(v(0, 0, &[]), Err(SegmentationError::Empty { .. })));
+    assert!(matches!(v(0, 0, &[]), Err(Error::Empty { .. })));
     let nan = vec![[f32::NAN; 3]; 100];
     assert!(matches!(
         v(10, 10, &nan),
-        Err(SegmentationError::TooFewPoints { valid: 0, .. })
+        Err(Error::TooFewPoints { valid: 0, .. })
     ));
     let few: Vec<[f32; 3]> = (0..40).map(|i| [i as f32 * 0.001, 0.0, 0.3]).collect();
-    assert!(matches!(
-        v(40, 1, &few),
-        Err(SegmentationError::TooFewPoints { .. })
-    ));
-    assert!(matches!(
-        v(7, 7, &few),
-        Err(SegmentationError::Dimensions { .. })
-    ));
+    assert!(matches!(v(40, 1, &few), Err(Error::TooFewPoints { .. })));
+    assert!(matches!(v(7, 7, &few), Err(Error::Dimensions { .. })));
     // A flat table with no object: only the support.
     let cfg = StriperConfig::default();
     let mut empty = Scene::cylinder(0.0001, 0.0001, 8, Vector3::zeros());
@@ -238,7 +231,7 @@ fn bad_clouds_give_errors_or_empty_results() {
     bad_pose.sensor_pose.translation.x = f64::NAN;
     assert!(matches!(
         segment_view(&bad_pose, 1, &p),
-        Err(SegmentationError::SensorPose { view: 0 })
+        Err(Error::SensorPose { view: 0 })
     ));
     // One stray point 1e30 m off, organized or not: the extent is refused with the reason. (The
     // cell count used to overflow to an empty grid, and indexing it panicked.)
@@ -256,7 +249,7 @@ fn bad_clouds_give_errors_or_empty_results() {
         )
         .unwrap_err();
         assert!(
-            matches!(err, SegmentationError::TooLarge { extent, .. } if extent[0] > 1e29),
+            matches!(err, Error::TooLarge { extent, .. } if extent[0] > 1e29),
             "{err}"
         );
         assert!(err.to_string().contains("a stray point far off"), "{err}");
@@ -319,10 +312,7 @@ fn unorganized_clouds_match_organized_ones() {
         sensor_pose: s.sensor_pose,
     };
     let err = segment_views(&[input(&s), bad], &params).unwrap_err();
-    assert!(
-        matches!(err, SegmentationError::TooFewPoints { view: 7, .. }),
-        "{err}"
-    );
+    assert!(matches!(err, Error::TooFewPoints { view: 7, .. }), "{err}");
 }
 
 /// A fixed-seed generator for the mutations below (a test needs the same cases every run).

@@ -1,6 +1,7 @@
 //! Planner parameters. Every field has a default; unknown fields are rejected by name.
 //! Loading from text lives here (pure); reading files is the shell's job.
 
+use crate::error::Error;
 use crate::hand::HandModel;
 use crate::objects::ObjectParams;
 use crate::param::ParamError;
@@ -296,23 +297,9 @@ pub struct PlannerConfig {
     pub objects: ObjectParams,
 }
 
-/// A configuration that cannot be used, with the reason.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// Not YAML of the expected shape (an unknown field, a wrong type).
-    #[error("config: {0}")]
-    Yaml(#[from] serde_yaml_ng::Error),
-    /// A hand that cannot be built.
-    #[error("config: {0}")]
-    Hand(#[from] crate::hand::HandError),
-    /// A parameter out of its range.
-    #[error("config: {0}")]
-    Param(#[from] ParamError),
-}
-
 impl PlannerConfig {
     /// Parses and validates YAML text with `hand:` and `planner:` sections.
-    pub fn from_yaml(text: &str) -> Result<Self, ConfigError> {
+    pub fn from_yaml(text: &str) -> Result<Self, Error> {
         let c: PlannerConfig = if text.trim().is_empty() {
             PlannerConfig::default()
         } else {

@@ -27,6 +27,7 @@
 #![warn(missing_docs)]
 
 pub mod config;
+mod error;
 pub mod geometry;
 pub mod hand;
 pub mod objects;
@@ -37,6 +38,7 @@ pub mod segmentation;
 pub mod surface;
 
 pub use config::{PlannerConfig, PlannerParams};
+pub use error::Error;
 pub use hand::{Digit, HandModel, Strategy};
 pub use obstacles::{obstacle_points, obstacles_of};
 pub use param::ParamError;
@@ -44,10 +46,9 @@ pub use planning::checked::Checked;
 pub use planning::collision::Obstacles;
 pub use planning::failure::Failure;
 pub use planning::planner::{
-    plan, plan_among, plan_objects, reclose, reclose_each, Plan, PlanAttempt, PlanError,
-    PlannedGrasp,
+    plan, plan_among, plan_objects, reclose, reclose_each, Plan, PlanAttempt, PlannedGrasp,
 };
 pub use segmentation::{
-    segment_view, segment_views, SegmentationError, SegmentationParams, ViewInput, ViewSegmentation,
+    segment_view, segment_views, SegmentationParams, ViewInput, ViewSegmentation,
 };
 pub use surface::SurfacePatch;

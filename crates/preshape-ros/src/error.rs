@@ -104,12 +104,9 @@ pub enum RosError {
         /// What is wrong with it.
         source: crate::wire::pointcloud::CloudError,
     },
-    /// A pair's view that could not be segmented.
+    /// A pair's view that could not be segmented, or the planner could not run on it.
     #[error("{0}")]
-    Segmentation(#[from] preshape_core::SegmentationError),
-    /// The planner could not run on a pair.
-    #[error("planning: {0}")]
-    Plan(#[from] preshape_core::PlanError),
+    Core(#[from] preshape_core::Error),
     /// A bag ended early; what came before it was used.
     #[error("reading stopped after {messages} messages: {why}")]
     Stopped {

@@ -2,8 +2,8 @@
 //! what the planner's steps take, so that an unchecked configuration cannot reach them.
 
 use crate::config::PlannerParams;
+use crate::error::Error;
 use crate::hand::HandModel;
-use crate::planning::plan::PlanError;
 
 /// A checked hand and planner parameters.
 #[derive(Debug, Clone, Copy)]
@@ -14,7 +14,7 @@ pub struct Checked<'a> {
 
 impl<'a> Checked<'a> {
     /// The hand and the parameters, once both pass their checks.
-    pub fn new(hand: &'a HandModel, params: &'a PlannerParams) -> Result<Self, PlanError> {
+    pub fn new(hand: &'a HandModel, params: &'a PlannerParams) -> Result<Self, Error> {
         hand.validate()?;
         params.validate()?;
         Ok(Checked { hand, params })

@@ -1,9 +1,8 @@
 //! What a plan holds: the planned grasps with their trajectories and contacts, every attempt
-//! with its result, the stages' times, and why a plan could not be made at all.
+//! with its result, the stages' times.
 
-use crate::hand::{HandError, HandPosture, Preshape, Strategy};
+use crate::hand::{HandPosture, Preshape, Strategy};
 use crate::objects::SceneObject;
-use crate::param::ParamError;
 use crate::planning::candidates::{CandidateSet, SetCounts};
 use crate::planning::failure::Failure;
 use crate::planning::features::FeatureVerdict;
@@ -153,21 +152,4 @@ impl StageTimes {
             ("quality", self.quality),
         ]
     }
-}
-
-/// Why the planner could not run at all (a single attempt's failure is a [`Failure`]).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PlanError {
-    /// No patches were given.
-    #[error("no surface patches to plan on")]
-    NoPatches,
-    /// Two patches share an id.
-    #[error("patch id {0} appears more than once")]
-    DuplicateId(u32),
-    /// A hand that cannot be built.
-    #[error("{0}")]
-    Hand(#[from] HandError),
-    /// A parameter out of its range.
-    #[error("{0}")]
-    Param(#[from] ParamError),
 }

@@ -2,6 +2,7 @@
 //! quality, for both strategies, over analytic patches in the planning frame.
 
 use crate::config::PlannerParams;
+use crate::error::Error;
 use crate::geometry::{horizontal_direction, Plane, P2, V2};
 use crate::hand::HandModel;
 use crate::hand::{Closure, Preshape, Strategy};
@@ -13,9 +14,7 @@ use crate::planning::collision::Obstacles;
 use crate::planning::failure::{Failure, MissKind};
 use crate::planning::features::{self, FeatureVerdict};
 use crate::planning::fitting;
-pub use crate::planning::plan::{
-    Plan, PlanAttempt, PlanError, PlannedGrasp, StageTimes, TrajectoryPoint,
-};
+pub use crate::planning::plan::{Plan, PlanAttempt, PlannedGrasp, StageTimes, TrajectoryPoint};
 use crate::planning::preshape_choice::{self, PreshapeChoice};
 use crate::planning::quality::{self, PlanarContact};
 use crate::planning::verification::{self, Attempt, DigitContact};
@@ -39,7 +38,7 @@ pub fn plan(
     patches: &[SurfacePatch],
     hand: &HandModel,
     params: &PlannerParams,
-) -> Result<Plan, PlanError> {
+) -> Result<Plan, Error> {
     plan_among(patches, None, hand, params)
 }
 
@@ -55,9 +54,9 @@ pub fn plan_among(
     obstacles: Option<&Obstacles>,
     hand: &HandModel,
     params: &PlannerParams,
-) -> Result<Plan, PlanError> {
+) -> Result<Plan, Error> {
     if patches.is_empty() {
-        return Err(PlanError::NoPatches);
+        return Err(Error::NoPatches);
     }
     plan_checked(patches, obstacles, Checked::new(hand, params)?)
 }
@@ -67,15 +66,15 @@ fn plan_checked(
     patches: &[SurfacePatch],
     obstacles: Option<&Obstacles>,
     cfg: Checked,
-) -> Result<Plan, PlanError> {
+) -> Result<Plan, Error> {
     if patches.is_empty() {
-        return Err(PlanError::NoPatches);
+        return Err(Error::NoPatches);
     }
     let params = cfg.params();
     let mut by_id: HashSet<u32> = HashSet::new();
     for p in patches {
         if !by_id.insert(p.id) {
-            return Err(PlanError::DuplicateId(p.id));
+            return Err(Error::DuplicateId(p.id));
         }
     }
     let mut out: Option<Plan> = None;
@@ -130,7 +129,7 @@ fn plan_level(
     patches: &[SurfacePatch],
     obstacles: Option<&Obstacles>,
     cfg: Checked,
-) -> Result<Plan, PlanError> {
+) -> Result<Plan, Error> {
     let (hand, params) = (cfg.hand(), cfg.params());
     let by_id: HashMap<u32, &SurfacePatch> = patches.iter().map(|p| (p.id, p)).collect();
     let mut times = StageTimes::default();
@@ -213,9 +212,9 @@ pub fn plan_objects(
     hand: &HandModel,
     params: &PlannerParams,
     choice: &ObjectParams,
-) -> Result<Plan, PlanError> {
+) -> Result<Plan, Error> {
     if patches.is_empty() {
-        return Err(PlanError::NoPatches);
+        return Err(Error::NoPatches);
     }
     let cfg = Checked::new(hand, params)?;
     choice.validate()?;

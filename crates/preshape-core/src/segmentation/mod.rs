@@ -27,6 +27,6 @@ mod seeds;
 mod support;
 mod view;
 
-pub use data::{SegmentationError, ViewInput, ViewSegmentation};
+pub use data::{ViewInput, ViewSegmentation};
 pub use params::SegmentationParams;
 pub use view::{segment_view, segment_views};

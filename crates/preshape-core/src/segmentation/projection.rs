@@ -2,7 +2,8 @@
 //! anything else projected along the sensor's optical axis (the nearest point per cell).
 
 use super::grid::{DepthGrid, Projection};
-use super::{SegmentationError, SegmentationParams, ViewInput};
+use super::{SegmentationParams, ViewInput};
+use crate::error::Error;
 
 pub(super) const MAX_CELLS: usize = 4096 * 4096;
 /// A projected grid may have this many cells a valid point, and never fewer than
@@ -24,18 +25,18 @@ pub(super) enum Cells {
 pub(super) fn to_grid(
     input: &ViewInput,
     params: &SegmentationParams,
-) -> Result<(DepthGrid, Cells), SegmentationError> {
+) -> Result<(DepthGrid, Cells), Error> {
     let view = input.view;
     let n = input.points.len();
     if n == 0 {
-        return Err(SegmentationError::Empty { view });
+        return Err(Error::Empty { view });
     }
     let pose = input.sensor_pose.to_homogeneous();
     if pose.iter().any(|c| !c.is_finite()) {
-        return Err(SegmentationError::SensorPose { view });
+        return Err(Error::SensorPose { view });
     }
     if input.width.checked_mul(input.height) != Some(n) {
-        return Err(SegmentationError::Dimensions {
+        return Err(Error::Dimensions {
             view,
             width: input.width,
             height: input.height,
@@ -45,7 +46,7 @@ pub(super) fn to_grid(
     let finite = |p: &[f32; 3]| p.iter().all(|c| c.is_finite());
     let valid = input.points.iter().filter(|p| finite(p)).count();
     if valid < params.window * params.window {
-        return Err(SegmentationError::TooFewPoints {
+        return Err(Error::TooFewPoints {
             view,
             valid,
             window: params.window,
@@ -71,7 +72,7 @@ pub(super) fn to_grid(
     let cells = wf * hf;
     let max = MAX_CELLS.min(MIN_CELL_BOUND.max(CELLS_PER_POINT * valid));
     if cells.is_nan() || cells > max as f64 {
-        return Err(SegmentationError::TooLarge {
+        return Err(Error::TooLarge {
             view,
             extent,
             cells,

@@ -2,7 +2,7 @@
 //! the regions back on the pixels, the leftover faces, the patches and each point's label; and
 //! several views, each on its own thread.
 
-use super::data::{SegmentationError, ViewInput, ViewSegmentation};
+use super::data::{ViewInput, ViewSegmentation};
 use super::decimation::{decimate, keep_largest_pieces, refine};
 use super::derivatives::{estimate_noise, PixelNormals};
 use super::flying::reject_flying_pixels;
@@ -14,6 +14,7 @@ use super::regions::{grow_regions, median_depth, Grown};
 use super::support::{mark_support, mark_walls};
 use super::SegmentationParams;
 use super::{derivatives, fit, grid};
+use crate::error::Error;
 use crate::surface::SurfacePatch;
 
 /// Segments one view. Patch ids start at `first_id`.
@@ -21,7 +22,7 @@ pub fn segment_view(
     input: &ViewInput,
     first_id: u32,
     params: &SegmentationParams,
-) -> Result<ViewSegmentation, SegmentationError> {
+) -> Result<ViewSegmentation, Error> {
     params.validate()?;
     let (mut g, cells) = to_grid(input, params)?;
     let (w, h) = (g.width(), g.height());
@@ -228,9 +229,9 @@ const MIN_COARSE: usize = 32;
 pub fn segment_views(
     views: &[ViewInput],
     params: &SegmentationParams,
-) -> Result<Vec<ViewSegmentation>, SegmentationError> {
+) -> Result<Vec<ViewSegmentation>, Error> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let each: Vec<Result<ViewSegmentation, SegmentationError>> = if views.len() > 1 && cores > 1 {
+    let each: Vec<Result<ViewSegmentation, Error>> = if views.len() > 1 && cores > 1 {
         std::thread::scope(|scope| {
             let running: Vec<_> = views
                 .iter()
