@@ -88,18 +88,15 @@ impl Figure {
     /// The drawing as a PNG, `width` pixels wide, text in the system's fonts.
     pub fn png(&self, width: u32) -> Result<Vec<u8>, PlotError> {
         if width > MAX_WIDTH {
-            return Err(PlotError(format!(
-                "a PNG {width} pixels wide: at most {MAX_WIDTH}"
-            )));
+            return Err(PlotError::TooWide { width });
         }
         let svg = self.svg(width);
         let mut opt = resvg::usvg::Options::default();
         opt.fontdb_mut().load_system_fonts();
-        let tree =
-            resvg::usvg::Tree::from_str(&svg, &opt).map_err(|e| PlotError(format!("SVG: {e}")))?;
+        let tree = resvg::usvg::Tree::from_str(&svg, &opt).map_err(PlotError::Svg)?;
         let size = tree.size().to_int_size();
-        let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
-            .ok_or_else(|| PlotError("empty image".into()))?;
+        let mut pixmap =
+            resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or(PlotError::Empty)?;
         resvg::render(
             &tree,
             resvg::tiny_skia::Transform::identity(),
@@ -107,14 +104,29 @@ impl Figure {
         );
         pixmap
             .encode_png()
-            .map_err(|e| PlotError(format!("PNG: {e}")))
+            .map_err(|e| PlotError::Png(e.to_string()))
     }
 }
 
 /// A figure that could not be rasterised.
 #[derive(Debug, thiserror::Error)]
-#[error("plot: {0}")]
-pub struct PlotError(String);
+pub enum PlotError {
+    /// Wider than [`MAX_WIDTH`].
+    #[error("plot: a PNG {width} pixels wide: at most {MAX_WIDTH}")]
+    TooWide {
+        /// The width asked for, px.
+        width: u32,
+    },
+    /// The SVG the figure wrote did not parse.
+    #[error("plot: SVG: {0}")]
+    Svg(#[from] resvg::usvg::Error),
+    /// A drawing of no pixels.
+    #[error("plot: empty image")]
+    Empty,
+    /// The encoder's own words.
+    #[error("plot: PNG: {0}")]
+    Png(String),
+}
 
 fn escape(t: &str) -> String {
     t.replace('&', "&amp;")
