@@ -112,6 +112,11 @@ impl Default for PlannerParams {
     }
 }
 
+/// A `planner:` parameter's check.
+fn check(name: &'static str, value: f64, ok: bool, why: &'static str) -> Result<(), ParamError> {
+    ParamError::check("planner", name, value, ok, why)
+}
+
 impl PlannerParams {
     /// How far inside its segmented boundary a contact must be: `edge_margin` from the true
     /// edge, which may lie `boundary_overshoot` inside the segmented one.
@@ -128,7 +133,6 @@ impl PlannerParams {
 
     /// The fitting search: sampling, feature and opposition limits, friction, height shifts.
     fn validate_search(&self) -> Result<(), ParamError> {
-        let check = |name, value, ok, why| ParamError::check("planner", name, value, ok, why);
         let p = self;
         check(
             "sampling_resolution",
@@ -192,7 +196,6 @@ impl PlannerParams {
 
     /// The verification: sweep step, trajectory points, distances and contact support.
     fn validate_verification(&self) -> Result<(), ParamError> {
-        let check = |name, value, ok, why| ParamError::check("planner", name, value, ok, why);
         let p = self;
         check(
             "sweep_step",
@@ -237,7 +240,6 @@ impl PlannerParams {
 
     /// The approaches: side approaches, axis tilts, the approach cone and the side weight.
     fn validate_approaches(&self) -> Result<(), ParamError> {
-        let check = |name, value, ok, why| ParamError::check("planner", name, value, ok, why);
         let p = self;
         check(
             "side_approaches",

@@ -5,6 +5,7 @@
 
 use crate::striper::{rasterize, RangeScan};
 use crate::Scene;
+use crate::SimError;
 use nalgebra::{Isometry3, Vector3};
 use preshape_core::geometry::P3;
 use preshape_core::ParamError;
@@ -72,8 +73,10 @@ impl Default for CameraConfig {
 
 impl CameraConfig {
     /// Why the configuration cannot be a camera, if it cannot.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        let check = |name, value, ok, why| ParamError::check("camera", name, value, ok, why);
+    pub fn validate(&self) -> Result<(), SimError> {
+        let check = |name, value, ok, why| {
+            ParamError::check("camera", name, value, ok, why).map_err(SimError::Param)
+        };
         let pixels = |n: usize| (1..=4096).contains(&n);
         check(
             "width",

@@ -9,7 +9,7 @@
 //! touches the surface. That distance is no longer affine in the thumb's, so the least-variance
 //! placement is found by Newton steps on its linearisation (exact in one step on planes).
 
-use super::search::{bounds, rank, Fit, Reject, Tally, VarianceForm};
+use super::search::{bounds, fit_margin, rank, Fit, Reject, Tally, VarianceForm};
 use super::trajectory::{height_band, trajectories, trajectories_at_preshape, DigitTrajectory};
 use crate::config::PlannerParams;
 use crate::geometry::{horizontal_direction, P2, P3, V3};
@@ -189,32 +189,23 @@ fn regions(targets: [&SurfacePatch; 3]) -> Result<[SurfaceRegion; 3], Failure> {
     Ok([a?, b?, c?])
 }
 
-/// The margin fitting keeps inside patches: the contact margin and a quarter millimetre more,
-/// since the 3-D sweep's contacts may lie a little nearer the edge than the projected model's.
-fn fit_margin(params: &PlannerParams) -> f64 {
-    if params.contact_margin() > 0.0 {
-        params.contact_margin() + 2.5e-4
-    } else {
-        0.0
-    }
-}
-
 /// [`super::fit_ranked`](super::planar::fit_ranked) for candidate sets with a curved feature.
+/// `traj` and `band` are the preshape's trajectories and their height band, as the caller
+/// found them.
 pub(super) fn fit_ranked(
     hand: &HandModel,
-    preshape: &Preshape,
+    traj: &[DigitTrajectory; 3],
+    band: (f64, f64),
     choice: &PreshapeChoice,
     targets: [&SurfacePatch; 3],
     params: &PlannerParams,
     candidates: usize,
 ) -> Result<Vec<Fit>, Failure> {
     let r = hand.fingertip_radius;
-    let traj = trajectories(hand, preshape);
-    let band = height_band(&traj, targets).ok_or(Failure::NoVerticalOverlap)?;
     let regions = regions(targets)?;
     let fingers = Fingers {
         regions: [&regions[1], &regions[2]],
-        traj: &traj,
+        traj,
         r,
     };
     let res = params.sampling_resolution;

@@ -12,7 +12,7 @@ use crate::surface::{PatchRegion, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
 
 use super::curved;
-use super::search::{bounds, rank, Fit, Reject, Tally, VarianceForm};
+use super::search::{bounds, fit_margin, rank, Fit, Reject, Tally, VarianceForm};
 use super::trajectory::{height_band, trajectories, DigitTrajectory};
 
 /// Per-finger constants of the in-plane problem, as affine functions of the thumb sample's
@@ -89,7 +89,7 @@ pub fn fit_ranked(
     let band = height_band(&traj, targets).ok_or(Failure::NoVerticalOverlap)?;
     let thumb = targets[0];
     let Some(thumb_plane) = thumb.plane() else {
-        return curved::fit_ranked(hand, preshape, choice, targets, params, candidates);
+        return curved::fit_ranked(hand, &traj, band, choice, targets, params, candidates);
     };
     let thumb_region = PatchRegion::of(thumb);
     let tb = &thumb_region.basis;
@@ -97,7 +97,7 @@ pub fn fit_ranked(
     let c0 = tb.origin + thumb_plane.normal.into_inner() * r;
     let regions: Vec<PatchRegion> = targets[1..].iter().map(|p| PatchRegion::of(p)).collect();
     let Some(fingers) = finger_lines(r, choice, &traj, targets, &regions, tb, c0, params)? else {
-        return curved::fit_ranked(hand, preshape, choice, targets, params, candidates);
+        return curved::fit_ranked(hand, &traj, band, choice, targets, params, candidates);
     };
     let (mut feasible, tally) = sample_thumb(
         hand,
@@ -236,14 +236,9 @@ fn sample_thumb(
     let (zlo, zhi) = (band.0 - 0.5 * res, band.1 + 0.5 * res);
     let mut tally = Tally::default();
     let mut feasible: Vec<Sample> = Vec::with_capacity(4096);
-    // Contacts keep the edge margin inside their patches. The fitted contacts are the projected
-    // model's; the 3-D sweep's may lie a little nearer the edge, so fitting keeps a quarter
-    // millimetre more (verification checks the margin itself).
-    let margin = if params.contact_margin() > 0.0 {
-        params.contact_margin() + 2.5e-4
-    } else {
-        0.0
-    };
+    // Contacts keep the edge margin inside their patches (verification checks the margin
+    // itself).
+    let margin = fit_margin(params);
     // u is horizontal, so a row of samples (fixed v) shares one height: the band and the thumb
     // feature's boundary are tested once per row.
     for j in j0..=j1 {

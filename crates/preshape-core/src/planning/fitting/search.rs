@@ -2,6 +2,7 @@
 //! failure's tally, the least-variance placement along the projected trajectories, and the
 //! ranking by the useful-decrease rule.
 
+use crate::config::PlannerParams;
 use crate::geometry::{P2, P3};
 use crate::planning::failure::Failure;
 use nalgebra::Isometry3;
@@ -201,4 +202,14 @@ pub(super) fn rank<T>(
         feasible.select_nth_unstable_by(k - 1, order);
     }
     feasible[..k].sort_by(order);
+}
+
+/// The margin fitting keeps inside patches: the contact margin and a quarter millimetre more,
+/// since the 3-D sweep's contacts may lie a little nearer the edge than the projected model's.
+pub(super) fn fit_margin(params: &PlannerParams) -> f64 {
+    if params.contact_margin() > 0.0 {
+        params.contact_margin() + 2.5e-4
+    } else {
+        0.0
+    }
 }
