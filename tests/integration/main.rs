@@ -9,6 +9,7 @@ mod aperture;
 mod bags;
 mod camera;
 mod clutter;
+mod coverage;
 mod curved;
 mod depth;
 mod docs;

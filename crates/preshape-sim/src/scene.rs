@@ -69,7 +69,8 @@ impl Mesh {
         }
     }
 
-    fn push_polygon(&mut self, poly: &[P3], label: u32) {
+    /// Adds a convex polygon (its vertices in order) as a fan of triangles labelled `label`.
+    pub fn push_polygon(&mut self, poly: &[P3], label: u32) {
         let base = self.vertices.len() as u32;
         self.vertices.extend_from_slice(poly);
         for k in 1..poly.len() as u32 - 1 {
