@@ -38,8 +38,8 @@
       boundary_overshoot: 0.00125
       collision_checks: true
       accessible_abduction: true      # false: only the abduction the finger normals ask for (the paper's)
-      side_approaches: 0              # level approaches around each object besides top-down (0: top-down only, the paper's)
-      axis_tilts: 0                   # tilts each side of vertical for aperture planes through a lying cylinder's axis (0: none)
+      side_approaches: 4              # level approaches around each object besides top-down (0: top-down only, the paper's)
+      axis_tilts: 1                   # tilts each side of vertical for aperture planes through a lying cylinder's axis (0: none)
       approach_axis: [0.0, 0.0, -1.0] # planning frame: approaches (the way the palm moves) within approach_cone of this
       approach_cone: 3.141592653589793  # rad, half-angle (pi: any approach; 0: approach_axis only, a fixed aperture plane)
       side_weight: 1.0                # a side grasp's quality is multiplied by this in the ranking

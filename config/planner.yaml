@@ -18,7 +18,8 @@ hand:
 planner:
   sampling_resolution: 0.001            # thumb-tip sample spacing (m)
   useful_decrease: 1.0e-6               # variance decrease worth moving off centre (m^2)
-  min_feature_area: 2.5e-4              # m^2
+  min_feature_area: 5.0e-5              # m^2: smaller patches are fragments, not faces
+  min_feature_width: 0.0                # m, besides 2 (edge_margin + boundary_overshoot)
   max_normal_tilt: 0.5235987755982988   # 30 deg from horizontal
   max_opposition_angle: 1.3089969389957472  # 75 deg
   max_friction_coefficient: 1.0
@@ -32,8 +33,11 @@ planner:
   boundary_overshoot: 0.00125           # ... which segmented boundaries overshoot by up to this (m)
   min_contact_points: 3                 # measured points of its patch a contact needs ...
   contact_footprint: 0.004              # ... within this radius (m)
+  max_normal_error: 0.04363323129985824 # 2.5 deg: contact normal vs the plane of those points
   fit_candidates: 8                     # thumb positions tried, best first, when a grasp collides
   collision_checks: true                # false, edge_margin and boundary_overshoot 0: the paper's
+  side_approaches: 4                    # level approaches around each object besides top-down (0: the paper's)
+  axis_tilts: 1                         # aperture planes through a lying cylinder's axis, this many each side of vertical
   accessible_abduction: true            # false: only the abduction the finger normals ask for (the paper's)
 objects:
   selection: all                        # all (ranked together), largest, or nearest to point

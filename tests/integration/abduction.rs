@@ -10,7 +10,7 @@ use crate::validity::{plan_on, violations};
 use nalgebra::Isometry3;
 use preshape_core::geometry::{P3, V3};
 use preshape_core::planning::planner::{plan, PlannedGrasp};
-use preshape_core::{HandModel, PlannerConfig, PlannerParams};
+use preshape_core::{HandModel, PlannerParams};
 use preshape_sim::{table_patch, Face, Scene, Solid};
 use std::collections::BTreeSet;
 
@@ -100,11 +100,11 @@ fn polyhedron_two_feature_sets_beyond_the_papers_one_each_grasp_valid() {
     let mut patches = solid.patches(1).unwrap();
     patches.push(table_patch(100, 0.3));
     let hand = HandModel::default();
-    let accessible = PlannerParams::default();
+    let accessible = crate::common::top_down().planner;
     assert!(accessible.accessible_abduction, "the default");
     let paper = PlannerParams {
         accessible_abduction: false,
-        ..Default::default()
+        ..crate::common::top_down().planner
     };
     let with = plan(&patches, &hand, &accessible).unwrap();
     let without = plan(&patches, &hand, &paper).unwrap();
@@ -157,7 +157,7 @@ fn polyhedron_two_feature_sets_beyond_the_papers_one_each_grasp_valid() {
         edge_margin: 0.0,
         boundary_overshoot: 0.0,
         accessible_abduction: false,
-        ..Default::default()
+        ..crate::common::top_down().planner
     };
     let hugging = plan(&patches, &hand, &edge).unwrap();
     let flagged: usize = hugging
@@ -171,8 +171,8 @@ fn polyhedron_two_feature_sets_beyond_the_papers_one_each_grasp_valid() {
 #[test]
 fn on_range_data_accessible_abduction_grasps_more_and_nothing_collides() {
     let scene = Scene::from_solid(&Solid::six_plane_polyhedron(), &Isometry3::identity());
-    let cfg = PlannerConfig::default();
-    let mut paper = PlannerConfig::default();
+    let cfg = crate::common::top_down();
+    let mut paper = crate::common::top_down();
     paper.planner.accessible_abduction = false;
     let with = plan_on(&scene, &cfg, true);
     let without = plan_on(&scene, &paper, true);

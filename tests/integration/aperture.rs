@@ -134,7 +134,7 @@ fn tall_objects_get_valid_side_grasps_where_top_down_ones_fail() {
 /// every side grasp ranks below every top-down one. The 60 × 40 × 80 mm cuboid has both kinds.
 #[test]
 fn the_approach_cone_restricts_every_grasp() {
-    let plan = planned(&cuboid(), &PlannerConfig::default());
+    let plan = planned(&cuboid(), &crate::common::top_down());
     assert!(!plan.grasps.is_empty());
     assert!(plan.grasps.iter().all(|g| !g.id.contains("-side")));
     assert!(plan.grasps.iter().all(|g| approach(g).z < -0.999));

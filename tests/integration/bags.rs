@@ -53,8 +53,9 @@ fn shipped_bag_replays_and_carries_everything_through() {
     .unwrap();
     w.finish().unwrap();
     assert_eq!(stats.pairs, 3, "{:?}", stats.rejected);
-    // The cuboid's four opposed face pairs (one face of each from each view), both strategies.
-    assert_eq!(grasps, vec![8, 8, 8]);
+    // The cuboid's four opposed face pairs (one face of each from each view), both strategies,
+    // from above (8) and from the four side approaches (16).
+    assert_eq!(grasps, vec![24, 24, 24]);
     let out = bag::read(&out_path).unwrap();
     // Inputs, then per pair: plan, grasp list, markers and one labelled cloud per view.
     assert_eq!(out.len(), 7 + 3 * 5);

@@ -153,3 +153,16 @@ pub fn zero_rotation_tf(
         }],
     }
 }
+
+/// The planner top-down only, with the fingertip-sized feature rules (a 16 × 16 mm area, a
+/// 16 mm width): the defaults before the coverage work (issue 28). The tests of the paper's
+/// stages and of their counts on the shipped objects use it; `tests/integration/coverage.rs`
+/// tests the defaults.
+pub fn top_down() -> preshape_core::PlannerConfig {
+    let mut cfg = preshape_core::PlannerConfig::default();
+    cfg.planner.side_approaches = 0;
+    cfg.planner.axis_tilts = 0;
+    cfg.planner.min_feature_area = 2.5e-4;
+    cfg.planner.min_feature_width = 0.016;
+    cfg
+}

@@ -80,7 +80,7 @@ pub(crate) fn vertical_side(cx: f64, cy: f64, r: f64, z0: f64, z1: f64) -> Truth
 }
 
 fn plan(scene: &Scene) -> Vec<PlannedGrasp> {
-    plan_on(scene, &PlannerConfig::default(), true).grasps
+    plan_on(scene, &crate::common::top_down(), true).grasps
 }
 
 /// Every way `g` is not valid on `truth` and the scene's mesh; empty when it is.
@@ -354,7 +354,7 @@ fn on_an_exact_cylinder_every_digit_meets_the_curve_normally() {
         exact_half(2, 1.0, cyl),
         preshape_sim::table_patch(3, 0.3),
     ];
-    let cfg = PlannerConfig::default();
+    let cfg = crate::common::top_down();
     let plan = preshape_core::plan(&patches, &cfg.hand, &cfg.planner).unwrap();
     assert_eq!(plan.grasps.len(), 4, "{:#?}", plan.attempts);
     for g in &plan.grasps {

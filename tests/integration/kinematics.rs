@@ -253,5 +253,6 @@ fn the_urdf_is_the_hand_model() {
         |_| {},
     )
     .unwrap();
-    assert_eq!(checked, 3 * 8);
+    // Per pair 8 top-down grasps and 16 from the side approaches.
+    assert_eq!(checked, 3 * 24);
 }

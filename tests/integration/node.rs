@@ -88,11 +88,11 @@ fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
     for d in docs {
         assert_eq!(d["header"]["frame_id"], "world");
         // The cuboid: its four side faces, seen two per view, give 4 opposed pairs and no
-        // 3-feature set; each pair grasps with P1 and P2.
+        // 3-feature set; each pair grasps with P1 and P2, from above and from the four sides.
         assert_eq!(d["two_feature_sets"], 4);
         assert_eq!(d["three_feature_sets"], 0);
         let grasps = d["grasps"].as_sequence().unwrap();
-        assert_eq!(grasps.len(), 8);
+        assert_eq!(grasps.len(), 24);
         for g in grasps {
             assert!(g["min_friction_coefficient"].as_f64().unwrap() < 1e-3);
             let a = g["aperture"].as_f64().unwrap();

@@ -24,20 +24,18 @@ const MM: f64 = 1e-3;
 const R: f64 = 0.008;
 
 /// Scans `scene` from the azimuths (degrees) with 0.3 mm depth noise and runs the pipeline.
+/// Top-down with the validity checks (`common::top_down`).
 fn pipeline(scene: &Scene, azimuths: &[f64]) -> PairOutput {
-    pipeline_with(scene, azimuths, &PlannerConfig::default())
+    pipeline_with(scene, azimuths, &crate::common::top_down())
 }
 
-/// The paper's assumptions: exact positioning (contacts may lie right at a face's edge) and no
-/// collision checking ("all the grasps planned are feasible" on its objects).
+/// The paper's assumptions, `config/paper.yaml`: top-down only, fingertip-sized features,
+/// exact positioning (contacts may lie right at a face's edge), no collision checking ("all
+/// the grasps planned are feasible" on its objects) and the abduction the finger features'
+/// normals ask for.
 fn paper_config() -> PlannerConfig {
-    let mut cfg = PlannerConfig::default();
-    cfg.planner.edge_margin = 0.0;
-    cfg.planner.boundary_overshoot = 0.0;
-    cfg.planner.collision_checks = false;
-    // The paper's abduction: from the finger features' normals only.
-    cfg.planner.accessible_abduction = false;
-    cfg
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/paper.yaml");
+    PlannerConfig::from_yaml(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 fn pipeline_with(scene: &Scene, azimuths: &[f64], planner: &PlannerConfig) -> PairOutput {
@@ -375,7 +373,7 @@ fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
     // docs/VALIDITY.md) the marginal sets are lost: every set graspable above but not now
     // fails for the margin or because a fingertip meets the neighbouring face.
     // (With the paper's abduction: the gains of accessible abduction are tests/abduction.rs's.)
-    let mut margins_only = PlannerConfig::default();
+    let mut margins_only = crate::common::top_down();
     margins_only.planner.accessible_abduction = false;
     let valid = pipeline_with(&scene, &[90.0, 270.0], &margins_only).grasp_plan;
     let (two_v, three_v) = (graspable_sets(&valid, 1), graspable_sets(&valid, 2));

@@ -20,7 +20,12 @@ fn scene(solid: &Solid) -> Vec<SurfacePatch> {
 }
 
 fn plan_default(patches: &[SurfacePatch]) -> Plan {
-    plan(patches, &HandModel::default(), &PlannerParams::default()).unwrap()
+    plan(
+        patches,
+        &HandModel::default(),
+        &crate::common::top_down().planner,
+    )
+    .unwrap()
 }
 
 fn grasp<'a>(plan: &'a Plan, s: Strategy, thumb: u32, fingers: &[u32]) -> &'a PlannedGrasp {
@@ -242,7 +247,7 @@ fn six_plane_polyhedron_sets_and_strategies() {
         edge_margin: 0.0,
         boundary_overshoot: 0.0,
         accessible_abduction: false,
-        ..Default::default()
+        ..crate::common::top_down().planner
     };
     let plan = plan(&patches, &HandModel::default(), &paper).unwrap();
     println!(
@@ -363,7 +368,7 @@ fn six_plane_polyhedron_sets_and_strategies() {
     // (With the paper's abduction: the gains of accessible abduction are tests/abduction.rs's.)
     let margins_only = PlannerParams {
         accessible_abduction: false,
-        ..Default::default()
+        ..crate::common::top_down().planner
     };
     let valid = preshape_core::plan(&patches, &HandModel::default(), &margins_only).unwrap();
     assert_eq!((valid.graspable_sets(1), valid.graspable_sets(2)), (0, 1));

@@ -16,8 +16,12 @@ pub struct PlannerParams {
     /// The hand moves off the thumb feature's centre only to lower the distance variance by
     /// more than this, m².
     pub useful_decrease: f64,
-    /// Smallest patch area a fingertip can use, m².
+    /// Smallest patch area a contact can use, m²: smaller patches are fragments, not faces.
     pub min_feature_area: f64,
+    /// Narrowest patch a contact may use, m, besides the room every contact needs (twice
+    /// `edge_margin + boundary_overshoot`). 0: only that room; the paper's fingertip rule is
+    /// its diameter, 0.016 (`config/paper.yaml`).
+    pub min_feature_width: f64,
     /// Largest angle between a feature's normal and the horizontal, rad: fingertips move in the
     /// (horizontal) aperture plane.
     pub max_normal_tilt: f64,
@@ -51,6 +55,9 @@ pub struct PlannerParams {
     pub min_contact_points: usize,
     /// Radius around a contact in which its patch's points back it, m.
     pub contact_footprint: f64,
+    /// Largest angle between a contact's normal and the plane through those points, rad: a
+    /// surface fitted over a free-form region can be wrong at the contact where the data is not.
+    pub max_normal_error: f64,
     /// Fitted thumb positions tried, best first, when a better one's grasp collides.
     pub fit_candidates: usize,
     /// Check every grasp against the range data (approach, closure, final posture, contacts
@@ -85,8 +92,10 @@ impl Default for PlannerParams {
         PlannerParams {
             sampling_resolution: 0.001,
             useful_decrease: 1e-6,
-            // A fingertip of 8 mm radius needs about 16 × 16 mm.
-            min_feature_area: 2.5e-4,
+            // About 7 × 7 mm: room for a contact with its 3 mm margin all round (the paper's
+            // 16 × 16 mm, a fingertip's area, is in config/paper.yaml).
+            min_feature_area: 5e-5,
+            min_feature_width: 0.0,
             max_normal_tilt: 30f64.to_radians(),
             max_opposition_angle: 75f64.to_radians(),
             max_friction_coefficient: 1.0,
@@ -100,11 +109,12 @@ impl Default for PlannerParams {
             boundary_overshoot: 0.00125,
             min_contact_points: 3,
             contact_footprint: 0.004,
+            max_normal_error: 2.5f64.to_radians(),
             fit_candidates: 8,
             collision_checks: true,
             accessible_abduction: true,
-            side_approaches: 0,
-            axis_tilts: 0,
+            side_approaches: 4,
+            axis_tilts: 1,
             approach_axis: [0.0, 0.0, -1.0],
             approach_cone: std::f64::consts::PI,
             side_weight: 1.0,
@@ -223,6 +233,18 @@ impl PlannerParams {
                 "must lie in [0, limit] m (1 m for approach_distance, 5 cm otherwise)",
             )?;
         }
+        check(
+            "min_feature_width",
+            p.min_feature_width,
+            p.min_feature_width.is_finite() && (0.0..=0.2).contains(&p.min_feature_width),
+            "must lie in [0, 0.2] m",
+        )?;
+        check(
+            "max_normal_error",
+            p.max_normal_error,
+            p.max_normal_error > 0.0 && p.max_normal_error <= std::f64::consts::FRAC_PI_2,
+            "must lie in (0, π/2] rad",
+        )?;
         check(
             "min_contact_points",
             p.min_contact_points as f64,

@@ -363,6 +363,31 @@ pub fn segment_distance<const D: usize>(
     (p - (a + ab * t)).norm()
 }
 
+/// The least-squares plane through points: its unit normal (either sense) and the normal's
+/// standard error, rad, from the points' scatter off the plane (σ² = λ₀/n) against their
+/// narrower spread in it (λ₁/n): σ/(spread·√n). `None` for fewer than four points or points
+/// along a line.
+pub fn plane_normal(points: &[P3]) -> Option<(V3, f64)> {
+    if points.len() < 4 {
+        return None;
+    }
+    let c = points.iter().fold(V3::zeros(), |s, p| s + p.coords) / points.len() as f64;
+    let m = points.iter().fold(nalgebra::Matrix3::zeros(), |m, p| {
+        let d = p.coords - c;
+        m + d * d.transpose()
+    });
+    let e = nalgebra::SymmetricEigen::new(m);
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
+    let [l0, l1, l2] = order.map(|i| e.eigenvalues[i].max(0.0));
+    // A line of points has two small eigenvalues: no plane.
+    if l1 <= 1e-3 * l2 {
+        return None;
+    }
+    let error = (l0 / l1).sqrt() / (points.len() as f64).sqrt();
+    Some((e.eigenvectors.column(order[0]).normalize(), error))
+}
+
 /// The horizontal part of a vector, normalised; `None` when it is (nearly) vertical.
 pub fn horizontal_direction(v: &V3) -> Option<V3> {
     let h = V3::new(v.x, v.y, 0.0);

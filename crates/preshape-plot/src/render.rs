@@ -286,9 +286,15 @@ mod tests {
     fn cuboid_grasp() -> (Vec<SurfacePatch>, PlannedGrasp) {
         let mut p = Solid::cuboid(0.06, 0.04, 0.08).patches(1).unwrap();
         p.push(table_patch(100, 0.3));
+        // The best top-down grasp (the test draws the approach as top-down).
         let cfg = preshape_core::PlannerConfig::default();
         let plan = preshape_core::planning::planner::plan(&p, &cfg.hand, &cfg.planner).unwrap();
-        (p, plan.grasps[0].clone())
+        let g = plan
+            .grasps
+            .iter()
+            .find(|g| !g.id.contains("-side") && !g.id.contains("-tilt"))
+            .unwrap();
+        (p, g.clone())
     }
 
     fn bbox(poly_line: &str) -> (f64, f64) {

@@ -382,6 +382,7 @@ mod tests {
         let lying = cylinder(P3::new(0.0, 0.0, r), axis, r, V3::z());
         let mut params = PlannerParams {
             axis_tilts: 2,
+            side_approaches: 0,
             ..Default::default()
         };
         let a = approaches(std::slice::from_ref(&lying), &params);

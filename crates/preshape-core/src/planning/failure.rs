@@ -146,6 +146,18 @@ pub enum Failure {
         /// `contact_footprint`, m.
         footprint: f64,
     },
+    /// A contact whose normal disagrees with the measured points around it.
+    #[error("{digit}'s contact normal on patch {patch} is {:.1}° from the plane of the measured points around it, beyond max_normal_error = {:.1}° and what the data's noise allows", .angle.to_degrees(), .max.to_degrees())]
+    NormalOffData {
+        /// The digit.
+        digit: Digit,
+        /// Its patch.
+        patch: u32,
+        /// Angle between the contact's normal and the measured points' plane normal, rad.
+        angle: f64,
+        /// `max_normal_error`, rad.
+        max: f64,
+    },
     /// A contact posture that breaks the hand's rules.
     #[error("hand posture: {0}")]
     Posture(#[from] HandError),
@@ -162,6 +174,7 @@ impl Failure {
                 | Failure::PalmBelowSupport { .. }
                 | Failure::NearEdge { .. }
                 | Failure::NoDataAtContact { .. }
+                | Failure::NormalOffData { .. }
         )
     }
 

@@ -24,11 +24,12 @@ pub enum FeatureVerdict {
         /// `min_feature_area`, m².
         min: f64,
     },
-    /// Narrower than a fingertip in some direction of its plane.
+    /// Too narrow, in some direction of its plane, to hold a contact with its edge margin on
+    /// both sides.
     TooNarrow {
         /// Its narrowest width, m.
         width: f64,
-        /// The fingertip's diameter, m.
+        /// Twice `edge_margin + boundary_overshoot`, or `min_feature_width` if wider, m.
         min: f64,
     },
     /// Normal more than `max` from horizontal (e.g. the top face); for a curved patch, every
@@ -77,9 +78,10 @@ impl std::fmt::Display for FeatureVerdict {
                     "too small for a fingertip ({area:.2e} m² < {min:.2e} m²)"
                 )
             }
-            FeatureVerdict::TooNarrow { width, min } => {
-                write!(f, "too narrow for a fingertip ({width:.4} m < {min:.4} m)")
-            }
+            FeatureVerdict::TooNarrow { width, min } => write!(
+                f,
+                "too narrow for a contact with its edge margin on both sides, or min_feature_width ({width:.4} m < {min:.4} m)"
+            ),
             FeatureVerdict::TooSteep { tilt, max } => write!(
                 f,
                 "normal {:.1}° from horizontal (> {:.1}°): not reachable in the aperture plane",
@@ -166,8 +168,11 @@ pub fn classify(p: &SurfacePatch, hand: &HandModel, params: &PlannerParams) -> F
             min: params.min_feature_area,
         };
     }
+    // A sphere meets a face at a point: the face needs room for that point with the edge
+    // margin all round. Whether the fingertip clears the neighbouring faces is the collision
+    // checks' question, not a width's.
     let width = narrowest_width(p);
-    let min_width = 2.0 * hand.fingertip_radius;
+    let min_width = (2.0 * params.contact_margin()).max(params.min_feature_width);
     if width < min_width {
         return FeatureVerdict::TooNarrow {
             width,

@@ -423,6 +423,8 @@ fn valid(
                 footprint: p.contact_footprint,
             });
         }
+        let near = obs.points_near(&c.point, p.contact_footprint, None);
+        normal_backed_by_data(c, &near, p.max_normal_error)?;
     }
     palm_above_support(at, wrist)?;
     // The cheapest checks, which most invalid grasps fail, first: the final posture, the
@@ -433,6 +435,27 @@ fn valid(
     approach_clear(at, obs, wrist)?;
     for c in contacts {
         closure_clear(at, obs, wrist, c)?;
+    }
+    Ok(())
+}
+
+/// The contact's normal (its patch's surface there) agrees with the plane through the measured
+/// points around it (of any patch: the surface the fingertip meets), to `max` plus two standard
+/// errors of that plane's normal, at most half `max` more: where a plane or quadric was fitted over
+/// a free-form surface, its normal can be wrong where the data is not, and μ with it. Noisy
+/// data (a depth camera at a grazing angle) widens the test by what it cannot tell apart.
+fn normal_backed_by_data(c: &DigitContact, near: &[P3], max: f64) -> Result<(), Failure> {
+    let Some((measured, error)) = crate::geometry::plane_normal(near) else {
+        return Ok(());
+    };
+    let angle = measured.dot(&c.normal).abs().clamp(0.0, 1.0).acos();
+    if angle > max + (2.0 * error).min(max / 2.0) {
+        return Err(Failure::NormalOffData {
+            digit: c.digit,
+            patch: c.patch,
+            angle,
+            max,
+        });
     }
     Ok(())
 }

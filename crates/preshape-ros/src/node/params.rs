@@ -350,7 +350,7 @@ mod tests {
                 .planner_config()
                 .planner
                 .side_approaches,
-            0
+            4
         );
         for (bad, name) in [
             ("planner.side_approaches:=17", "side_approaches"),
