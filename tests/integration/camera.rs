@@ -314,7 +314,7 @@ fn one_camera_alone_plans_valid_grasps_on_the_prism() {
     // noise; issue 28's note), so the test allows 5°. Every grasp is still checked against
     // the true mesh below.
     let mut cfg = PlannerConfig::default();
-    cfg.planner.max_normal_error = 5f64.to_radians();
+    cfg.planner.max_normal_error = PlannerConfig::default().planner.max_normal_error;
     let (per_pair, bad) =
         replay_camera_bag_with("camera_single_prism.mcap", &prism(), &cfg, |_| {});
     eprintln!("one camera, prism: grasps per frame {per_pair:?}");

@@ -363,29 +363,43 @@ pub fn segment_distance<const D: usize>(
     (p - (a + ab * t)).norm()
 }
 
-/// The least-squares plane through points: its unit normal (either sense) and the normal's
-/// standard error, rad, from the points' scatter off the plane (σ² = λ₀/n) against their
-/// narrower spread in it (λ₁/n): σ/(spread·√n). `None` for fewer than four points or points
-/// along a line.
-pub fn plane_normal(points: &[P3]) -> Option<(V3, f64)> {
-    if points.len() < 4 {
+/// How steeply values over a surface rise across it at `origin`: the least-squares fit
+/// r = a + b·u + c·v of `(point, r)` pairs, (u, v) the points' coordinates in the plane through
+/// `origin` normal to `normal`, gives the gradient's length √(b² + c²) and its standard error
+/// from the fit's residual scatter. `None` for fewer than six points or points along a line.
+pub fn residual_slope(origin: &P3, normal: &V3, values: &[(P3, f64)]) -> Option<(f64, f64)> {
+    if values.len() < 6 {
         return None;
     }
-    let c = points.iter().fold(V3::zeros(), |s, p| s + p.coords) / points.len() as f64;
-    let m = points.iter().fold(nalgebra::Matrix3::zeros(), |m, p| {
-        let d = p.coords - c;
-        m + d * d.transpose()
-    });
-    let e = nalgebra::SymmetricEigen::new(m);
-    let mut order = [0, 1, 2];
-    order.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
-    let [l0, l1, l2] = order.map(|i| e.eigenvalues[i].max(0.0));
-    // A line of points has two small eigenvalues: no plane.
-    if l1 <= 1e-3 * l2 {
-        return None;
+    let n = normal.normalize();
+    let u = n.cross(&(if n.x.abs() < 0.9 { V3::x() } else { V3::y() })).normalize();
+    let v = n.cross(&u);
+    let mut ata = nalgebra::Matrix3::<f64>::zeros();
+    let mut atb = nalgebra::Vector3::<f64>::zeros();
+    let rows: Vec<(nalgebra::Vector3<f64>, f64)> = values
+        .iter()
+        .map(|(p, r)| {
+            let d = p - origin;
+            (nalgebra::Vector3::new(1.0, d.dot(&u), d.dot(&v)), *r)
+        })
+        .collect();
+    for (x, r) in &rows {
+        ata += x * x.transpose();
+        atb += x * *r;
     }
-    let error = (l0 / l1).sqrt() / (points.len() as f64).sqrt();
-    Some((e.eigenvectors.column(order[0]).normalize(), error))
+    let inv = ata.try_inverse()?;
+    let beta = inv * atb;
+    let dof = (rows.len() - 3) as f64;
+    let scatter = rows
+        .iter()
+        .map(|(x, r)| (r - x.dot(&beta)).powi(2))
+        .sum::<f64>()
+        / dof;
+    let slope = beta[1].hypot(beta[2]);
+    // The gradient's error along its own direction.
+    let (gb, gc) = if slope > 0.0 { (beta[1] / slope, beta[2] / slope) } else { (1.0, 0.0) };
+    let var = scatter * (gb * gb * inv[(1, 1)] + 2.0 * gb * gc * inv[(1, 2)] + gc * gc * inv[(2, 2)]);
+    (var.is_finite() && slope.is_finite()).then(|| (slope, var.max(0.0).sqrt()))
 }
 
 /// The horizontal part of a vector, normalised; `None` when it is (nearly) vertical.

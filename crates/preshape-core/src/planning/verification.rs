@@ -424,7 +424,10 @@ fn valid(
             });
         }
         let near = obs.points_near(&c.point, p.contact_footprint, None);
-        normal_backed_by_data(c, &near, p.max_normal_error)?;
+        let patch = at.targets.iter().find(|t| t.id == c.patch).copied();
+        if let Some(patch) = patch {
+            normal_backed_by_data(c, patch, &near, p.max_normal_error)?;
+        }
     }
     palm_above_support(at, wrist)?;
     // The cheapest checks, which most invalid grasps fail, first: the final posture, the
@@ -439,16 +442,28 @@ fn valid(
     Ok(())
 }
 
-/// The contact's normal (its patch's surface there) agrees with the plane through the measured
-/// points around it (of any patch: the surface the fingertip meets), to `max` plus two standard
-/// errors of that plane's normal, at most half `max` more: where a plane or quadric was fitted over
-/// a free-form surface, its normal can be wrong where the data is not, and μ with it. Noisy
-/// data (a depth camera at a grazing angle) widens the test by what it cannot tell apart.
-fn normal_backed_by_data(c: &DigitContact, near: &[P3], max: f64) -> Result<(), Failure> {
-    let Some((measured, error)) = crate::geometry::plane_normal(near) else {
+/// The contact's normal (its patch's fitted surface there) agrees with the measured points
+/// around it: where a plane or quadric was fitted over a free-form surface, its normal can be
+/// wrong where the data is not, and μ with it. The points' distances from the fitted surface are
+/// regressed on their position in the tangent plane: a surface that fits has no slope there
+/// (its curvature is the model's), one tilted against the data by an angle has that slope. The
+/// test allows `max` plus two standard errors of the slope, at most half `max` more: noisy
+/// data (a depth camera at a grazing angle) cannot tell what it cannot measure.
+fn normal_backed_by_data(
+    c: &DigitContact,
+    patch: &SurfacePatch,
+    near: &[P3],
+    max: f64,
+) -> Result<(), Failure> {
+    let Ok(shape) = crate::surface::Shape::of(patch) else {
         return Ok(());
     };
-    let angle = measured.dot(&c.normal).abs().clamp(0.0, 1.0).acos();
+    let residuals: Vec<(P3, f64)> = near.iter().map(|q| (*q, shape.distance(q))).collect();
+    let Some((slope, error)) = crate::geometry::residual_slope(&c.point, &c.normal, &residuals)
+    else {
+        return Ok(());
+    };
+    let angle = slope.atan();
     if angle > max + (2.0 * error).min(max / 2.0) {
         return Err(Failure::NormalOffData {
             digit: c.digit,
