@@ -54,4 +54,5 @@
       point: [0.0, 0.0, 0.0]        # m, planning frame: what nearest measures from
       separation: 0.03              # m, objects further apart are always told apart
       min_height: 0.006             # m, points lower above the support belong to it
+      max_hidden_width: 0.12        # m, two sides back to back with nothing seen between them this close are one object
       hidden_faces: false           # true: a box-like object gets the sides no view saw (one camera on a box)

@@ -44,3 +44,4 @@ objects:
   point: [0.0, 0.0, 0.0]                # planning frame (m), for nearest
   separation: 0.03                      # objects further apart are always told apart (m)
   min_height: 0.006                     # points lower above the support belong to it (m)
+  max_hidden_width: 0.12                # two sides back to back, nothing seen between, this close: one object (m)

@@ -889,6 +889,33 @@ struct Row {
 
 fn run(c: &Case, cfg: &PlannerConfig) -> Row {
     let plan = plan_case(c, cfg);
+    if std::env::var_os("COVERAGE_DEBUG").is_some() && plan.grasps.is_empty() {
+        let v: Vec<String> = plan
+            .features
+            .iter()
+            .map(|(id, v)| format!("{id}: {v}"))
+            .collect();
+        let mut f: Vec<String> = plan
+            .attempts
+            .iter()
+            .filter_map(|a| a.result.as_ref().err())
+            .map(|e| format!("{}", e).chars().take(200).collect())
+            .collect();
+        f.sort();
+        f.dedup();
+        println!(
+            "DEBUG {} {:?}: {} objects {:?}\n  {}\n  failures: {}",
+            c.name,
+            c.sensors,
+            plan.objects.len(),
+            plan.objects
+                .iter()
+                .map(|o| (o.id, o.patches.clone()))
+                .collect::<Vec<_>>(),
+            v.join("\n  "),
+            f.join("\n    ")
+        );
+    }
     let t = truth(&c.scene);
     let mine: Vec<&PlannedGrasp> = plan
         .grasps

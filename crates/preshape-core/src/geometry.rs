@@ -372,7 +372,9 @@ pub fn residual_slope(origin: &P3, normal: &V3, values: &[(P3, f64)]) -> Option<
         return None;
     }
     let n = normal.normalize();
-    let u = n.cross(&(if n.x.abs() < 0.9 { V3::x() } else { V3::y() })).normalize();
+    let u = n
+        .cross(&(if n.x.abs() < 0.9 { V3::x() } else { V3::y() }))
+        .normalize();
     let v = n.cross(&u);
     let mut ata = nalgebra::Matrix3::<f64>::zeros();
     let mut atb = nalgebra::Vector3::<f64>::zeros();
@@ -397,8 +399,13 @@ pub fn residual_slope(origin: &P3, normal: &V3, values: &[(P3, f64)]) -> Option<
         / dof;
     let slope = beta[1].hypot(beta[2]);
     // The gradient's error along its own direction.
-    let (gb, gc) = if slope > 0.0 { (beta[1] / slope, beta[2] / slope) } else { (1.0, 0.0) };
-    let var = scatter * (gb * gb * inv[(1, 1)] + 2.0 * gb * gc * inv[(1, 2)] + gc * gc * inv[(2, 2)]);
+    let (gb, gc) = if slope > 0.0 {
+        (beta[1] / slope, beta[2] / slope)
+    } else {
+        (1.0, 0.0)
+    };
+    let var =
+        scatter * (gb * gb * inv[(1, 1)] + 2.0 * gb * gc * inv[(1, 2)] + gc * gc * inv[(2, 2)]);
     (var.is_finite() && slope.is_finite()).then(|| (slope, var.max(0.0).sqrt()))
 }
 

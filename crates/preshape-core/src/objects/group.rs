@@ -49,7 +49,15 @@ pub fn group(
         &component_of_cell,
         components,
     );
-    let patches_of = patches_by_component(&votes, components);
+    let mut patches_of = patches_by_component(&votes, components);
+    let mut component_points = component_points;
+    super::back_to_back::merge(
+        &mut component_points,
+        &mut patches_of,
+        points,
+        patches,
+        params.max_hidden_width,
+    );
     let mut objects: Vec<SceneObject> = component_points
         .iter()
         .zip(patches_of)

@@ -9,6 +9,7 @@
 //! cells costs a small fraction of the segmentation; a clustering crate (DBSCAN and its kin)
 //! would search every point's neighbourhood instead.
 
+mod back_to_back;
 mod group;
 mod hidden;
 mod params;

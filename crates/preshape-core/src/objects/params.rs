@@ -31,6 +31,9 @@ pub struct ObjectParams {
     /// Give a box-like object the sides no view saw (`hidden.rs`): off by default, since a
     /// grasp on them rests on the box hypothesis, not on measurement.
     pub hidden_faces: bool,
+    /// Two sides facing away from each other with nothing measured between them, at most this
+    /// far apart, are one object whose top no view saw (`back_to_back.rs`), m; 0: never.
+    pub max_hidden_width: f64,
 }
 
 impl Default for ObjectParams {
@@ -41,6 +44,7 @@ impl Default for ObjectParams {
             separation: 0.030,
             min_height: 0.006,
             hidden_faces: false,
+            max_hidden_width: 0.12,
         }
     }
 }
@@ -62,6 +66,13 @@ impl ObjectParams {
         }
         if !(self.min_height.is_finite() && (0.0..=0.5).contains(&self.min_height)) {
             return bad("min_height", self.min_height, "must be 0 to 0.5 m");
+        }
+        if !(self.max_hidden_width.is_finite() && (0.0..=1.0).contains(&self.max_hidden_width)) {
+            return bad(
+                "max_hidden_width",
+                self.max_hidden_width,
+                "must be 0 to 1 m",
+            );
         }
         if let Some(v) = self.point.iter().find(|v| !v.is_finite()) {
             return bad("point", *v, "must be finite");
