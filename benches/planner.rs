@@ -145,6 +145,16 @@ fn bench(c: &mut Criterion) {
                 preshape_core::plan_among(&patches, Some(&o), &cfg.hand, &cfg.planner).unwrap()
             })
         });
+        // The same stage planned top-down only (the aperture planes before issue 28's
+        // defaults), in the same run: the side approaches' and axis tilts' cost.
+        let mut top_down = cfg.planner;
+        (top_down.side_approaches, top_down.axis_tilts) = (0, 0);
+        c.bench_function(&format!("{label}: planning stage, top-down only"), |b| {
+            b.iter(|| {
+                let o = preshape_core::obstacles_of(black_box(&views), &segs);
+                preshape_core::plan_among(&patches, Some(&o), &cfg.hand, &top_down).unwrap()
+            })
+        });
         if name == "polyhedron" {
             let mut paper = cfg.planner;
             paper.accessible_abduction = false;
