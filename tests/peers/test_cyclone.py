@@ -30,11 +30,12 @@ def test_cyclone_peer_gets_the_nodes_grasp_plan(tmp_path):
     out = subprocess.run(["unshare", "-n", "sh", "-c", script], capture_output=True, text=True, env=env, timeout=180)
     assert out.returncode == 0, out.stderr + log.read_text()
     plan = json.loads(out.stdout.strip().splitlines()[-1])
-    # The cuboid: 4 opposed pairs of side faces, no 3-feature set, both strategies on each.
+    # The cuboid: 4 opposed pairs of side faces, no 3-feature set, both strategies on each,
+    # from above and from the four side approaches.
     assert plan["frame"] == "world"
     assert (plan["two"], plan["three"]) == (4, 0)
-    assert len(plan["grasps"]) == 8
-    assert sorted(g["strategy"] for g in plan["grasps"]) == [1] * 4 + [2] * 4
+    assert len(plan["grasps"]) == 24
+    assert sorted(g["strategy"] for g in plan["grasps"]) == [1] * 12 + [2] * 12
     for g in plan["grasps"]:
         assert g["mu"] < 1e-3
         assert min(abs(g["aperture"] - 0.066), abs(g["aperture"] - 0.086)) < 0.002

@@ -79,7 +79,7 @@ def test_a_tf_flood_neither_grows_the_node_nor_blinds_it_for_long(tmp_path):
     peer = f"{sys.executable} {ROOT / 'tests/peers/tf_flood_peer.py'} {ROOT / 'bags/cuboid.mcap'}"
     run, text = in_namespace(tmp_path, f"{peer} $N 20000 11")
     assert max(run["rss_kib"] + [run["rss_after_kib"]]) < MAX_RSS_KIB, run
-    assert run["plan_grasps"] == 8, (run, text[-3000:])
+    assert run["plan_grasps"] == 24, (run, text[-3000:])
     refusals = [l for l in text.splitlines() if l.startswith("[preshape] /tf:")]
     assert 0 < len(refusals) <= 110, len(refusals)
 

@@ -101,11 +101,12 @@ def test_moveit_planning_service_and_action(tmp_path, mode, mapping):
     else:
         assert out["plans_before_request"] == 3
     plan = out["plan"]
-    # The service: the latest pair's grasps, the cuboid's 8, as GraspPlan and GraspList list them.
+    # The service: the latest pair's grasps, the cuboid's 24 (8 top-down, 16 from the sides), as
+    # GraspPlan and GraspList list them.
     s = out["service"]
     assert s["code"] == SUCCESS, s["message"]
     assert [g["id"] for g in s["grasps"]] == plan["ids"] == out["list_ids"]
-    assert len(s["grasps"]) == 8
+    assert len(s["grasps"]) == 24
     check_grasps(s["grasps"], plan, "object_1")
     inv = out["invalid"]
     assert inv["code"] == INVALID_OBJECT_NAME and inv["grasps"] == 0 and "nope" in inv["message"]
@@ -145,7 +146,7 @@ def test_moveit_planning_service_and_action(tmp_path, mode, mapping):
     assert gb["accepted"] and gb["status"] == ABORTED and gb["grasps"] == []
     assert "goal refused: its object's point_cluster: no transform from nowhere to world" in log
     assert "a goal's cloud not planned: view 0" in log and "data holds 100 bytes" in log
-    assert out["service_after"] == {"code": SUCCESS, "grasps": 8}
+    assert out["service_after"] == {"code": SUCCESS, "grasps": 24}
     # A burst of ten goals with clouds (within the services' DDS history of 10): every one
     # answered, at least the queue's four accepted, any beyond refused with the reason logged,
     # and every accepted one ended with a result.

@@ -52,9 +52,9 @@ def test_only_authenticated_peers_reach_the_node(tmp_path):
     assert (tmp_path / "plain.rc").read_text().strip() == "1"
     assert "no message on /preshape/grasp_plan" in (tmp_path / "plain.txt").read_text()
     assert "plan" not in before.read_text().split("action /preshape/grasp_planning", 1)[1], before.read_text()
-    # With credentials: the cuboid's plan, 8 grasps.
+    # With credentials: the cuboid's plan, 24 grasps.
     plan = (tmp_path / "secure.txt").read_text()
     assert "frame_id: world" in plan, plan[-2000:]
     grasps = plan.split("\ngrasps:\n", 1)[1].split("\ntimings:", 1)[0]
-    assert len(re.findall(r"^- id: P[12]-", grasps, re.M)) == 8, plan[-3000:]
-    assert re.search(r"plan \d+ of \d+ pairs: 8 grasps", text), text
+    assert len(re.findall(r"^- id: P[12]-", grasps, re.M)) == 24, plan[-3000:]
+    assert re.search(r"plan \d+ of \d+ pairs: 24 grasps", text), text
