@@ -266,6 +266,50 @@ fn figure_3_prism_fingers_abduct_to_meet_the_faces_normally() {
     assert_grasps_valid(plan, &scene, 1.5 * MM);
 }
 
+/// Figures 2 and 3 under `config/paper.yaml` itself (the tests above run them with the
+/// validity checks): the same sets, both strategies on each, P1 at the fingertips and P2
+/// lateral, the prism's fingers abducted 60° to meet its faces, no friction needed.
+#[test]
+fn figures_2_and_3_under_the_papers_configuration() {
+    let cuboid = Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
+    let plan = pipeline_with(&cuboid, &[225.0, 45.0], &paper_config()).grasp_plan;
+    assert_eq!((plan.two_feature_sets, plan.three_feature_sets), (4, 0));
+    for s in [1u8, 2] {
+        let of: Vec<_> = plan.grasps.iter().filter(|g| g.strategy == s).collect();
+        assert_eq!(of.len(), 4, "{:?}", plan.attempts);
+        assert!(of.iter().all(|g| g.contacts.iter().all(|c| c.kind == s)));
+    }
+    let prism = Scene::from_solid(
+        &Solid::triangular_prism(0.060, 0.050),
+        &Isometry3::identity(),
+    );
+    let plan = pipeline_with(&prism, &[225.0, 45.0], &paper_config()).grasp_plan;
+    assert_eq!(plan.three_feature_sets, 3);
+    let three: Vec<_> = plan
+        .grasps
+        .iter()
+        .filter(|g| {
+            g.contacts
+                .iter()
+                .map(|c| c.patch)
+                .collect::<BTreeSet<_>>()
+                .len()
+                == 3
+        })
+        .collect();
+    for s in [1, 2] {
+        assert_eq!(three.iter().filter(|g| g.strategy == s).count(), 3);
+    }
+    for g in &three {
+        assert!(
+            (g.abduction - 60f64.to_radians()).abs() < 1.5f64.to_radians(),
+            "{}",
+            g.id
+        );
+        assert!(g.min_friction_coefficient < 0.03, "{}", g.id);
+    }
+}
+
 #[test]
 fn figure_4_polyhedron_sets_graspability_and_p2_trajectories_missing() {
     let scene = Scene::from_solid(&Solid::six_plane_polyhedron(), &Isometry3::identity());
