@@ -1021,6 +1021,6 @@ fn the_defaults_grasp_more_graspable_objects_and_every_grasp_is_valid() {
     assert!(rows.len() >= 40);
     assert!(invalid.is_empty(), "{invalid:#?}");
     assert!(invalid_before.is_empty(), "{invalid_before:#?}");
-    assert!(covered >= 44, "{covered} of {graspable}");
+    assert!(covered >= 46, "{covered} of {graspable}");
     assert!(covered > covered_before);
 }
