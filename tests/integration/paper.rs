@@ -218,21 +218,7 @@ fn figure_3_prism_fingers_abduct_to_meet_the_faces_normally() {
     let out = pipeline(&scene, &[225.0, 45.0]);
     let plan = &out.grasp_plan;
     assert_eq!(plan.three_feature_sets, 3);
-    let three: Vec<_> = plan
-        .grasps
-        .iter()
-        .filter(|g| {
-            g.contacts
-                .iter()
-                .map(|c| c.patch)
-                .collect::<BTreeSet<_>>()
-                .len()
-                == 3
-        })
-        .collect();
-    for s in [1, 2] {
-        assert_eq!(three.iter().filter(|g| g.strategy == s).count(), 3);
-    }
+    let three = three_feature_grasps(plan, 3);
     for g in &three {
         // The faces' normals are 120° apart: each finger abducts 60° to face its face squarely.
         assert!(
@@ -266,6 +252,27 @@ fn figure_3_prism_fingers_abduct_to_meet_the_faces_normally() {
     assert_grasps_valid(plan, &scene, 1.5 * MM);
 }
 
+/// The grasps whose contacts lie on three features, after checking that each strategy has
+/// `each` of them.
+fn three_feature_grasps(plan: &GraspPlan, each: usize) -> Vec<&GraspMsg> {
+    let three: Vec<_> = plan
+        .grasps
+        .iter()
+        .filter(|g| {
+            g.contacts
+                .iter()
+                .map(|c| c.patch)
+                .collect::<BTreeSet<_>>()
+                .len()
+                == 3
+        })
+        .collect();
+    for s in [1, 2] {
+        assert_eq!(three.iter().filter(|g| g.strategy == s).count(), each);
+    }
+    three
+}
+
 /// Figures 2 and 3 under `config/paper.yaml` itself (the tests above run them with the
 /// validity checks): the same sets, both strategies on each, P1 at the fingertips and P2
 /// lateral, the prism's fingers abducted 60° to meet its faces, no friction needed.
@@ -285,21 +292,7 @@ fn figures_2_and_3_under_the_papers_configuration() {
     );
     let plan = pipeline_with(&prism, &[225.0, 45.0], &paper_config()).grasp_plan;
     assert_eq!(plan.three_feature_sets, 3);
-    let three: Vec<_> = plan
-        .grasps
-        .iter()
-        .filter(|g| {
-            g.contacts
-                .iter()
-                .map(|c| c.patch)
-                .collect::<BTreeSet<_>>()
-                .len()
-                == 3
-        })
-        .collect();
-    for s in [1, 2] {
-        assert_eq!(three.iter().filter(|g| g.strategy == s).count(), 3);
-    }
+    let three = three_feature_grasps(&plan, 3);
     for g in &three {
         assert!(
             (g.abduction - 60f64.to_radians()).abs() < 1.5f64.to_radians(),
