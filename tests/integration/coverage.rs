@@ -14,8 +14,8 @@ use crate::validity::{collision_violations, surface_samples};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use preshape_core::geometry::{P2, P3, V2, V3};
 use preshape_core::planning::quality::PlanarContact;
-use preshape_core::{objects, obstacle_points, plan_objects, Obstacles, Plan, PlannedGrasp};
-use preshape_core::{segment_views, PlannerConfig, SegmentationParams, ViewInput};
+use preshape_core::{plan_views, Plan, PlannedGrasp};
+use preshape_core::{PlannerConfig, SegmentationParams, ViewInput};
 use preshape_sim::{
     capture, default_camera_views, default_views, load_obj, scan_views, CameraConfig, Mesh,
     RangeScan, Scene, Solid, StriperConfig, FIRST_OBJECT_LABEL,
@@ -586,26 +586,9 @@ fn scans(c: &Case) -> Vec<RangeScan> {
 fn plan_case(c: &Case, cfg: &PlannerConfig) -> Plan {
     let scans = scans(c);
     let views: Vec<ViewInput> = scans.iter().map(|s| s.view_input()).collect();
-    let segs = segment_views(&views, &SegmentationParams::default()).unwrap();
-    let mut patches: Vec<_> = segs
-        .iter()
-        .flat_map(|s| s.patches.iter().cloned())
-        .collect();
-    let measured = obstacle_points(&views, &segs);
-    let found = objects::find(&measured, &mut patches, &cfg.objects);
-    let obstacles = Obstacles::new(measured);
-    if patches.is_empty() {
-        return Plan::default();
-    }
-    plan_objects(
-        &patches,
-        &found,
-        Some(&obstacles),
-        &cfg.hand,
-        &cfg.planner,
-        &cfg.objects,
-    )
-    .unwrap()
+    plan_views(&views, &SegmentationParams::default(), cfg)
+        .unwrap()
+        .plan
 }
 
 /// The true mesh's triangles with their labels, its creases (edges whose faces meet at more

@@ -375,6 +375,7 @@ fn layers(crate_name: &str) -> &'static [&'static str] {
             "config",
             "planning",
             "obstacles",
+            "pipeline",
         ],
         "preshape-ros" => &["wire", "bag", "session", "node", "tools"],
         _ => &[],

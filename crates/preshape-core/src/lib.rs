@@ -7,7 +7,8 @@
 //!   boundary); [`objects`]: the patches above the support split into objects;
 //! - [`planning`]: features → candidate sets → preshape → fitting → verification → quality,
 //!   entered through [`plan`], [`plan_among`] and [`reclose`]; each stage is a module of its own;
-//! - [`obstacles_of`]: what the views measured, as the obstacles [`plan_among`] checks.
+//! - [`obstacles_of`]: what the views measured, as the obstacles [`plan_among`] checks;
+//! - [`plan_views`]: all of it on a set of views, as the node runs it on each pair.
 //!
 //! This crate is pure: no DDS, no files, no async runtime, no drawing. The simulators are
 //! `preshape-sim`'s, the ROS 2 node `preshape-ros`'s.
@@ -15,13 +16,12 @@
 //! Units are SI throughout; the planning frame has z up (DESIGN.md §1).
 //!
 //! ```no_run
-//! use preshape_core::{plan, segment_views, PlannerConfig, SegmentationParams, ViewInput};
+//! use preshape_core::{plan_views, PlannerConfig, SegmentationParams, ViewInput};
 //! # fn views() -> Vec<ViewInput<'static>> { vec![] }
 //! let views: Vec<ViewInput> = views(); // organized or unorganized points, sensor pose
-//! let segs = segment_views(&views, &SegmentationParams::default())?;
-//! let patches: Vec<_> = segs.into_iter().flat_map(|s| s.patches).collect();
 //! let cfg = PlannerConfig::default();
-//! let best = plan(&patches, &cfg.hand, &cfg.planner)?.grasps.into_iter().next();
+//! let out = plan_views(&views, &SegmentationParams::default(), &cfg)?;
+//! let best = out.plan.grasps.into_iter().next();
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![warn(missing_docs)]
@@ -33,6 +33,7 @@ pub mod hand;
 pub mod objects;
 mod obstacles;
 pub mod param;
+mod pipeline;
 pub mod planning;
 pub mod segmentation;
 pub mod surface;
@@ -42,6 +43,7 @@ pub use error::Error;
 pub use hand::{Digit, HandModel, Strategy};
 pub use obstacles::{obstacle_points, obstacles_of};
 pub use param::ParamError;
+pub use pipeline::{plan_views, ViewsPlan};
 pub use planning::checked::Checked;
 pub use planning::collision::Obstacles;
 pub use planning::failure::Failure;
