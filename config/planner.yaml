@@ -33,7 +33,7 @@ planner:
   boundary_overshoot: 0.00125           # ... which segmented boundaries overshoot by up to this (m)
   min_contact_points: 3                 # measured points of its patch a contact needs ...
   contact_footprint: 0.004              # ... within this radius (m)
-  max_normal_error: 0.04363323129985824 # 2.5 deg: contact normal vs the plane of those points
+  max_normal_error: 0.04363323129985824 # 2.5 deg: a contact's fitted surface tilted against the points there
   fit_candidates: 8                     # thumb positions tried, best first, when a grasp collides
   collision_checks: true                # false, edge_margin and boundary_overshoot 0: the paper's
   side_approaches: 4                    # level approaches around each object besides top-down (0: the paper's)

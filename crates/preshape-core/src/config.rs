@@ -55,8 +55,9 @@ pub struct PlannerParams {
     pub min_contact_points: usize,
     /// Radius around a contact in which its patch's points back it, m.
     pub contact_footprint: f64,
-    /// Largest angle between a contact's normal and the plane through those points, rad: a
-    /// surface fitted over a free-form region can be wrong at the contact where the data is not.
+    /// Largest tilt of a contact's fitted surface against the measured points within
+    /// `contact_footprint`, rad (beyond what their noise allows): a surface fitted over a
+    /// free-form region can be wrong at the contact where the data is not.
     pub max_normal_error: f64,
     /// Fitted thumb positions tried, best first, when a better one's grasp collides.
     pub fit_candidates: usize,

@@ -32,9 +32,9 @@ pub(super) fn merge(
             if patches_of[a].is_empty() || patches_of[b].is_empty() {
                 continue;
             }
-            let joined = sides(&patches_of[a], &by_id).iter().any(|pa| {
-                sides(&patches_of[b], &by_id)
-                    .iter()
+            let (sa, sb) = (sides(&patches_of[a], &by_id), sides(&patches_of[b], &by_id));
+            let joined = sa.iter().any(|pa| {
+                sb.iter()
                     .any(|pb| back_to_back(pa, pb, max_width) && nothing_between(pa, pb, points))
             });
             if joined {

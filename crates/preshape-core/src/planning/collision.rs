@@ -233,11 +233,11 @@ impl Obstacles {
             .map(|(point, patch)| Hit { point, patch })
     }
 
-    /// The points within `r` of `p`, of patch `patch` only when one is given.
-    pub fn points_near(&self, p: &P3, r: f64, patch: Option<u32>) -> Vec<P3> {
+    /// The points within `r` of `p`, of every patch.
+    pub fn points_near(&self, p: &P3, r: f64) -> Vec<P3> {
         let pad = V3::repeat(r);
         self.in_envelope(p - pad, p + pad)
-            .filter(|(q, l)| patch.is_none_or(|k| *l == k) && (q - p).norm_squared() <= r * r)
+            .filter(|(q, _)| (q - p).norm_squared() <= r * r)
             .map(|(q, _)| q)
             .collect()
     }

@@ -147,13 +147,13 @@ pub enum Failure {
         footprint: f64,
     },
     /// A contact whose normal disagrees with the measured points around it.
-    #[error("{digit}'s contact normal on patch {patch} is {:.1}° from the plane of the measured points around it, beyond max_normal_error = {:.1}° and what the data's noise allows", .angle.to_degrees(), .max.to_degrees())]
+    #[error("{digit}'s contact normal on patch {patch} tilts {:.1}° against the measured points around it, beyond max_normal_error = {:.1}° and what the data's noise allows", .angle.to_degrees(), .max.to_degrees())]
     NormalOffData {
         /// The digit.
         digit: Digit,
         /// Its patch.
         patch: u32,
-        /// Angle between the contact's normal and the measured points' plane normal, rad.
+        /// The tilt of the fitted surface against the measured points there, rad.
         angle: f64,
         /// `max_normal_error`, rad.
         max: f64,

@@ -423,7 +423,7 @@ fn valid(
                 footprint: p.contact_footprint,
             });
         }
-        let near = obs.points_near(&c.point, p.contact_footprint, None);
+        let near = obs.points_near(&c.point, p.contact_footprint);
         let patch = at.targets.iter().find(|t| t.id == c.patch).copied();
         if let Some(patch) = patch {
             normal_backed_by_data(c, patch, &near, p.max_normal_error)?;
