@@ -212,6 +212,7 @@ fn bench(c: &mut Criterion) {
         }
     }
     curved(c, &cfg);
+    pieces(c, &cfg);
     let contacts = [
         PlanarContact {
             point: P2::new(-0.03, 0.0),
@@ -266,6 +267,44 @@ fn curved(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
                         plan_set_among(black_box(&set), s, &by_id, support.as_ref(), obs, checked)
                             .unwrap()
                     })
+                })
+            },
+        );
+    }
+}
+
+/// A small sphere (r 20 mm) scanned by the striper: its patches give no grasp, so the
+/// object is planned again on pieces of its measured surface. Segmentation is outside the
+/// timing; finding objects, the pieces and planning on them are inside.
+fn pieces(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
+    use preshape_sim::{default_views, scan_views, Scene, StriperConfig};
+    let scene = Scene::sphere(0.020, 64, nalgebra::Vector3::zeros());
+    let striper = StriperConfig {
+        noise: 0.0003,
+        ..Default::default()
+    };
+    let scans = scan_views(&scene, &default_views(), &striper);
+    let views: Vec<preshape_core::ViewInput> = scans.iter().map(|s| s.view_input()).collect();
+    let segs = preshape_core::segment_views(&views, &preshape_core::SegmentationParams::default())
+        .unwrap();
+    let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+    let measured = preshape_core::obstacle_points(&views, &segs);
+    let mut first = patches.clone();
+    let plan = preshape_core::plan_measured(&mut first, &measured, cfg).unwrap();
+    let pieces = first.iter().filter(|p| p.piece).count();
+    assert!(pieces > 0 && !plan.grasps.is_empty());
+    let mut paper = *cfg;
+    paper.objects.piece_radius = 0.0;
+    for (what, cfg) in [("defaults", cfg), ("no pieces", &paper)] {
+        c.bench_function(
+            &format!(
+                "pieces/sphere r20 ({pieces} pieces, {} grasps): plan_measured, {what}",
+                plan.grasps.len()
+            ),
+            |b| {
+                b.iter(|| {
+                    let mut p = patches.clone();
+                    preshape_core::plan_measured(&mut p, black_box(&measured), cfg).unwrap()
                 })
             },
         );

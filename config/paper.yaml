@@ -11,3 +11,5 @@ planner:
   boundary_overshoot: 0.0
   collision_checks: false
   accessible_abduction: false          # the abduction the finger features' normals ask for
+objects:
+  piece_radius: 0.0                     # plan on segmented patches only

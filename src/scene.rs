@@ -6,7 +6,7 @@ use clap::{Args, ValueEnum};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use preshape_core::geometry::P3;
 use preshape_core::segmentation::{segment_views, SegmentationParams, ViewInput};
-use preshape_core::{Obstacles, Plan, PlannerConfig, SurfacePatch};
+use preshape_core::{Plan, PlannerConfig, SurfacePatch};
 use preshape_sim::{camera_view_from, capture, CameraConfig};
 use preshape_sim::{scan, table_patch, view_from, RangeScan, Scene, Solid, StriperConfig};
 use std::path::PathBuf;
@@ -248,18 +248,7 @@ impl SceneArgs {
     ) -> Result<(String, Vec<SurfacePatch>, Plan)> {
         let (name, mut patches, measured) = self.patches(simulate)?;
         let plan = match measured {
-            Some(points) => {
-                let objects = preshape_core::objects::find(&points, &mut patches, &cfg.objects);
-                let obstacles = Obstacles::new(points);
-                preshape_core::plan_objects(
-                    &patches,
-                    &objects,
-                    Some(&obstacles),
-                    &cfg.hand,
-                    &cfg.planner,
-                    &cfg.objects,
-                )?
-            }
+            Some(points) => preshape_core::plan_measured(&mut patches, &points, cfg)?,
             None => preshape_core::plan(&patches, &cfg.hand, &cfg.planner)?,
         };
         Ok((name, patches, plan))

@@ -164,5 +164,6 @@ pub fn top_down() -> preshape_core::PlannerConfig {
     cfg.planner.axis_tilts = 0;
     cfg.planner.min_feature_area = 2.5e-4;
     cfg.planner.min_feature_width = 0.016;
+    cfg.objects.piece_radius = 0.0;
     cfg
 }

@@ -695,8 +695,9 @@ impl<'a> Near<'a> {
 /// The true outward normal at a contact: the mean of the faces within 4 mm (the contact's
 /// footprint) on the same smooth piece, turned the way the contact's is (some meshes wind their
 /// triangles inwards); and the contact normal's angle from it, degrees, or from any facet within
-/// 2 mm, whichever is less (on a faceted curve the soft fingertip may rest on either facet: the
-/// toy cylinder's turn by 11°).
+/// 2 mm, or from between two such facets that meet convexly, whichever is less (on a faceted
+/// curve the fingertip may rest on either facet or on the edge between them: the toy
+/// cylinder's facets turn by 11°, the torus's by 11°).
 fn true_normal(k: &preshape_core::planning::verification::DigitContact, near: &Near) -> (V3, f64) {
     let sum: V3 = near
         .piece(&k.point, 4.0 * MM)
@@ -713,12 +714,52 @@ fn true_normal(k: &preshape_core::planning::verification::DigitContact, near: &N
             .acos()
             .to_degrees()
     };
-    let off = near
-        .piece(&k.point, 2.0 * MM)
+    let close = near.piece(&k.point, 2.0 * MM);
+    let off = close
         .iter()
         .map(|&j| angle(&near.normal(j)))
         .fold(angle(&n), f64::min);
-    (n, off)
+    (n, off.min(between_facets(k, near, &close)))
+}
+
+/// On a faceted convex curve a fingertip touching where two facets meet presses along any
+/// normal between theirs: the contact normal's angle, degrees, from the arc between the
+/// normals of two facets within 2 mm that meet convexly (each behind the other's plane).
+fn between_facets(
+    k: &preshape_core::planning::verification::DigitContact,
+    near: &Near,
+    close: &[usize],
+) -> f64 {
+    let m = k.normal.normalize();
+    let facet = |j: usize| {
+        let n = near.normal(j);
+        let n = n * n.dot(&m).signum();
+        let [a, b, c] = near.t.tris[j].0;
+        (n, (a.coords + b.coords + c.coords) / 3.0)
+    };
+    let mut best = f64::INFINITY;
+    for (x, &i) in close.iter().enumerate() {
+        for &j in &close[x + 1..] {
+            let ((ni, ci), (nj, cj)) = (facet(i), facet(j));
+            let convex = (cj - ci).dot(&ni) <= 1e-9 && (ci - cj).dot(&nj) <= 1e-9;
+            let axis = ni.cross(&nj);
+            if !convex || axis.norm() < 1e-9 {
+                continue;
+            }
+            // m projected on the plane of the two normals, and whether it lies between them.
+            let a = axis.normalize();
+            let p = m - a * m.dot(&a);
+            if p.norm() < 1e-9 {
+                continue;
+            }
+            let p = p.normalize();
+            let inside = ni.cross(&p).dot(&a) >= 0.0 && p.cross(&nj).dot(&a) >= 0.0;
+            if inside {
+                best = best.min(m.dot(&p).clamp(-1.0, 1.0).acos().to_degrees());
+            }
+        }
+    }
+    best
 }
 
 /// How near a true edge a contact with true normal `n` is, if nearer than `margin`. On a flat
@@ -881,8 +922,13 @@ fn run(c: &Case, cfg: &PlannerConfig) -> Row {
         let mut f: Vec<String> = plan
             .attempts
             .iter()
-            .filter_map(|a| a.result.as_ref().err())
-            .map(|e| format!("{}", e).chars().take(200).collect())
+            .filter_map(|a| a.result.as_ref().err().map(|e| (a, e)))
+            .map(|(a, e)| {
+                format!("{} {:?}: {}", a.strategy, a.set, e)
+                    .chars()
+                    .take(400)
+                    .collect()
+            })
             .collect();
         f.sort();
         f.dedup();
@@ -930,11 +976,15 @@ fn run(c: &Case, cfg: &PlannerConfig) -> Row {
     }
 }
 
+/// Every case, or those whose name contains `COVERAGE_ONLY` (for working on a few).
 fn all_cases() -> Vec<Case> {
     let mut v = polyhedra();
     v.extend(round());
     v.extend(free_form());
     v.extend(scenes());
+    if let Ok(only) = std::env::var("COVERAGE_ONLY") {
+        v.retain(|c| only.split(',').any(|o| c.name.contains(o)));
+    }
     v
 }
 
@@ -1001,9 +1051,13 @@ fn the_defaults_grasp_more_graspable_objects_and_every_grasp_is_valid() {
         "top-down, fingertip-sized features: {covered_before} of {graspable} ({} invalid)",
         invalid_before.len()
     );
+    if std::env::var_os("COVERAGE_ONLY").is_some() {
+        println!("{invalid:#?}");
+        return;
+    }
     assert!(rows.len() >= 40);
     assert!(invalid.is_empty(), "{invalid:#?}");
     assert!(invalid_before.is_empty(), "{invalid_before:#?}");
-    assert!(covered >= 46, "{covered} of {graspable}");
+    assert!(covered >= 49, "{covered} of {graspable}");
     assert!(covered > covered_before);
 }

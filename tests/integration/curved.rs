@@ -342,6 +342,7 @@ fn exact_half(id: u32, side: f64, coefficients: [f64; 10]) -> preshape_core::Sur
         fit_rms: 0.0,
         support: false,
         inferred: false,
+        piece: false,
         wall: false,
     }
 }

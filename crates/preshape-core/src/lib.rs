@@ -43,7 +43,7 @@ pub use error::Error;
 pub use hand::{Digit, HandModel, Strategy};
 pub use obstacles::{obstacle_points, obstacles_of};
 pub use param::ParamError;
-pub use pipeline::{plan_views, ViewsPlan};
+pub use pipeline::{plan_measured, plan_views, ViewsPlan};
 pub use planning::checked::Checked;
 pub use planning::collision::Obstacles;
 pub use planning::failure::Failure;

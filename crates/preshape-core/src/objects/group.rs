@@ -319,7 +319,7 @@ fn least_area_direction(mut pts: Vec<[f64; 2]>) -> [f64; 2] {
 
 /// The convex hull of `pts` (Andrew's monotone chain), counter-clockwise, without collinear
 /// points; `pts` is sorted on the way.
-fn convex_hull(pts: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
+pub(super) fn convex_hull(pts: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
     pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
         (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])

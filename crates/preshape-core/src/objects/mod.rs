@@ -13,9 +13,11 @@ mod back_to_back;
 mod group;
 mod hidden;
 mod params;
+mod pieces;
 mod scene_object;
 
 pub use group::{find, group, select};
 pub use hidden::infer_hidden_faces;
 pub use params::{ObjectParams, Selection};
+pub use pieces::pieces;
 pub use scene_object::{OrientedBox, SceneObject};

@@ -34,6 +34,11 @@ pub struct ObjectParams {
     /// Two sides facing away from each other with nothing measured between them, at most this
     /// far apart, are one object whose top no view saw (`back_to_back.rs`), m; 0: never.
     pub max_hidden_width: f64,
+    /// An object whose patches give no grasp is planned again on pieces of its measured
+    /// surface (`pieces.rs`): graph quadrics over discs of this radius, m; 0: never.
+    pub piece_radius: f64,
+    /// A piece fits its points to this RMS, m (its largest residual to four times this).
+    pub piece_max_rms: f64,
 }
 
 impl Default for ObjectParams {
@@ -45,6 +50,8 @@ impl Default for ObjectParams {
             min_height: 0.006,
             hidden_faces: false,
             max_hidden_width: 0.12,
+            piece_radius: 0.02,
+            piece_max_rms: 0.0005,
         }
     }
 }
@@ -72,6 +79,22 @@ impl ObjectParams {
                 "max_hidden_width",
                 self.max_hidden_width,
                 "must be 0 to 1 m",
+            );
+        }
+        if !(self.piece_radius.is_finite()
+            && (self.piece_radius == 0.0 || (0.005..=0.05).contains(&self.piece_radius)))
+        {
+            return bad(
+                "piece_radius",
+                self.piece_radius,
+                "must be 0 or 0.005 to 0.05 m",
+            );
+        }
+        if !(self.piece_max_rms.is_finite() && (1e-5..=0.005).contains(&self.piece_max_rms)) {
+            return bad(
+                "piece_max_rms",
+                self.piece_max_rms,
+                "must be 1e-5 to 0.005 m",
             );
         }
         if let Some(v) = self.point.iter().find(|v| !v.is_finite()) {

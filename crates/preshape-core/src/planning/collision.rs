@@ -180,15 +180,15 @@ impl Obstacles {
             .map(|q| (p3(q.geom()), q.data))
     }
 
-    /// The first point within `r` of the segment `a`–`b` swept along `u` whose patch `ignore`
-    /// does not set aside.
+    /// The first point within `r` of the segment `a`–`b` swept along `u` that `ignore` (given
+    /// the point and its patch) does not set aside.
     pub fn near_swept_segment(
         &self,
         a: &P3,
         b: &P3,
         u: &V3,
         r: f64,
-        ignore: impl Fn(u32) -> bool,
+        ignore: impl Fn(&P3, u32) -> bool,
     ) -> Option<Hit> {
         let (a2, b2) = (a + u, b + u);
         let pad = V3::repeat(r);
@@ -203,7 +203,7 @@ impl Obstacles {
             V3::zeros()
         };
         self.in_envelope(lo, hi)
-            .filter(|(p, l)| (p - a).dot(&n).abs() < r && !ignore(*l))
+            .filter(|(p, l)| (p - a).dot(&n).abs() < r && !ignore(p, *l))
             .find(|(p, _)| swept_segment_distance(p, a, b, u) < r)
             .map(|(point, patch)| Hit { point, patch })
     }
@@ -244,9 +244,14 @@ impl Obstacles {
 
     /// How many points of patch `patch` lie within `r` of `p`.
     pub fn count_near(&self, p: &P3, r: f64, patch: u32) -> usize {
+        self.count_near_where(p, r, |_, l| l == patch)
+    }
+
+    /// How many points within `r` of `p` `keep` (given the point and its patch) counts.
+    pub fn count_near_where(&self, p: &P3, r: f64, keep: impl Fn(&P3, u32) -> bool) -> usize {
         let pad = V3::repeat(r);
         self.in_envelope(p - pad, p + pad)
-            .filter(|(q, l)| *l == patch && (q - p).norm_squared() <= r * r)
+            .filter(|(q, l)| (q - p).norm_squared() <= r * r && keep(q, *l))
             .count()
     }
 }
@@ -283,15 +288,15 @@ mod tests {
         assert_eq!(o.len(), 442);
         // A segment 4 mm above the plane, radius 5 mm: touches patch 7 unless it is ignored.
         let (a, b) = (P3::new(0.05, 0.05, 0.004), P3::new(0.15, 0.05, 0.004));
-        let hit = o.near_swept_segment(&a, &b, &V3::zeros(), 0.005, |_| false);
+        let hit = o.near_swept_segment(&a, &b, &V3::zeros(), 0.005, |_, _| false);
         assert_eq!(hit.map(|h| h.patch), Some(7));
         assert!(o
-            .near_swept_segment(&a, &b, &V3::zeros(), 0.005, |l| l == 7)
+            .near_swept_segment(&a, &b, &V3::zeros(), 0.005, |_, l| l == 7)
             .is_none());
         // Swept to (y, z) = (0.1, 0.05): through the lone point of patch 3.
         let up = V3::new(0.0, 0.05, 0.046);
         let hit = o
-            .near_swept_segment(&a, &b, &up, 0.005, |l| l == 7)
+            .near_swept_segment(&a, &b, &up, 0.005, |_, l| l == 7)
             .unwrap();
         assert_eq!(hit.patch, 3);
         // A box around (0.1, 0.1, 0.05), in a frame turned 90° about z.

@@ -146,6 +146,18 @@ pub enum Failure {
         /// `contact_footprint`, m.
         footprint: f64,
     },
+    /// A contact on a piece of measured surface at the edge of what was measured: its points
+    /// near the contact lie to one side, so what lies beyond (the surface turning away) is
+    /// the piece's extrapolation.
+    #[error("{digit}'s contact on piece {patch} is at the edge of what was measured: no point on it within {:.1} mm in one quarter around the contact", .footprint * 1e3)]
+    DataOnOneSide {
+        /// The digit.
+        digit: Digit,
+        /// Its piece.
+        patch: u32,
+        /// `contact_footprint`, m.
+        footprint: f64,
+    },
     /// A contact whose normal disagrees with the measured points around it.
     #[error("{digit}'s contact normal on patch {patch} tilts {:.1}° against the measured points around it, beyond max_normal_error = {:.1}° and what the data's noise allows", .angle.to_degrees(), .max.to_degrees())]
     NormalOffData {
@@ -174,6 +186,7 @@ impl Failure {
                 | Failure::PalmBelowSupport { .. }
                 | Failure::NearEdge { .. }
                 | Failure::NoDataAtContact { .. }
+                | Failure::DataOnOneSide { .. }
                 | Failure::NormalOffData { .. }
         )
     }

@@ -126,6 +126,10 @@ impl Plan {
 /// Seconds spent in each planning stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimes {
+    /// Finding the objects among the measured points (`plan_measured`).
+    pub objects: f64,
+    /// Fitting pieces of measured surface to objects without a grasp (`plan_measured`).
+    pub pieces: f64,
     /// Graspable features.
     pub features: f64,
     /// Candidate sets.
@@ -142,8 +146,10 @@ pub struct StageTimes {
 
 impl StageTimes {
     /// (stage name, seconds) in pipeline order.
-    pub fn named(&self) -> [(&'static str, f64); 6] {
+    pub fn named(&self) -> [(&'static str, f64); 8] {
         [
+            ("objects", self.objects),
+            ("pieces", self.pieces),
             ("features", self.features),
             ("candidate_sets", self.candidate_sets),
             ("preshape", self.preshape),

@@ -78,7 +78,15 @@ fn plan_checked(
         }
     }
     let mut out: Option<Plan> = None;
+    let on_pieces = patches.iter().any(|p| p.piece);
     for approach in aperture::approaches(patches, params) {
+        if on_pieces
+            && out
+                .as_ref()
+                .is_some_and(|o| o.grasps.len() >= ENOUGH_ON_PIECES)
+        {
+            break;
+        }
         let mut plan = if approach.side == 0 {
             plan_level(patches, obstacles, cfg)?
         } else {
@@ -123,6 +131,27 @@ fn plan_checked(
     Ok(out)
 }
 
+/// Pieces of measured surface overlap (a dozen on a small sphere make thousands of sets): of
+/// their sets, an approach tries this many, those whose features face each other best.
+const MAX_PIECE_SETS: usize = 256;
+
+/// On pieces planning stops at this many grasps (an approach, and the approaches after it):
+/// the sets come best first, and more grasps of overlapping pieces are near-copies of these.
+const ENOUGH_ON_PIECES: usize = 8;
+
+/// The candidate sets over `graspable`; on pieces, the best [`MAX_PIECE_SETS`] of them.
+fn sets_to_try(
+    graspable: &[&SurfacePatch],
+    by_id: &HashMap<u32, &SurfacePatch>,
+    params: &PlannerParams,
+) -> Vec<CandidateSet> {
+    let sets = candidates::candidate_sets(graspable, params.max_opposition_angle);
+    match graspable.iter().any(|p| p.piece) {
+        true => candidates::most_antipodal(sets, by_id, MAX_PIECE_SETS),
+        false => sets,
+    }
+}
+
 /// [`plan_among`] in one level frame: the aperture plane normal to z, the palm moving down.
 /// The inputs are [`plan_among`]'s, checked there (ids unique, parameters in range).
 fn plan_level(
@@ -158,8 +187,9 @@ fn plan_level(
         .filter(|(_, (_, v))| *v == FeatureVerdict::Wall)
         .filter_map(|(p, _)| p.plane())
         .collect();
+    let on_pieces = graspable.iter().any(|p| p.piece);
     let sets = timed(&mut times.candidate_sets, || {
-        candidates::candidate_sets(&graspable, params.max_opposition_angle)
+        sets_to_try(&graspable, &by_id, params)
     });
     let obstacles = obstacles.filter(|_| params.collision_checks);
     let feature_ids: Vec<u32> = graspable.iter().map(|p| p.id).collect();
@@ -177,6 +207,9 @@ fn plan_level(
     let mut attempts = Vec::new();
     let mut grasps = Vec::new();
     for set in &sets {
+        if on_pieces && grasps.len() >= ENOUGH_ON_PIECES {
+            break;
+        }
         for strategy in Strategy::ALL {
             let result = plan_set_timed(set, strategy, &on, &mut times);
             attempts.push(PlanAttempt {
@@ -265,7 +298,9 @@ pub fn plan_objects(
     Ok(out)
 }
 
-fn add_times(sum: &mut StageTimes, t: &StageTimes) {
+pub(crate) fn add_times(sum: &mut StageTimes, t: &StageTimes) {
+    sum.objects += t.objects;
+    sum.pieces += t.pieces;
     sum.features += t.features;
     sum.candidate_sets += t.candidate_sets;
     sum.preshape += t.preshape;

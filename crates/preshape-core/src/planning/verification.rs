@@ -9,7 +9,7 @@ use crate::hand::Closure;
 use crate::hand::{Digit, HandModel};
 use crate::planning::collision::{HandPart, Hit, Link, Obstacles, Stage};
 use crate::planning::failure::{Failure, MissKind};
-use crate::surface::{Shape, SurfacePatch, SurfaceRegion};
+use crate::surface::{PieceSurface, Shape, SurfacePatch, SurfaceRegion};
 use nalgebra::{Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
 
@@ -409,25 +409,7 @@ fn valid(
         return Ok(());
     };
     for c in contacts {
-        // An inferred side (objects.hidden_faces) was seen by no view: no points to count.
-        if at.targets.iter().any(|t| t.id == c.patch && t.inferred) {
-            continue;
-        }
-        let n = obs.count_near(&c.point, p.contact_footprint, c.patch);
-        if n < p.min_contact_points {
-            return Err(Failure::NoDataAtContact {
-                digit: c.digit,
-                patch: c.patch,
-                points: n,
-                min: p.min_contact_points,
-                footprint: p.contact_footprint,
-            });
-        }
-        let near = obs.points_near(&c.point, p.contact_footprint);
-        let patch = at.targets.iter().find(|t| t.id == c.patch).copied();
-        if let Some(patch) = patch {
-            normal_backed_by_data(c, patch, &near, p.max_normal_error)?;
-        }
+        backed_by_data(at, obs, c)?;
     }
     palm_above_support(at, wrist)?;
     // The cheapest checks, which most invalid grasps fail, first: the final posture, the
@@ -440,6 +422,114 @@ fn valid(
         closure_clear(at, obs, wrist, c)?;
     }
     Ok(())
+}
+
+/// A contact's data: enough measured points of its patch (a piece: on the piece's surface)
+/// within the footprint, and the contact normal tilted no more than `max_normal_error` against
+/// them. An inferred side (objects.hidden_faces) was seen by no view: it has no points to ask.
+fn backed_by_data(at: &Attempt, obs: &Obstacles, c: &DigitContact) -> Result<(), Failure> {
+    let p = at.params;
+    let patch = at.targets.iter().find(|t| t.id == c.patch).copied();
+    if patch.is_some_and(|t| t.inferred) {
+        return Ok(());
+    }
+    let piece = patch.and_then(PieceSurface::of);
+    let n = match &piece {
+        Some(s) => obs.count_near_where(&c.point, p.contact_footprint, |q, _| s.holds(q)),
+        None => obs.count_near(&c.point, p.contact_footprint, c.patch),
+    };
+    if n < p.min_contact_points {
+        return Err(Failure::NoDataAtContact {
+            digit: c.digit,
+            patch: c.patch,
+            points: n,
+            min: p.min_contact_points,
+            footprint: p.contact_footprint,
+        });
+    }
+    let near = obs.points_near(&c.point, p.contact_footprint);
+    if let Some(s) = &piece {
+        piece_backed(at, c, s, &near)?;
+    }
+    match patch {
+        Some(patch) => normal_backed_by_data(c, patch, &near, p.max_normal_error),
+        None => Ok(()),
+    }
+}
+
+/// A piece is the data's own fit, with no segmented surface behind it: the points on it lie
+/// around the contact (not all to one side, past the data's edge), and its normal answers to
+/// the points' own plane there, to half `max_normal_error` and without the noise allowance
+/// (that plane is itself off the surface's normal where a crease or a tight bend lies within
+/// the footprint, which the coverage suite's faceted blobs and torus show).
+fn piece_backed(
+    at: &Attempt,
+    c: &DigitContact,
+    s: &PieceSurface,
+    near: &[P3],
+) -> Result<(), Failure> {
+    let p = at.params;
+    let on: Vec<P3> = near.iter().filter(|q| s.holds(q)).copied().collect();
+    if !surrounded(c, &on) {
+        return Err(Failure::DataOnOneSide {
+            digit: c.digit,
+            patch: c.patch,
+            footprint: p.contact_footprint,
+        });
+    }
+    let max = PIECE_NORMAL_SHARE * p.max_normal_error;
+    let angle = plane_normal(&on).map_or(0.0, |n| {
+        n.dot(&c.normal.normalize()).abs().clamp(0.0, 1.0).acos()
+    });
+    if angle > max {
+        return Err(Failure::NormalOffData {
+            digit: c.digit,
+            patch: c.patch,
+            angle,
+            max,
+        });
+    }
+    Ok(())
+}
+
+/// A piece's contact normal answers to the points' plane to this share of
+/// `max_normal_error`.
+const PIECE_NORMAL_SHARE: f64 = 0.5;
+
+/// The normal of the least-squares plane through `pts` (none for fewer than three).
+fn plane_normal(pts: &[P3]) -> Option<V3> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let k = pts.len() as f64;
+    let m = pts.iter().fold(V3::zeros(), |a, q| a + q.coords) / k;
+    let cov = pts.iter().fold(nalgebra::Matrix3::zeros(), |a, q| {
+        let w = q.coords - m;
+        a + w * w.transpose()
+    });
+    let e = nalgebra::SymmetricEigen::new(cov);
+    Some(e.eigenvectors.column(e.eigenvalues.imin()).into_owned())
+}
+
+/// Whether points lie in every quarter of the contact's tangent plane around it: a piece's
+/// surface is measured beyond the contact on every side, not extrapolated to it.
+fn surrounded(c: &DigitContact, on: &[P3]) -> bool {
+    let n = c.normal.normalize();
+    let u = n
+        .cross(&(if n.x.abs() < 0.9 { V3::x() } else { V3::y() }))
+        .normalize();
+    let v = n.cross(&u);
+    let mut seen = [false; 4];
+    for q in on {
+        let w = q - c.point;
+        let (x, y) = (w.dot(&u), w.dot(&v));
+        if x.hypot(y) < 1e-4 {
+            continue;
+        }
+        let quarter = ((y.atan2(x) + std::f64::consts::PI) / std::f64::consts::FRAC_PI_2) as usize;
+        seen[quarter.min(3)] = true;
+    }
+    seen.iter().all(|&s| s)
 }
 
 /// The contact's normal (its patch's fitted surface there) agrees with the measured points
@@ -534,7 +624,7 @@ fn approach_clear(at: &Attempt, obs: &Obstacles, wrist: &Isometry3<f64>) -> Resu
         for (k, l) in Link::ALL.into_iter().enumerate() {
             let (a, b) = (pts[k] + back, pts[k + 1] + back);
             if let Some(hit) =
-                obs.near_swept_segment(&a, &b, &(z * d), link_radius(at, l), |_| false)
+                obs.near_swept_segment(&a, &b, &(z * d), link_radius(at, l), |_, _| false)
             {
                 return Err(collision(Stage::Approach, HandPart::Link(digit, l), hit));
             }
@@ -591,9 +681,17 @@ fn links_clear(
     clear: f64,
     stage: Stage,
 ) -> Result<(), Failure> {
+    let piece = at
+        .targets
+        .iter()
+        .find(|t| t.id == c.patch)
+        .and_then(|t| PieceSurface::of(t));
     for (i, l) in Link::ALL.into_iter().enumerate() {
-        let own = |patch: u32| {
-            l == Link::Distal && (patch == c.patch || at.twins.contains(&(c.patch, patch)))
+        let own = |q: &P3, patch: u32| {
+            l == Link::Distal
+                && (patch == c.patch
+                    || at.twins.contains(&(c.patch, patch))
+                    || piece.as_ref().is_some_and(|s| s.holds(q)))
         };
         let r = link_radius(at, l) + clear;
         if let Some(hit) = obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own) {
@@ -601,4 +699,41 @@ fn links_clear(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn contact(normal: V3) -> DigitContact {
+        DigitContact {
+            digit: Digit::Thumb,
+            patch: 1,
+            point: P3::origin(),
+            normal,
+            kind: ContactKind::Tip,
+            distal_angle: 0.0,
+            closure_start: 0.0,
+            closure_contact: 0.0,
+            travel: 0.0,
+            path: Vec::new(),
+            boundary_distance: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_contact_at_the_data_edge_is_not_surrounded() {
+        // A contact facing +x on the plane x = 0: a 1 mm grid of points over the disc of
+        // 4 mm about it lies in all four quarters; the half with z > 0 (the data ends at the
+        // contact) leaves two quarters empty, and so does the half with y < 0.
+        let grid: Vec<P3> = (-4..=4)
+            .flat_map(|i| (-4..=4).map(move |j| P3::new(0.0, i as f64 * 1e-3, j as f64 * 1e-3)))
+            .collect();
+        let c = contact(V3::x());
+        assert!(surrounded(&c, &grid));
+        let top: Vec<P3> = grid.iter().filter(|q| q.z > 0.0).copied().collect();
+        assert!(!surrounded(&c, &top));
+        let side: Vec<P3> = grid.iter().filter(|q| q.y < 0.0).copied().collect();
+        assert!(!surrounded(&c, &side));
+    }
 }

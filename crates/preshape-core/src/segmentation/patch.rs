@@ -136,6 +136,7 @@ fn quadric_patch(
         fit_rms,
         support: false,
         inferred: false,
+        piece: false,
         wall: false,
     }))
 }

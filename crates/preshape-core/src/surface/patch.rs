@@ -74,6 +74,11 @@ pub struct SurfacePatch {
     /// Not measured: a side of a box-like object that no view saw, inferred from what was
     /// (`objects.hidden_faces`); it has no points.
     pub inferred: bool,
+    /// A piece of measured surface (`objects/pieces.rs`): a quadric fitted over a
+    /// fingertip-sized disc of an object's points where its segmented patches gave no grasp.
+    /// It overlaps the patches those points are in, so its contacts are backed by the points
+    /// on its surface there, whatever their label.
+    pub piece: bool,
     /// A wall: an upright plane standing on the support, larger than an object's face
     /// (`segmentation.wall_min_width`, `wall_min_height`). Like the support it is never a
     /// feature but a plane no part of the hand may pass through.
@@ -204,6 +209,7 @@ impl SurfacePatch {
             fit_rms: 0.0,
             support: false,
             inferred: false,
+            piece: false,
             wall: false,
         })
     }

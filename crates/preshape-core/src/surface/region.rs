@@ -323,6 +323,7 @@ mod tests {
             fit_rms: 0.0,
             support: false,
             inferred: false,
+            piece: false,
             wall: false,
         };
         let lines = iso_lines(&patch, 3);

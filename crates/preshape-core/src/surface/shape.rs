@@ -557,6 +557,7 @@ mod tests {
             fit_rms: 0.0,
             support: false,
             inferred: false,
+            piece: false,
             wall: false,
         }
     }

@@ -11,8 +11,7 @@ use crate::wire::pointcloud::{self};
 use crate::RosError;
 use nalgebra::Isometry3;
 use preshape_core::config::PlannerConfig;
-use preshape_core::objects;
-use preshape_core::planning::planner::{self, Plan};
+use preshape_core::planning::planner::Plan;
 use preshape_core::segmentation::{segment_views, SegmentationParams, ViewInput};
 use preshape_core::surface::SurfacePatch;
 use std::time::Instant;
@@ -66,16 +65,9 @@ pub fn plan_pair(
         .collect();
     let t2 = Instant::now();
     let measured = preshape_core::obstacle_points(&inputs, &segs);
-    let objects = objects::find(&measured, &mut patches, &cfg.objects);
-    let t_objects = t2.elapsed().as_secs_f64();
-    let t3 = Instant::now();
-    let plan = plan_patches(&patches, &objects, measured, cfg)?;
-    let t_plan = t3.elapsed().as_secs_f64();
-    let mut timings = vec![
-        ("decode", t_decode),
-        ("segmentation", t_seg),
-        ("objects", t_objects),
-    ];
+    let plan = preshape_core::plan_measured(&mut patches, &measured, cfg)?;
+    let t_plan = t2.elapsed().as_secs_f64();
+    let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];
     timings.extend(plan.timings.named());
     timings.push(("planning", t_plan));
     let grasp_plan = convert::grasp_plan(
@@ -104,32 +96,6 @@ pub fn plan_pair(
         patches,
         timings,
     })
-}
-
-/// The planner over the pair's patches and objects, the measured points as obstacles when
-/// the collision checks are on (the index costs a few milliseconds a pair: it is built only
-/// when it will be used).
-fn plan_patches(
-    patches: &[SurfacePatch],
-    objects: &[preshape_core::objects::SceneObject],
-    measured: Vec<(preshape_core::geometry::P3, u32)>,
-    cfg: &PlannerConfig,
-) -> Result<Plan, RosError> {
-    if patches.is_empty() {
-        return Ok(Plan::default());
-    }
-    let obstacles = cfg
-        .planner
-        .collision_checks
-        .then(|| preshape_core::Obstacles::new(measured));
-    Ok(planner::plan_objects(
-        patches,
-        objects,
-        obstacles.as_ref(),
-        &cfg.hand,
-        &cfg.planner,
-        &cfg.objects,
-    )?)
 }
 
 /// Every cloud's points, or the first cloud that cannot be read, by view and frame.
