@@ -70,8 +70,9 @@ enum Command {
         /// Write an MCAP bag (ros2 profile) instead of PCD files.
         #[arg(long)]
         bag: Option<PathBuf>,
-        /// Pairs of views in the bag, one a second (each scanned with its own noise).
-        #[arg(long, default_value_t = 3)]
+        /// Pairs of views in the bag, one a second (each scanned with its own noise), 1 to
+        /// 3600 (an hour of them): the bag is bounded by what was asked for.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=3600))]
         frames: u32,
     },
     /// The planner node: subscribes to the two striper clouds and /tf_static, /tf; publishes

@@ -324,3 +324,92 @@ fn a_bag_cut_off_mid_run_is_recovered_with_a_summary() {
     assert_eq!(std::fs::read(&cut).unwrap().len(), bytes.len() * 6 / 10);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_bag_truncated_while_it_is_read_ends_in_an_error_not_a_signal() {
+    // Another process cuts the bag to 1 MB after its first message was read (a recorder that
+    // rotates, a copy over it). A memory-mapped reader dies here with SIGBUS when it touches
+    // a page past the new end; this one ends with the error naming the last message read.
+    // replay, play and bag recover all read through BagReader::messages.
+    let path = tmp("clutter-cut-underfoot.mcap");
+    std::fs::copy(shipped("camera_clutter.mcap"), &path).unwrap();
+    let whole = bag::BagReader::open(&shipped("camera_clutter.mcap"))
+        .unwrap()
+        .message_count()
+        .unwrap() as usize;
+    let reader = bag::BagReader::open(&path).unwrap();
+    let mut messages = reader.messages();
+    let first = messages.next().unwrap().unwrap();
+    let status = std::process::Command::new("truncate")
+        .args(["-s", "1000000"])
+        .arg(&path)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let rest: Vec<_> = messages.collect();
+    let (last, good) = rest.split_last().unwrap();
+    assert!(good.iter().all(|m| m.is_ok()));
+    let e = last
+        .as_ref()
+        .expect_err("reading ends in an error")
+        .to_string();
+    assert!(
+        e.contains("clutter-cut-underfoot.mcap") && e.contains("truncated"),
+        "{e}"
+    );
+    assert!(1 + good.len() < whole, "{} of {whole}", 1 + good.len());
+    assert!(!first.topic.is_empty());
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn replay_and_bag_recover_end_with_an_error_when_their_bag_is_cut_underfoot() {
+    // 60 pairs take replay about 2 s to plan; the bag is cut to a third 0.3 s in, while it
+    // is being read. Before the reader read through a bounded buffer, this was exit 135
+    // (SIGBUS). bag recover reads faster than a cut can land: it gets the bag as the cut left
+    // it (the reader both share is cut mid-read in the test above).
+    let bin = env!("CARGO_BIN_EXE_preshape");
+    let dir = std::env::temp_dir().join(format!("preshape-underfoot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bag_path = dir.join("b60.mcap");
+    let made = std::process::Command::new(bin)
+        .args(["simulate", "--frames", "60", "--bag"])
+        .arg(&bag_path)
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{made:?}");
+    let size = std::fs::metadata(&bag_path).unwrap().len();
+    let child = std::process::Command::new(bin)
+        .arg("replay")
+        .arg(&bag_path)
+        .arg("--out")
+        .arg(dir.join("out.mcap"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&bag_path)
+        .unwrap()
+        .set_len(size / 3)
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{:?} {err}", out.status);
+    assert!(err.contains("truncated after message"), "{err}");
+    let replayed = bag::read(&dir.join("out.mcap")).unwrap();
+    assert!(!replayed.is_empty());
+    let rec = std::process::Command::new(bin)
+        .args(["bag", "recover"])
+        .arg(&bag_path)
+        .arg(dir.join("recovered.mcap"))
+        .output()
+        .unwrap();
+    let r =
+        String::from_utf8_lossy(&rec.stderr).to_string() + &String::from_utf8_lossy(&rec.stdout);
+    assert!(rec.status.code().is_some(), "{:?}", rec.status);
+    assert!(r.contains("truncated"), "{r}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

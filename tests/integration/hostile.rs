@@ -78,6 +78,12 @@ fn sizes_and_files_are_bounded() {
     let big = dir.join("big.yaml");
     std::fs::write(&big, vec![b'#'; (1 << 20) + 1]).unwrap();
     refused(&["plan", "--config", big.to_str().unwrap()], "bytes");
+    // A bag of 2³² pairs would fill any disk: refused before the file is made.
+    let bag = dir.join("huge.mcap");
+    let b = bag.to_str().unwrap();
+    refused(&["simulate", "--frames", "4294967295", "--bag", b], "3600");
+    refused(&["simulate", "--frames", "0", "--bag", b], "--frames");
+    assert!(!bag.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -661,7 +661,6 @@ fn the_core_depends_on_no_shell_crate_even_through_others() {
         "rustdds",
         "tokio",
         "mcap",
-        "memmap2",
         "resvg",
         "indicatif",
         "clap",

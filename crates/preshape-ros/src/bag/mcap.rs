@@ -76,41 +76,40 @@ pub fn read(path: &Path) -> Result<Vec<BagMessage>, BagError> {
     BagReader::open(path)?.messages().collect()
 }
 
-/// A bag opened for reading. The file is memory-mapped and its messages are decoded one at a
-/// time as they are asked for, so a bag of any size replays in about one message's memory.
+/// A bag opened for reading. Its messages are read through a bounded buffer and decoded one at
+/// a time as they are asked for, so a bag of any size replays in about one chunk's memory. The
+/// file is read, not memory-mapped: a bag truncated or rewritten while it is read (a recorder
+/// that rotates, a copy over it) ends in an error naming the last message read, never in a
+/// SIGBUS.
 pub struct BagReader {
     path: String,
-    map: memmap2::Mmap,
+    file: std::fs::File,
 }
 
 impl BagReader {
-    /// Memory-maps the bag and checks its structure.
+    /// Opens the bag and checks that it is MCAP.
     pub fn open(path: &Path) -> Result<Self, BagError> {
         let p = path.display().to_string();
         let io = |source| BagError::Io {
             path: p.clone(),
             source,
         };
-        let file = std::fs::File::open(path).map_err(io)?;
-        // SAFETY: the map is only ever read. Another process rewriting the bag while it is read
-        // would show as corruption, or as SIGBUS if it truncated the file: the same terms as any
-        // memory-mapped reader (ripgrep, the MCAP tools).
-        let map = unsafe { memmap2::Mmap::map(&file) }.map_err(io)?;
-        if !map.starts_with(mcap::MAGIC) {
+        let mut file = std::fs::File::open(path).map_err(io)?;
+        let mut magic = [0u8; 8];
+        let n = read_full(&mut file, &mut magic).map_err(io)?;
+        if n < mcap::MAGIC.len() || !magic.starts_with(mcap::MAGIC) {
             return Err(BagError::Open {
                 path: p,
                 why: "it does not start with the MCAP magic bytes".into(),
             });
         }
-        Ok(BagReader { path: p, map })
+        Ok(BagReader { path: p, file })
     }
 
     /// How many messages the bag holds, from its summary statistics (None when it has none,
     /// as a truncated bag has not).
     pub fn message_count(&self) -> Option<u64> {
-        mcap::Summary::read(&self.map)
-            .ok()
-            .flatten()
+        self.summary()
             .and_then(|s| s.stats)
             .map(|s| s.message_count)
     }
@@ -118,7 +117,7 @@ impl BagReader {
     /// The topics of sensor_msgs/PointCloud2 in the bag, sorted, from its summary (`None`
     /// without one: a truncated recording, before `preshape bag recover`).
     pub fn cloud_topics(&self) -> Option<Vec<String>> {
-        let summary = mcap::Summary::read(&self.map).ok().flatten()?;
+        let summary = self.summary()?;
         let mut topics: Vec<String> = summary
             .channels
             .values()
@@ -134,6 +133,32 @@ impl BagReader {
         Some(topics)
     }
 
+    /// The summary section, read from the file's end through the footer; `None` when the bag
+    /// has none or it cannot be read (each record at most [`MAX_RECORD`]).
+    fn summary(&self) -> Option<mcap::Summary> {
+        use mcap::sans_io::summary_reader::{
+            SummaryReadEvent, SummaryReader, SummaryReaderOptions,
+        };
+        use std::io::Read;
+        let size = self.file.metadata().ok()?.len();
+        let mut file = At::start(&self.file);
+        let mut reader = SummaryReader::new_with_options(
+            SummaryReaderOptions::default()
+                .with_file_size(size)
+                .with_record_length_limit(MAX_RECORD),
+        );
+        while let Some(event) = reader.next_event() {
+            match event.ok()? {
+                SummaryReadEvent::ReadRequest(need) => {
+                    let n = file.read(reader.insert(need)).ok()?;
+                    reader.notify_read(n);
+                }
+                SummaryReadEvent::SeekRequest(to) => reader.notify_seeked(file.seek(to).ok()?),
+            }
+        }
+        reader.finish()
+    }
+
     /// The messages in file order. The first error ends the sequence.
     ///
     /// Damaged files end in an error, never an abort: every record, inside a chunk or not, may
@@ -142,8 +167,9 @@ impl BagReader {
     /// chunk yields no garbage clouds.
     pub fn messages(&self) -> impl Iterator<Item = Result<BagMessage, BagError>> + '_ {
         let p = &self.path;
+        let source = std::io::BufReader::with_capacity(1 << 20, At::start(&self.file));
         let mut reader = mcap::io::MessageReader::new_with_options(
-            std::io::Cursor::new(&self.map[..]),
+            source,
             mcap::sans_io::LinearReaderOptions::default()
                 .with_record_length_limit(MAX_RECORD)
                 .with_prevalidate_chunk_crcs(true),
@@ -176,6 +202,60 @@ impl BagReader {
             Some(Ok(out))
         })
     }
+}
+
+/// A reader of a file at its own offset (positioned reads): passes over one bag do not move
+/// each other.
+struct At<'a> {
+    file: &'a std::fs::File,
+    pos: u64,
+}
+
+impl<'a> At<'a> {
+    fn start(file: &'a std::fs::File) -> Self {
+        At { file, pos: 0 }
+    }
+}
+
+impl std::io::Read for At<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        use std::os::unix::fs::FileExt;
+        let n = self.file.read_at(buf, self.pos)?;
+        self.pos += n as u64;
+        Ok(n)
+    }
+}
+
+impl std::io::Seek for At<'_> {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        let base = match to {
+            std::io::SeekFrom::Start(k) => Some(k),
+            std::io::SeekFrom::End(d) => self.file.metadata()?.len().checked_add_signed(d),
+            std::io::SeekFrom::Current(d) => self.pos.checked_add_signed(d),
+        };
+        self.pos = base.ok_or_else(|| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "seek before the file's start",
+            )
+        })?;
+        Ok(self.pos)
+    }
+}
+
+/// Reads until `buf` is full or the file ends; how many bytes were read.
+fn read_full(f: &mut std::fs::File, buf: &mut [u8]) -> std::io::Result<usize> {
+    use std::io::Read;
+    let mut n = 0;
+    while n < buf.len() {
+        match f.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
 }
 
 /// The longest record (and chunk) a bag may hold: 256 MiB, sixteen times a cloud of
