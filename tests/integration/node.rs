@@ -62,6 +62,7 @@ fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
     let msgs =
         preshape_ros::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/cuboid.mcap"))
             .unwrap();
+    let msgs_count = msgs.len();
     let mut w = preshape_ros::bag::BagWriter::create(&dir.join("remapped.mcap")).unwrap();
     for mut m in msgs {
         if m.topic == "/striper/view_a/points" {
@@ -77,6 +78,20 @@ fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
         "{text}\nnode log:\n{log}"
     );
     assert!(log.contains("node /arm/planner"), "{log}");
+    // The last line tallies every plan, whatever the once-a-second limit kept back.
+    // Every pair of the bag arrived; the echo saw two plans, the last may still have been
+    // planning when the node was stopped.
+    let pairs = (msgs_count - 1) / 2;
+    let last = log
+        .lines()
+        .find_map(|l| l.strip_prefix("[preshape] shutting down: "))
+        .unwrap_or_else(|| panic!("no farewell line: {log}"));
+    let tally = format!(" plans published, {pairs} pairs, 0 rejected");
+    let published: u64 = last
+        .strip_suffix(&tally)
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{last} (wanted …{tally})"));
+    assert!((2..=pairs as u64).contains(&published), "{last}");
     let docs = yaml_docs(&std::fs::read_to_string(&echo_out).unwrap());
     assert_eq!(docs.len(), 2, "{log}");
     // The node's log lines reach /rosout too, under its name.

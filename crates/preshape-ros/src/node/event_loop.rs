@@ -135,6 +135,7 @@ async fn serve(
                 },
             }
         }
+        s.farewell();
     }
     node.stop_spinner();
     let _ = spin.await;
@@ -210,6 +211,17 @@ impl<'a> Serving<'a> {
             published: 0,
             camera_infos: vec![None; io.depths.len()],
         }
+    }
+
+    /// The last line: the tallies, which the once-a-second limit may have kept from the last
+    /// plan's line.
+    fn farewell(&self) {
+        let (published, pairs, rejected) = (self.published, self.pairs, self.rejected);
+        say!(
+            self,
+            Info,
+            "shutting down: {published} plans published, {pairs} pairs, {rejected} rejected"
+        );
     }
 
     fn say(&self, level: ros2_client::ros2::LogLevel, text: String) {
