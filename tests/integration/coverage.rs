@@ -1061,3 +1061,67 @@ fn the_defaults_grasp_more_graspable_objects_and_every_grasp_is_valid() {
     assert!(covered >= 49, "{covered} of {graspable}");
     assert!(covered > covered_before);
 }
+
+#[test]
+fn a_normal_between_two_convex_facets_is_true_and_one_beyond_them_is_not() {
+    // Worked by hand: a ridge along y at x = 0, z = 0, its two facets falling away at 10°
+    // (normals (±sin 10°, 0, cos 10°)); a fingertip on the ridge may press along any normal
+    // in the arc between them. Along z: inside, 0°. Tilted 25° towards +x: 15° beyond the
+    // +x facet's normal. The same facets as a valley (normals turned inward, meeting
+    // concavely): nothing between counts.
+    let s = 10f64.to_radians();
+    let ridge = |sign: f64| {
+        let (x, z) = (sign * 0.01, -0.01 * s.tan());
+        let tri = if sign > 0.0 {
+            [
+                P3::new(0.0, -0.01, 0.0),
+                P3::new(x, 0.0, z),
+                P3::new(0.0, 0.01, 0.0),
+            ]
+        } else {
+            [
+                P3::new(0.0, 0.01, 0.0),
+                P3::new(x, 0.0, z),
+                P3::new(0.0, -0.01, 0.0),
+            ]
+        };
+        (tri, V3::new(sign * s.sin(), 0.0, s.cos()))
+    };
+    let truth = |tris: Vec<([P3; 3], V3)>| Truth {
+        labels: vec![0; tris.len()],
+        tris,
+        creases: Vec::new(),
+        surface: Vec::new(),
+    };
+    let contact = |n: V3| preshape_core::planning::verification::DigitContact {
+        digit: preshape_core::Digit::Thumb,
+        patch: 1,
+        point: P3::new(0.0, 0.0, 0.0),
+        normal: n,
+        kind: preshape_core::planning::verification::ContactKind::Tip,
+        distal_angle: 0.0,
+        closure_start: 0.0,
+        closure_contact: 0.0,
+        travel: 0.0,
+        path: Vec::new(),
+        boundary_distance: 0.0,
+    };
+    let convex = truth(vec![ridge(1.0), ridge(-1.0)]);
+    let near = Near::of(&convex, &P3::origin()).unwrap();
+    let both = [0, 1];
+    assert!(between_facets(&contact(V3::z()), &near, &both) < 1e-9);
+    let tilted = V3::new(25f64.to_radians().sin(), 0.0, 25f64.to_radians().cos());
+    let beyond = between_facets(&contact(tilted), &near, &both);
+    assert!(beyond.is_infinite(), "{beyond}");
+    let (_, off) = true_normal(&contact(tilted), &near);
+    assert!((off - 15.0).abs() < 1e-6, "{off}");
+    // A valley: the ridge's facets mirrored in z = 0, normals up: each facet's centroid is in
+    // front of the other's plane.
+    let valley = truth(
+        [ridge(1.0), ridge(-1.0)]
+            .map(|(t, n)| (t.map(|p| P3::new(p.x, p.y, -p.z)), V3::new(-n.x, 0.0, n.z)))
+            .to_vec(),
+    );
+    let near = Near::of(&valley, &P3::origin()).unwrap();
+    assert!(between_facets(&contact(V3::z()), &near, &both).is_infinite());
+}
