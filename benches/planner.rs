@@ -237,17 +237,14 @@ fn bench(c: &mut Criterion) {
 /// the other's. Target: 0.3 ms for both strategies.
 fn curved(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
     let checked = preshape_core::Checked::new(&cfg.hand, &cfg.planner).unwrap();
-    use preshape_sim::{default_views, scan_views, Scene, StriperConfig};
-    let scene = Scene::cylinder(0.030, 0.080, 128, nalgebra::Vector3::zeros());
-    let striper = StriperConfig {
-        noise: 0.0003,
-        ..Default::default()
-    };
-    let scans = scan_views(&scene, &default_views(), &striper);
+    let scans = striper_scans(&preshape_sim::Scene::cylinder(
+        0.030,
+        0.080,
+        128,
+        nalgebra::Vector3::zeros(),
+    ));
     let views: Vec<preshape_core::ViewInput> = scans.iter().map(|s| s.view_input()).collect();
-    let segs = preshape_core::segment_views(&views, &preshape_core::SegmentationParams::default())
-        .unwrap();
-    let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+    let (segs, patches) = segmented(&views);
     let obstacles = preshape_core::obstacles_of(&views, &segs);
     let plan =
         preshape_core::plan_among(&patches, Some(&obstacles), &cfg.hand, &cfg.planner).unwrap();
@@ -273,21 +270,39 @@ fn curved(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
     }
 }
 
+/// `scene` scanned by both simulated striper views at 0.3 mm noise.
+fn striper_scans(scene: &preshape_sim::Scene) -> Vec<preshape_sim::RangeScan> {
+    let striper = preshape_sim::StriperConfig {
+        noise: 0.0003,
+        ..Default::default()
+    };
+    preshape_sim::scan_views(scene, &preshape_sim::default_views(), &striper)
+}
+
+/// The views segmented with the defaults, and all their patches.
+fn segmented(
+    views: &[preshape_core::ViewInput],
+) -> (
+    Vec<preshape_core::segmentation::ViewSegmentation>,
+    Vec<SurfacePatch>,
+) {
+    let segs =
+        preshape_core::segment_views(views, &preshape_core::SegmentationParams::default()).unwrap();
+    let patches = segs.iter().flat_map(|s| s.patches.clone()).collect();
+    (segs, patches)
+}
+
 /// A small sphere (r 20 mm) scanned by the striper: its patches give no grasp, so the
 /// object is planned again on pieces of its measured surface. Segmentation is outside the
 /// timing; finding objects, the pieces and planning on them are inside.
 fn pieces(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
-    use preshape_sim::{default_views, scan_views, Scene, StriperConfig};
-    let scene = Scene::sphere(0.020, 64, nalgebra::Vector3::zeros());
-    let striper = StriperConfig {
-        noise: 0.0003,
-        ..Default::default()
-    };
-    let scans = scan_views(&scene, &default_views(), &striper);
+    let scans = striper_scans(&preshape_sim::Scene::sphere(
+        0.020,
+        64,
+        nalgebra::Vector3::zeros(),
+    ));
     let views: Vec<preshape_core::ViewInput> = scans.iter().map(|s| s.view_input()).collect();
-    let segs = preshape_core::segment_views(&views, &preshape_core::SegmentationParams::default())
-        .unwrap();
-    let patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+    let (segs, patches) = segmented(&views);
     let measured = preshape_core::obstacle_points(&views, &segs);
     let mut first = patches.clone();
     let plan = preshape_core::plan_measured(&mut first, &measured, cfg).unwrap();

@@ -481,7 +481,13 @@ fn piece_backed(
     let angle = plane_normal(&on).map_or(0.0, |n| {
         n.dot(&c.normal.normalize()).abs().clamp(0.0, 1.0).acos()
     });
-    if angle > max {
+    normal_within(c, angle, max, max)
+}
+
+/// `NormalOffData` when the contact normal's `angle` from the data's exceeds `allowed` (which
+/// is `max` and what the data's noise adds).
+fn normal_within(c: &DigitContact, angle: f64, max: f64, allowed: f64) -> Result<(), Failure> {
+    if angle > allowed {
         return Err(Failure::NormalOffData {
             digit: c.digit,
             patch: c.patch,
@@ -553,16 +559,7 @@ fn normal_backed_by_data(
     else {
         return Ok(());
     };
-    let angle = slope.atan();
-    if angle > max + (2.0 * error).min(max / 2.0) {
-        return Err(Failure::NormalOffData {
-            digit: c.digit,
-            patch: c.patch,
-            angle,
-            max,
-        });
-    }
-    Ok(())
+    normal_within(c, slope.atan(), max, max + (2.0 * error).min(max / 2.0))
 }
 
 fn collision(stage: Stage, part: HandPart, hit: Hit) -> Failure {
