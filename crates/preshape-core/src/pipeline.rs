@@ -98,7 +98,7 @@ fn on_pieces(
             continue;
         }
         let ids: Vec<u32> = pieces.iter().map(|p| p.id).collect();
-
+        // The pieces alone, with the support and the walls: the object's patches gave nothing.
         let mut own: Vec<SurfacePatch> = patches
             .iter()
             .filter(|p| p.support || p.wall)
@@ -121,7 +121,6 @@ fn on_pieces(
             &cfg.planner,
             &choice,
         )?;
-
         plan.features
             .extend(more.features.into_iter().filter(|(id, _)| ids.contains(id)));
         plan.counts.two_feature += more.counts.two_feature;
