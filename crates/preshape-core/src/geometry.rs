@@ -416,6 +416,24 @@ pub fn horizontal_direction(v: &V3) -> Option<V3> {
     (n > 1e-9).then(|| h / n)
 }
 
+/// The centroid of `pts` and the axes of their spread, least first: the first is the normal of
+/// their least-squares plane. `None` for fewer than three points.
+pub fn principal_axes<'a>(pts: impl Iterator<Item = &'a P3> + Clone) -> Option<(P3, [V3; 3])> {
+    let k = pts.clone().count();
+    if k < 3 {
+        return None;
+    }
+    let c = P3::from(pts.clone().fold(V3::zeros(), |a, q| a + q.coords) / k as f64);
+    let cov = pts.fold(nalgebra::Matrix3::zeros(), |a, q| {
+        let w = q - c;
+        a + w * w.transpose()
+    });
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let mut idx = [0usize, 1, 2];
+    idx.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    Some((c, idx.map(|i| eig.eigenvectors.column(i).into_owned())))
+}
+
 /// 2-D cross product (z of the 3-D one).
 pub fn cross2(a: &V2, b: &V2) -> f64 {
     a.x * b.y - a.y * b.x
@@ -429,6 +447,19 @@ pub fn all_finite(p: &P3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn principal_axes_of_a_flat_oblong_grid() {
+        // A 5 × 3 grid in z = 1, 2 mm apart along x and 1 mm along y: centroid (0, 0, 1);
+        // least spread along z (the plane's normal), then y, then x.
+        let pts: Vec<P3> = (-2..=2)
+            .flat_map(|i| (-1..=1).map(move |j| P3::new(i as f64 * 2e-3, j as f64 * 1e-3, 1.0)))
+            .collect();
+        let (c, [n, mid, long]) = principal_axes(pts.iter()).unwrap();
+        assert!((c - P3::new(0.0, 0.0, 1.0)).norm() < 1e-12);
+        assert!(n.z.abs() > 1.0 - 1e-12 && mid.y.abs() > 1.0 - 1e-12 && long.x.abs() > 1.0 - 1e-12);
+        assert!(principal_axes(pts[..2].iter()).is_none());
+    }
 
     #[test]
     fn row_spans_inside_by_by_hand_and_against_the_definition() {

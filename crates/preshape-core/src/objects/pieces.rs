@@ -15,7 +15,7 @@
 use super::{ObjectParams, SceneObject};
 use crate::geometry::{P3, V3};
 use crate::surface::{implicit_coefficients, QuadricClass, Shape, Surface, SurfacePatch};
-use nalgebra::{Matrix3, Matrix4, Matrix6, SymmetricEigen, Unit, Vector6};
+use nalgebra::{Matrix4, Matrix6, Unit, Vector6};
 use rstar::{primitives::GeomWithData, RTree};
 use std::collections::{HashMap, HashSet};
 
@@ -188,16 +188,7 @@ impl Frame {
 /// The frame of a disc of points, its normal turned outward: by the normals of the patches
 /// its points are in, or (none labelled) away from the object's centroid.
 fn frame(near: &[&(P3, u32)], shapes: &HashMap<u32, Shape>, object: &SceneObject) -> Option<Frame> {
-    let k = near.len() as f64;
-    let c = P3::from(near.iter().fold(V3::zeros(), |a, (q, _)| a + q.coords) / k);
-    let cov = near.iter().fold(Matrix3::zeros(), |a, (q, _)| {
-        let w = q - c;
-        a + w * w.transpose()
-    }) / k;
-    let eig = SymmetricEigen::new(cov);
-    let mut idx = [0usize, 1, 2];
-    idx.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let mut n: V3 = eig.eigenvectors.column(idx[0]).into_owned();
+    let (c, [mut n, _, e1]) = crate::geometry::principal_axes(near.iter().map(|(q, _)| q))?;
     let vote: f64 = near
         .iter()
         .step_by((near.len() / 64).max(1))
@@ -214,7 +205,6 @@ fn frame(near: &[&(P3, u32)], shapes: &HashMap<u32, Shape>, object: &SceneObject
     if side < 0.0 {
         n = -n;
     }
-    let e1: V3 = eig.eigenvectors.column(idx[2]).into_owned();
     let e2 = n.cross(&e1);
     Some(Frame { c, e1, e2, n })
 }

@@ -4,7 +4,7 @@
 //! misses, the aperture plane is shifted down, then up, in steps.
 
 use crate::config::PlannerParams;
-use crate::geometry::{Plane, P3, V3};
+use crate::geometry::{principal_axes, Plane, P3, V3};
 use crate::hand::Closure;
 use crate::hand::{Digit, HandModel};
 use crate::planning::collision::{HandPart, Hit, Link, Obstacles, Stage};
@@ -433,9 +433,11 @@ fn backed_by_data(at: &Attempt, obs: &Obstacles, c: &DigitContact) -> Result<(),
     if patch.is_some_and(|t| t.inferred) {
         return Ok(());
     }
-    let piece = patch.and_then(PieceSurface::of);
-    let n = match &piece {
-        Some(s) => obs.count_near_where(&c.point, p.contact_footprint, |q, _| s.holds(q)),
+    let near = obs.points_near(&c.point, p.contact_footprint);
+    let on: Option<Vec<P3>> =
+        piece_of(at, c).map(|s| near.iter().filter(|q| s.holds(q)).copied().collect());
+    let n = match &on {
+        Some(on) => on.len(),
         None => obs.count_near(&c.point, p.contact_footprint, c.patch),
     };
     if n < p.min_contact_points {
@@ -447,9 +449,8 @@ fn backed_by_data(at: &Attempt, obs: &Obstacles, c: &DigitContact) -> Result<(),
             footprint: p.contact_footprint,
         });
     }
-    let near = obs.points_near(&c.point, p.contact_footprint);
-    if let Some(s) = &piece {
-        piece_backed(at, c, s, &near)?;
+    if let Some(on) = &on {
+        piece_backed(at, c, on)?;
     }
     match patch {
         Some(patch) => normal_backed_by_data(c, patch, &near, p.max_normal_error),
@@ -457,20 +458,20 @@ fn backed_by_data(at: &Attempt, obs: &Obstacles, c: &DigitContact) -> Result<(),
     }
 }
 
-/// A piece is the data's own fit, with no segmented surface behind it: the points on it lie
+/// The surface of `c`'s feature when it is a piece of measured surface.
+fn piece_of(at: &Attempt, c: &DigitContact) -> Option<PieceSurface> {
+    let patch = at.targets.iter().find(|t| t.id == c.patch)?;
+    PieceSurface::of(patch)
+}
+
+/// A piece is the data's own fit, with no segmented surface behind it: the points `on` it lie
 /// around the contact (not all to one side, past the data's edge), and its normal answers to
 /// the points' own plane there, to half `max_normal_error` and without the noise allowance
 /// (that plane is itself off the surface's normal where a crease or a tight bend lies within
 /// the footprint, which the coverage suite's faceted blobs and torus show).
-fn piece_backed(
-    at: &Attempt,
-    c: &DigitContact,
-    s: &PieceSurface,
-    near: &[P3],
-) -> Result<(), Failure> {
+fn piece_backed(at: &Attempt, c: &DigitContact, on: &[P3]) -> Result<(), Failure> {
     let p = at.params;
-    let on: Vec<P3> = near.iter().filter(|q| s.holds(q)).copied().collect();
-    if !surrounded(c, &on) {
+    if !surrounded(c, on) {
         return Err(Failure::DataOnOneSide {
             digit: c.digit,
             patch: c.patch,
@@ -478,7 +479,7 @@ fn piece_backed(
         });
     }
     let max = PIECE_NORMAL_SHARE * p.max_normal_error;
-    let angle = plane_normal(&on).map_or(0.0, |n| {
+    let angle = principal_axes(on.iter()).map_or(0.0, |(_, [n, ..])| {
         n.dot(&c.normal.normalize()).abs().clamp(0.0, 1.0).acos()
     });
     normal_within(c, angle, max, max)
@@ -501,21 +502,6 @@ fn normal_within(c: &DigitContact, angle: f64, max: f64, allowed: f64) -> Result
 /// A piece's contact normal answers to the points' plane to this share of
 /// `max_normal_error`.
 const PIECE_NORMAL_SHARE: f64 = 0.5;
-
-/// The normal of the least-squares plane through `pts` (none for fewer than three).
-fn plane_normal(pts: &[P3]) -> Option<V3> {
-    if pts.len() < 3 {
-        return None;
-    }
-    let k = pts.len() as f64;
-    let m = pts.iter().fold(V3::zeros(), |a, q| a + q.coords) / k;
-    let cov = pts.iter().fold(nalgebra::Matrix3::zeros(), |a, q| {
-        let w = q.coords - m;
-        a + w * w.transpose()
-    });
-    let e = nalgebra::SymmetricEigen::new(cov);
-    Some(e.eigenvectors.column(e.eigenvalues.imin()).into_owned())
-}
 
 /// Whether points lie in every quarter of the contact's tangent plane around it: a piece's
 /// surface is measured beyond the contact on every side, not extrapolated to it.
@@ -643,7 +629,16 @@ fn grasp_clear(
     c: &DigitContact,
 ) -> Result<(), Failure> {
     let pts = at.digit_world(wrist, c.digit, c.closure_contact);
-    links_clear(at, obs, c, &pts, at.params.clearance, Stage::Grasp)
+    let piece = piece_of(at, c);
+    links_clear(
+        at,
+        obs,
+        c,
+        piece.as_ref(),
+        &pts,
+        at.params.clearance,
+        Stage::Grasp,
+    )
 }
 
 /// A digit closing from its preshape to its contact: no link touches anything on the way, but
@@ -662,33 +657,30 @@ fn closure_clear(
     let chord =
         (at.digit_world(wrist, c.digit, qc)[3] - at.digit_world(wrist, c.digit, q0)[3]).norm();
     let n = ((1.5 * chord / 2e-3).ceil() as usize).clamp(2, 200);
+    let piece = piece_of(at, c);
     (1..n).try_for_each(|k| {
         let pts = at.digit_world(wrist, c.digit, q0 + (qc - q0) * k as f64 / n as f64);
-        links_clear(at, obs, c, &pts, 0.0, Stage::Closure)
+        links_clear(at, obs, c, piece.as_ref(), &pts, 0.0, Stage::Closure)
     })
 }
 
 /// Digit `c.digit` with its joints at `pts`: no link within its radius plus `clear` of the data
-/// (the distal link may touch its own feature).
+/// (the distal link may touch its own feature, and when that is a `piece`, the points on it).
 fn links_clear(
     at: &Attempt,
     obs: &Obstacles,
     c: &DigitContact,
+    piece: Option<&PieceSurface>,
     pts: &[P3; 4],
     clear: f64,
     stage: Stage,
 ) -> Result<(), Failure> {
-    let piece = at
-        .targets
-        .iter()
-        .find(|t| t.id == c.patch)
-        .and_then(|t| PieceSurface::of(t));
     for (i, l) in Link::ALL.into_iter().enumerate() {
         let own = |q: &P3, patch: u32| {
             l == Link::Distal
                 && (patch == c.patch
                     || at.twins.contains(&(c.patch, patch))
-                    || piece.as_ref().is_some_and(|s| s.holds(q)))
+                    || piece.is_some_and(|s| s.holds(q)))
         };
         let r = link_radius(at, l) + clear;
         if let Some(hit) = obs.near_swept_segment(&pts[i], &pts[i + 1], &V3::zeros(), r, own) {
