@@ -66,6 +66,46 @@ fn shipped_bag_replays_and_carries_everything_through() {
     }
 }
 
+/// A pair recorded before the transforms that place it (a camera driver whose `/tf_static`
+/// comes after its first images) waits for them and is planned when they come, at their log
+/// time: the cuboid's three pairs as in order, nothing refused.
+#[test]
+fn a_pair_that_comes_before_its_transforms_is_planned_when_they_come() {
+    let msgs = bag::read(&shipped("cuboid.mcap")).unwrap();
+    let (tf, clouds): (Vec<_>, Vec<_>) = msgs.into_iter().partition(|m| m.topic == "/tf_static");
+    assert!(!tf.is_empty() && clouds.len() == 6);
+    let late = clouds[1].log_time + 1;
+    let mut reordered: Vec<BagMessage> = clouds[..2].to_vec();
+    reordered.extend(tf.into_iter().map(|mut m| {
+        m.log_time = late;
+        m
+    }));
+    reordered.extend(clouds[2..].iter().cloned());
+    let mut times = Vec::new();
+    let stats = replay_defaults(reordered.iter().map(Ok), None, |r, t| {
+        times.push((t, r.plan.grasps.len()))
+    })
+    .unwrap();
+    assert!(stats.rejected.is_empty(), "{:?}", stats.rejected);
+    assert_eq!(stats.pairs, 3);
+    assert_eq!(
+        times[0],
+        (clouds[1].log_time, 24),
+        "the first pair keeps its stamp"
+    );
+    // Without any transform, the waiting pair is given up at the end with the reason.
+    let stats = replay_defaults(clouds[..2].iter().map(Ok), None, |_, _| {}).unwrap();
+    assert_eq!(stats.pairs, 0);
+    assert!(
+        stats
+            .rejected
+            .keys()
+            .any(|w| w.starts_with("no transform from")),
+        "{:?}",
+        stats.rejected
+    );
+}
+
 #[test]
 fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     // Corrupt and truncated files: errors that say what and where.

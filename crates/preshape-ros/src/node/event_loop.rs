@@ -215,7 +215,9 @@ impl<'a> Serving<'a> {
 
     /// The last line: the tallies, which the once-a-second limit may have kept from the last
     /// plan's line.
-    fn farewell(&self) {
+    fn farewell(&mut self) {
+        // A pair still waiting for its transforms was not planned.
+        self.rejected += self.session.abandon().len() as u64;
         let (published, pairs, rejected) = (self.published, self.pairs, self.rejected);
         say!(
             self,
@@ -243,6 +245,7 @@ impl<'a> Serving<'a> {
 
     fn on_transforms(&mut self, m: &TFMessage, latched: bool) {
         let refused = self.session.add_transforms(m, wall_ns(), latched);
+        self.on_waiting_pair();
         let topic = if latched { "/tf_static" } else { "/tf" };
         for why in first_refusals(&mut self.tf_warned, refused) {
             say!(
@@ -279,9 +282,22 @@ impl<'a> Serving<'a> {
             let (from, to) = (from as f64 * 1e-9, to as f64 * 1e-9);
             say!(self, Warn, "time jumped back from {from:.3} s to {to:.3} s: pairing state cleared, as tf2 clears its buffer");
         }
+        self.on_arrival(Some((view, &frame)), arrival);
+    }
+
+    /// The pair that waited for its transforms, once they came or it waited too long.
+    fn on_waiting_pair(&mut self) {
+        if let Some(arrival) = self.session.take_placed(wall_ns()) {
+            self.on_arrival(None, arrival);
+        }
+    }
+
+    /// A pair to the worker, or refusals logged; `source` is the view and frame of the cloud
+    /// that just arrived, if one did.
+    fn on_arrival(&mut self, source: Option<(usize, &str)>, arrival: Arrival) {
         match arrival {
             Arrival::Waiting => {}
-            Arrival::Refused(why) => self.refused(view, &frame, why),
+            Arrival::Refused(why) => self.refused(source, why),
             Arrival::Job(job) => {
                 self.pairs += 1;
                 if let Some(n) = self.requests.pair(job, self.worker) {
@@ -310,21 +326,21 @@ impl<'a> Serving<'a> {
         }
     }
 
-    fn refused(&mut self, view: usize, frame: &str, why: Vec<Refusal>) {
+    fn refused(&mut self, source: Option<(usize, &str)>, why: Vec<Refusal>) {
         for w in why {
             self.rejected += 1;
             let Some(more) = self.once_a_second("refused") else {
                 continue;
             };
             let n = self.rejected;
-            match w {
-                Refusal::Cloud(c) => say!(
+            match (w, source) {
+                (Refusal::Cloud(c), Some((view, frame))) => say!(
                     self,
                     Warn,
                     "{} ({frame}): {c} [{n} rejected]{more}",
                     self.io.cloud_topics[view]
                 ),
-                other => say!(self, Warn, "{other} yet [{n} rejected]{more}"),
+                (other, _) => say!(self, Warn, "{other} yet [{n} rejected]{more}"),
             }
         }
     }
@@ -359,6 +375,7 @@ impl<'a> Serving<'a> {
     /// The polled endpoints: the parameter services, then the action's goals, cancels and
     /// result requests.
     fn on_tick(&mut self) {
+        self.on_waiting_pair();
         for why in self.io.parameter_services.serve(&self.parameters) {
             if let Some(more) = self.once_a_second("parameters") {
                 say!(self, Warn, "{why}{more}");

@@ -4,7 +4,7 @@
 
 use crate::bag::{BagError, BagMessage, BagWriter};
 use crate::session::PairOutput;
-use crate::session::{view_name, Arrival, Session, SessionConfig};
+use crate::session::{view_name, Arrival, Job, Refusal, Session, SessionConfig};
 use crate::wire::moveit::{self, GraspExport};
 use crate::wire::msgs::sensor_msgs::msg::PointCloud2;
 use crate::wire::msgs::tf2_msgs::msg::TFMessage;
@@ -102,52 +102,67 @@ pub fn replay_stream<W: Write + Seek, M: std::borrow::Borrow<BagMessage>>(
         if let Some(o) = out.as_deref_mut() {
             o.write_raw(m)?;
         }
-        if m.topic == "/tf_static" || m.topic == "/tf" {
-            match decode::<TFMessage>(&m.data) {
-                Ok(t) => {
-                    for why in session.add_transforms(&t, m.log_time, m.topic == "/tf_static") {
-                        stats.reject(format!("{}: {why}", m.topic));
-                    }
-                }
-                Err(e) => stats.reject(format!("{}: undecodable TFMessage ({e})", m.topic)),
-            }
-            continue;
-        }
-        let Some(v) = topics.iter().position(|t| *t == m.topic) else {
-            continue;
-        };
-        let Some(cloud) = cloud_of(m, &mut stats) else {
-            continue;
-        };
-        let arrival = session.add_cloud(v, cloud, m.log_time);
-        stats.time_jumps += session.take_time_jumps().len();
-        let job = match arrival {
-            Arrival::Waiting => continue,
-            Arrival::Refused(why) => {
-                for w in why {
-                    match w {
-                        crate::session::Refusal::Cloud(c) => {
-                            stats.reject(format!("{}: {c}", m.topic))
-                        }
-                        other => stats.reject(other.to_string()),
-                    }
-                }
+        let arrival = if m.topic == "/tf_static" || m.topic == "/tf" {
+            add_transforms(&mut session, m, &mut stats);
+            session.take_placed(m.log_time)
+        } else if let Some(v) = topics.iter().position(|t| *t == m.topic) {
+            let Some(cloud) = cloud_of(m, &mut stats) else {
                 continue;
-            }
-            Arrival::Job(job) => job,
+            };
+            let arrival = session.add_cloud(v, cloud, m.log_time);
+            stats.time_jumps += session.take_time_jumps().len();
+            Some(arrival)
+        } else {
+            None
+        };
+        let Some(job) = arrival.and_then(|a| job_of(a, &m.topic, &mut stats)) else {
+            continue;
         };
         match job.plan(frame, cfg, seg, opts.session.max_points) {
             Ok(res) => {
                 stats.pairs += 1;
                 if let Some(o) = out.as_deref_mut() {
-                    write_outputs(o, opts, job.received, &res)?;
+                    // A pair placed late goes out when its transforms came, not before.
+                    write_outputs(o, opts, job.received.max(m.log_time), &res)?;
                 }
                 on_pair(&res, job.received);
             }
             Err(e) => stats.reject(format!("pair not planned: {e}")),
         }
     }
+    for why in session.abandon() {
+        stats.reject(why.to_string());
+    }
     Ok(stats)
+}
+
+/// A `/tf` or `/tf_static` message into the session, refusals counted.
+fn add_transforms(session: &mut Session, m: &BagMessage, stats: &mut ReplayStats) {
+    match decode::<TFMessage>(&m.data) {
+        Ok(t) => {
+            for why in session.add_transforms(&t, m.log_time, m.topic == "/tf_static") {
+                stats.reject(format!("{}: {why}", m.topic));
+            }
+        }
+        Err(e) => stats.reject(format!("{}: undecodable TFMessage ({e})", m.topic)),
+    }
+}
+
+/// The job an arrival brings, or `None` with its refusals counted (`topic`: the message's).
+fn job_of(arrival: Arrival, topic: &str, stats: &mut ReplayStats) -> Option<Job> {
+    match arrival {
+        Arrival::Waiting => None,
+        Arrival::Refused(why) => {
+            for w in why {
+                match w {
+                    Refusal::Cloud(c) => stats.reject(format!("{topic}: {c}")),
+                    other => stats.reject(other.to_string()),
+                }
+            }
+            None
+        }
+        Arrival::Job(job) => Some(job),
+    }
 }
 
 /// The message as a PointCloud2, or `None` with the reason counted.

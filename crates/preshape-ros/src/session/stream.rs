@@ -20,6 +20,10 @@ pub const DEFAULT_PLANNING_FRAME: &str = "world";
 pub const DEFAULT_PAIR_TOLERANCE: f64 = 0.05;
 /// The most points a cloud may have (a 1024 × 1024 image).
 pub const DEFAULT_MAX_POINTS: u64 = 1 << 20;
+/// How long a pair whose frames do not reach the planning frame yet waits for the transforms,
+/// ns of receive time. A driver's `/tf_static` can arrive after its first images (DDS orders
+/// samples per topic, not across topics); tf2's message filters hold messages likewise.
+pub const TRANSFORM_WAIT: u64 = 1_000_000_000;
 
 /// How a session pairs and places clouds; the node's parameters and `replay`'s options both
 /// start from [`SessionConfig::default`].
@@ -126,6 +130,9 @@ pub struct Session {
     tf: TfBuffer,
     pairer: Pairer,
     planning_frame: String,
+    /// The last pair whose transforms had not all arrived, with its receive time: at most one,
+    /// so what waits is bounded by one pair of `max_points` clouds.
+    unplaced: Option<(Vec<PointCloud2>, u64)>,
 }
 
 impl Session {
@@ -137,6 +144,7 @@ impl Session {
             tf: TfBuffer::default(),
             pairer,
             planning_frame: cfg.planning_frame.clone(),
+            unplaced: None,
         }
     }
 
@@ -158,7 +166,8 @@ impl Session {
     }
 
     /// Takes view `view`'s cloud, received at `received` (ns since the epoch; the bag's log
-    /// time in replay; 0: unknown).
+    /// time in replay; 0: unknown). A pair whose transforms have not all arrived waits for
+    /// them ([`Session::take_placed`]); a newer such pair refuses the one waiting.
     pub fn add_cloud(&mut self, view: usize, cloud: PointCloud2, received: u64) -> Arrival {
         let pair = match self.pairer.push(view, cloud, received) {
             Push::Waiting => return Arrival::Waiting,
@@ -166,21 +175,77 @@ impl Session {
             Push::Pair(p) => p,
         };
         let received = pair.iter().map(|(_, t)| *t).max().unwrap_or(0);
-        let mut clouds = Vec::with_capacity(pair.len());
-        let mut refused = Vec::new();
-        for (c, _) in pair {
-            match self.tf.lookup(&c.header.frame_id, &self.planning_frame) {
-                Some(p) => clouds.push((c, p)),
-                None => refused.push(Refusal::NoTransform {
-                    frame: c.header.frame_id.clone(),
-                    target: self.planning_frame.clone(),
-                }),
+        let clouds: Vec<_> = pair.into_iter().map(|(c, _)| c).collect();
+        if clouds.is_empty() {
+            return Arrival::Refused(Vec::new());
+        }
+        match self.place(clouds, received) {
+            Ok(job) => Arrival::Job(job),
+            Err(clouds) => {
+                let replaced = self.abandon();
+                self.unplaced = Some((clouds, received));
+                match replaced.is_empty() {
+                    true => Arrival::Waiting,
+                    false => Arrival::Refused(replaced),
+                }
             }
         }
-        if !refused.is_empty() || clouds.is_empty() {
-            return Arrival::Refused(refused);
+    }
+
+    /// The waiting pair, once the transforms that place it have arrived (a job), or once it
+    /// has waited [`TRANSFORM_WAIT`] by `now` (refused); `None` while it still waits or when
+    /// none does. Call it after transforms arrive and now and then.
+    pub fn take_placed(&mut self, now: u64) -> Option<Arrival> {
+        let (clouds, received) = self.unplaced.take()?;
+        match self.place(clouds, received) {
+            Ok(job) => Some(Arrival::Job(job)),
+            Err(clouds) if now >= received.saturating_add(TRANSFORM_WAIT) => {
+                Some(Arrival::Refused(self.no_transform(&clouds)))
+            }
+            Err(clouds) => {
+                self.unplaced = Some((clouds, received));
+                None
+            }
         }
-        Arrival::Job(Job { clouds, received })
+    }
+
+    /// Gives up the waiting pair (at the end of a stream): why each of its clouds was not
+    /// placed; empty when none waits.
+    pub fn abandon(&mut self) -> Vec<Refusal> {
+        match self.unplaced.take() {
+            Some((clouds, _)) => self.no_transform(&clouds),
+            None => Vec::new(),
+        }
+    }
+
+    /// The pair with each cloud's pose in the planning frame, or the clouds back when a frame
+    /// does not reach it yet.
+    fn place(&self, clouds: Vec<PointCloud2>, received: u64) -> Result<Job, Vec<PointCloud2>> {
+        let poses: Option<Vec<_>> = clouds
+            .iter()
+            .map(|c| self.tf.lookup(&c.header.frame_id, &self.planning_frame))
+            .collect();
+        match poses {
+            Some(p) if !clouds.is_empty() => Ok(Job {
+                clouds: clouds.into_iter().zip(p).collect(),
+                received,
+            }),
+            _ => Err(clouds),
+        }
+    }
+
+    fn no_transform(&self, clouds: &[PointCloud2]) -> Vec<Refusal> {
+        let unplaced = clouds.iter().filter(|c| {
+            self.tf
+                .lookup(&c.header.frame_id, &self.planning_frame)
+                .is_none()
+        });
+        unplaced
+            .map(|c| Refusal::NoTransform {
+                frame: c.header.frame_id.clone(),
+                target: self.planning_frame.clone(),
+            })
+            .collect()
     }
 
     /// A job of one cloud that came with a request (not paired, not checked against the
@@ -196,5 +261,92 @@ impl Session {
                 target: self.planning_frame.clone(),
             }),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wire::msgs::builtin_interfaces::msg::Time;
+    use crate::wire::msgs::geometry_msgs::msg::{Quaternion, TransformStamped};
+    use crate::wire::msgs::std_msgs::msg::Header;
+    use crate::wire::pointcloud;
+
+    fn cloud(frame: &str, t: f64) -> PointCloud2 {
+        let h = Header {
+            stamp: Time::from_secs(t),
+            frame_id: frame.into(),
+        };
+        pointcloud::build(h, 1, 1, &[[0.0, 0.0, 0.3]], &[0])
+    }
+
+    /// `frame` 1 m above `world`.
+    fn placed(frame: &str) -> TFMessage {
+        let mut t = TransformStamped {
+            child_frame_id: frame.into(),
+            ..Default::default()
+        };
+        t.header.frame_id = "world".into();
+        t.transform.translation.z = 1.0;
+        t.transform.rotation = Quaternion {
+            w: 1.0,
+            ..Default::default()
+        };
+        TFMessage {
+            transforms: vec![t],
+        }
+    }
+
+    fn one_view() -> Session {
+        Session::new(&SessionConfig {
+            cloud_topics: vec!["/cam/points".into()],
+            ..Default::default()
+        })
+    }
+
+    const S: u64 = 1_000_000_000;
+
+    #[test]
+    fn a_pair_waits_for_transforms_that_come_after_it() {
+        let mut s = one_view();
+        assert!(matches!(
+            s.add_cloud(0, cloud("cam", 10.0), 10 * S),
+            Arrival::Waiting
+        ));
+        assert!(s.take_placed(10 * S + 1).is_none(), "still waiting");
+        s.add_transforms(&placed("cam"), 10 * S + 2, true);
+        let Some(Arrival::Job(job)) = s.take_placed(10 * S + 2) else {
+            panic!("the pair is placed once its transform has come");
+        };
+        assert_eq!(job.received, 10 * S);
+        assert!((job.clouds[0].1.translation.z - 1.0).abs() < 1e-12);
+        assert!(s.take_placed(20 * S).is_none() && s.abandon().is_empty());
+    }
+
+    #[test]
+    fn a_waiting_pair_is_refused_when_it_waited_too_long_or_a_newer_one_comes() {
+        let mut s = one_view();
+        let _ = s.add_cloud(0, cloud("cam", 10.0), 10 * S);
+        assert!(s.take_placed(10 * S + TRANSFORM_WAIT - 1).is_none());
+        let Some(Arrival::Refused(why)) = s.take_placed(10 * S + TRANSFORM_WAIT) else {
+            panic!("refused after TRANSFORM_WAIT");
+        };
+        assert_eq!(why[0].to_string(), "no transform from cam to world");
+        // A newer unplaced pair refuses the one waiting, and is itself given up at the end.
+        let _ = s.add_cloud(0, cloud("cam", 12.0), 12 * S);
+        let Arrival::Refused(why) = s.add_cloud(0, cloud("other", 12.1), 12 * S + S / 10) else {
+            panic!("the older waiting pair is refused");
+        };
+        assert_eq!(why.len(), 1);
+        assert_eq!(
+            s.abandon()[0].to_string(),
+            "no transform from other to world"
+        );
+        // A placed frame is not waited for.
+        s.add_transforms(&placed("cam"), 13 * S, true);
+        assert!(matches!(
+            s.add_cloud(0, cloud("cam", 13.0), 13 * S),
+            Arrival::Job(_)
+        ));
     }
 }
