@@ -305,7 +305,8 @@ fn pieces(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
     let (segs, patches) = segmented(&views);
     let measured = preshape_core::obstacle_points(&views, &segs);
     let mut first = patches.clone();
-    let plan = preshape_core::plan_measured(&mut first, &measured, cfg).unwrap();
+    let sight = preshape_core::sight_of(&views, &segs);
+    let plan = preshape_core::plan_measured(&mut first, &measured, &sight, cfg).unwrap();
     let pieces = first.iter().filter(|p| p.piece).count();
     assert!(pieces > 0 && !plan.grasps.is_empty());
     let mut paper = *cfg;
@@ -319,7 +320,7 @@ fn pieces(c: &mut Criterion, cfg: &preshape_core::PlannerConfig) {
             |b| {
                 b.iter(|| {
                     let mut p = patches.clone();
-                    preshape_core::plan_measured(&mut p, black_box(&measured), cfg).unwrap()
+                    preshape_core::plan_measured(&mut p, black_box(&measured), &sight, cfg).unwrap()
                 })
             },
         );

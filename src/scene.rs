@@ -12,6 +12,8 @@ use preshape_sim::{scan, table_patch, view_from, RangeScan, Scene, Solid, Stripe
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// Everything the views measured, and what they saw through.
+type Measured = (Vec<(P3, u32)>, preshape_core::planning::sight::Sight);
 /// The range sensor the simulator scans with.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Sensor {
@@ -248,7 +250,9 @@ impl SceneArgs {
     ) -> Result<(String, Vec<SurfacePatch>, Plan)> {
         let (name, mut patches, measured) = self.patches(simulate)?;
         let plan = match measured {
-            Some(points) => preshape_core::plan_measured(&mut patches, &points, cfg)?,
+            Some((points, sight)) => {
+                preshape_core::plan_measured(&mut patches, &points, &sight, cfg)?
+            }
             None => preshape_core::plan(&patches, &cfg.hand, &cfg.planner)?,
         };
         Ok((name, patches, plan))
@@ -257,10 +261,7 @@ impl SceneArgs {
     /// The patches to plan on: the object's exact faces plus the table, or (with `simulate`)
     /// the segmentation of the simulated views with every point they measured.
     #[allow(clippy::type_complexity)]
-    fn patches(
-        &self,
-        simulate: bool,
-    ) -> Result<(String, Vec<SurfacePatch>, Option<Vec<(P3, u32)>>)> {
+    fn patches(&self, simulate: bool) -> Result<(String, Vec<SurfacePatch>, Option<Measured>)> {
         if simulate {
             return self.segmented();
         }
@@ -280,7 +281,7 @@ impl SceneArgs {
     }
 
     #[allow(clippy::type_complexity)]
-    fn segmented(&self) -> Result<(String, Vec<SurfacePatch>, Option<Vec<(P3, u32)>>)> {
+    fn segmented(&self) -> Result<(String, Vec<SurfacePatch>, Option<Measured>)> {
         let (sc, scans) = self.scans()?;
         let t = Instant::now();
         let inputs: Vec<ViewInput> = scans.iter().map(RangeScan::view_input).collect();
@@ -299,10 +300,11 @@ impl SceneArgs {
             );
         }
         let measured = preshape_core::obstacle_points(&inputs, &segs);
+        let sight = preshape_core::sight_of(&inputs, &segs);
         Ok((
             format!("{} (simulated range data)", sc.name),
             segs.into_iter().flat_map(|s| s.patches).collect(),
-            Some(measured),
+            Some((measured, sight)),
         ))
     }
 }

@@ -562,15 +562,12 @@ fn scans(c: &Case) -> Vec<RangeScan> {
     match c.sensors {
         Sensors::Striper => scan_views(&c.scene, &default_views(), &striper),
         Sensors::LowStriper => {
-            let low = [30f64, 210.0].map(|a| {
+            // Eyes 55 mm above the table, under the shelf and below the box's top, looking
+            // along ±x: each sees one side face and the table, nothing of the top.
+            let low = [0f64, 180.0].map(|a| {
                 let az = a.to_radians();
-                let (r, e) = (0.6, 15f64.to_radians());
                 preshape_sim::look_at(
-                    P3::new(
-                        az.cos() * e.cos() * r,
-                        az.sin() * e.cos() * r,
-                        e.sin() * r + 0.03,
-                    ),
+                    P3::new(az.cos() * 0.35, az.sin() * 0.35, 0.055),
                     P3::new(0.0, 0.0, 0.03),
                 )
             });
@@ -1058,7 +1055,7 @@ fn the_defaults_grasp_more_graspable_objects_and_every_grasp_is_valid() {
     assert!(rows.len() >= 40);
     assert!(invalid.is_empty(), "{invalid:#?}");
     assert!(invalid_before.is_empty(), "{invalid_before:#?}");
-    assert!(covered >= 49, "{covered} of {graspable}");
+    assert!(covered >= 50, "{covered} of {graspable}");
     assert!(covered > covered_before);
 }
 

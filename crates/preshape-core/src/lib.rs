@@ -41,7 +41,7 @@ pub mod surface;
 pub use config::{PlannerConfig, PlannerParams};
 pub use error::Error;
 pub use hand::{Digit, HandModel, Strategy};
-pub use obstacles::{obstacle_points, obstacles_of};
+pub use obstacles::{obstacle_points, obstacles_of, sight_of};
 pub use param::ParamError;
 pub use pipeline::{plan_measured, plan_views, ViewsPlan};
 pub use planning::checked::Checked;

@@ -3,13 +3,23 @@
 //! planes).
 
 use crate::planning::collision::Obstacles;
+use crate::planning::sight::Sight;
 use crate::segmentation::{ViewInput, ViewSegmentation};
 
 /// Everything the views measured, as obstacles for [`plan_among`](crate::plan_among): every point with a return, in
 /// the planning frame, labelled with its patch; the support's and the walls' points are left out
 /// (the planner checks them as planes).
 pub fn obstacles_of(views: &[ViewInput], segs: &[ViewSegmentation]) -> Obstacles {
-    Obstacles::new(measured(views, segs))
+    Obstacles::new(measured(views, segs)).seen_through(sight_of(views, segs))
+}
+
+/// What the organized views saw through: their depth grids with their sensor poses.
+pub fn sight_of(views: &[ViewInput], segs: &[ViewSegmentation]) -> Sight {
+    let grids = views
+        .iter()
+        .zip(segs)
+        .filter_map(|(v, s)| Some((s.grid.clone()?, v.sensor_pose)));
+    Sight::new(grids.collect())
 }
 
 /// The points [`obstacles_of`] indexes, with their patch ids (0: in no patch).

@@ -6,9 +6,10 @@ use crate::config::PlannerConfig;
 use crate::error::Error;
 use crate::geometry::P3;
 use crate::objects::{ObjectParams, SceneObject, Selection};
-use crate::obstacles::obstacle_points;
+use crate::obstacles::{obstacle_points, sight_of};
 use crate::planning::collision::Obstacles;
 use crate::planning::planner::{add_times, plan_objects, Plan};
+use crate::planning::sight::Sight;
 use crate::segmentation::{segment_views, SegmentationParams, ViewInput};
 use crate::surface::SurfacePatch;
 
@@ -31,7 +32,7 @@ pub fn plan_views(
     let segs = segment_views(views, seg)?;
     let mut patches: Vec<SurfacePatch> = segs.iter().flat_map(|s| s.patches.clone()).collect();
     let measured = obstacle_points(views, &segs);
-    let plan = plan_measured(&mut patches, &measured, cfg)?;
+    let plan = plan_measured(&mut patches, &measured, &sight_of(views, &segs), cfg)?;
     Ok(ViewsPlan { patches, plan })
 }
 
@@ -42,6 +43,7 @@ pub fn plan_views(
 pub fn plan_measured(
     patches: &mut Vec<SurfacePatch>,
     measured: &[(P3, u32)],
+    sight: &Sight,
     cfg: &PlannerConfig,
 ) -> Result<Plan, Error> {
     let t = std::time::Instant::now();
@@ -53,7 +55,7 @@ pub fn plan_measured(
     let obstacles = cfg
         .planner
         .collision_checks
-        .then(|| Obstacles::new(measured.iter().copied()));
+        .then(|| Obstacles::new(measured.iter().copied()).seen_through(sight.clone()));
     let mut plan = plan_objects(
         patches,
         &objects,

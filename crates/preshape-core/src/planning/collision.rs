@@ -6,6 +6,7 @@
 //! axis, or inside the palm box. Points between the 1 mm samples of a surface, and the noise of
 //! each point, are covered by the clearance the grasp check keeps at the final posture.
 
+use super::sight::Sight;
 use crate::geometry::{segment_distance, P3, V3};
 use crate::hand::Digit;
 use nalgebra::Isometry3;
@@ -28,9 +29,11 @@ impl RTreeParams for WideNodes {
 }
 
 /// Everything measured, in the planning frame: every point of every view but the support's, with
-/// its patch id (0: in no patch). The support is a plane the planner checks exactly.
+/// its patch id (0: in no patch). The support is a plane the planner checks exactly. With the
+/// views' grids ([`Obstacles::seen_through`]), also what they saw through.
 pub struct Obstacles {
     tree: RTree<Labelled, WideNodes>,
+    sight: Sight,
 }
 
 /// A measured point a part of the hand ran into.
@@ -151,7 +154,20 @@ impl Obstacles {
             .collect();
         Obstacles {
             tree: RTree::bulk_load_with_params(pts),
+            sight: Sight::default(),
         }
+    }
+
+    /// These obstacles with what the views saw through: the hand then keeps out of space no
+    /// view saw free ([`crate::planning::sight`]).
+    pub fn seen_through(mut self, sight: Sight) -> Self {
+        self.sight = sight;
+        self
+    }
+
+    /// What the views saw through (empty without [`Obstacles::seen_through`]).
+    pub fn sight(&self) -> &Sight {
+        &self.sight
     }
 
     /// The same points turned by `r` about the origin: a level frame's obstacles
@@ -161,6 +177,7 @@ impl Obstacles {
             let p = g.geom();
             (r * P3::new(p[0] as f64, p[1] as f64, p[2] as f64), g.data)
         }))
+        .seen_through(self.sight.rotated(r))
     }
 
     /// How many points there are.

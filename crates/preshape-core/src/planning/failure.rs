@@ -113,6 +113,18 @@ pub enum Failure {
         /// The measured point it hits, planning frame.
         point: P3,
     },
+    /// A part of the hand passes through space no view saw free: every view whose grid holds
+    /// the point saw it behind a measured surface, or got no return there (a shelf board seen
+    /// from below at its two edges only).
+    #[error("{stage}: the {part} passes through space no view saw free at ({:.4}, {:.4}, {:.4}) m", .point.x, .point.y, .point.z)]
+    Unseen {
+        /// When.
+        stage: Stage,
+        /// Which link or the palm.
+        part: HandPart,
+        /// A point of the part there, planning frame.
+        point: P3,
+    },
     /// The palm box would pass through the support's plane or a wall's at the approach or the
     /// grasp.
     #[error("the palm reaches through the support plane or a wall at ({:.4}, {:.4}, {:.4}) m", .point.x, .point.y, .point.z)]
@@ -183,6 +195,7 @@ impl Failure {
         matches!(
             self,
             Failure::Collision { .. }
+                | Failure::Unseen { .. }
                 | Failure::PalmBelowSupport { .. }
                 | Failure::NearEdge { .. }
                 | Failure::NoDataAtContact { .. }

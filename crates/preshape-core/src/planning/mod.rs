@@ -14,4 +14,5 @@ pub mod plan;
 pub mod planner;
 pub mod preshape_choice;
 pub mod quality;
+pub mod sight;
 pub mod verification;

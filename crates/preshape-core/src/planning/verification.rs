@@ -9,6 +9,7 @@ use crate::hand::Closure;
 use crate::hand::{Digit, HandModel};
 use crate::planning::collision::{HandPart, Hit, Link, Obstacles, Stage};
 use crate::planning::failure::{Failure, MissKind};
+use crate::planning::sight::{Seen, Sight};
 use crate::surface::{PieceSurface, Shape, SurfacePatch, SurfaceRegion};
 use nalgebra::{Isometry3, Translation3};
 use serde::{Deserialize, Serialize};
@@ -420,6 +421,86 @@ fn valid(
     approach_clear(at, obs, wrist)?;
     for c in contacts {
         closure_clear(at, obs, wrist, c)?;
+    }
+    // A grasp on an inferred side (objects.hidden_faces) rests on the guess that the space
+    // behind the seen faces is the box and beyond it free: no view saw it either way.
+    if at.targets.iter().any(|t| t.inferred) {
+        return Ok(());
+    }
+    in_seen_space(at, obs.sight(), wrist, contacts)
+}
+
+/// The hand keeps to space the views saw free, where they judge it: each link's axis every
+/// 4 mm (a capsule's skin is within its radius of it, which the collision checks keep clear of
+/// every measured point) and the palm box's corners and face centres, over each digit's
+/// closure (five steps) and every 10 mm of the approach.
+fn in_seen_space(
+    at: &Attempt,
+    sight: &Sight,
+    wrist: &Isometry3<f64>,
+    contacts: &[DigitContact; 3],
+) -> Result<(), Failure> {
+    if sight.is_empty() {
+        return Ok(());
+    }
+    for c in contacts {
+        for k in 0..=4 {
+            let q = c.closure_start + (c.closure_contact - c.closure_start) * k as f64 / 4.0;
+            let stage = if k == 4 { Stage::Grasp } else { Stage::Closure };
+            digit_seen(at, sight, wrist, c.digit, q, stage)?;
+        }
+    }
+    let (d, z) = (at.params.approach_distance, wrist.rotation * V3::z());
+    let n = (d / 0.01).ceil().max(1.0) as usize;
+    let q0 = at.closure.closure_range().0;
+    for k in 1..=n {
+        let w = Translation3::from(-z * (d * k as f64 / n as f64)) * wrist;
+        for digit in Digit::ALL {
+            digit_seen(at, sight, &w, digit, q0, Stage::Approach)?;
+        }
+        let (lo, hi) = (
+            V3::from(at.hand.palm_box_min),
+            V3::from(at.hand.palm_box_max),
+        );
+        let palm = (0..27).map(|i| {
+            let f = [i % 3, (i / 3) % 3, i / 9].map(|j| j as f64 / 2.0);
+            lo + (hi - lo).component_mul(&V3::from(f))
+        });
+        if let Some(point) = palm
+            .map(|p| w * P3::from(p))
+            .find(|q| sight.of(q) == Seen::Hidden)
+        {
+            let part = HandPart::Palm;
+            return Err(Failure::Unseen {
+                stage: Stage::Approach,
+                part,
+                point,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Digit `digit` at closure `q`: no point of its links' axes in space no view saw free.
+fn digit_seen(
+    at: &Attempt,
+    sight: &Sight,
+    wrist: &Isometry3<f64>,
+    digit: Digit,
+    q: f64,
+    stage: Stage,
+) -> Result<(), Failure> {
+    let pts = at.digit_world(wrist, digit, q);
+    for (i, l) in Link::ALL.into_iter().enumerate() {
+        let (a, b) = (pts[i], pts[i + 1]);
+        let n = ((b - a).norm() / 0.004).ceil().max(1.0) as usize;
+        let hidden = (0..=n)
+            .map(|k| a + (b - a) * (k as f64 / n as f64))
+            .find(|p| sight.of(p) == Seen::Hidden);
+        if let Some(point) = hidden {
+            let part = HandPart::Link(digit, l);
+            return Err(Failure::Unseen { stage, part, point });
+        }
     }
     Ok(())
 }

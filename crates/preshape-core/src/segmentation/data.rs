@@ -32,4 +32,7 @@ pub struct ViewSegmentation {
     pub noise: f64,
     /// How many seeds region growing started from.
     pub seeds: usize,
+    /// The depth grid of an organized view (its pixels are rays: what it saw through, see
+    /// [`crate::planning::sight`]); `None` for an unorganized cloud.
+    pub grid: Option<super::DepthGrid>,
 }

@@ -67,18 +67,21 @@ pub enum Projection {
     Orthographic {
         /// Grid spacing in x and y, m.
         spacing: f64,
-        /// Sensor-frame x, y of pixel (0, 0).
+        /// Sensor-frame x of pixel (0, 0).
         x0: f64,
+        /// Sensor-frame y of pixel (0, 0).
         y0: f64,
     },
     /// Pixel (u, v) sees along (s, t, 1) from the optical centre, s = (u − cx)/fx,
     /// t = (v − cy)/fy: depth z is a function of (s, t), on a regular grid of steps 1/fx, 1/fy.
     Pinhole {
-        /// Focal lengths, pixels.
+        /// Focal length in columns, pixels.
         fx: f64,
+        /// Focal length in rows, pixels.
         fy: f64,
-        /// Principal point, pixels.
+        /// Principal point column, pixels.
         cx: f64,
+        /// Principal point row, pixels.
         cy: f64,
     },
 }
@@ -127,22 +130,27 @@ impl DepthGrid {
         }
     }
 
+    /// Columns.
     pub fn width(&self) -> usize {
         self.lattice.width
     }
 
+    /// Rows.
     pub fn height(&self) -> usize {
         self.lattice.height
     }
 
+    /// The pixel lattice.
     pub fn lattice(&self) -> Lattice {
         self.lattice
     }
 
+    /// How the pixels see.
     pub fn projection(&self) -> Projection {
         self.projection
     }
 
+    /// Whether the pixels see through a pinhole.
     pub fn is_pinhole(&self) -> bool {
         matches!(self.projection, Projection::Pinhole { .. })
     }
@@ -217,12 +225,14 @@ impl DepthGrid {
         }
     }
 
+    /// Pixel k's sensor-frame point.
     #[inline(always)]
     pub fn point(&self, k: usize) -> [f64; 3] {
         let (x, y) = self.xy(k);
         [x, y, self.depth[k]]
     }
 
+    /// Whether pixel k has a return.
     pub fn valid(&self, k: usize) -> bool {
         self.depth[k].is_finite()
     }

@@ -28,5 +28,6 @@ mod support;
 mod view;
 
 pub use data::{ViewInput, ViewSegmentation};
+pub use grid::{DepthGrid, Projection};
 pub use params::SegmentationParams;
 pub use view::{segment_view, segment_views};

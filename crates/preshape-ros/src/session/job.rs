@@ -65,7 +65,8 @@ pub fn plan_pair(
         .collect();
     let t2 = Instant::now();
     let measured = preshape_core::obstacle_points(&inputs, &segs);
-    let plan = preshape_core::plan_measured(&mut patches, &measured, cfg)?;
+    let sight = preshape_core::sight_of(&inputs, &segs);
+    let plan = preshape_core::plan_measured(&mut patches, &measured, &sight, cfg)?;
     let t_plan = t2.elapsed().as_secs_f64();
     let mut timings = vec![("decode", t_decode), ("segmentation", t_seg)];
     timings.extend(plan.timings.named());
