@@ -1122,3 +1122,41 @@ fn a_normal_between_two_convex_facets_is_true_and_one_beyond_them_is_not() {
     let near = Near::of(&valley, &P3::origin()).unwrap();
     assert!(between_facets(&contact(V3::z()), &near, &both).is_infinite());
 }
+
+/// The seen-space check is what keeps the hand out of the shelf board that the low views see
+/// at its two edges only: planned without the views' rays, the same data gives grasps that the
+/// true mesh shows come down through the board; with them, none does and grasps remain.
+#[test]
+fn under_a_shelf_seen_low_the_hand_keeps_to_space_the_views_saw_free() {
+    let c = all_cases()
+        .into_iter()
+        .find(|c| c.name.contains("seen low"))
+        .expect("the case");
+    let cfg = PlannerConfig::default();
+    let scans = scans(&c);
+    let views: Vec<ViewInput> = scans.iter().map(|s| s.view_input()).collect();
+    let segs = preshape_core::segment_views(&views, &SegmentationParams::default()).unwrap();
+    let measured = preshape_core::obstacle_points(&views, &segs);
+    let t = truth(&c.scene);
+    let invalid = |sight: &preshape_core::planning::sight::Sight| {
+        let mut patches: Vec<_> = segs.iter().flat_map(|s| s.patches.clone()).collect();
+        let plan = preshape_core::plan_measured(&mut patches, &measured, sight, &cfg).unwrap();
+        let mine: Vec<_> = plan
+            .grasps
+            .into_iter()
+            .filter(|g| object_held(g, &c, &t) == c.object)
+            .collect();
+        let bad = mine
+            .iter()
+            .filter(|g| !mesh_violations(g, &c, &t, cfg.planner.edge_margin).is_empty())
+            .count();
+        (mine.len(), bad)
+    };
+    let (blind, blind_bad) = invalid(&Default::default());
+    assert!(
+        blind_bad > 0,
+        "{blind_bad} of {blind} invalid without the rays"
+    );
+    let (seen, seen_bad) = invalid(&preshape_core::sight_of(&views, &segs));
+    assert!(seen > 0 && seen_bad == 0, "{seen_bad} of {seen} invalid");
+}
