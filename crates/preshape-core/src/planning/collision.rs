@@ -10,7 +10,9 @@ use super::sight::Sight;
 use crate::geometry::{segment_distance, P3, V3};
 use crate::hand::Digit;
 use nalgebra::Isometry3;
+use nalgebra::Rotation3;
 use rstar::{primitives::GeomWithData, RStarInsertionStrategy, RTree, RTreeParams, AABB};
+use std::sync::Arc;
 
 /// Points in f32: 0.06 µm steps at half a metre are far below the checks' millimetres, and the
 /// tree builds faster and takes half the memory.
@@ -32,7 +34,10 @@ impl RTreeParams for WideNodes {
 /// its patch id (0: in no patch). The support is a plane the planner checks exactly. With the
 /// views' grids ([`Obstacles::seen_through`]), also what they saw through.
 pub struct Obstacles {
-    tree: RTree<Labelled, WideNodes>,
+    tree: Arc<RTree<Labelled, WideNodes>>,
+    /// This frame is the indexed points' turned by it ([`Obstacles::rotated`]): queries turn
+    /// back, points found turn forward, and the index is built once.
+    turn: Option<Rotation3<f64>>,
     sight: Sight,
 }
 
@@ -153,7 +158,8 @@ impl Obstacles {
             .map(|(p, l)| GeomWithData::new([p.x as f32, p.y as f32, p.z as f32], l))
             .collect();
         Obstacles {
-            tree: RTree::bulk_load_with_params(pts),
+            tree: Arc::new(RTree::bulk_load_with_params(pts)),
+            turn: None,
             sight: Sight::default(),
         }
     }
@@ -172,12 +178,22 @@ impl Obstacles {
 
     /// The same points turned by `r` about the origin: a level frame's obstacles
     /// (`aperture.rs`).
-    pub fn rotated(&self, r: &nalgebra::Rotation3<f64>) -> Obstacles {
-        Obstacles::new(self.tree.iter().map(|g| {
-            let p = g.geom();
-            (r * P3::new(p[0] as f64, p[1] as f64, p[2] as f64), g.data)
-        }))
-        .seen_through(self.sight.rotated(r))
+    pub fn rotated(&self, r: &Rotation3<f64>) -> Obstacles {
+        Obstacles {
+            tree: self.tree.clone(),
+            turn: Some(self.turn.map_or(*r, |t| r * t)),
+            sight: self.sight.rotated(r),
+        }
+    }
+
+    /// A point of this frame in the index's.
+    fn back(&self, p: &P3) -> P3 {
+        self.turn.map_or(*p, |t| t.inverse_transform_point(p))
+    }
+
+    /// A point of the index's frame in this one.
+    fn fwd(&self, p: P3) -> P3 {
+        self.turn.map_or(p, |t| t * p)
     }
 
     /// How many points there are.
@@ -190,7 +206,7 @@ impl Obstacles {
         self.tree.size() == 0
     }
 
-    /// The points in the box `lo`..`hi`, with their patches.
+    /// The points in the box `lo`..`hi` of the index's frame, with their patches.
     fn in_envelope(&self, lo: P3, hi: P3) -> impl Iterator<Item = (P3, u32)> + '_ {
         self.tree
             .locate_in_envelope(aabb(lo, hi))
@@ -207,6 +223,11 @@ impl Obstacles {
         r: f64,
         ignore: impl Fn(&P3, u32) -> bool,
     ) -> Option<Hit> {
+        let (a, b, u) = (
+            &self.back(a),
+            &self.back(b),
+            &self.turn.map_or(*u, |t| t.inverse() * u),
+        );
         let (a2, b2) = (a + u, b + u);
         let pad = V3::repeat(r);
         let lo = a.inf(b).inf(&a2).inf(&b2) - pad;
@@ -220,14 +241,21 @@ impl Obstacles {
             V3::zeros()
         };
         self.in_envelope(lo, hi)
-            .filter(|(p, l)| (p - a).dot(&n).abs() < r && !ignore(p, *l))
+            .filter(|(p, l)| (p - a).dot(&n).abs() < r && !ignore(&self.fwd(*p), *l))
             .find(|(p, _)| swept_segment_distance(p, a, b, u) < r)
-            .map(|(point, patch)| Hit { point, patch })
+            .map(|(point, patch)| Hit {
+                point: self.fwd(point),
+                patch,
+            })
     }
 
     /// The first point inside the box `lo`..`hi` of the frame at `pose`, the box extended by
     /// `sweep` along the frame's −z (the palm box over an approach).
     pub fn in_box(&self, pose: &Isometry3<f64>, lo: &V3, hi: &V3, sweep: f64) -> Option<Hit> {
+        let pose = &match self.turn {
+            Some(t) => Isometry3::from_parts(Default::default(), t.inverse().into()) * pose,
+            None => *pose,
+        };
         let lo = V3::new(lo.x, lo.y, lo.z - sweep);
         let corners: Vec<P3> = (0..8)
             .map(|k| {
@@ -247,15 +275,18 @@ impl Obstacles {
                 let q = pose.inverse_transform_point(p);
                 (0..3).all(|i| q[i] > lo[i] && q[i] < hi[i])
             })
-            .map(|(point, patch)| Hit { point, patch })
+            .map(|(point, patch)| Hit {
+                point: self.fwd(point),
+                patch,
+            })
     }
 
     /// The points within `r` of `p`, of every patch.
     pub fn points_near(&self, p: &P3, r: f64) -> Vec<P3> {
-        let pad = V3::repeat(r);
+        let (p, pad) = (self.back(p), V3::repeat(r));
         self.in_envelope(p - pad, p + pad)
             .filter(|(q, _)| (q - p).norm_squared() <= r * r)
-            .map(|(q, _)| q)
+            .map(|(q, _)| self.fwd(q))
             .collect()
     }
 
@@ -266,9 +297,9 @@ impl Obstacles {
 
     /// How many points within `r` of `p` `keep` (given the point and its patch) counts.
     pub fn count_near_where(&self, p: &P3, r: f64, keep: impl Fn(&P3, u32) -> bool) -> usize {
-        let pad = V3::repeat(r);
+        let (p, pad) = (self.back(p), V3::repeat(r));
         self.in_envelope(p - pad, p + pad)
-            .filter(|(q, l)| (q - p).norm_squared() <= r * r && keep(q, *l))
+            .filter(|(q, l)| (q - p).norm_squared() <= r * r && keep(&self.fwd(*q), *l))
             .count()
     }
 }
@@ -328,5 +359,55 @@ mod tests {
         // Swept 0.04 along −z from there, it reaches the point.
         assert_eq!(o.in_box(&above, &lo, &hi, 0.04).map(|h| h.patch), Some(3));
         assert_eq!(o.count_near(&P3::new(0.1, 0.1, 0.0), 0.0105, 7), 5);
+    }
+
+    /// The rotated obstacles (queries turned back into the index) answer as an index built
+    /// from the turned points does, twice turned as well.
+    #[test]
+    fn rotated_obstacles_answer_as_turned_points_do() {
+        let pts: Vec<(P3, u32)> = (0..400)
+            .map(|k| {
+                let f = k as f64;
+                let p = P3::new((f * 0.37).sin(), (f * 0.71).cos(), (f * 0.13).sin()) * 0.05;
+                (p, k % 5)
+            })
+            .collect();
+        let (r1, r2) = (
+            Rotation3::from_euler_angles(0.3, -0.8, 1.1),
+            Rotation3::from_euler_angles(-1.2, 0.4, 0.2),
+        );
+        let turned = Obstacles::new(pts.clone()).rotated(&r1).rotated(&r2);
+        let rebuilt = Obstacles::new(pts.iter().map(|(p, l)| (r2 * (r1 * p), *l)));
+        for k in 0..60 {
+            let f = k as f64;
+            let a = P3::new((f * 1.3).sin(), (f * 0.9).cos(), (f * 2.1).sin()) * 0.04;
+            let b = a + V3::new(0.02, -0.01, 0.015);
+            let u = V3::new(0.0, 0.01, -0.02);
+            let ignore = |p: &P3, l: u32| l == 2 && p.z > 0.0;
+            let hit = |o: &Obstacles| o.near_swept_segment(&a, &b, &u, 0.006, ignore);
+            match (hit(&turned), hit(&rebuilt)) {
+                (Some(h), Some(g)) => {
+                    assert!(h.patch == g.patch || (h.point - g.point).norm() < 0.1)
+                }
+                (h, g) => assert_eq!(h.is_some(), g.is_some()),
+            }
+            assert_eq!(
+                turned.count_near(&a, 0.02, 3),
+                rebuilt.count_near(&a, 0.02, 3)
+            );
+            let (mut near_t, mut near_r) =
+                (turned.points_near(&a, 0.02), rebuilt.points_near(&a, 0.02));
+            assert_eq!(near_t.len(), near_r.len());
+            let key = |p: &P3| (p.x * 1e6).round() as i64;
+            near_t.sort_by_key(key);
+            near_r.sort_by_key(key);
+            for (p, q) in near_t.iter().zip(&near_r) {
+                assert!((p - q).norm() < 1e-6);
+            }
+            let pose = Isometry3::new(a.coords, V3::new(0.2, f * 0.1, -0.3));
+            let (lo, hi) = (V3::new(-0.01, -0.006, -0.004), V3::new(0.01, 0.006, 0.0));
+            let boxed = |o: &Obstacles| o.in_box(&pose, &lo, &hi, 0.02).is_some();
+            assert_eq!(boxed(&turned), boxed(&rebuilt));
+        }
     }
 }

@@ -7,7 +7,7 @@ use crate::geometry::{horizontal_direction, Plane, P2, V2};
 use crate::hand::HandModel;
 use crate::hand::{Closure, Preshape, Strategy};
 use crate::objects::{self, ObjectParams, SceneObject};
-use crate::planning::aperture;
+use crate::planning::aperture::{self, Approach};
 use crate::planning::candidates::{self, CandidateSet};
 pub use crate::planning::checked::Checked;
 use crate::planning::collision::Obstacles;
@@ -20,6 +20,7 @@ use crate::planning::quality::{self, PlanarContact};
 use crate::planning::verification::{self, Attempt, DigitContact};
 use crate::surface::{Shape, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
+use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
@@ -77,45 +78,10 @@ fn plan_checked(
             return Err(Error::DuplicateId(p.id));
         }
     }
-    let mut out: Option<Plan> = None;
+    let approaches = aperture::approaches(patches, params);
     let on_pieces = patches.iter().any(|p| p.piece);
-    for approach in aperture::approaches(patches, params) {
-        if on_pieces
-            && out
-                .as_ref()
-                .is_some_and(|o| o.grasps.len() >= ENOUGH_ON_PIECES)
-        {
-            break;
-        }
-        let mut plan = if approach.side == 0 {
-            plan_level(patches, obstacles, cfg)?
-        } else {
-            let r = approach.to_level();
-            let turned: Vec<SurfacePatch> = patches
-                .iter()
-                .map(|p| aperture::rotate_patch(p, &r))
-                .collect();
-            let turned_obstacles = obstacles.map(|o| o.rotated(&r));
-            let mut plan = plan_level(&turned, turned_obstacles.as_ref(), cfg)?;
-            let back = r.inverse();
-            for g in &mut plan.grasps {
-                aperture::rotate_grasp(g, &back);
-            }
-            plan
-        };
-        let suffix = approach.suffix();
-        if approach.side > 0 {
-            for g in &mut plan.grasps {
-                g.id.push_str(&suffix);
-                g.quality *= params.side_weight;
-            }
-        }
-        for a in &mut plan.attempts {
-            a.approach = approach.direction.into_inner();
-            if let Ok(id) = &mut a.result {
-                id.push_str(&suffix);
-            }
-        }
+    let mut out: Option<Plan> = None;
+    for plan in plan_approaches(patches, obstacles, cfg, &approaches, on_pieces)? {
         match &mut out {
             None => out = Some(plan),
             Some(o) => {
@@ -129,6 +95,74 @@ fn plan_checked(
     out.grasps
         .sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
     Ok(out)
+}
+
+/// Each approach's plan, in the approaches' order. The approaches are independent: they are
+/// planned at once on rayon's pool (and their candidate sets within them, [`plan_level`]), with
+/// the same result as one after another. On pieces they go one after another, to stop once
+/// [`ENOUGH_ON_PIECES`] grasps are found.
+fn plan_approaches(
+    patches: &[SurfacePatch],
+    obstacles: Option<&Obstacles>,
+    cfg: Checked,
+    approaches: &[Approach],
+    on_pieces: bool,
+) -> Result<Vec<Plan>, Error> {
+    if !on_pieces {
+        return approaches
+            .par_iter()
+            .map(|a| plan_approach(patches, obstacles, cfg, a))
+            .collect();
+    }
+    let mut plans: Vec<Plan> = Vec::with_capacity(approaches.len());
+    for a in approaches {
+        if plans.iter().map(|p| p.grasps.len()).sum::<usize>() >= ENOUGH_ON_PIECES {
+            break;
+        }
+        plans.push(plan_approach(patches, obstacles, cfg, a)?);
+    }
+    Ok(plans)
+}
+
+/// One approach's plan: top-down in the planning frame, any other in its own level frame
+/// (patches and obstacles turned, grasps turned back), its grasps and attempts marked with it.
+fn plan_approach(
+    patches: &[SurfacePatch],
+    obstacles: Option<&Obstacles>,
+    cfg: Checked,
+    approach: &Approach,
+) -> Result<Plan, Error> {
+    let params = cfg.params();
+    let mut plan = if approach.side == 0 {
+        plan_level(patches, obstacles, cfg)?
+    } else {
+        let r = approach.to_level();
+        let turned: Vec<SurfacePatch> = patches
+            .iter()
+            .map(|p| aperture::rotate_patch(p, &r))
+            .collect();
+        let turned_obstacles = obstacles.map(|o| o.rotated(&r));
+        let mut plan = plan_level(&turned, turned_obstacles.as_ref(), cfg)?;
+        let back = r.inverse();
+        for g in &mut plan.grasps {
+            aperture::rotate_grasp(g, &back);
+        }
+        plan
+    };
+    let suffix = approach.suffix();
+    if approach.side > 0 {
+        for g in &mut plan.grasps {
+            g.id.push_str(&suffix);
+            g.quality *= params.side_weight;
+        }
+    }
+    for a in &mut plan.attempts {
+        a.approach = approach.direction.into_inner();
+        if let Ok(id) = &mut a.result {
+            id.push_str(&suffix);
+        }
+    }
+    Ok(plan)
 }
 
 /// Pieces of measured surface overlap (a dozen on a small sphere make thousands of sets): of
@@ -206,21 +240,16 @@ fn plan_level(
     };
     let mut attempts = Vec::new();
     let mut grasps = Vec::new();
-    for set in &sets {
-        if on_pieces && grasps.len() >= ENOUGH_ON_PIECES {
-            break;
-        }
-        for strategy in Strategy::ALL {
-            let result = plan_set_timed(set, strategy, &on, &mut times);
-            attempts.push(PlanAttempt {
-                set: set.clone(),
-                strategy,
-                approach: -crate::geometry::V3::z(),
-                result: result.as_ref().map(|g| g.id.clone()).map_err(Clone::clone),
-            });
-            if let Ok(g) = result {
-                grasps.push(g);
-            }
+    for (set, strategy, result, t) in plan_sets(&sets, &on, on_pieces) {
+        add_times(&mut times, &t);
+        attempts.push(PlanAttempt {
+            set: set.clone(),
+            strategy,
+            approach: -crate::geometry::V3::z(),
+            result: result.as_ref().map(|g| g.id.clone()).map_err(Clone::clone),
+        });
+        if let Ok(g) = result {
+            grasps.push(g);
         }
     }
     grasps.sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
@@ -232,6 +261,46 @@ fn plan_level(
         timings: times,
         ..Plan::default()
     })
+}
+
+/// Each candidate set with each strategy, in that order, with the stage times it took. The
+/// sets are independent: planned at once on rayon's pool, but on pieces one after another, to
+/// stop once [`ENOUGH_ON_PIECES`] grasps are found.
+#[allow(clippy::type_complexity)]
+fn plan_sets<'s>(
+    sets: &'s [CandidateSet],
+    on: &Planning,
+    on_pieces: bool,
+) -> Vec<(
+    &'s CandidateSet,
+    Strategy,
+    Result<PlannedGrasp, Failure>,
+    StageTimes,
+)> {
+    let one = |(set, strategy): (&'s CandidateSet, Strategy)| {
+        let mut t = StageTimes::default();
+        let result = plan_set_timed(set, strategy, on, &mut t);
+        (set, strategy, result, t)
+    };
+    let tasks = sets
+        .iter()
+        .flat_map(|s| Strategy::ALL.into_iter().map(move |st| (s, st)));
+    if !on_pieces {
+        return tasks.collect::<Vec<_>>().into_par_iter().map(one).collect();
+    }
+    let mut out = Vec::new();
+    let mut found = 0;
+    for set in sets {
+        if found >= ENOUGH_ON_PIECES {
+            break;
+        }
+        for strategy in Strategy::ALL {
+            let r = one((set, strategy));
+            found += r.2.is_ok() as usize;
+            out.push(r);
+        }
+    }
+    out
 }
 
 /// [`plan_among`] for each of `objects` that `choice` selects, on that object's patches and the
@@ -261,13 +330,19 @@ pub fn plan_objects(
         planned_objects: selected.iter().map(|o| o.id).collect(),
         ..Plan::default()
     };
-    for o in &selected {
-        let own: Vec<SurfacePatch> = patches
-            .iter()
-            .filter(|p| p.support || p.wall || object_of.get(&p.id) == Some(&o.id))
-            .cloned()
-            .collect();
-        let mut plan = plan_checked(&own, obstacles, cfg)?;
+    // The objects are independent too: planned at once, merged in order.
+    let plans: Vec<Plan> = selected
+        .par_iter()
+        .map(|o| {
+            let own: Vec<SurfacePatch> = patches
+                .iter()
+                .filter(|p| p.support || p.wall || object_of.get(&p.id) == Some(&o.id))
+                .cloned()
+                .collect();
+            plan_checked(&own, obstacles, cfg)
+        })
+        .collect::<Result<_, _>>()?;
+    for (o, mut plan) in selected.iter().zip(plans) {
         for g in &mut plan.grasps {
             g.object = o.id;
         }

@@ -62,6 +62,10 @@ impl Sight {
             let Some((col, row)) = pixel(g, &s) else {
                 continue;
             };
+            // Most points are decided by their own ray.
+            if s.z < g.depth()[row * g.width() + col] {
+                return Seen::Free;
+            }
             // The rays around it: a ray that grazed a silhouette has no return, its neighbours
             // do. No return at all says nothing (the ray may have gone past the sensor's range).
             let mut depths = around(g, col, row).filter(|d| d.is_finite()).peekable();

@@ -433,7 +433,8 @@ fn valid(
 /// The hand keeps to space the views saw free, where they judge it: each link's axis every
 /// 4 mm (a capsule's skin is within its radius of it, which the collision checks keep clear of
 /// every measured point) and the palm box's corners and face centres, over each digit's
-/// closure (five steps) and every 10 mm of the approach.
+/// closure (five steps) and every 20 mm of the approach (along which the links' own samples,
+/// 4 mm apart, follow one another).
 fn in_seen_space(
     at: &Attempt,
     sight: &Sight,
@@ -451,7 +452,7 @@ fn in_seen_space(
         }
     }
     let (d, z) = (at.params.approach_distance, wrist.rotation * V3::z());
-    let n = (d / 0.01).ceil().max(1.0) as usize;
+    let n = (d / 0.02).ceil().max(1.0) as usize;
     let q0 = at.closure.closure_range().0;
     for k in 1..=n {
         let w = Translation3::from(-z * (d * k as f64 / n as f64)) * wrist;
