@@ -26,8 +26,6 @@ pub fn segment_view(
     params.validate()?;
     let (mut g, cells) = to_grid(input, params)?;
     let (w, h) = (g.width(), g.height());
-    // What the view saw through, as it saw it: a mixed pixel's ray did pass that far.
-    let seen = matches!(cells, Cells::Identity).then(|| g.clone());
     // A depth camera's mixed pixels at depth steps lie on no surface: they go first.
     if g.is_pinhole() {
         reject_flying_pixels(&mut g);
@@ -89,7 +87,8 @@ pub fn segment_view(
         labels,
         noise: noise.sigma(z_typical),
         seeds,
-        grid: seen,
+        // What the view saw through (its flying pixels cleared: the rays around them judge).
+        grid: matches!(cells, Cells::Identity).then_some(g),
     })
 }
 
