@@ -113,9 +113,9 @@ pub enum Failure {
         /// The measured point it hits, planning frame.
         point: P3,
     },
-    /// A part of the hand passes through space no view saw free: every view whose grid holds
-    /// the point saw it behind a measured surface, or got no return there (a shelf board seen
-    /// from below at its two edges only).
+    /// A part of the hand passes through space no view saw free: a view saw the point behind a
+    /// measured surface and none saw past it (a shelf board seen from below at its two edges
+    /// only).
     #[error("{stage}: the {part} passes through space no view saw free at ({:.4}, {:.4}, {:.4}) m", .point.x, .point.y, .point.z)]
     Unseen {
         /// When.

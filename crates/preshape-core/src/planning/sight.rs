@@ -1,11 +1,12 @@
 //! What the views saw through: a point is known free where some view's ray reached past it to
-//! a measured surface. The hand may not move through space that every view looking there saw
-//! only behind a surface, or not at all (a ray with no return inside the view's grid): under a
-//! shelf seen from below, the shelf board is measured at its two edges only, and a hand
-//! approaching from above would pass through the board unseen.
+//! a measured surface. The hand may not move through space that every view judging it saw
+//! only behind a surface: under a shelf seen from below, the shelf board is measured at its two
+//! edges only, and a hand approaching from above would pass through the board unseen.
 //!
-//! Only organized views say this (their pixels are rays); an unorganized cloud says nothing, and
-//! a point outside every view's grid is not judged, as before.
+//! Only organized views say this (their pixels are rays); an unorganized cloud says nothing. A
+//! ray with no return says nothing either (the sensor's range may end before the table behind
+//! an object, and a ray grazing a silhouette returns nothing), nor does a view whose grid does
+//! not hold the point: such points are not judged, as before.
 
 use crate::geometry::P3;
 use crate::segmentation::{DepthGrid, Projection};
@@ -24,9 +25,10 @@ pub struct Sight {
 pub enum Seen {
     /// Some view saw past it.
     Free,
-    /// Every view whose grid holds it saw it behind a surface or got no return there.
+    /// Some view saw it behind a surface, and none saw past it.
     Hidden,
-    /// No view's grid holds it (or no view is organized).
+    /// No view saw a surface along the rays near it (or no view's grid holds it, or no view is
+    /// organized).
     Unjudged,
 }
 
