@@ -587,13 +587,27 @@ fn accessible_abduction(
         let choice = preshape_choice::with_abduction(normal, a);
         plan_choice(set, strategy, &coarse, times, choice, RETRY_FIT_CANDIDATES)
     };
+    // The abductions two at a time, nearest first, on rayon's pool (a set that fails at every
+    // one is the longest task a plane has); taken in order, as one after another would.
+    let others = preshape_choice::other_abductions(normal, hand);
+    let tried_in_pairs = others.chunks(2).flat_map(|pair| {
+        let done: Vec<_> = pair
+            .par_iter()
+            .map(|&a| {
+                let mut t = StageTimes::default();
+                (a, try_at(a, &mut t), t)
+            })
+            .collect();
+        done
+    });
     // Verification is what costs (the collision checks): abductions that place the preshape but
     // whose grasps verification refuses count against a budget.
     let mut refused = 0;
     let mut tried = 0;
-    for a in preshape_choice::other_abductions(normal, hand) {
+    for (a, result, t) in tried_in_pairs {
+        add_times(times, &t);
         tried += 1;
-        let mut best = match try_at(a, times) {
+        let mut best = match result {
             Ok(g) => g,
             Err(f) if f.is_inaccessible() => continue,
             Err(_) => {
