@@ -387,7 +387,10 @@ mod tests {
             let hit = |o: &Obstacles| o.near_swept_segment(&a, &b, &u, 0.006, ignore);
             match (hit(&turned), hit(&rebuilt)) {
                 (Some(h), Some(g)) => {
-                    assert!(h.patch == g.patch || (h.point - g.point).norm() < 0.1)
+                    // Either may find another point first; each is one within reach.
+                    for hit in [h, g] {
+                        assert!(swept_segment_distance(&hit.point, &a, &b, &u) < 0.006);
+                    }
                 }
                 (h, g) => assert_eq!(h.is_some(), g.is_some()),
             }
