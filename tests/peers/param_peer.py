@@ -1,7 +1,9 @@
 """A Cyclone DDS peer that leans on the Preshape node's parameter services: it sets use_sim_time
-(which the node must refuse like every other parameter), reads it back, then sends one
-SetParameters request of COUNT parameters and samples the node's memory (its /proc status) for
-a few seconds after. Usage: param_peer.py NODE_PID COUNT. Prints a JSON summary. Run it where
+(which the node must refuse like every other parameter), reads it back, sends a request of 2 000
+parameters (more than the node takes, small enough for DDS to deliver), then a SetParameters
+request of COUNT parameters REPEATS times (default 1), sampling the node's memory (its /proc
+status) for 3 s after each, and once more 10 s after the last. Usage:
+param_peer.py NODE_PID COUNT [REPEATS]. Prints a JSON summary. Run it where
 the node runs, inside a private network namespace."""
 
 import json
@@ -17,6 +19,7 @@ import peer
 import rosidl
 
 pid, count = int(sys.argv[1]), int(sys.argv[2])
+repeats = int(sys.argv[3]) if len(sys.argv) > 3 else 1
 dp = DomainParticipant(0)
 q = peer.reliable
 
@@ -56,15 +59,20 @@ r = call(set_ends, SetReq(parameters=[Param(name="use_sim_time", value=Value(typ
 out["use_sim_time_set"] = None if r is None else [[x.successful, x.reason] for x in r.results]
 r = call(get_ends, GetReq(names=["use_sim_time", "mode"]))
 out["read_back"] = None if r is None else [[v.type, v.bool_value, v.string_value] for v in r.values]
+many = SetReq(parameters=[Param(name=f"q{i:06d}", value=Value(type=3, double_value=float(i))) for i in range(2000)])
+r = call(set_ends, many)
+out["many_results"] = None if r is None else len(r.results)
 flood = SetReq(parameters=[Param(name=f"p{i:06d}", value=Value(type=3, double_value=float(i))) for i in range(count)])
-r = call(set_ends, flood, timeout=30.0)
-out["flood_results"] = None if r is None else len(r.results)
-out["flood_reasons"] = None if r is None else sorted({x.reason for x in r.results})[:3]
-samples = []
-for _ in range(6):
-    samples.append(rss_kib())
-    time.sleep(0.5)
-out["rss_after_kib"] = samples
+out["flood_results"], out["rss_after_kib"] = [], []
+for _ in range(repeats):
+    r = call(set_ends, flood, timeout=2.0)
+    out["flood_results"].append(None if r is None else len(r.results))
+    out["flood_reasons"] = None if r is None else sorted({x.reason for x in r.results})[:3]
+    for _ in range(6):
+        out["rss_after_kib"].append(rss_kib())
+        time.sleep(0.5)
+time.sleep(10.0)
+out["rss_settled_kib"] = rss_kib()
 r = call(get_ends, GetReq(names=["mode"]))
 out["still_serving"] = None if r is None else [v.string_value for v in r.values]
 print(json.dumps(out))

@@ -6,8 +6,11 @@ private network namespace with the node:
   acknowledges nothing). Before the fix the node's writers kept every unacknowledged labelled
   cloud: 20 MB to 778 MB in 30 s;
 - the parameter services (item 6): use_sim_time set by a peer is refused like every other
-  parameter (it used to be accepted and read back true), and one SetParameters request of
-  100 000 parameters gets an empty answer, a reason in the log, and bounded memory."""
+  parameter (it used to be accepted and read back true), a request of 2 000 parameters gets an
+  empty answer and a reason in the log, and eight of 100 000 parameters (5.6 MB each) are
+  dropped by the DDS layer unread, leaving the node's memory where it was (issue 33);
+- planning goals with oversized clouds (issue 33): dropped unread over the byte limit, refused
+  by their points under it, the memory back where it was, the next pairs planned."""
 
 import json
 import os
@@ -25,14 +28,14 @@ RATE, PAIRS = 10, 200
 MAX_RSS_KIB = 150 * 1024
 
 
-def in_namespace(tmp_path, peer_commands, node_env="", setup=""):
-    """Runs the node (with `node_env`, shell assignments) and `peer_commands` (shell, $N the
-    node's pid) in a private network namespace prepared by `setup`; returns the last peer's JSON
-    line and the node's log."""
+def in_namespace(tmp_path, peer_commands, node_env="", setup="", node_args=""):
+    """Runs the node (with `node_env`, shell assignments, and `node_args`) and `peer_commands`
+    (shell, $N the node's pid) in a private network namespace prepared by `setup`; returns the
+    last peer's JSON line and the node's log."""
     log = tmp_path / "node.log"
     script = (
         f"ip link set lo up && ip link set lo multicast on && {setup}"
-        f"{node_env} {BIN} node > {log} 2>&1 & N=$!; {peer_commands}; R=$?; "
+        f"{node_env} {BIN} node {node_args} > {log} 2>&1 & N=$!; {peer_commands}; R=$?; "
         "kill -INT $N; wait $N; exit $R"
     )
     env = dict(os.environ, CYCLONEDDS_URI=CYCLONE, PYTHONPATH=str(ROOT / "tests/peers"), ROS_DISTRO="jazzy",
@@ -59,15 +62,43 @@ def test_a_stalled_subscriber_neither_grows_nor_stops_the_node(tmp_path):
 
 def test_parameter_services_refuse_use_sim_time_and_bound_a_flood(tmp_path):
     assert BIN.exists(), "build with cargo build --release first"
-    run, text = in_namespace(tmp_path, f"{sys.executable} {ROOT / 'tests/peers/param_peer.py'} $N 100000")
+    run, text = in_namespace(tmp_path, f"{sys.executable} {ROOT / 'tests/peers/param_peer.py'} $N 100000 8")
     (ok, reason), = run["use_sim_time_set"]
     assert not ok and "use_sim_time is refused" in reason, run
     # Read back: still false (type 1, bool), and the node's own parameters answer.
     assert run["read_back"] == [[1, False, ""], [4, False, "continuous"]], run
-    assert run["flood_results"] == 0, run
-    assert "set_parameters request of 100000 names refused" in text, text
-    assert max(run["rss_after_kib"]) < MAX_RSS_KIB, run
+    # 2 000 names (110 kB): delivered, answered empty, the reason logged.
+    assert run["many_results"] == 0, run
+    assert "set_parameters request of 2000 names refused" in text, text
+    # 100 000 names (5.6 MB), eight times: over the 1 MiB a parameter request may weigh, each
+    # is dropped by the DDS layer from its first fragment (no answer), and the node says so.
+    # Its memory neither grows nor stays up: it used to climb 23 -> 935 MB and stay.
+    assert run["flood_results"] == [None] * 8, run
+    assert "dropped unread: over the 1.0 MB the node takes" in text, text
+    assert "rq/preshape/set_parametersRequest" in text, text
+    assert max(run["rss_after_kib"]) < 300 * 1024, run
+    assert run["rss_settled_kib"] <= 1.2 * run["rss_before_kib"], run
     assert run["still_serving"] == ["continuous"], run
+
+
+def test_planning_goals_with_oversized_clouds_neither_grow_nor_stop_the_node(tmp_path):
+    """Issue 33: a planning request's bytes are bounded as well as its points. With max_points
+    70 000 a request may weigh 70 000 x 64 B + 1 MiB = 5.5 MB: eight goals whose clouds weigh
+    6.1 MB are dropped by the DDS layer unread (no answer) and the node says so; eight whose
+    clouds weigh 3.4 MB (210 000 points) arrive, are accepted and refused for their points. The
+    node's memory stays within 20% of what it holds at rest after planning, and it plans the
+    next pairs as before."""
+    assert BIN.exists(), "build with cargo build --release first"
+    peer = f"{sys.executable} {ROOT / 'tests/peers/goal_flood_peer.py'} {ROOT / 'bags/cuboid.mcap'} $N 70000 8"
+    run, text = in_namespace(tmp_path, peer, node_args="--ros-args -p max_points:=70000")
+    assert run["planned_before"] == [24, 24, 24], run
+    assert run["heavy"] == [None] * 8, run
+    assert text.count("send_goalRequest dropped unread: over the 5.5 MB the node takes") == 8, text
+    assert run["many"] == [True] * 8, run
+    assert "210000 points exceed max_points = 70000" in text, text
+    assert max(run["rss_after_kib"]) < 300 * 1024, run
+    assert run["rss_settled_kib"] <= 1.2 * run["rss_before_kib"], run
+    assert run["planned_after"] == [24, 24, 24], run
 
 
 def test_a_tf_flood_neither_grows_the_node_nor_blinds_it_for_long(tmp_path):

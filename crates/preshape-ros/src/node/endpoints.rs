@@ -148,6 +148,10 @@ impl Endpoints {
             let full = resolve(t);
             Name::parse(&full).map_err(|e| RosError::topic(&full, e))
         };
+        // Requests larger than any the node would plan on are dropped unread.
+        let bytes = qos::planning_request_bytes(params.max_points);
+        qos::limit_requests(&resolve("~/plan_grasps"), bytes);
+        qos::limit_requests(&resolve("~/grasp_planning/_action/send_goal"), bytes);
         let service = node
             .create_server(
                 service_mapping(params),

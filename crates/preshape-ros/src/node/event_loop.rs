@@ -384,6 +384,33 @@ impl<'a> Serving<'a> {
         self.receive_goals();
         self.receive_cancels();
         self.receive_result_requests();
+        self.report_dropped_requests();
+    }
+
+    /// Requests the DDS layer dropped unread for their size (`wire::qos::limit_requests`).
+    fn report_dropped_requests(&mut self) {
+        let (dropped, more) = ros2_client::dds::rustdds::take_dropped_samples();
+        for d in dropped {
+            if let Some(also) = self.once_a_second("oversized request") {
+                say!(
+                    self,
+                    Warn,
+                    "a request of {:.1} MB on {} dropped unread: over the {:.1} MB the node takes{also}",
+                    d.bytes as f64 / 1e6,
+                    d.topic,
+                    d.limit as f64 / 1e6
+                );
+            }
+        }
+        if more > 0 {
+            if let Some(also) = self.once_a_second("oversized request") {
+                say!(
+                    self,
+                    Warn,
+                    "{more} more oversized requests dropped unread{also}"
+                );
+            }
+        }
     }
 
     fn receive_goals(&mut self) {

@@ -91,3 +91,74 @@ pub fn for_tool(topic: &str) -> QosProfile {
         reliable(10)
     }
 }
+
+/// The most a request to the node's parameter services weighs, serialized: it acts on at most
+/// 1024 parameters (`node::parameter_services`), under a kilobyte each.
+pub const PARAMETER_REQUEST_BYTES: usize = 1 << 20;
+
+/// Bytes a point may take in a planning request's cloud (x, y, z, colour, normal and padding
+/// fit in 64; the node reads only x, y, z).
+pub const MAX_POINT_BYTES: usize = 64;
+
+/// Headers, meshes and the rest of a planning request besides its cloud.
+const REQUEST_OVERHEAD_BYTES: usize = 1 << 20;
+
+/// The most a planning request (`~/plan_grasps`, a `~/grasp_planning` goal) weighs when its
+/// cloud has at most `max_points` points.
+pub fn planning_request_bytes(max_points: u64) -> usize {
+    let points = usize::try_from(max_points).unwrap_or(usize::MAX);
+    points
+        .saturating_mul(MAX_POINT_BYTES)
+        .saturating_add(REQUEST_OVERHEAD_BYTES)
+}
+
+/// Bounds in bytes what the node's reader of `service`'s requests (its fully qualified name)
+/// holds: a request over `bytes` is dropped by the DDS layer from its first fragment, never
+/// assembled nor kept (the caller gets no answer, the node logs a warning); a taken request is
+/// forgotten at once; and requests waiting to be taken hold at most four such requests' bytes
+/// besides the newest. QoS depths bound requests in count only, and one request may be large.
+pub fn limit_requests(service: &str, bytes: usize) {
+    use ros2_client::dds::rustdds::{set_byte_limits, ByteLimits};
+    let limits = ByteLimits {
+        sample: bytes,
+        cached: bytes.saturating_mul(4),
+    };
+    set_byte_limits(&request_topic(service), limits);
+}
+
+/// The DDS topic of a service's requests, as ros2-client and rmw name it: `rq` + the fully
+/// qualified name + `Request`.
+fn request_topic(service: &str) -> String {
+    format!("rq{service}Request")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn request_topics_are_named_as_rmw_names_them() {
+        // rmw_dds_common's mangling: rq/<fully qualified service name>Request, an action's
+        // goal service under <action>/_action/send_goal.
+        assert_eq!(
+            request_topic("/preshape/set_parameters"),
+            "rq/preshape/set_parametersRequest"
+        );
+        assert_eq!(
+            request_topic("/ns/preshape/grasp_planning/_action/send_goal"),
+            "rq/ns/preshape/grasp_planning/_action/send_goalRequest"
+        );
+        let name = ros2_client::Name::parse("/preshape/set_parameters").unwrap();
+        let node = ros2_client::NodeName::new("/", "preshape").unwrap();
+        assert_eq!(
+            name.to_dds_name("rq", &node, "Request"),
+            request_topic("/preshape/set_parameters")
+        );
+    }
+
+    #[test]
+    fn a_planning_request_may_carry_max_points_points() {
+        assert_eq!(planning_request_bytes(1000), 64_000 + (1 << 20));
+        assert_eq!(planning_request_bytes(u64::MAX), usize::MAX);
+    }
+}
