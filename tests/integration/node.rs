@@ -422,3 +422,33 @@ fn the_best_grasp_is_published_as_joint_states_and_a_tf_frame_when_asked() {
         assert!((a - b).abs() < 1e-4, "{k}: {a} vs {b}");
     }
 }
+
+#[test]
+fn play_ends_with_an_error_when_its_bag_is_cut_underfoot() {
+    // Issue 33: another process cuts the bag to a third while play publishes it in real time
+    // (60 frames, 6 s). play reads through BagReader's bounded buffer, as replay and bag
+    // recover do (tests/integration/bags.rs): it ends with exit 1 and the error naming the
+    // last message it read, not with SIGBUS (exit 135) as a memory-mapped reader did.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("play-underfoot");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bag = dir.join("b60.mcap");
+    let made = Command::new(bin())
+        .args(["simulate", "--frames", "60", "--bag"])
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{made:?}");
+    let size = std::fs::metadata(&bag).unwrap().len();
+    let script = format!(
+        "{b} play {bag} > {log} 2>&1 & P=$!; sleep 1.5; truncate -s {cut} {bag}; \
+         wait $P; echo \"play=$?\"; cat {log}",
+        b = bin(),
+        bag = bag.display(),
+        log = dir.join("play.log").display(),
+        cut = size / 3,
+    );
+    let (_, text) = in_netns(&script);
+    assert!(text.contains("play=1"), "{text}");
+    assert!(text.contains("truncated after message"), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

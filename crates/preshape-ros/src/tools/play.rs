@@ -18,10 +18,10 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
             why: "must lie in (0, 1000] (1: recorded speed)".into(),
         });
     }
-    // Two passes over the memory-mapped bag, one message at a time: the topics first (their
+    // Two passes over the bag, one message at a time: the topics first (their
     // publishers must exist before the discovery delay), then the publishing.
     let reader = crate::bag::BagReader::open(path)?;
-    let (channels, t0, stopped) = channels(&reader);
+    let (channels, t0, mut stopped) = channels(&reader);
     let mut node = dds::tool_node("preshape_play")?;
     let senders = senders(&mut node, &channels)?;
     let rt = dds::runtime(1)?;
@@ -33,8 +33,15 @@ pub fn play(path: &std::path::Path, delay: f64, rate: f64) -> Result<(), RosErro
         let start = tokio::time::Instant::now();
         let t0 = t0.unwrap_or(0);
         for m in reader.messages() {
-            // A read error ends the bag (the first pass has kept it for the report).
-            let Ok(m) = m else { break };
+            // A read error ends the bag: the first pass's, or one that came since (the file
+            // cut while it is played).
+            let m = match m {
+                Ok(m) => m,
+                Err(e) => {
+                    stopped = Some(e.to_string());
+                    break;
+                }
+            };
             published += 1;
             let due = start
                 + std::time::Duration::from_nanos(
