@@ -3,7 +3,8 @@
 parameters (more than the node takes, small enough for DDS to deliver), then a SetParameters
 request of COUNT parameters REPEATS times (default 1), sampling the node's memory (its /proc
 status) for 3 s after each, and once more 10 s after the last. Usage:
-param_peer.py NODE_PID COUNT [REPEATS]. Prints a JSON summary. Run it where
+param_peer.py NODE_PID COUNT [REPEATS [BAG]]; with BAG it then publishes the bag and counts
+the plans that come back. Prints a JSON summary. Run it where
 the node runs, inside a private network namespace."""
 
 import json
@@ -20,6 +21,7 @@ import rosidl
 
 pid, count = int(sys.argv[1]), int(sys.argv[2])
 repeats = int(sys.argv[3]) if len(sys.argv) > 3 else 1
+bag = sys.argv[4] if len(sys.argv) > 4 else None
 dp = DomainParticipant(0)
 q = peer.reliable
 
@@ -75,4 +77,17 @@ time.sleep(10.0)
 out["rss_settled_kib"] = rss_kib()
 r = call(get_ends, GetReq(names=["mode"]))
 out["still_serving"] = None if r is None else [v.string_value for v in r.values]
+if bag:
+    import peer as bags
+    plans = DataReader(dp, Topic(dp, "rt/preshape/grasp_plan", rosidl.get("preshape_msgs/GraspPlan"), qos=q), qos=q)
+    writers, messages = bags.bag_writers(dp, bag)
+    time.sleep(1.0)  # discovery of the new endpoints
+    for topic, msg in messages:
+        writers[topic].write(msg)
+        time.sleep(0.3)
+    deadline, planned = time.time() + 30.0, []
+    while time.time() < deadline and len(planned) < 3:
+        planned += [len(p.grasps) for p in plans.take(N=10)]
+        time.sleep(0.05)
+    out["planned_after"] = planned
 print(json.dumps(out))

@@ -62,7 +62,8 @@ def test_a_stalled_subscriber_neither_grows_nor_stops_the_node(tmp_path):
 
 def test_parameter_services_refuse_use_sim_time_and_bound_a_flood(tmp_path):
     assert BIN.exists(), "build with cargo build --release first"
-    run, text = in_namespace(tmp_path, f"{sys.executable} {ROOT / 'tests/peers/param_peer.py'} $N 100000 8")
+    run, text = in_namespace(tmp_path, f"{sys.executable} {ROOT / 'tests/peers/param_peer.py'} $N 100000 8 "
+                                       f"{ROOT / 'bags/cuboid.mcap'}")
     (ok, reason), = run["use_sim_time_set"]
     assert not ok and "use_sim_time is refused" in reason, run
     # Read back: still false (type 1, bool), and the node's own parameters answer.
@@ -79,6 +80,8 @@ def test_parameter_services_refuse_use_sim_time_and_bound_a_flood(tmp_path):
     assert max(run["rss_after_kib"]) < 300 * 1024, run
     assert run["rss_settled_kib"] <= 1.2 * run["rss_before_kib"], run
     assert run["still_serving"] == ["continuous"], run
+    # And it plans what comes next: the cuboid's three pairs, 24 grasps each.
+    assert run["planned_after"] == [24, 24, 24], run
 
 
 def test_planning_goals_with_oversized_clouds_neither_grow_nor_stop_the_node(tmp_path):

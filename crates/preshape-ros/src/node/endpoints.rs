@@ -82,6 +82,9 @@ impl Endpoints {
             )),
             false => None,
         };
+        for t in ["/tf", "/tf_static"] {
+            qos::limit_topic(t, qos::TRANSFORMS_BYTES);
+        }
         Ok(Endpoints {
             tf_static: dds::subscribe(node, "/tf_static", qos::latched())?,
             tf: dds::subscribe(node, "/tf", qos::transforms())?,
@@ -118,6 +121,10 @@ impl Endpoints {
     > {
         let views = params.view_topics();
         let cloud_topics: Vec<String> = views.iter().map(|t| resolve(t)).collect();
+        // A view larger than max_points allows is dropped unread (wire::qos::limit_topic).
+        for t in &cloud_topics {
+            qos::limit_topic(t, qos::planning_request_bytes(params.max_points));
+        }
         let mut clouds = Vec::new();
         for t in &cloud_topics[..params.cloud_topics.len()] {
             clouds.push(dds::subscribe(node, t, qos::sensor_data())?);
@@ -125,6 +132,7 @@ impl Endpoints {
         let mut depths = Vec::new();
         for t in &cloud_topics[params.cloud_topics.len()..] {
             let info = camera_info_topic(t);
+            qos::limit_topic(&info, qos::SMALL_MESSAGE_BYTES);
             depths.push((
                 dds::subscribe(node, t, qos::sensor_data())?,
                 dds::subscribe(node, &info, qos::sensor_data())?,
@@ -151,7 +159,13 @@ impl Endpoints {
         // Requests larger than any the node would plan on are dropped unread.
         let bytes = qos::planning_request_bytes(params.max_points);
         qos::limit_requests(&resolve("~/plan_grasps"), bytes);
-        qos::limit_requests(&resolve("~/grasp_planning/_action/send_goal"), bytes);
+        // The action's services are under its resolved name, as ros2-client names them.
+        let action = resolve("~/grasp_planning");
+        qos::limit_requests(&format!("{action}/_action/send_goal"), bytes);
+        for s in ["cancel_goal", "get_result"] {
+            let service = format!("{action}/_action/{s}");
+            qos::limit_requests(&service, qos::SMALL_MESSAGE_BYTES);
+        }
         let service = node
             .create_server(
                 service_mapping(params),

@@ -387,7 +387,8 @@ impl<'a> Serving<'a> {
         self.report_dropped_requests();
     }
 
-    /// Requests the DDS layer dropped unread for their size (`wire::qos::limit_requests`).
+    /// Samples the DDS layer dropped unread for their size (`wire::qos::limit_requests`,
+    /// `limit_topic`).
     fn report_dropped_requests(&mut self) {
         let (dropped, more) = ros2_client::dds::rustdds::take_dropped_samples();
         for d in dropped {
@@ -395,7 +396,7 @@ impl<'a> Serving<'a> {
                 say!(
                     self,
                     Warn,
-                    "a request of {:.1} MB on {} dropped unread: over the {:.1} MB the node takes{also}",
+                    "a sample of {:.1} MB on {} dropped unread: over the {:.1} MB the node takes{also}",
                     d.bytes as f64 / 1e6,
                     d.topic,
                     d.limit as f64 / 1e6
@@ -407,7 +408,7 @@ impl<'a> Serving<'a> {
                 say!(
                     self,
                     Warn,
-                    "{more} more oversized requests dropped unread{also}"
+                    "{more} more oversized samples dropped unread{also}"
                 );
             }
         }

@@ -96,6 +96,14 @@ pub fn for_tool(topic: &str) -> QosProfile {
 /// 1024 parameters (`node::parameter_services`), under a kilobyte each.
 pub const PARAMETER_REQUEST_BYTES: usize = 1 << 20;
 
+/// The most a `/tf` or `/tf_static` message weighs: some 10 000 transforms (a robot's tree
+/// has hundreds).
+pub const TRANSFORMS_BYTES: usize = 1 << 20;
+
+/// The most a message of a small fixed-size type weighs (CameraInfo, an action's cancel and
+/// result requests): what a peer sends beyond it is no such message.
+pub const SMALL_MESSAGE_BYTES: usize = 64 << 10;
+
 /// Bytes a point may take in a planning request's cloud (x, y, z, colour, normal and padding
 /// fit in 64; the node reads only x, y, z).
 pub const MAX_POINT_BYTES: usize = 64;
@@ -104,7 +112,7 @@ pub const MAX_POINT_BYTES: usize = 64;
 const REQUEST_OVERHEAD_BYTES: usize = 1 << 20;
 
 /// The most a planning request (`~/plan_grasps`, a `~/grasp_planning` goal) weighs when its
-/// cloud has at most `max_points` points.
+/// cloud has at most `max_points` points; a view's cloud or depth image weighs less.
 pub fn planning_request_bytes(max_points: u64) -> usize {
     let points = usize::try_from(max_points).unwrap_or(usize::MAX);
     points
@@ -118,12 +126,22 @@ pub fn planning_request_bytes(max_points: u64) -> usize {
 /// forgotten at once; and requests waiting to be taken hold at most four such requests' bytes
 /// besides the newest. QoS depths bound requests in count only, and one request may be large.
 pub fn limit_requests(service: &str, bytes: usize) {
+    limit_dds_topic(&request_topic(service), bytes);
+}
+
+/// The same bounds on the node's subscription to `topic` (a resolved ROS topic name): the
+/// views' clouds and depth images, whose size a publisher chooses.
+pub fn limit_topic(topic: &str, bytes: usize) {
+    limit_dds_topic(&format!("rt{topic}"), bytes);
+}
+
+fn limit_dds_topic(dds_topic: &str, bytes: usize) {
     use ros2_client::dds::rustdds::{set_byte_limits, ByteLimits};
     let limits = ByteLimits {
         sample: bytes,
         cached: bytes.saturating_mul(4),
     };
-    set_byte_limits(&request_topic(service), limits);
+    set_byte_limits(dds_topic, limits);
 }
 
 /// The DDS topic of a service's requests, as ros2-client and rmw name it: `rq` + the fully
