@@ -187,6 +187,9 @@ struct Serving<'a> {
     rejected: u64,
     published: u64,
     camera_infos: Vec<Option<CameraInfo>>,
+    /// When a view or a goal last came, and whether the heap was trimmed since.
+    busy_at: std::time::Instant,
+    trimmed: bool,
 }
 
 impl<'a> Serving<'a> {
@@ -210,6 +213,8 @@ impl<'a> Serving<'a> {
             rejected: 0,
             published: 0,
             camera_infos: vec![None; io.depths.len()],
+            busy_at: std::time::Instant::now(),
+            trimmed: false,
         }
     }
 
@@ -257,6 +262,7 @@ impl<'a> Serving<'a> {
     }
 
     fn on_view(&mut self, view: usize, m: ViewMessage) {
+        self.busy();
         let cloud = match m {
             ViewMessage::Cloud(c) => c,
             ViewMessage::Depth(image) => match self.depth_cloud(view, &image) {
@@ -385,6 +391,27 @@ impl<'a> Serving<'a> {
         self.receive_cancels();
         self.receive_result_requests();
         self.report_dropped_requests();
+        self.give_back_memory();
+    }
+
+    fn busy(&mut self) {
+        self.busy_at = std::time::Instant::now();
+        self.trimmed = false;
+    }
+
+    /// Once the node has been at rest for a second (no view, no goal), the heap's free memory
+    /// goes back to the system. main.rs keeps freed memory in the heap for speed under load;
+    /// at rest, a burst (a flood of large requests) should not leave its high-water mark.
+    fn give_back_memory(&mut self) {
+        if self.trimmed || self.busy_at.elapsed() < std::time::Duration::from_secs(1) {
+            return;
+        }
+        self.trimmed = true;
+        #[cfg(all(target_os = "linux", target_env = "gnu"))]
+        // SAFETY: malloc_trim only returns free pages of the allocator's heaps to the system.
+        unsafe {
+            libc::malloc_trim(0);
+        }
     }
 
     /// Samples the DDS layer dropped unread for their size (`wire::qos::limit_requests`,
@@ -420,6 +447,8 @@ impl<'a> Serving<'a> {
             let Ok(Some((req, g))) = action.receive_goal() else {
                 break;
             };
+            self.busy_at = std::time::Instant::now();
+            self.trimmed = false;
             let reply = |accepted: bool| SendGoalResponse {
                 accepted,
                 stamp: Time::now(),
