@@ -64,16 +64,7 @@ def send_goal(c, timeout):
 
 def plan_the_bag():
     """Publishes the bag's clouds; the grasp counts of the plans that come within 30 s."""
-    plans.take(N=100)
-    for topic, msg in messages:
-        if topic != "/tf_static":
-            bag_writers[topic].write(msg)
-            time.sleep(0.3)
-    deadline, planned = time.time() + 30.0, []
-    while time.time() < deadline and len(planned) < 3:
-        planned += [len(p.grasps) for p in plans.take(N=10)]
-        time.sleep(0.05)
-    return planned
+    return peer.plan_bag(bag_writers, messages, plans, skip=("/tf_static",))
 
 
 time.sleep(2.5)  # discovery

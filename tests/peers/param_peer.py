@@ -78,16 +78,8 @@ out["rss_settled_kib"] = rss_kib()
 r = call(get_ends, GetReq(names=["mode"]))
 out["still_serving"] = None if r is None else [v.string_value for v in r.values]
 if bag:
-    import peer as bags
     plans = DataReader(dp, Topic(dp, "rt/preshape/grasp_plan", rosidl.get("preshape_msgs/GraspPlan"), qos=q), qos=q)
-    writers, messages = bags.bag_writers(dp, bag)
+    writers, messages = peer.bag_writers(dp, bag)
     time.sleep(1.0)  # discovery of the new endpoints
-    for topic, msg in messages:
-        writers[topic].write(msg)
-        time.sleep(0.3)
-    deadline, planned = time.time() + 30.0, []
-    while time.time() < deadline and len(planned) < 3:
-        planned += [len(p.grasps) for p in plans.take(N=10)]
-        time.sleep(0.05)
-    out["planned_after"] = planned
+    out["planned_after"] = peer.plan_bag(writers, messages, plans)
 print(json.dumps(out))

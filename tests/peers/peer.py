@@ -1,5 +1,8 @@
 """What the Cyclone DDS peers share: the QoS profiles the node's endpoints match, and a bag's
-/tf_static and clouds as DataWriters with the messages to write on them."""
+/tf_static and clouds as DataWriters with the messages to write on them, and publishing them
+to count the plans that come back."""
+
+import time
 
 from cyclonedds.core import Policy, Qos
 from cyclonedds.pub import DataWriter
@@ -29,3 +32,18 @@ def bag_writers(dp, bag):
                 writers[channel.topic] = DataWriter(dp, Topic(dp, "rt" + channel.topic, cls, qos=q), qos=q)
             messages.append((channel.topic, cls.deserialize(message.data)))
     return writers, messages
+
+
+def plan_bag(writers, messages, plans, skip=()):
+    """Publishes a bag's messages (from `bag_writers`) 0.3 s apart, but those on topics in
+    `skip`; returns the grasp counts of the GraspPlans `plans` takes within 30 s (the first 3)."""
+    plans.take(N=100)
+    for topic, msg in messages:
+        if topic not in skip:
+            writers[topic].write(msg)
+            time.sleep(0.3)
+    deadline, planned = time.time() + 30.0, []
+    while time.time() < deadline and len(planned) < 3:
+        planned += [len(p.grasps) for p in plans.take(N=10)]
+        time.sleep(0.05)
+    return planned

@@ -447,8 +447,7 @@ impl<'a> Serving<'a> {
             let Ok(Some((req, g))) = action.receive_goal() else {
                 break;
             };
-            self.busy_at = std::time::Instant::now();
-            self.trimmed = false;
+            self.busy();
             let reply = |accepted: bool| SendGoalResponse {
                 accepted,
                 stamp: Time::now(),
