@@ -82,7 +82,8 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         ros_args: Vec<String>,
     },
-    /// Publish a bag's messages on DDS with their recorded timing (like `ros2 bag play`).
+    /// Publish a bag's messages on DDS with their recorded timing (like `ros2 bag play`): a
+    /// rosbag2 directory, an .mcap or a .db3 file.
     Play {
         bag: PathBuf,
         /// Seconds to wait for discovery before the first message.
@@ -91,7 +92,9 @@ enum Command {
         #[arg(long, default_value_t = 1.0)]
         rate: f64,
     },
-    /// Record topics into an MCAP bag (like `ros2 bag record`) until SIGINT/SIGTERM or --duration.
+    /// Record topics (like `ros2 bag record -o OUT`) until SIGINT/SIGTERM or --duration: into a
+    /// new rosbag2 directory OUT (OUT/OUT_0.mcap and metadata.yaml), or one MCAP file when OUT
+    /// ends in .mcap.
     Record {
         out: PathBuf,
         /// Topics, each optionally with its type: /topic or /topic:=pkg/msg/Type.
@@ -120,8 +123,10 @@ enum Command {
         #[arg(long, default_value_t = 3600.0)]
         timeout: f64,
     },
-    /// Run the pipeline over a recorded MCAP bag without DDS; print a table per pair of views and
-    /// write the input plus plans, markers and labelled clouds to --out.
+    /// Run the pipeline over a recorded bag without DDS (a rosbag2 directory, split or not, in
+    /// mcap or sqlite3 storage, or one .mcap or .db3 file); print a table per pair of views and
+    /// write the input plus plans, markers and labelled clouds to --out (a new rosbag2
+    /// directory, or an MCAP file when it ends in .mcap).
     Replay(replay::ReplayCmd),
     /// Print the configured hand as a URDF (palm box and link capsules of the collision model,
     /// joints named and limited as published), for robot_state_publisher and RViz.
@@ -144,6 +149,7 @@ enum Command {
 enum BagCommand {
     /// Rewrite a bag whose recorder was killed (no summary, a cut-off tail) into a new one with
     /// every whole message and a summary, so that any reader opens it (like `ros2 bag reindex`).
+    /// OUTPUT is an MCAP file when it ends in .mcap, else a new rosbag2 directory.
     Recover { input: PathBuf, output: PathBuf },
 }
 

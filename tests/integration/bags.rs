@@ -118,7 +118,7 @@ fn bad_bags_and_bad_clouds_are_reported_and_replay_goes_on() {
     std::fs::write(&junk, b"this is not an mcap file").unwrap();
     let e = bag::read(&junk).unwrap_err().to_string();
     assert!(
-        e.contains("junk.mcap") && e.contains("not a readable MCAP"),
+        e.contains("junk.mcap") && e.contains("not a readable bag"),
         "{e}"
     );
     assert!(bag::read(&tmp("does-not-exist.mcap")).is_err());

@@ -20,6 +20,7 @@ mod kinematics;
 mod node;
 mod paper;
 mod planner;
+mod rosbag2;
 mod segmentation;
 mod striper;
 mod validity;

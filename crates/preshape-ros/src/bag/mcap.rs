@@ -1,114 +1,37 @@
 //! MCAP bags in the `ros2` profile as rosbag2 writes them: schema encoding `ros2msg` with the
 //! message definition text, message encoding `cdr`. Shell code: files.
 
+use super::rosbag2::{Tally, METADATA_FILE};
+use super::{BagError, BagMessage, MAX_RECORD};
 use crate::wire::msgs::{encode, RosMessage};
 use std::collections::{BTreeMap, HashMap};
 use std::io::{Seek, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Why a bag could not be read or written; each names the file.
-#[derive(Debug, thiserror::Error)]
-pub enum BagError {
-    /// The file could not be opened, mapped or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The bag.
-        path: String,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
-    /// An output that is the bag being read: creating it would truncate that bag.
-    #[error("{path}: it is the bag being read: give another file")]
-    SameFile {
-        /// The output as given.
-        path: String,
-    },
-    /// Not an MCAP file, or one without a readable summary.
-    #[error("{path}: not a readable MCAP file: {why}")]
-    Open {
-        /// The bag.
-        path: String,
-        /// What the MCAP reader said.
-        why: String,
-    },
-    #[error(
-        "{path}: corrupt or truncated after message {index} (log time {log_time} ns): {source}"
-    )]
-    /// A damaged or truncated record; what came before it was read.
-    Corrupt {
-        /// The bag.
-        path: String,
-        /// Messages read before the damage.
-        index: usize,
-        /// The last good message's log time, ns.
-        log_time: u64,
-        /// The MCAP reader's reason.
-        source: mcap::McapError,
-    },
-    /// The MCAP writer failed.
-    #[error("writing bag: {0}")]
-    Write(#[from] mcap::McapError),
-}
-
-/// One message of a bag, with its channel's schema, as read.
-#[derive(Debug, Clone)]
-pub struct BagMessage {
-    /// The topic.
-    pub topic: String,
-    /// The message type, `pkg/msg/Type`.
-    pub schema_name: String,
-    /// `ros2msg` for ROS 2 bags.
-    pub schema_encoding: String,
-    /// The `.msg` definition text.
-    pub schema_data: Vec<u8>,
-    /// `cdr` for ROS 2 bags.
-    pub message_encoding: String,
-    /// When it was recorded, ns.
-    pub log_time: u64,
-    /// When it was published, ns.
-    pub publish_time: u64,
-    /// The serialized message.
-    pub data: Vec<u8>,
-}
-
-/// Reads every message of a bag, in file order, into memory.
-pub fn read(path: &Path) -> Result<Vec<BagMessage>, BagError> {
-    BagReader::open(path)?.messages().collect()
-}
-
-/// A bag opened for reading. Its messages are read through a bounded buffer and decoded one at
-/// a time as they are asked for, so a bag of any size replays in about one chunk's memory. The
-/// file is read, not memory-mapped: a bag truncated or rewritten while it is read (a recorder
-/// that rotates, a copy over it) ends in an error naming the last message read, never in a
-/// SIGBUS.
-pub struct BagReader {
+/// An MCAP file opened for reading. Its messages are read through a bounded buffer and decoded
+/// one at a time as they are asked for, so a bag of any size replays in about one chunk's
+/// memory. The file is read, not memory-mapped: a bag truncated or rewritten while it is read (a
+/// recorder that rotates, a copy over it) ends in an error naming the last message read, never
+/// in a SIGBUS.
+pub(super) struct McapFile {
     path: String,
     file: std::fs::File,
 }
 
-impl BagReader {
-    /// Opens the bag and checks that it is MCAP.
-    pub fn open(path: &Path) -> Result<Self, BagError> {
+impl McapFile {
+    /// Opens a file whose first bytes the caller found to be MCAP's magic.
+    pub(super) fn open(path: &Path) -> Result<Self, BagError> {
         let p = path.display().to_string();
-        let io = |source| BagError::Io {
+        let file = std::fs::File::open(path).map_err(|source| BagError::Io {
             path: p.clone(),
             source,
-        };
-        let mut file = std::fs::File::open(path).map_err(io)?;
-        let mut magic = [0u8; 8];
-        let n = read_full(&mut file, &mut magic).map_err(io)?;
-        if n < mcap::MAGIC.len() || !magic.starts_with(mcap::MAGIC) {
-            return Err(BagError::Open {
-                path: p,
-                why: "it does not start with the MCAP magic bytes".into(),
-            });
-        }
-        Ok(BagReader { path: p, file })
+        })?;
+        Ok(McapFile { path: p, file })
     }
 
     /// How many messages the bag holds, from its summary statistics (None when it has none,
     /// as a truncated bag has not).
-    pub fn message_count(&self) -> Option<u64> {
+    pub(super) fn message_count(&self) -> Option<u64> {
         self.summary()
             .and_then(|s| s.stats)
             .map(|s| s.message_count)
@@ -116,7 +39,7 @@ impl BagReader {
 
     /// The topics of sensor_msgs/PointCloud2 in the bag, sorted, from its summary (`None`
     /// without one: a truncated recording, before `preshape bag recover`).
-    pub fn cloud_topics(&self) -> Option<Vec<String>> {
+    pub(super) fn cloud_topics(&self) -> Option<Vec<String>> {
         let summary = self.summary()?;
         let mut topics: Vec<String> = summary
             .channels
@@ -159,13 +82,18 @@ impl BagReader {
         reader.finish()
     }
 
-    /// The messages in file order. The first error ends the sequence.
+    /// The messages in file order, counted on from `index` messages read before them (the last
+    /// at `log_time`, ns) for the error's words. The first error ends the sequence.
     ///
     /// Damaged files end in an error, never an abort: every record, inside a chunk or not, may
     /// be at most [`MAX_RECORD`] long (a corrupt length would otherwise be allocated as given),
     /// and each chunk's CRC is checked before any of its messages is handed out, so a damaged
     /// chunk yields no garbage clouds.
-    pub fn messages(&self) -> impl Iterator<Item = Result<BagMessage, BagError>> + '_ {
+    pub(super) fn messages(
+        &self,
+        index: usize,
+        log_time: u64,
+    ) -> impl Iterator<Item = Result<BagMessage, BagError>> + '_ {
         let p = &self.path;
         let source = std::io::BufReader::with_capacity(1 << 20, At::start(&self.file));
         let mut reader = mcap::io::MessageReader::new_with_options(
@@ -174,7 +102,7 @@ impl BagReader {
                 .with_record_length_limit(MAX_RECORD)
                 .with_prevalidate_chunk_crcs(true),
         );
-        let (mut index, mut log_time) = (0usize, 0u64);
+        let (mut index, mut log_time) = (index, log_time);
         std::iter::from_fn(move || {
             let m = match reader.next()? {
                 Ok(m) => m,
@@ -243,40 +171,41 @@ impl std::io::Seek for At<'_> {
     }
 }
 
-/// Reads until `buf` is full or the file ends; how many bytes were read.
-fn read_full(f: &mut std::fs::File, buf: &mut [u8]) -> std::io::Result<usize> {
-    use std::io::Read;
-    let mut n = 0;
-    while n < buf.len() {
-        match f.read(&mut buf[n..]) {
-            Ok(0) => break,
-            Ok(k) => n += k,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(n)
-}
-
-/// The longest record (and chunk) a bag may hold: 256 MiB, sixteen times a cloud of
-/// `max_points` (2²⁰) points of 16 bytes.
-pub const MAX_RECORD: usize = 256 << 20;
-
-/// An MCAP writer in the ROS 2 profile: one schema and channel per type and topic.
+/// An MCAP writer in the ROS 2 profile: one schema and channel per type and topic. Written to
+/// a path without the `.mcap` extension, it makes a rosbag2 directory, as `ros2 bag record -o`
+/// does: `NAME/NAME_0.mcap` and, on [`BagWriter::finish`], `NAME/metadata.yaml`.
 pub struct BagWriter<W: Write + Seek> {
     w: mcap::Writer<W>,
-    channels: HashMap<String, u16>,
+    /// Each topic's channel and its number in the tally.
+    channels: HashMap<String, (u16, usize)>,
     sequence: HashMap<u16, u32>,
+    tally: Tally,
+    /// A rosbag2 directory's metadata file and its storage file's name.
+    rosbag2: Option<(PathBuf, String)>,
 }
 
 impl BagWriter<std::io::BufWriter<std::fs::File>> {
-    /// A new bag at `path`.
+    /// A new bag at `path`: an MCAP file when `path` ends in `.mcap`, else a new rosbag2
+    /// directory (refused if `path` exists).
     pub fn create(path: &Path) -> Result<Self, BagError> {
-        let f = std::fs::File::create(path).map_err(|source| BagError::Io {
+        let io = |source| BagError::Io {
             path: path.display().to_string(),
             source,
-        })?;
-        BagWriter::new(std::io::BufWriter::new(f))
+        };
+        if path.extension().is_some_and(|e| e == "mcap") {
+            let f = std::fs::File::create(path).map_err(io)?;
+            return BagWriter::new(std::io::BufWriter::new(f));
+        }
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "bag".into());
+        std::fs::create_dir(path).map_err(io)?;
+        let file = format!("{name}_0.mcap");
+        let f = std::fs::File::create(path.join(&file)).map_err(io)?;
+        let mut w = BagWriter::new(std::io::BufWriter::new(f))?;
+        w.rosbag2 = Some((path.join(METADATA_FILE), file));
+        Ok(w)
     }
 }
 
@@ -297,6 +226,8 @@ impl<W: Write + Seek> BagWriter<W> {
             w,
             channels: HashMap::new(),
             sequence: HashMap::new(),
+            tally: Tally::default(),
+            rosbag2: None,
         })
     }
 
@@ -305,7 +236,7 @@ impl<W: Write + Seek> BagWriter<W> {
         topic: &str,
         schema: (&str, &str, &[u8]),
         message_encoding: &str,
-    ) -> Result<u16, BagError> {
+    ) -> Result<(u16, usize), BagError> {
         if let Some(&c) = self.channels.get(topic) {
             return Ok(c);
         }
@@ -317,17 +248,19 @@ impl<W: Write + Seek> BagWriter<W> {
         let c = self
             .w
             .add_channel(sid, topic, message_encoding, &BTreeMap::new())?;
-        self.channels.insert(topic.to_string(), c);
-        Ok(c)
+        let counted = self.tally.topic(topic, schema.0, message_encoding);
+        self.channels.insert(topic.to_string(), (c, counted));
+        Ok((c, counted))
     }
 
     fn put(
         &mut self,
-        channel: u16,
+        (channel, counted): (u16, usize),
         log_time: u64,
         publish_time: u64,
         data: &[u8],
     ) -> Result<(), BagError> {
+        self.tally.message(counted, log_time);
         let seq = self.sequence.entry(channel).or_insert(0);
         *seq += 1;
         let header = mcap::records::MessageHeader {
@@ -365,9 +298,18 @@ impl<W: Write + Seek> BagWriter<W> {
         self.put(c, m.log_time, m.publish_time, &m.data)
     }
 
-    /// Writes the summary and closes the bag.
+    /// Writes the summary and closes the bag; a rosbag2 directory's `metadata.yaml` last, so
+    /// that a directory with one holds a whole bag.
     pub fn finish(mut self) -> Result<(), BagError> {
         self.w.finish()?;
+        if let Some((path, file)) = &self.rosbag2 {
+            std::fs::write(path, self.tally.metadata_yaml(file)).map_err(|source| {
+                BagError::Io {
+                    path: path.display().to_string(),
+                    source,
+                }
+            })?;
+        }
         Ok(())
     }
 }

@@ -1,10 +1,11 @@
-//! `preshape record`: topics recorded into an MCAP bag, like `ros2 bag record`.
+//! `preshape record`: topics recorded into a rosbag2 directory (or one MCAP file), like
+//! `ros2 bag record`.
 
 use crate::wire::{dds, qos};
 use crate::RosError;
 
-/// Records topics into an MCAP bag (like `ros2 bag record`) until SIGINT, SIGTERM or `duration`
-/// seconds. `topics` pairs each topic with its type (`pkg/msg/Type`, one preshape knows).
+/// Records topics (like `ros2 bag record -o out`) until SIGINT, SIGTERM or `duration` seconds:
+/// into a new rosbag2 directory `out`, or an MCAP file when `out` ends in `.mcap`. `topics` pairs each topic with its type (`pkg/msg/Type`, one preshape knows).
 pub fn record(
     out: &std::path::Path,
     topics: &[(String, String)],
