@@ -91,6 +91,10 @@ enum Command {
         delay: f64,
         #[arg(long, default_value_t = 1.0)]
         rate: f64,
+        /// Publish the bag's time on /clock at HZ (40 when given without a value), like
+        /// `ros2 bag play --clock`, for nodes with use_sim_time.
+        #[arg(long, value_name = "HZ", num_args = 0..=1, default_missing_value = "40")]
+        clock: Option<f64>,
     },
     /// Record topics (like `ros2 bag record -o OUT`) until SIGINT/SIGTERM or --duration: into a
     /// new rosbag2 directory OUT (OUT/OUT_0.mcap and metadata.yaml), or one MCAP file when OUT
@@ -240,7 +244,12 @@ fn run(cli: Cli) -> Result<()> {
             let ros = preshape_ros::node::args::parse(&ros_args)?;
             Ok(preshape_ros::node::run(&ros)?)
         }
-        Command::Play { bag, delay, rate } => Ok(preshape_ros::tools::play(&bag, delay, rate)?),
+        Command::Play {
+            bag,
+            delay,
+            rate,
+            clock,
+        } => Ok(preshape_ros::tools::play(&bag, delay, rate, clock)?),
         Command::Record {
             out,
             topics,

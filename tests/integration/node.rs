@@ -209,8 +209,14 @@ fn shipped_node_parameter_file_is_valid_and_applies() {
         "hand.leeway:=0.004".into(),
     ])
     .unwrap();
-    let (name, ns, p) = preshape_ros::node::configure(&ros, "preshape").unwrap();
+    let c = preshape_ros::node::configure(&ros, "preshape").unwrap();
+    let (name, ns, p) = (c.name, c.namespace, c.params);
     assert_eq!((name.as_str(), ns.as_str()), ("preshape", "/"));
+    assert!(
+        c.ignored.is_empty(),
+        "config/node.yaml names undeclared {:?}",
+        c.ignored
+    );
     assert_eq!(p.planning_frame, "world");
     assert_eq!(p.hand.leeway, 0.004);
     assert_eq!(p.hand.fingertip_radius, 0.008);
@@ -451,4 +457,75 @@ fn play_ends_with_an_error_when_its_bag_is_cut_underfoot() {
     assert!(text.contains("play=1"), "{text}");
     assert!(text.contains("truncated after message"), "{text}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn with_use_sim_time_a_bag_from_another_time_plans_by_its_clock() {
+    // The prism bag moved ten years ahead (stamps and log times): on the wall clock every pair
+    // would be refused as far ahead; with use_sim_time and `play --clock` each plans, stamped
+    // as recorded. A params file also names a key the node does not declare, as launch files
+    // shared between nodes do.
+    const SHIFT: u64 = 10 * 365 * 86_400 * 1_000_000_000;
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let bag = dir.join("ten-years-ahead.mcap");
+    let good =
+        preshape_ros::bag::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/prism.mcap"))
+            .unwrap();
+    let mut w = preshape_ros::bag::BagWriter::create(&bag).unwrap();
+    let mut stamps = Vec::new();
+    for m in &good {
+        if !m.topic.ends_with("/points") {
+            let mut moved = m.clone();
+            moved.log_time += SHIFT;
+            moved.publish_time = moved.log_time;
+            w.write_raw(&moved).unwrap();
+            continue;
+        }
+        let mut c: preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2 =
+            preshape_ros::wire::msgs::decode(&m.data).unwrap();
+        let ns = c.header.stamp.as_nanos() as u64 + SHIFT;
+        c.header.stamp.sec = (ns / 1_000_000_000) as i32;
+        stamps.push(c.header.stamp.sec);
+        w.write(&m.topic, m.log_time + SHIFT, &c).unwrap();
+    }
+    w.finish().unwrap();
+    let params = dir.join("sim-time.yaml");
+    std::fs::write(
+        &params,
+        "/**:\n  ros__parameters:\n    use_sim_time: true\n    controller_frequency: 20.0\n",
+    )
+    .unwrap();
+    let log = dir.join("node-sim-time.log");
+    let echo = dir.join("node-sim-time.yaml");
+    let script = format!(
+        "B={b}; $B node --ros-args --params-file {params} > {log} 2>&1 & N=$!; \
+         $B echo /preshape/grasp_plan --count 3 --timeout 60 > {echo} & E=$!; sleep 2; \
+         $B play {bag} --delay 1 --clock 100 >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
+        b = bin(),
+        params = params.display(),
+        log = log.display(),
+        echo = echo.display(),
+        bag = bag.display()
+    );
+    let (ok, text) = in_netns(&script);
+    let log = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
+    assert!(
+        log.contains(
+            "ignoring overrides of parameters the node does not declare: controller_frequency"
+        ),
+        "{log}"
+    );
+    assert!(log.contains("/clock: simulated time starts at"), "{log}");
+    assert!(!log.contains("after its arrival"), "{log}");
+    let plans = yaml_docs(&std::fs::read_to_string(&echo).unwrap());
+    assert_eq!(plans.len(), 3);
+    for p in &plans {
+        let sec = p["header"]["stamp"]["sec"].as_i64().unwrap();
+        assert!(
+            stamps.contains(&(sec as i32)),
+            "plan stamped {sec}, recorded {stamps:?}"
+        );
+        assert!(!p["grasps"].as_sequence().unwrap().is_empty());
+    }
 }

@@ -65,7 +65,7 @@ def test_parameter_services_refuse_use_sim_time_and_bound_a_flood(tmp_path):
     run, text = in_namespace(tmp_path, f"{sys.executable} {ROOT / 'tests/peers/param_peer.py'} $N 100000 8 "
                                        f"{ROOT / 'bags/cuboid.mcap'}")
     (ok, reason), = run["use_sim_time_set"]
-    assert not ok and "use_sim_time is refused" in reason, run
+    assert not ok and "use_sim_time is fixed while the node runs" in reason, run
     # Read back: still false (type 1, bool), and the node's own parameters answer.
     assert run["read_back"] == [[1, False, ""], [4, False, "continuous"]], run
     # 2 000 names (110 kB): delivered, answered empty, the reason logged.

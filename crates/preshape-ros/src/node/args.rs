@@ -19,6 +19,49 @@ pub struct RosArgs {
     pub params_files: Vec<String>,
     /// `--enclave NAME`: the SROS2 enclave (ROS_SECURITY_ENCLAVE_OVERRIDE wins).
     pub enclave: Option<String>,
+    /// `--log-level` and the `--enable-*`/`--disable-*-logs` switches.
+    pub logging: Logging,
+}
+
+/// Where the node's log lines go and from which level, as rcl's logging arguments say.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Logging {
+    /// `--log-level LEVEL` (every logger) or `--log-level NAME:=LEVEL` (one logger: the node's
+    /// own name, dots for slashes, counts; others are recorded and left alone).
+    pub level: LogLevel,
+    /// `--log-level NAME:=LEVEL` for loggers that are not the node's, in order.
+    pub other_levels: Vec<(String, LogLevel)>,
+    /// `--disable-rosout-logs`: nothing on `/rosout`.
+    pub rosout: bool,
+    /// `--disable-stdout-logs`: nothing on the terminal (rcl's console output, on stderr).
+    pub stdout: bool,
+}
+
+impl Default for Logging {
+    fn default() -> Self {
+        Logging {
+            level: LogLevel::Info,
+            other_levels: Vec::new(),
+            rosout: true,
+            stdout: true,
+        }
+    }
+}
+
+pub use ros2_client::ros2::LogLevel;
+
+/// A severity as rcl spells it, any case.
+fn log_level(text: &str) -> Result<LogLevel, RosError> {
+    match text.to_ascii_lowercase().as_str() {
+        "debug" => Ok(LogLevel::Debug),
+        "info" => Ok(LogLevel::Info),
+        "warn" | "warning" => Ok(LogLevel::Warn),
+        "error" => Ok(LogLevel::Error),
+        "fatal" => Ok(LogLevel::Fatal),
+        _ => Err(bad(format!(
+            "log level {text:?}: one of debug, info, warn, error, fatal"
+        ))),
+    }
 }
 
 /// ROS arguments or a parameter file that do not say what they must, with the reason.
@@ -67,8 +110,24 @@ pub fn parse(args: &[String]) -> Result<RosArgs, RosError> {
                 );
             }
             "--log-level" => {
-                it.next();
+                let v = it.next().ok_or_else(|| bad("--log-level needs a level"))?;
+                match v.split_once(":=") {
+                    Some((name, level)) => r
+                        .logging
+                        .other_levels
+                        .push((name.into(), log_level(level)?)),
+                    None => r.logging.level = log_level(v)?,
+                }
             }
+            "--enable-rosout-logs" | "--disable-rosout-logs" => {
+                r.logging.rosout = a.starts_with("--enable")
+            }
+            "--enable-stdout-logs" | "--disable-stdout-logs" => {
+                r.logging.stdout = a.starts_with("--enable")
+            }
+            // rcl's log files through log4cxx or spdlog: preshape writes none, so there is
+            // nothing to switch.
+            "--enable-external-lib-logs" | "--disable-external-lib-logs" => {}
             other => return Err(bad(format!("unknown ROS argument {other:?}"))),
         }
     }
@@ -194,6 +253,34 @@ mod tests {
         assert_eq!(resolve("points", "/", "planner", &[]), "/points");
         assert!(parse(&s(&["--ros-args", "-r", "nonsense"])).is_err());
         assert!(parse(&s(&["--ros-args", "--bogus"])).is_err());
+    }
+
+    #[test]
+    fn logging_arguments_are_read_as_rcl_reads_them() {
+        assert_eq!(
+            parse(&s(&["--ros-args"])).unwrap().logging,
+            Logging::default()
+        );
+        let r = parse(&s(&[
+            "--ros-args",
+            "--log-level",
+            "WARN",
+            "--log-level",
+            "rcl:=debug",
+            "--disable-rosout-logs",
+            "--disable-stdout-logs",
+            "--disable-external-lib-logs",
+        ]))
+        .unwrap();
+        assert_eq!(r.logging.level, LogLevel::Warn);
+        assert_eq!(
+            r.logging.other_levels,
+            vec![("rcl".into(), LogLevel::Debug)]
+        );
+        assert!(!r.logging.rosout && !r.logging.stdout);
+        let e = parse(&s(&["--ros-args", "--log-level", "loud"])).unwrap_err();
+        assert!(e.to_string().contains("one of debug"), "{e}");
+        assert!(parse(&s(&["--ros-args", "--log-level"])).is_err());
     }
 
     #[test]

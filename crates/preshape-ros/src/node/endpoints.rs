@@ -9,6 +9,7 @@ use crate::wire::msgs::grasping_msgs::action::{
 };
 use crate::wire::msgs::moveit_msgs::srv::{GraspPlanningRequest, GraspPlanningResponse};
 use crate::wire::msgs::preshape_msgs::msg::{GraspList, GraspPlan};
+use crate::wire::msgs::rosgraph_msgs::msg::Clock;
 use crate::wire::msgs::sensor_msgs::msg::{CameraInfo, Image, JointState, PointCloud2};
 use crate::wire::msgs::tf2_msgs::msg::TFMessage;
 use crate::wire::msgs::visualization_msgs::msg::MarkerArray;
@@ -32,6 +33,8 @@ pub(super) struct Endpoints {
     pub(super) depths: Vec<DepthView>,
     pub(super) tf_static: Subscription<TFMessage>,
     pub(super) tf: Subscription<TFMessage>,
+    /// `/clock`, when `use_sim_time`.
+    pub(super) clock: Option<Subscription<Clock>>,
     pub(super) plan: Publisher<GraspPlan>,
     pub(super) grasps: Publisher<GraspList>,
     pub(super) markers: Publisher<MarkerArray>,
@@ -85,9 +88,15 @@ impl Endpoints {
         for t in ["/tf", "/tf_static"] {
             qos::limit_topic(t, qos::TRANSFORMS_BYTES);
         }
+        qos::limit_topic("/clock", qos::SMALL_MESSAGE_BYTES);
+        let clock = match params.use_sim_time {
+            true => Some(dds::subscribe(node, "/clock", qos::clock())?),
+            false => None,
+        };
         Ok(Endpoints {
             tf_static: dds::subscribe(node, "/tf_static", qos::latched())?,
             tf: dds::subscribe(node, "/tf", qos::transforms())?,
+            clock,
             plan: dds::publisher(node, &resolve("~/grasp_plan"), qos::plans())?,
             grasps: dds::publisher(node, &resolve("~/grasps"), qos::plans())?,
             markers: dds::publisher(node, &resolve("~/markers"), qos::plans())?,

@@ -4,8 +4,8 @@
 //! request: the `~/plan_grasps` service (moveit_msgs/srv/GraspPlanning) and the
 //! `~/grasp_planning` action (grasping_msgs/action/GraspPlanning), in either `mode`.
 
-use crate::node::args::{self, RosArgs};
-use crate::node::clock::wall_ns;
+use crate::node::args::{self, LogLevel, RosArgs};
+use crate::node::clock::{NodeClock, Tick};
 use crate::node::endpoints::{camera_info_topic, Endpoints};
 use crate::node::parameter_services::Parameters;
 use crate::node::params::{configure, declared_parameters, Mode, NodeParams};
@@ -37,30 +37,77 @@ use std::sync::Arc;
 
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(ros: &RosArgs) -> Result<(), RosError> {
-    let (name, ns, params) = configure(ros, "preshape")?;
-    let mut node = ros_node(&ns, &name, &params, ros.enclave.as_deref())?;
+    let c = configure(ros, "preshape")?;
+    let (name, ns, params) = (c.name, c.namespace, c.params);
+    let log = Log::new(&ros.logging, &ns, &name);
+    if !c.ignored.is_empty() {
+        log.line(
+            LogLevel::Warn,
+            &format!(
+                "ignoring overrides of parameters the node does not declare: {}",
+                c.ignored.join(", ")
+            ),
+        );
+    }
+    let mut node = ros_node(&ns, &name, &params, ros)?;
     let resolve = |t: &str| args::resolve(t, &ns, &name, &ros.remaps);
     let io = Endpoints::new(&mut node, &params, &resolve)?;
-    eprintln!(
-        "[preshape] node {ns}{}{name} on DDS ({} mode); clouds {:?} -> {}, {}, {}; service {}, action {}",
-        if ns.ends_with('/') { "" } else { "/" },
-        match params.mode {
-            Mode::Continuous => "continuous",
-            Mode::OnRequest => "on_request",
-        },
-        io.cloud_topics,
-        resolve("~/grasp_plan"),
-        resolve("~/grasps"),
-        resolve("~/markers"),
-        resolve("~/plan_grasps"),
-        resolve("~/grasp_planning"),
+    log.line(
+        LogLevel::Info,
+        &format!(
+            "node {ns}{}{name} on DDS ({} mode); clouds {:?} -> {}, {}, {}; service {}, action {}",
+            if ns.ends_with('/') { "" } else { "/" },
+            match params.mode {
+                Mode::Continuous => "continuous",
+                Mode::OnRequest => "on_request",
+            },
+            io.cloud_topics,
+            resolve("~/grasp_plan"),
+            resolve("~/grasps"),
+            resolve("~/markers"),
+            resolve("~/plan_grasps"),
+            resolve("~/grasp_planning"),
+        ),
     );
     let (worker, results) = Worker::spawn(params.clone());
     let rt = dds::runtime(2)?;
-    let result = rt.block_on(serve(node, &io, &params, &worker, results));
+    let result = rt.block_on(serve(node, &io, &params, &worker, results, log));
     worker.stop();
-    eprintln!("[preshape] shut down");
+    log.line(LogLevel::Info, "shut down");
     result
+}
+
+/// Where the node's log lines go, from which level: rcl's logging arguments applied to the
+/// node's logger (`ns.name`, dots for slashes).
+#[derive(Debug, Clone, Copy)]
+struct Log {
+    level: LogLevel,
+    rosout: bool,
+    stdout: bool,
+}
+
+impl Log {
+    fn new(l: &args::Logging, ns: &str, name: &str) -> Self {
+        let ns = ns.trim_matches('/').replace('/', ".");
+        let logger = if ns.is_empty() {
+            name.to_string()
+        } else {
+            format!("{ns}.{name}")
+        };
+        let own = l.other_levels.iter().rev().find(|(n, _)| *n == logger);
+        Log {
+            level: own.map_or(l.level, |(_, level)| *level),
+            rosout: l.rosout,
+            stdout: l.stdout,
+        }
+    }
+
+    /// A line on the terminal, when the level and `--disable-stdout-logs` allow.
+    fn line(&self, level: LogLevel, text: &str) {
+        if self.stdout && level >= self.level {
+            eprintln!("[preshape] {text}");
+        }
+    }
 }
 
 /// The node with rosout. Its parameters are declared for the graph and served by
@@ -70,10 +117,11 @@ fn ros_node(
     ns: &str,
     name: &str,
     params: &NodeParams,
-    enclave: Option<&str>,
+    ros: &RosArgs,
 ) -> Result<dds::DdsNode, RosError> {
+    let enclave = ros.enclave.as_deref();
     let mut options = NodeOptions::new()
-        .enable_rosout(true)
+        .enable_rosout(ros.logging.rosout)
         .start_parameter_services(false);
     for (n, v) in declared_parameters(params) {
         options = options.declare_parameter(&n, v);
@@ -110,6 +158,7 @@ async fn serve(
     params: &NodeParams,
     worker: &Worker,
     mut results: tokio::sync::mpsc::Receiver<JobResult>,
+    log: Log,
 ) -> Result<(), RosError> {
     let spinner = node.spinner().map_err(|e| RosError::dds("spinner", e))?;
     let spin = tokio::spawn(spinner.spin());
@@ -120,12 +169,13 @@ async fn serve(
     let mut action_tick = tokio::time::interval(std::time::Duration::from_millis(10));
     action_tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     {
-        let mut s = Serving::new(&node, io, params, worker);
+        let mut s = Serving::new(&node, io, params, worker, log);
         loop {
             tokio::select! {
                 _ = shutdown.recv() => break,
                 m = io.tf_static.async_take() => if let Ok((m, _)) = m { s.on_transforms(&m, true) },
                 m = io.tf.async_take() => if let Ok((m, _)) = m { s.on_transforms(&m, false) },
+                t = next_clock(io) => s.on_clock(t),
                 (view, m) = next_view(io) => if let Some(m) = m { s.on_view(view, m) },
                 r = io.service.async_receive_request() => s.on_service_request(r),
                 _ = action_tick.tick() => s.on_tick(),
@@ -140,6 +190,18 @@ async fn serve(
     node.stop_spinner();
     let _ = spin.await;
     Ok(())
+}
+
+/// The next `/clock` time, ns; never without `use_sim_time`.
+async fn next_clock(io: &Endpoints) -> u64 {
+    match &io.clock {
+        Some(c) => loop {
+            if let Ok((m, _)) = c.async_take().await {
+                return m.clock.as_nanos().max(0) as u64;
+            }
+        },
+        None => std::future::pending().await,
+    }
 }
 
 /// Whichever view's cloud or depth image arrives first.
@@ -190,6 +252,11 @@ struct Serving<'a> {
     /// When a view or a goal last came, and whether the heap was trimmed since.
     busy_at: std::time::Instant,
     trimmed: bool,
+    log: Log,
+    /// The wall clock, or simulated time from `/clock`.
+    clock: NodeClock,
+    /// With simulated time and no `/clock` yet: each view's latest message, held.
+    held: Vec<Option<ViewMessage>>,
 }
 
 impl<'a> Serving<'a> {
@@ -198,6 +265,7 @@ impl<'a> Serving<'a> {
         io: &'a Endpoints,
         params: &'a NodeParams,
         worker: &'a Worker,
+        log: Log,
     ) -> Self {
         Serving {
             node,
@@ -215,6 +283,9 @@ impl<'a> Serving<'a> {
             camera_infos: vec![None; io.depths.len()],
             busy_at: std::time::Instant::now(),
             trimmed: false,
+            log,
+            clock: NodeClock::new(params.use_sim_time),
+            held: Vec::new(),
         }
     }
 
@@ -231,9 +302,14 @@ impl<'a> Serving<'a> {
         );
     }
 
-    fn say(&self, level: ros2_client::ros2::LogLevel, text: String) {
-        eprintln!("[preshape] {text}");
-        ros2_client::rosout!(**self.node, level, "{}", text);
+    fn say(&self, level: LogLevel, text: String) {
+        if level < self.log.level {
+            return;
+        }
+        self.log.line(level, &text);
+        if self.log.rosout {
+            ros2_client::rosout!(**self.node, level, "{}", text);
+        }
     }
 
     /// `Some` for a line of kind `key` at most once a second, saying how many like it were
@@ -249,7 +325,9 @@ impl<'a> Serving<'a> {
     }
 
     fn on_transforms(&mut self, m: &TFMessage, latched: bool) {
-        let refused = self.session.add_transforms(m, wall_ns(), latched);
+        // Before the first /clock, transforms are kept as of time 0.
+        let now = self.clock.now().unwrap_or(0);
+        let refused = self.session.add_transforms(m, now, latched);
         self.on_waiting_pair();
         let topic = if latched { "/tf_static" } else { "/tf" };
         for why in first_refusals(&mut self.tf_warned, refused) {
@@ -261,8 +339,38 @@ impl<'a> Serving<'a> {
         }
     }
 
+    /// A `/clock` time: the first lets the held views in; one that goes back clears the `/tf`
+    /// transforms, as tf2 does.
+    fn on_clock(&mut self, t: u64) {
+        match self.clock.tick(t) {
+            Tick::On => {}
+            Tick::First => {
+                say!(
+                    self,
+                    Info,
+                    "/clock: simulated time starts at {:.3} s",
+                    t as f64 * 1e-9
+                );
+                for (view, m) in std::mem::take(&mut self.held).into_iter().enumerate() {
+                    if let Some(m) = m {
+                        self.on_view(view, m);
+                    }
+                }
+            }
+            Tick::Back(before) => {
+                self.session.clear_dynamic_transforms();
+                let (from, to) = (before as f64 * 1e-9, t as f64 * 1e-9);
+                say!(self, Warn, "/clock jumped back from {from:.3} s to {to:.3} s: /tf transforms cleared, as tf2 clears its buffer");
+            }
+        }
+        self.on_waiting_pair();
+    }
+
     fn on_view(&mut self, view: usize, m: ViewMessage) {
         self.busy();
+        let Some(now) = self.clock.now() else {
+            return self.hold(view, m);
+        };
         let cloud = match m {
             ViewMessage::Cloud(c) => c,
             ViewMessage::Depth(image) => match self.depth_cloud(view, &image) {
@@ -283,7 +391,7 @@ impl<'a> Serving<'a> {
             },
         };
         let frame = cloud.header.frame_id.clone();
-        let arrival = self.session.add_cloud(view, cloud, wall_ns());
+        let arrival = self.session.add_cloud(view, cloud, now);
         for (from, to) in self.session.take_time_jumps() {
             let (from, to) = (from as f64 * 1e-9, to as f64 * 1e-9);
             say!(self, Warn, "time jumped back from {from:.3} s to {to:.3} s: pairing state cleared, as tf2 clears its buffer");
@@ -293,9 +401,23 @@ impl<'a> Serving<'a> {
 
     /// The pair that waited for its transforms, once they came or it waited too long.
     fn on_waiting_pair(&mut self) {
-        if let Some(arrival) = self.session.take_placed(wall_ns()) {
+        let Some(now) = self.clock.now() else {
+            return;
+        };
+        if let Some(arrival) = self.session.take_placed(now) {
             self.on_arrival(None, arrival);
         }
+    }
+
+    /// A view that came before simulated time began: the latest of each view waits for it.
+    fn hold(&mut self, view: usize, m: ViewMessage) {
+        if self.held.iter().all(Option::is_none) {
+            say!(self, Info, "use_sim_time: waiting for /clock; each view's latest message is held until it comes");
+        }
+        if self.held.len() <= view {
+            self.held.resize_with(view + 1, || None);
+        }
+        self.held[view] = Some(m);
     }
 
     /// A pair to the worker, or refusals logged; `source` is the view and frame of the cloud
@@ -452,10 +574,13 @@ impl<'a> Serving<'a> {
                 accepted,
                 stamp: Time::now(),
             };
-            match self
-                .requests
-                .goal(g.goal_id, g.goal, &self.session, self.worker)
-            {
+            match self.requests.goal(
+                g.goal_id,
+                g.goal,
+                &self.session,
+                self.worker,
+                self.clock.now(),
+            ) {
                 Ok(now) => {
                     let _ = action.send_goal_response(req, reply(true));
                     let _ = action.send_goal_statuses(self.requests.statuses());

@@ -16,5 +16,5 @@ mod worker;
 
 pub use event_loop::run;
 pub use params::{
-    configure, declared_parameters, Mode, NodeParams, WireMapping, MAX_PAIR_TOLERANCE,
+    configure, declared_parameters, Configured, Mode, NodeParams, WireMapping, MAX_PAIR_TOLERANCE,
 };

@@ -1,7 +1,7 @@
 //! The node's parameter services (`~/get_parameters`, `~/set_parameters`, … as every ROS 2 node
 //! serves them), answered here rather than by ros2-client. The node's parameters are fixed
 //! while it runs, so every set is refused with the reason; `use_sim_time` too, which
-//! ros2-client lets any peer set (its store checks that one before any validator). A request
+//! ros2-client would let any peer set (its store takes that one before any validator). A request
 //! is bounded: more than [`MAX_NAMES`] names or parameters get an empty answer and a reason in
 //! the log, where ros2-client answered 100 000 of them one by one.
 //!
@@ -55,12 +55,9 @@ fn bounded(service: &'static str, count: usize) -> Result<(), Oversized> {
 }
 
 impl Parameters {
-    /// The declared parameters, and `use_sim_time` (false) as every node has it.
+    /// The declared parameters (`use_sim_time` among them, as every node has it).
     pub fn new(declared: Vec<(String, ParameterValue)>) -> Self {
-        let mut values: BTreeMap<String, ParameterValue> = declared.into_iter().collect();
-        values
-            .entry("use_sim_time".into())
-            .or_insert(ParameterValue::Boolean(false));
+        let values: BTreeMap<String, ParameterValue> = declared.into_iter().collect();
         Self { values }
     }
 
@@ -142,12 +139,11 @@ impl Parameters {
 
     /// Why setting `name` is refused.
     pub fn refusal(&self, name: &str) -> String {
-        match (name, self.values.contains_key(name)) {
-            ("use_sim_time", _) => "use_sim_time is refused: the node plans each pair by its own \
-                                    stamps and reads no clock, so there is no simulated time to follow"
-                .into(),
-            (_, true) => format!("{name} is fixed while the node runs: restart it with -p {name}:=VALUE"),
-            (_, false) => format!("{name} is not a parameter of this node"),
+        match self.values.contains_key(name) {
+            true => {
+                format!("{name} is fixed while the node runs: restart it with -p {name}:=VALUE")
+            }
+            false => format!("{name} is not a parameter of this node"),
         }
     }
 
@@ -299,6 +295,7 @@ mod tests {
             ("mode".into(), ParameterValue::String("continuous".into())),
             ("planner.mu".into(), ParameterValue::Double(0.5)),
             ("planner.fit.steps".into(), ParameterValue::Integer(3)),
+            ("use_sim_time".into(), ParameterValue::Boolean(false)),
         ])
     }
 
@@ -337,7 +334,9 @@ mod tests {
             .set(&[set("use_sim_time"), set("mode"), set("nope")])
             .unwrap();
         assert!(r.iter().all(|r| !r.successful));
-        assert!(r[0].reason.contains("use_sim_time is refused"));
+        assert!(r[0]
+            .reason
+            .contains("use_sim_time is fixed while the node runs"));
         assert!(r[1].reason.contains("mode is fixed while the node runs"));
         assert!(r[2].reason.contains("not a parameter"));
         assert!(!p.set_atomically(&[set("mode")]).successful);

@@ -55,6 +55,9 @@ pub struct NodeParams {
     pub segmentation: SegmentationParams,
     /// `objects.*`.
     pub objects: ObjectParams,
+    /// Read time from `/clock` (rosgraph_msgs/Clock), as every ROS 2 node does when set: a
+    /// replayed bag's stamps or a simulator's time, not the wall clock.
+    pub use_sim_time: bool,
 }
 
 impl Default for NodeParams {
@@ -79,6 +82,7 @@ impl Default for NodeParams {
             planner: PlannerParams::default(),
             segmentation: SegmentationParams::default(),
             objects: ObjectParams::default(),
+            use_sim_time: false,
         }
     }
 }
@@ -106,11 +110,22 @@ pub enum WireMapping {
     Cyclone,
 }
 
+/// The node as its arguments configure it.
+#[derive(Debug, Clone)]
+pub struct Configured {
+    /// The node's name.
+    pub name: String,
+    /// Its namespace.
+    pub namespace: String,
+    /// Its parameters.
+    pub params: NodeParams,
+    /// Overrides for parameters the node does not declare (dotted names), which it ignores
+    /// as rclcpp does: a launch's shared `/**:` section names other nodes' parameters.
+    pub ignored: Vec<String>,
+}
+
 /// Node name, namespace and parameters from `--ros-args` and parameter files.
-pub fn configure(
-    ros: &RosArgs,
-    default_name: &str,
-) -> Result<(String, String, NodeParams), RosError> {
+pub fn configure(ros: &RosArgs, default_name: &str) -> Result<Configured, RosError> {
     let name = ros
         .node_name
         .clone()
@@ -135,6 +150,8 @@ pub fn configure(
     for (k, v) in &ros.params {
         args::set_dotted(&mut map, k, v.clone());
     }
+    let mut ignored = Vec::new();
+    let map = declared_only(map, &declared_names(), "", &mut ignored);
     let params: NodeParams = serde_yaml_ng::from_value(serde_yaml_ng::Value::Mapping(map))
         .map_err(|e| RosError::Params(e.to_string()))?;
     params.hand.validate()?;
@@ -145,7 +162,71 @@ pub fn configure(
         return Err(RosError::NoCloudTopics);
     }
     check_node_params(&params)?;
-    Ok((name, ns, params))
+    Ok(Configured {
+        name,
+        namespace: ns,
+        params,
+        ignored,
+    })
+}
+
+/// Every parameter the node declares, dotted, with the maps that hold them.
+fn declared_names() -> std::collections::HashSet<String> {
+    fn walk(prefix: &str, v: &serde_yaml_ng::Value, out: &mut std::collections::HashSet<String>) {
+        if !prefix.is_empty() {
+            out.insert(prefix.to_string());
+        }
+        if let serde_yaml_ng::Value::Mapping(m) = v {
+            for (k, v) in m {
+                let key = k.as_str().unwrap_or_default();
+                walk(&dotted(prefix, key), v, out);
+            }
+        }
+    }
+    let mut out = std::collections::HashSet::new();
+    if let Ok(v) = serde_yaml_ng::to_value(NodeParams::default()) {
+        walk("", &v, &mut out);
+    }
+    out
+}
+
+fn dotted(prefix: &str, key: &str) -> String {
+    match prefix {
+        "" => key.to_string(),
+        _ => format!("{prefix}.{key}"),
+    }
+}
+
+/// `map` without the overrides whose dotted names are not declared; those names go to
+/// `ignored`. A declared map given as a value is kept for serde to refuse with the reason.
+fn declared_only(
+    map: serde_yaml_ng::Mapping,
+    declared: &std::collections::HashSet<String>,
+    prefix: &str,
+    ignored: &mut Vec<String>,
+) -> serde_yaml_ng::Mapping {
+    use serde_yaml_ng::Value;
+    let mut out = serde_yaml_ng::Mapping::new();
+    for (k, v) in map {
+        let key = match &k {
+            Value::String(s) => s.clone(),
+            other => format!("{other:?}"),
+        };
+        let name = dotted(prefix, &key);
+        let within = format!("{name}.");
+        let holds = declared.iter().any(|d| d.starts_with(&within));
+        match v {
+            Value::Mapping(inner) if holds => {
+                let inner = declared_only(inner, declared, &name, ignored);
+                out.insert(k, Value::Mapping(inner));
+            }
+            v if declared.contains(&name) => {
+                out.insert(k, v);
+            }
+            _ => ignored.push(name),
+        }
+    }
+    out
 }
 
 /// The node's own parameters in their ranges.
@@ -298,7 +379,52 @@ mod tests {
             argv.push(p.to_string());
         }
         let ros = args::parse(&argv).unwrap();
-        configure(&ros, "preshape").map(|(_, _, p)| p)
+        configure(&ros, "preshape").map(|c| c.params)
+    }
+
+    #[test]
+    fn overrides_the_node_does_not_declare_are_ignored_by_name_and_bad_ones_still_refused() {
+        let dir = std::env::temp_dir().join(format!("preshape-params-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("launch.yaml");
+        // nav2-style: a shared section, another node's section, and this node's.
+        std::fs::write(
+            &file,
+            "/**:\n  ros__parameters:\n    use_sim_time: false\n    robot_base_frame: base\n\
+             controller_server:\n  ros__parameters:\n    planner.edge_margin: 9.0\n\
+             preshape:\n  ros__parameters:\n    planner: {edge_margin: 0.002, colour: red}\n    hand: {leeway: 0.004}\n",
+        )
+        .unwrap();
+        let argv: Vec<String> = [
+            "--ros-args",
+            "--params-file",
+            file.to_str().unwrap(),
+            "-p",
+            "bond_timeout:=4.0",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let c = configure(&args::parse(&argv).unwrap(), "preshape").unwrap();
+        assert_eq!(c.params.planner.edge_margin, 0.002);
+        assert_eq!(c.params.hand.leeway, 0.004);
+        assert!(!c.params.use_sim_time);
+        let mut ignored = c.ignored.clone();
+        ignored.sort();
+        assert_eq!(
+            ignored,
+            vec!["bond_timeout", "planner.colour", "robot_base_frame"]
+        );
+        // Declared ones with bad values, or a declared value given as a map, are refused.
+        for bad in [
+            "use_sim_time:=maybe",
+            "planner.edge_margin:=-1.0",
+            "planning_frame:={a: 1}",
+        ] {
+            assert!(configured(&[bad]).is_err(), "{bad} accepted");
+        }
+        assert!(configured(&["use_sim_time:=true"]).unwrap().use_sim_time);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

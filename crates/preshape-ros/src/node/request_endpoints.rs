@@ -157,13 +157,15 @@ impl Requests {
     }
 
     /// A goal: accepted (and planned on its own cloud, or on the latest pair) or refused with
-    /// the reason. Gives the answer when it is there at once.
+    /// the reason. Gives the answer when it is there at once. `clock` is the node's time, ns
+    /// (`None`: simulated time with no `/clock` yet, so its cloud's stamp is not checked).
     pub(super) fn goal(
         &mut self,
         id: GoalId,
         goal: GraspPlanningGoal,
         session: &Session,
         worker: &Worker,
+        clock: Option<u64>,
     ) -> Result<Option<Arc<Answer>>, String> {
         if self.waiters.len() >= MAX_WAITING {
             return Err(busy().error.message);
@@ -182,7 +184,7 @@ impl Requests {
             cloud.header.frame_id = goal.object.header.frame_id.clone();
         }
         let job = session
-            .job_for_cloud(cloud, super::clock::wall_ns())
+            .job_for_cloud(cloud, clock.unwrap_or(0))
             .map_err(|r| format!("its object's point_cluster: {r}"))?;
         self.goals
             .accept(id, stamp, now)

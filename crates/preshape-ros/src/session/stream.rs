@@ -159,6 +159,12 @@ impl Session {
         self.tf.add(m, received, fixed)
     }
 
+    /// Forgets the `/tf` transforms (not the static ones), as tf2 does when the clock jumps
+    /// back.
+    pub fn clear_dynamic_transforms(&mut self) {
+        self.tf.clear_dynamic();
+    }
+
     /// The jumps back in time since the last call, (last pair's stamp, new cloud's) ns: each
     /// cleared the pairing state. The node logs them; replay reports them.
     pub fn take_time_jumps(&mut self) -> Vec<(i64, i64)> {

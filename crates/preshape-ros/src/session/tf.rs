@@ -152,6 +152,14 @@ impl TfBuffer {
         refused
     }
 
+    /// Forgets every `/tf` transform and keeps the `/tf_static` ones: what tf2 does when time
+    /// jumps back (its static caches keep theirs).
+    pub fn clear_dynamic(&mut self) {
+        for (_, frame) in std::mem::take(&mut self.by_arrival) {
+            self.links.remove(&frame);
+        }
+    }
+
     /// The pose of `frame` in `target` (T_target_frame), following parents.
     pub fn lookup(&self, frame: &str, target: &str) -> Option<Isometry3<f64>> {
         let (mut f, mut acc) = (
@@ -199,6 +207,23 @@ mod tests {
                 },
             },
         }
+    }
+
+    #[test]
+    fn clearing_the_dynamic_transforms_keeps_the_static_ones() {
+        let mut b = TfBuffer::default();
+        let one = |p, c| TFMessage {
+            transforms: vec![tf(p, c, [0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0])],
+        };
+        b.add(&one("world", "base"), 0, true);
+        b.add(&one("base", "sensor"), 5, false);
+        assert!(b.lookup("sensor", "world").is_some());
+        b.clear_dynamic();
+        assert!(b.lookup("sensor", "world").is_none());
+        assert!(b.lookup("base", "world").is_some());
+        // The cleared frame comes back with a transform from the new time.
+        b.add(&one("base", "sensor"), 1, false);
+        assert!(b.lookup("sensor", "world").is_some());
     }
 
     #[test]

@@ -60,6 +60,17 @@ pub fn sensor_data() -> QosProfile {
     (&q).into()
 }
 
+/// `/clock` in: rclcpp's clock profile (best effort, keep last 1), which takes a reliable
+/// publisher's clock too; only the latest time matters.
+pub fn clock() -> QosProfile {
+    let q = QosPolicyBuilder::new()
+        .reliability(policy::Reliability::BestEffort)
+        .history(policy::History::KeepLast { depth: 1 })
+        .durability(policy::Durability::Volatile)
+        .build();
+    (&q).into()
+}
+
 /// `/tf`: transforms come fast and in bursts.
 pub fn transforms() -> QosProfile {
     reliable(100)
