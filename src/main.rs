@@ -107,7 +107,8 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
-    /// List a node's parameters, or print the values of NAMES (like `ros2 param list/get`).
+    /// List a node's parameters, print the values of NAMES, or set each NAME:=VALUE (YAML: 3
+    /// is an integer, 3.0 a double), like `ros2 param list/get/set`.
     Param {
         node: String,
         names: Vec<String>,

@@ -128,17 +128,21 @@ fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
 
 #[test]
 fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
-    // Bad ROS arguments and parameters: a clear error, exit code 1.
-    let out = Command::new(bin())
-        .args(["node", "--ros-args", "-p", "pair_tolerence:=1"])
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("pair_tolerence"),
-        "{err}"
-    );
+    // A declared parameter with a bad value and an unknown ROS argument: a clear error, exit
+    // code 1. (A misspelt name is an override the node does not declare: a warning, below.)
+    for (args, says) in [
+        (["-p", "pair_tolerance:=0.0"], "pair_tolerance"),
+        (["--log-level", "loud"], "log level"),
+    ] {
+        let out = Command::new(bin())
+            .args(["node", "--ros-args"])
+            .args(args)
+            .env("ROS_LOCALHOST_ONLY", "1")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(says), "{err}");
+    }
     let out = Command::new(bin())
         .args(["node"])
         .env("ROS_DOMAIN_ID", "999")
@@ -180,7 +184,7 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
     let log = dir.join("node-bad.log");
     let echo = dir.join("node-bad.yaml");
     let script = format!(
-        "B={b}; $B node > {log} 2>&1 & N=$!; $B echo /preshape/grasp_plan --count 1 --timeout 60 > {echo} & E=$!; sleep 2; \
+        "B={b}; $B node --ros-args -p pair_tolerence:=1 > {log} 2>&1 & N=$!; $B echo /preshape/grasp_plan --count 1 --timeout 60 > {echo} & E=$!; sleep 2; \
          $B play {bag} --delay 1 >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
         b = bin(),
         log = log.display(),
@@ -190,6 +194,10 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
     let (ok, text) = in_netns(&script);
     let log = std::fs::read_to_string(&log).unwrap_or_default();
     assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
+    assert!(
+        log.contains("ignoring overrides of parameters the node does not declare: pair_tolerence"),
+        "{log}"
+    );
     assert!(log.contains("big-endian clouds are not supported"), "{log}");
     assert_eq!(
         log.matches("/tf: transform world -> bogus refused").count(),
@@ -528,4 +536,97 @@ fn with_use_sim_time_a_bag_from_another_time_plans_by_its_clock() {
         );
         assert!(!p["grasps"].as_sequence().unwrap().is_empty());
     }
+}
+
+#[test]
+fn a_live_parameter_set_changes_the_next_plans_and_is_announced() {
+    // The polyhedron's plans hold side approaches (ids ending in -sideN) by default. After
+    // `param planner.side_approaches:=0` none may: the hand then comes from above only. A set
+    // of a fixed parameter, a wrong type and a bad value are refused with their reasons.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let (log, before, after, events, answers) = (
+        dir.join("node-live.log"),
+        dir.join("node-live-before.yaml"),
+        dir.join("node-live-after.yaml"),
+        dir.join("node-live-events.yaml"),
+        dir.join("node-live-param.txt"),
+    );
+    let script = format!(
+        "B={b}; $B node > {log} 2>&1 & N=$!; sleep 2; \
+         $B echo /preshape/grasp_plan --count 3 --timeout 60 > {before} & E=$!; sleep 1; \
+         $B play {bag} --delay 1 >/dev/null 2>&1; wait $E; R1=$?; \
+         $B echo /parameter_events --count 20 --timeout 15 > {events} 2>/dev/null & P=$!; sleep 1; \
+         $B param /preshape planner.side_approaches:=0 > {answers} 2>&1; S1=$?; \
+         $B param /preshape planner.side_approaches >> {answers} 2>&1; \
+         $B param /preshape mode:=on_request >> {answers} 2>&1; S2=$?; \
+         $B param /preshape planner.edge_margin:=1 >> {answers} 2>&1; S3=$?; \
+         $B param /preshape segmentation.decimation:=9 >> {answers} 2>&1; S4=$?; \
+         $B echo /preshape/grasp_plan --count 3 --timeout 60 > {after} & E=$!; sleep 1; \
+         $B play {bag} --delay 1 >/dev/null 2>&1; wait $E; R2=$?; wait $P; \
+         kill -TERM $N; wait $N; echo \"plans=$R1,$R2 sets=$S1,$S2,$S3,$S4 node=$?\"",
+        b = bin(),
+        log = log.display(),
+        before = before.display(),
+        after = after.display(),
+        events = events.display(),
+        answers = answers.display(),
+        bag = concat!(env!("CARGO_MANIFEST_DIR"), "/bags/polyhedron.mcap"),
+    );
+    let (ok, text) = in_netns(&script);
+    let log = std::fs::read_to_string(&log).unwrap_or_default();
+    let answers = std::fs::read_to_string(&answers).unwrap_or_default();
+    assert!(
+        ok && text.contains("plans=0,0 sets=0,1,1,1 node=0"),
+        "{text}\n{answers}\n{log}"
+    );
+    assert!(
+        answers.contains("planner.side_approaches: set"),
+        "{answers}"
+    );
+    assert!(
+        answers.contains("planner.side_approaches: Integer(0)"),
+        "{answers}"
+    );
+    assert!(
+        answers.contains("mode is fixed while the node runs"),
+        "{answers}"
+    );
+    assert!(
+        answers.contains("is a double: a integer cannot set it"),
+        "{answers}"
+    );
+    assert!(answers.contains("segmentation.decimation = 9"), "{answers}");
+    let ids = |file: &Path| -> Vec<Vec<String>> {
+        yaml_docs(&std::fs::read_to_string(file).unwrap())
+            .iter()
+            .map(|p| {
+                p["grasps"]
+                    .as_sequence()
+                    .unwrap()
+                    .iter()
+                    .map(|g| g["id"].as_str().unwrap().to_string())
+                    .collect()
+            })
+            .collect()
+    };
+    let (b, a) = (ids(&before), ids(&after));
+    assert_eq!((b.len(), a.len()), (3, 3));
+    assert!(
+        b.iter().all(|p| p.iter().any(|id| id.contains("-side"))),
+        "{b:?}"
+    );
+    assert!(
+        a.iter()
+            .all(|p| !p.is_empty() && p.iter().all(|id| !id.contains("-side"))),
+        "{a:?}"
+    );
+    let events = std::fs::read_to_string(&events).unwrap_or_default();
+    assert!(
+        events.contains("planner.side_approaches") && events.contains("/preshape"),
+        "{events}"
+    );
+    assert!(
+        log.contains("parameters set, applied from the next pair: planner.side_approaches"),
+        "{log}"
+    );
 }

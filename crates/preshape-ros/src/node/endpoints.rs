@@ -16,6 +16,7 @@ use crate::wire::msgs::visualization_msgs::msg::MarkerArray;
 use crate::wire::{convert, dds, qos};
 use crate::RosError;
 use ros2_client::action::ActionServer;
+use ros2_client::parameters::raw::ParameterEvent;
 use ros2_client::service::{Server, ServiceMapping};
 use ros2_client::{ActionTypeName, Name, Publisher, ServiceTypeName, Subscription};
 
@@ -49,6 +50,8 @@ pub(super) struct Endpoints {
     pub(super) action: PlanningAction,
     /// `~/get_parameters`, `~/set_parameters`, …
     pub(super) parameter_services: parameter_services::Services,
+    /// `/parameter_events`: each set the node applied.
+    pub(super) parameter_events: Publisher<ParameterEvent>,
 }
 
 /// The RPC-over-DDS mapping the service and the action speak (`service_mapping`).
@@ -70,6 +73,7 @@ impl Endpoints {
         // rclcpp's parameter services QoS (rmw_qos_profile_parameters: reliable, keep last 1000).
         let parameter_services =
             parameter_services::Services::new(node, ServiceMapping::Enhanced, qos::reliable(1000))?;
+        let parameter_events = Self::parameter_events(node)?;
         let best_joints = match params.publish_best_grasp_joints {
             true => Some(dds::publisher(
                 node,
@@ -109,7 +113,17 @@ impl Endpoints {
             service,
             action,
             parameter_services,
+            parameter_events,
         })
+    }
+
+    /// `/parameter_events` as rclcpp publishes it (reliable, keep last 1000).
+    fn parameter_events(node: &mut dds::DdsNode) -> Result<Publisher<ParameterEvent>, RosError> {
+        let (name, ty) = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent");
+        let q = qos::never_waiting(qos::reliable(1000));
+        let t = dds::topic(node, name, ty, &q, dds::End::Writer)?;
+        node.create_publisher::<ParameterEvent>(&t, None)
+            .map_err(|e| RosError::topic(name, e))
     }
 
     /// Every view's topic, the cloud views' subscriptions, the depth views' (image and camera

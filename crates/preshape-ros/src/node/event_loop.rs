@@ -274,7 +274,7 @@ impl<'a> Serving<'a> {
             worker,
             session: Session::new(&params.session()),
             requests: Requests::new(params),
-            parameters: Parameters::new(declared_parameters(params)),
+            parameters: Parameters::of_node(params),
             tf_warned: HashSet::new(),
             limit: LogLimit::default(),
             pairs: 0,
@@ -504,16 +504,56 @@ impl<'a> Serving<'a> {
     /// result requests.
     fn on_tick(&mut self) {
         self.on_waiting_pair();
-        for why in self.io.parameter_services.serve(&self.parameters) {
+        let (said, changed) = self.io.parameter_services.serve(&mut self.parameters);
+        for why in said {
             if let Some(more) = self.once_a_second("parameters") {
                 say!(self, Warn, "{why}{more}");
             }
+        }
+        if !changed.is_empty() {
+            self.on_parameters_set(changed);
         }
         self.receive_goals();
         self.receive_cancels();
         self.receive_result_requests();
         self.report_dropped_requests();
         self.give_back_memory();
+    }
+
+    /// Parameters set by a peer: to the worker for the next job, to the answers' Grasp
+    /// fields, on `/parameter_events`, and in the log.
+    fn on_parameters_set(&mut self, changed: Vec<(String, ros2_client::ParameterValue)>) {
+        let Some(now) = self.parameters.current().cloned() else {
+            return;
+        };
+        self.worker.update(now.clone());
+        self.requests.set_export(now.grasp_export());
+        let event = ros2_client::parameters::raw::ParameterEvent {
+            stamp: Time::now(),
+            node: self.node.fully_qualified_name(),
+            new_parameters: Vec::new(),
+            changed_parameters: changed
+                .iter()
+                .map(|(name, value)| ros2_client::parameters::raw::Parameter {
+                    name: name.clone(),
+                    value: value.clone().into(),
+                })
+                .collect(),
+            deleted_parameters: Vec::new(),
+        };
+        if let Err(e) = self.io.parameter_events.publish(event) {
+            say!(self, Warn, "/parameter_events: {e:?}");
+        }
+        let list: Vec<String> = changed
+            .iter()
+            .map(|(n, v)| format!("{n} = {v:?}"))
+            .collect();
+        say!(
+            self,
+            Info,
+            "parameters set, applied from the next pair: {}",
+            list.join(", ")
+        );
     }
 
     fn busy(&mut self) {

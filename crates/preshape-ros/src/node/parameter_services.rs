@@ -1,12 +1,16 @@
 //! The node's parameter services (`~/get_parameters`, `~/set_parameters`, … as every ROS 2 node
-//! serves them), answered here rather than by ros2-client. The node's parameters are fixed
-//! while it runs, so every set is refused with the reason; `use_sim_time` too, which
-//! ros2-client would let any peer set (its store takes that one before any validator). A request
+//! serves them), answered here rather than by ros2-client. A set of what planning reads
+//! (`hand.*`, `planner.*`, `segmentation.*`, `objects.*`, the Grasp's retreat and force) is
+//! checked by the rules of the start and applied from the next pair, as an rclcpp node with a
+//! parameter callback does; the rest (topics, mode, frames, sizes, `use_sim_time`, which
+//! ros2-client would let any peer set before any validator) is fixed, and a set of it is refused
+//! with the reason. A request
 //! is bounded: more than [`MAX_NAMES`] names or parameters get an empty answer and a reason in
 //! the log, where ros2-client answered 100 000 of them one by one.
 //!
 //! [`Parameters`] is pure (answers from requests); [`Services`] reads and writes DDS.
 
+use crate::node::params::{declared_parameters, is_live, NodeParams};
 use crate::RosError;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
@@ -28,6 +32,8 @@ const PER_POLL: usize = 8;
 /// The node's parameters as its services answer for them.
 pub struct Parameters {
     values: BTreeMap<String, ParameterValue>,
+    /// The node's parameters as set now, when the live ones may be set.
+    current: Option<NodeParams>,
 }
 
 /// Why a request got an empty answer.
@@ -58,7 +64,23 @@ impl Parameters {
     /// The declared parameters (`use_sim_time` among them, as every node has it).
     pub fn new(declared: Vec<(String, ParameterValue)>) -> Self {
         let values: BTreeMap<String, ParameterValue> = declared.into_iter().collect();
-        Self { values }
+        Self {
+            values,
+            current: None,
+        }
+    }
+
+    /// The node's parameters, the live ones settable.
+    pub fn of_node(params: &NodeParams) -> Self {
+        Self {
+            current: Some(params.clone()),
+            ..Self::new(declared_parameters(params))
+        }
+    }
+
+    /// The parameters as set now (`None` for a store made by [`Parameters::new`]).
+    pub fn current(&self) -> Option<&NodeParams> {
+        self.current.as_ref()
     }
 
     fn value(&self, name: &str) -> ParameterValue {
@@ -90,12 +112,13 @@ impl Parameters {
                 raw::ParameterDescriptor {
                     name: n.clone(),
                     r#type: known.map_or(0, ParameterValue::to_parameter_type_raw),
-                    description: match known {
-                        Some(_) => "fixed while the node runs (config/node.yaml)".into(),
-                        None => "not a parameter of this node".into(),
+                    description: match (known, self.settable(n)) {
+                        (Some(_), true) => "applied from the next pair (config/node.yaml)".into(),
+                        (Some(_), false) => "fixed while the node runs (config/node.yaml)".into(),
+                        (None, _) => "not a parameter of this node".into(),
                     },
                     additional_constraints: String::new(),
-                    read_only: true,
+                    read_only: !self.settable(n),
                     dynamic_typing: false,
                     floating_point_range: vec![],
                     integer_range: vec![],
@@ -137,43 +160,127 @@ impl Parameters {
         Ok(out)
     }
 
-    /// Why setting `name` is refused.
-    pub fn refusal(&self, name: &str) -> String {
-        match self.values.contains_key(name) {
-            true => {
-                format!("{name} is fixed while the node runs: restart it with -p {name}:=VALUE")
-            }
-            false => format!("{name} is not a parameter of this node"),
-        }
+    fn settable(&self, name: &str) -> bool {
+        self.current.is_some() && self.values.contains_key(name) && is_live(name)
     }
 
-    pub fn set(
-        &self,
-        params: &[raw::Parameter],
-    ) -> Result<Vec<raw::SetParametersResult>, Oversized> {
+    /// The parameters with `name` set to `value`, or why not: an unknown or fixed name, a
+    /// value of another type (rclcpp's static typing), or one the start's rules refuse.
+    fn check(&self, name: &str, value: &ParameterValue) -> Result<NodeParams, Refused> {
+        let name_ = || name.to_string();
+        let Some(declared) = self.values.get(name) else {
+            return Err(Refused::Unknown(name_()));
+        };
+        let (Some(current), true) = (&self.current, is_live(name)) else {
+            return Err(Refused::Fixed(name_()));
+        };
+        let (want, got) = (type_name(declared), type_name(value));
+        if want != got {
+            return Err(Refused::Type(name_(), want, got));
+        }
+        let change = [(name.to_string(), value.clone())];
+        current.with_changes(&change).map_err(Refused::Rule)
+    }
+
+    fn apply(&mut self, name: &str, value: ParameterValue, params: NodeParams) {
+        self.values.insert(name.to_string(), value);
+        self.current = Some(params);
+    }
+
+    /// Sets each parameter on its own, as rclcpp's set_parameters does; the results, and the
+    /// changes made, in order.
+    pub fn set(&mut self, params: &[raw::Parameter]) -> Result<SetOutcome, Oversized> {
         bounded("set_parameters", params.len())?;
-        Ok(params
-            .iter()
-            .map(|p| raw::SetParametersResult {
-                successful: false,
-                reason: self.refusal(&p.name),
-            })
-            .collect())
+        let mut out = SetOutcome::default();
+        for p in params {
+            let value = ParameterValue::from(p.value.clone());
+            let r = self.check(&p.name, &value);
+            out.results.push(result(&r));
+            if let Ok(next) = r {
+                self.apply(&p.name, value.clone(), next);
+                out.changed.push((p.name.clone(), value));
+            }
+        }
+        Ok(out)
     }
 
-    pub fn set_atomically(&self, params: &[raw::Parameter]) -> raw::SetParametersResult {
-        raw::SetParametersResult {
-            successful: false,
-            reason: match params.first() {
-                _ if params.len() > MAX_NAMES => Oversized {
-                    service: "set_parameters_atomically",
-                    count: params.len(),
-                }
-                .to_string(),
-                Some(p) => self.refusal(&p.name),
-                None => "no parameters given".into(),
-            },
+    /// Sets all the parameters or none.
+    pub fn set_atomically(&mut self, params: &[raw::Parameter]) -> SetOutcome {
+        let refused = |why: Refused| SetOutcome {
+            results: vec![result::<()>(&Err(why))],
+            changed: Vec::new(),
+        };
+        if params.len() > MAX_NAMES {
+            let service = "set_parameters_atomically";
+            let count = params.len();
+            return refused(Refused::Request(Oversized { service, count }.to_string()));
         }
+        if params.is_empty() {
+            return refused(Refused::Request("no parameters given".into()));
+        }
+        let before = (self.values.clone(), self.current.clone());
+        let mut changed = Vec::new();
+        for p in params {
+            let value = ParameterValue::from(p.value.clone());
+            match self.check(&p.name, &value) {
+                Ok(next) => self.apply(&p.name, value.clone(), next),
+                Err(why) => {
+                    (self.values, self.current) = before;
+                    return refused(why);
+                }
+            }
+            changed.push((p.name.clone(), value));
+        }
+        SetOutcome {
+            results: vec![result(&Ok(()))],
+            changed,
+        }
+    }
+}
+
+/// Why a set of one parameter is refused.
+#[derive(Debug, thiserror::Error)]
+enum Refused {
+    #[error("{0} is not a parameter of this node")]
+    Unknown(String),
+    #[error("{0} is fixed while the node runs: restart it with -p {0}:=VALUE")]
+    Fixed(String),
+    #[error("{0} is a {1}: a {2} cannot set it")]
+    Type(String, &'static str, &'static str),
+    #[error("{0}")]
+    Rule(RosError),
+    #[error("{0}")]
+    Request(String),
+}
+
+/// What a set request did: one result per parameter (one for an atomic set), and the changes.
+#[derive(Debug, Default)]
+pub struct SetOutcome {
+    pub results: Vec<raw::SetParametersResult>,
+    pub changed: Vec<(String, ParameterValue)>,
+}
+
+fn result<T>(r: &Result<T, Refused>) -> raw::SetParametersResult {
+    raw::SetParametersResult {
+        successful: r.is_ok(),
+        reason: r.as_ref().err().map(Refused::to_string).unwrap_or_default(),
+    }
+}
+
+/// A value's ROS 2 type, as rclcpp names it in its refusal.
+fn type_name(v: &ParameterValue) -> &'static str {
+    use ParameterValue as P;
+    match v {
+        P::NotSet => "not set",
+        P::Boolean(_) => "bool",
+        P::Integer(_) => "integer",
+        P::Double(_) => "double",
+        P::String(_) => "string",
+        P::ByteArray(_) => "byte array",
+        P::BooleanArray(_) => "bool array",
+        P::IntegerArray(_) => "integer array",
+        P::DoubleArray(_) => "double array",
+        P::StringArray(_) => "string array",
     }
 }
 
@@ -222,8 +329,10 @@ impl Services {
         })
     }
 
-    /// Answers what has come in (a few requests per service); returns the refusals to log.
-    pub fn serve(&self, p: &Parameters) -> Vec<String> {
+    /// Answers what has come in (a few requests per service); returns the refusals to log and
+    /// the parameters set.
+    pub fn serve(&self, p: &mut Parameters) -> (Vec<String>, Vec<(String, ParameterValue)>) {
+        let mut changed = Vec::new();
         let mut said = Vec::new();
         let mut note = |r: Result<(), Oversized>| {
             if let Err(e) = r {
@@ -273,16 +382,26 @@ impl Services {
             ),
         });
         each!(self.set, |req| match p.set(&req.parameter) {
-            Ok(results) => (SetParametersResponse { results }, Ok(())),
+            Ok(o) => {
+                changed.extend(o.changed);
+                (SetParametersResponse { results: o.results }, Ok(()))
+            }
             Err(e) => (SetParametersResponse { results: vec![] }, Err(e)),
         });
-        each!(self.set_atomically, |req| (
-            SetParametersAtomicallyResponse {
-                result: p.set_atomically(&req.parameter)
-            },
-            Ok(())
-        ));
-        said
+        each!(self.set_atomically, |req| {
+            let o = p.set_atomically(&req.parameter);
+            changed.extend(o.changed);
+            let result = o
+                .results
+                .into_iter()
+                .next()
+                .unwrap_or(raw::SetParametersResult {
+                    successful: false,
+                    reason: "no result".into(),
+                });
+            (SetParametersAtomicallyResponse { result }, Ok(()))
+        });
+        (said, changed)
     }
 }
 
@@ -323,28 +442,92 @@ mod tests {
         assert!(d[0].read_only && d[0].r#type == 4);
     }
 
-    #[test]
-    fn every_set_is_refused_with_its_reason_use_sim_time_too() {
-        let p = params();
-        let set = |n: &str| raw::Parameter {
+    fn set(n: &str, v: ParameterValue) -> raw::Parameter {
+        raw::Parameter {
             name: n.into(),
-            value: ParameterValue::Boolean(true).into(),
-        };
+            value: v.into(),
+        }
+    }
+
+    #[test]
+    fn fixed_parameters_are_refused_with_their_reason_use_sim_time_too() {
+        let mut p = Parameters::of_node(&NodeParams::default());
+        let t = ParameterValue::Boolean(true);
         let r = p
-            .set(&[set("use_sim_time"), set("mode"), set("nope")])
+            .set(&[
+                set("use_sim_time", t.clone()),
+                set("mode", t.clone()),
+                set("nope", t.clone()),
+            ])
             .unwrap();
-        assert!(r.iter().all(|r| !r.successful));
-        assert!(r[0]
-            .reason
-            .contains("use_sim_time is fixed while the node runs"));
-        assert!(r[1].reason.contains("mode is fixed while the node runs"));
-        assert!(r[2].reason.contains("not a parameter"));
-        assert!(!p.set_atomically(&[set("mode")]).successful);
-        // Still false after the attempt.
+        assert!(r.results.iter().all(|r| !r.successful) && r.changed.is_empty());
+        let reasons: Vec<&str> = r.results.iter().map(|r| r.reason.as_str()).collect();
+        assert!(reasons[0].contains("use_sim_time is fixed while the node runs"));
+        assert!(reasons[1].contains("mode is fixed while the node runs"));
+        assert!(reasons[2].contains("not a parameter"));
+        assert!(!p.set_atomically(&[set("mode", t)]).results[0].successful);
         assert_eq!(
             p.get(&names(&["use_sim_time"])).unwrap(),
             vec![ParameterValue::Boolean(false)]
         );
+        // A store without the node's parameters sets nothing.
+        let mut bare = params();
+        let r = bare
+            .set(&[set("planner.mu", ParameterValue::Double(0.4))])
+            .unwrap();
+        assert!(!r.results[0].successful && r.results[0].reason.contains("fixed"));
+    }
+
+    #[test]
+    fn live_parameters_are_set_when_the_start_rules_allow_and_atomic_sets_are_all_or_none() {
+        let mut p = Parameters::of_node(&NodeParams::default());
+        let d = p
+            .describe(&names(&["planner.edge_margin", "mode"]))
+            .unwrap();
+        assert!(!d[0].read_only && d[1].read_only);
+        let r = p
+            .set(&[
+                set("planner.edge_margin", ParameterValue::Double(0.003)),
+                set("planner.edge_margin", ParameterValue::Integer(1)),
+                set("segmentation.decimation", ParameterValue::Integer(9)),
+            ])
+            .unwrap();
+        let ok: Vec<bool> = r.results.iter().map(|r| r.successful).collect();
+        assert_eq!(ok, [true, false, false]);
+        assert!(r.results[1]
+            .reason
+            .contains("is a double: a integer cannot set it"));
+        assert!(r.results[2].reason.contains("segmentation.decimation = 9"));
+        assert_eq!(
+            r.changed,
+            vec![(
+                "planner.edge_margin".to_string(),
+                ParameterValue::Double(0.003)
+            )]
+        );
+        assert_eq!(p.current().unwrap().planner.edge_margin, 0.003);
+        assert_eq!(
+            p.get(&names(&["planner.edge_margin"])).unwrap(),
+            vec![ParameterValue::Double(0.003)]
+        );
+        // One bad change refuses the atomic set, and nothing of it is applied.
+        let o = p.set_atomically(&[
+            set("hand.leeway", ParameterValue::Double(0.004)),
+            set("planner.side_approaches", ParameterValue::Integer(99)),
+        ]);
+        assert!(!o.results[0].successful && o.changed.is_empty());
+        assert!(
+            o.results[0].reason.contains("side_approaches"),
+            "{}",
+            o.results[0].reason
+        );
+        assert_eq!(
+            p.current().unwrap().hand.leeway,
+            NodeParams::default().hand.leeway
+        );
+        let o = p.set_atomically(&[set("hand.leeway", ParameterValue::Double(0.004))]);
+        assert!(o.results[0].successful && o.changed.len() == 1);
+        assert_eq!(p.current().unwrap().hand.leeway, 0.004);
     }
 
     #[test]
@@ -362,8 +545,11 @@ mod tests {
                 value: ParameterValue::Double(1.0).into(),
             })
             .collect();
+        let mut p = p;
         assert!(p.set(&flood).is_err());
-        assert!(p.set_atomically(&flood).reason.contains("at most"));
+        assert!(p.set_atomically(&flood).results[0]
+            .reason
+            .contains("at most"));
     }
 
     #[test]

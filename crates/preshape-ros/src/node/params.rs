@@ -152,16 +152,7 @@ pub fn configure(ros: &RosArgs, default_name: &str) -> Result<Configured, RosErr
     }
     let mut ignored = Vec::new();
     let map = declared_only(map, &declared_names(), "", &mut ignored);
-    let params: NodeParams = serde_yaml_ng::from_value(serde_yaml_ng::Value::Mapping(map))
-        .map_err(|e| RosError::Params(e.to_string()))?;
-    params.hand.validate()?;
-    params.planner.validate()?;
-    params.segmentation.validate()?;
-    params.objects.validate()?;
-    if params.cloud_topics.is_empty() && params.depth_topics.is_empty() {
-        return Err(RosError::NoCloudTopics);
-    }
-    check_node_params(&params)?;
+    let params = checked(map)?;
     Ok(Configured {
         name,
         namespace: ns,
@@ -227,6 +218,73 @@ fn declared_only(
         }
     }
     out
+}
+
+/// The parameters a mapping gives, checked by every rule the node starts with.
+fn checked(map: serde_yaml_ng::Mapping) -> Result<NodeParams, RosError> {
+    let params: NodeParams = serde_yaml_ng::from_value(serde_yaml_ng::Value::Mapping(map))
+        .map_err(|e| RosError::Params(e.to_string()))?;
+    params.hand.validate()?;
+    params.planner.validate()?;
+    params.segmentation.validate()?;
+    params.objects.validate()?;
+    if params.cloud_topics.is_empty() && params.depth_topics.is_empty() {
+        return Err(RosError::NoCloudTopics);
+    }
+    check_node_params(&params)?;
+    Ok(params)
+}
+
+/// Whether a parameter may change while the node runs: what planning reads (the hand, the
+/// planner, segmentation, objects, and what each moveit_msgs/Grasp says), applied from the
+/// next pair. Topics, the mode, the frames, pairing, sizes (which bound the DDS readers) and
+/// `use_sim_time` are fixed from the start.
+pub fn is_live(name: &str) -> bool {
+    ["hand.", "planner.", "segmentation.", "objects."]
+        .iter()
+        .any(|p| name.starts_with(p))
+        || matches!(
+            name,
+            "retreat_distance" | "retreat_min_distance" | "max_contact_force"
+        )
+}
+
+impl NodeParams {
+    /// These parameters with `changes` (dotted names, ROS 2 values) made, checked as at start;
+    /// the reason when a change is refused.
+    pub fn with_changes(
+        &self,
+        changes: &[(String, ros2_client::ParameterValue)],
+    ) -> Result<NodeParams, RosError> {
+        let serde_yaml_ng::Value::Mapping(mut map) =
+            serde_yaml_ng::to_value(self).map_err(|e| RosError::Params(e.to_string()))?
+        else {
+            return Err(RosError::Params("the parameters are not a map".into()));
+        };
+        for (name, value) in changes {
+            args::set_dotted(&mut map, name, yaml_value(value));
+        }
+        checked(map)
+    }
+}
+
+/// A ROS 2 parameter value as the YAML a parameter file would give.
+fn yaml_value(v: &ros2_client::ParameterValue) -> serde_yaml_ng::Value {
+    use ros2_client::ParameterValue as P;
+    use serde_yaml_ng::Value;
+    let seq = |items: Vec<Value>| Value::Sequence(items);
+    match v {
+        P::NotSet => Value::Null,
+        P::Boolean(b) => Value::Bool(*b),
+        P::Integer(i) => Value::from(*i),
+        P::Double(d) => Value::from(*d),
+        P::String(s) => Value::String(s.clone()),
+        P::ByteArray(b) => seq(b.iter().map(|x| Value::from(*x)).collect()),
+        P::BooleanArray(b) => seq(b.iter().map(|x| Value::Bool(*x)).collect()),
+        P::IntegerArray(i) => seq(i.iter().map(|x| Value::from(*x)).collect()),
+        P::DoubleArray(d) => seq(d.iter().map(|x| Value::from(*x)).collect()),
+        P::StringArray(s) => seq(s.iter().map(|x| Value::String(x.clone())).collect()),
+    }
 }
 
 /// The node's own parameters in their ranges.
@@ -380,6 +438,38 @@ mod tests {
         }
         let ros = args::parse(&argv).unwrap();
         configure(&ros, "preshape").map(|c| c.params)
+    }
+
+    #[test]
+    fn live_changes_are_checked_by_the_rules_of_the_start() {
+        use ros2_client::ParameterValue as P;
+        let p = NodeParams::default();
+        let q = p
+            .with_changes(&[
+                ("planner.edge_margin".into(), P::Double(0.003)),
+                ("segmentation.decimation".into(), P::Integer(1)),
+            ])
+            .unwrap();
+        assert_eq!(
+            (q.planner.edge_margin, q.segmentation.decimation),
+            (0.003, 1)
+        );
+        assert_eq!(q.hand.leeway, p.hand.leeway);
+        for (name, v, says) in [
+            ("segmentation.decimation", P::Integer(8), "must be 1..=4"),
+            ("planner.side_approaches", P::Integer(17), "side_approaches"),
+            (
+                "planner.edge_margin",
+                P::String("wide".into()),
+                "expected f64",
+            ),
+        ] {
+            let e = p.with_changes(&[(name.into(), v)]).unwrap_err().to_string();
+            assert!(e.contains(says), "{name}: {e}");
+        }
+        assert!(is_live("planner.edge_margin") && is_live("hand.leeway"));
+        assert!(!is_live("mode") && !is_live("cloud_topics") && !is_live("use_sim_time"));
+        assert!(!is_live("max_points") && !is_live("planning_frame"));
     }
 
     #[test]

@@ -148,6 +148,12 @@ impl Requests {
         }
     }
 
+    /// What each moveit_msgs/Grasp says beyond the plan, from the next answer on (a live
+    /// parameter set).
+    pub(super) fn set_export(&mut self, export: GraspExport) {
+        self.export = export;
+    }
+
     /// The answer for a service caller: `answer`, or its grasps on the object the call named.
     pub(super) fn answer_for(&mut self, id: RmwRequestId, answer: &Arc<Answer>) -> Arc<Answer> {
         match self.targets.iter().position(|(r, _)| *r == id) {

@@ -22,6 +22,8 @@ struct Slot {
     requests: VecDeque<(u64, Job)>,
     replaced: u64,
     stop: bool,
+    /// Parameters set while the node runs, for the jobs after the one planning.
+    update: Option<NodeParams>,
 }
 
 /// A job's plan, or why it failed, with where the job came from.
@@ -39,9 +41,13 @@ impl Worker {
         let slot = Arc::new((Mutex::new(Slot::default()), Condvar::new()));
         let (tx, rx) = tokio::sync::mpsc::channel::<JobResult>(4);
         let shared = slot.clone();
-        let cfg: PlannerConfig = params.planner_config();
         let thread = std::thread::spawn(move || {
-            while let Some((source, job)) = Self::next(&shared) {
+            let mut params = params;
+            let mut cfg: PlannerConfig = params.planner_config();
+            while let Some((source, job, update)) = Self::next(&shared) {
+                if let Some(p) = update {
+                    (cfg, params) = (p.planner_config(), p);
+                }
                 let res = job.plan(
                     &params.planning_frame,
                     &cfg,
@@ -56,8 +62,10 @@ impl Worker {
         (Worker { slot, thread }, rx)
     }
 
-    /// The next job (goals' clouds first), or `None` once stopped.
-    fn next(slot: &(Mutex<Slot>, Condvar)) -> Option<(Source, Arc<Job>)> {
+    /// The next job (goals' clouds first) with any parameters set since the last, or `None`
+    /// once stopped.
+    #[allow(clippy::type_complexity)]
+    fn next(slot: &(Mutex<Slot>, Condvar)) -> Option<(Source, Arc<Job>, Option<NodeParams>)> {
         let (m, cv) = slot;
         let mut s = m.lock().unwrap_or_else(|p| p.into_inner());
         while s.stream.is_none() && s.requests.is_empty() && !s.stop {
@@ -66,10 +74,19 @@ impl Worker {
         if s.stop {
             return None;
         }
+        let update = s.update.take();
         if let Some((n, job)) = s.requests.pop_front() {
-            return Some((Source::Request(n), Arc::new(job)));
+            return Some((Source::Request(n), Arc::new(job), update));
         }
-        s.stream.take().map(|(n, job)| (Source::Stream(n), job))
+        s.stream
+            .take()
+            .map(|(n, job)| (Source::Stream(n), job, update))
+    }
+
+    /// Parameters for the jobs from the next one on (the one planning keeps its own).
+    pub fn update(&self, params: NodeParams) {
+        let (m, _) = &*self.slot;
+        m.lock().unwrap_or_else(|p| p.into_inner()).update = Some(params);
     }
 
     /// Hands the stream's pair number `n` to the worker; returns how many waiting pairs have

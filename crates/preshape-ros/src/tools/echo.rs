@@ -29,8 +29,13 @@ pub fn echo(topic: &str, ty: &str, count: usize, timeout: f64) -> Result<(), Ros
     super::options::seconds("echo", "--timeout", timeout)?;
     let node = dds::tool_node(&format!("preshape_echo_{}", std::process::id()))?;
     let rt = dds::runtime(1)?;
+    // The two rcl_interfaces messages every node publishes, as ros2-client defines them.
     if ty == "rcl_interfaces/msg/Log" {
         return echo_as::<ros2_client::Log>(node, ty, rt, topic, count, timeout);
+    }
+    if ty == "rcl_interfaces/msg/ParameterEvent" {
+        type Event = ros2_client::parameters::raw::ParameterEvent;
+        return echo_as::<Event>(node, ty, rt, topic, count, timeout);
     }
     with_known_type!(ty, T => echo_as::<T>(node, ty, rt, topic, count, timeout), Err(RosError::UnknownType { tool: "echo", ty: ty.into(), context: String::new() }))
 }

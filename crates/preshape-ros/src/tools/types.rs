@@ -11,6 +11,12 @@ pub fn guess_type(topic: &str) -> &'static str {
         "sensor_msgs/msg/JointState"
     } else if topic.starts_with("/tf") {
         "tf2_msgs/msg/TFMessage"
+    } else if topic == "/parameter_events" {
+        "rcl_interfaces/msg/ParameterEvent"
+    } else if topic == "/rosout" {
+        "rcl_interfaces/msg/Log"
+    } else if topic == "/clock" {
+        "rosgraph_msgs/msg/Clock"
     } else {
         "sensor_msgs/msg/PointCloud2"
     }
