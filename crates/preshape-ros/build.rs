@@ -22,6 +22,8 @@ struct FieldType {
     /// Primitive name, or (package, message).
     base: Base,
     array: Array,
+    /// N of `string<=N` (0: unbounded).
+    string_capacity: usize,
 }
 
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
@@ -34,7 +36,7 @@ enum Base {
 enum Array {
     None,
     Unbounded,
-    Bounded,
+    Bounded(usize),
     Fixed(usize),
 }
 
@@ -79,8 +81,7 @@ fn parse_type(raw: &str, package: &str, known: &BTreeSet<(String, String)>) -> F
             let array = if inner.is_empty() {
                 Array::Unbounded
             } else if let Some(n) = inner.strip_prefix("<=") {
-                let _ = n;
-                Array::Bounded
+                Array::Bounded(n.parse().unwrap_or_else(|_| panic!("bad bound in {raw}")))
             } else {
                 Array::Fixed(
                     inner
@@ -92,8 +93,14 @@ fn parse_type(raw: &str, package: &str, known: &BTreeSet<(String, String)>) -> F
         }
         None => (raw, Array::None),
     };
-    // Bounded strings (string<=N) are strings.
-    let base = base.split("<=").next().unwrap();
+    // Bounded strings (string<=N) are strings; their bound counts in the type hash.
+    let (base, string_capacity) = match base.split_once("<=") {
+        Some((b, n)) => (
+            b,
+            n.parse().unwrap_or_else(|_| panic!("bad bound in {raw}")),
+        ),
+        None => (base, 0),
+    };
     let base = if PRIMITIVES.contains(&base) {
         Base::Primitive(base.to_string())
     } else if let Some((pkg, name)) = base.split_once('/') {
@@ -106,7 +113,11 @@ fn parse_type(raw: &str, package: &str, known: &BTreeSet<(String, String)>) -> F
     } else {
         panic!("unknown type {base} in package {package}")
     };
-    FieldType { base, array }
+    FieldType {
+        base,
+        array,
+        string_capacity,
+    }
 }
 
 fn parse(
@@ -165,7 +176,7 @@ fn rust_type(t: &FieldType) -> String {
     };
     match t.array {
         Array::None => base,
-        Array::Unbounded | Array::Bounded => format!("Vec<{base}>"),
+        Array::Unbounded | Array::Bounded(_) => format!("Vec<{base}>"),
         Array::Fixed(n) => format!("[{base}; {n}]"),
     }
 }
@@ -308,7 +319,7 @@ fn write_message(out: &mut String, m: &Msg, msgs: &BTreeMap<(String, String), Ms
     for f in &m.fields {
         let bytes = f.ty.base == Base::Primitive("uint8".into())
             || f.ty.base == Base::Primitive("byte".into());
-        if bytes && matches!(f.ty.array, Array::Unbounded | Array::Bounded) {
+        if bytes && matches!(f.ty.array, Array::Unbounded | Array::Bounded(_)) {
             writeln!(out, "    #[serde(with = \"serde_bytes\")]").unwrap();
         }
         writeln!(out, "    pub {}: {},", ident(&f.name), rust_type(&f.ty)).unwrap();
@@ -330,8 +341,8 @@ fn write_message(out: &mut String, m: &Msg, msgs: &BTreeMap<(String, String), Ms
     writeln!(out, "impl ros2_client::Message for {rust_name} {{}}").unwrap();
     writeln!(
         out,
-        "impl crate::wire::msgs::RosMessage for {rust_name} {{\n    const TYPE_NAME: &'static str = \"{}/{}/{}\";\n    const DEFINITION: &'static str = {:?};\n}}",
-        m.package, m.kind, m.name, definition(m, msgs)
+        "impl crate::wire::msgs::RosMessage for {rust_name} {{\n    const TYPE_NAME: &'static str = \"{}/{}/{}\";\n    const DEFINITION: &'static str = {:?};\n    const TYPE_DESCRIPTION: &'static str = {:?};\n}}",
+        m.package, m.kind, m.name, definition(m, msgs), type_description(m, msgs)
     )
     .unwrap();
 }
@@ -374,6 +385,98 @@ fn definition(m: &Msg, msgs: &BTreeMap<(String, String), Msg>) -> String {
     }
     definition.push('\n');
     definition
+}
+
+/// REP 2011's hashable type description of `m`, as JSON the way Python's `json.dumps` writes it
+/// (separators `", "` and `": "`), which the RIHS01 type hash is the SHA-256 of: the type's
+/// fields, then every type it refers to, sorted by name. Default values and constants are not
+/// part of it.
+fn type_description(m: &Msg, msgs: &BTreeMap<(String, String), Msg>) -> String {
+    let mut refs = Vec::new();
+    deps(msgs, &(m.package.clone(), m.name.clone()), &mut refs);
+    let mut refs: Vec<(String, &Msg)> = refs
+        .iter()
+        .map(|(p, n)| (format!("{p}/msg/{n}"), &msgs[&(p.clone(), n.clone())]))
+        .collect();
+    refs.sort_by(|a, b| a.0.cmp(&b.0));
+    let refs: Vec<String> = refs.iter().map(|(name, r)| struct_json(name, r)).collect();
+    let own = format!("{}/{}/{}", m.package, m.kind, m.name);
+    format!(
+        "{{\"type_description\": {}, \"referenced_type_descriptions\": [{}]}}",
+        struct_json(&own, m),
+        refs.join(", ")
+    )
+}
+
+fn struct_json(name: &str, m: &Msg) -> String {
+    let mut fields: Vec<String> = m
+        .fields
+        .iter()
+        .map(|f| {
+            let (id, capacity, strings, nested) = type_id(&f.ty);
+            field_json(&f.name, id, capacity, strings, &nested)
+        })
+        .collect();
+    // An empty message has one member in every ROS 2 type system.
+    if fields.is_empty() {
+        fields.push(field_json(
+            "structure_needs_at_least_one_member",
+            3,
+            0,
+            0,
+            "",
+        ));
+    }
+    format!(
+        "{{\"type_name\": \"{name}\", \"fields\": [{}]}}",
+        fields.join(", ")
+    )
+}
+
+fn field_json(name: &str, id: usize, capacity: usize, strings: usize, nested: &str) -> String {
+    format!(
+        "{{\"name\": \"{name}\", \"type\": {{\"type_id\": {id}, \"capacity\": {capacity}, \
+         \"string_capacity\": {strings}, \"nested_type_name\": \"{nested}\"}}}}"
+    )
+}
+
+/// type_description_interfaces/FieldType's id of a field type (arrays +48, bounded sequences
+/// +96, sequences +144), its capacity, its string capacity and its nested type's name.
+fn type_id(t: &FieldType) -> (usize, usize, usize, String) {
+    let (step, capacity) = match t.array {
+        Array::None => (0, 0),
+        Array::Fixed(n) => (48, n),
+        Array::Bounded(n) => (96, n),
+        Array::Unbounded => (144, 0),
+    };
+    match &t.base {
+        Base::Message(p, n) => (step + 1, capacity, 0, format!("{p}/msg/{n}")),
+        Base::Primitive(s) if s == "string" && t.string_capacity > 0 => {
+            (step + 21, capacity, t.string_capacity, String::new())
+        }
+        Base::Primitive(p) => (step + primitive_id(p), capacity, 0, String::new()),
+    }
+}
+
+fn primitive_id(p: &str) -> usize {
+    match p {
+        "int8" => 2,
+        // rosidl maps the .msg `char` to uint8.
+        "uint8" | "char" => 3,
+        "int16" => 4,
+        "uint16" => 5,
+        "int32" => 6,
+        "uint32" => 7,
+        "int64" => 8,
+        "uint64" => 9,
+        "float32" => 10,
+        "float64" => 11,
+        "bool" => 15,
+        "byte" => 16,
+        "string" => 17,
+        "wstring" => 18,
+        _ => panic!("no type id for {p}"),
+    }
 }
 
 /// The node's dispatch from a type name to its Rust type (`play`, `echo`, `record`): one arm

@@ -1,7 +1,8 @@
 """Bags as `ros2 bag record` writes them, made by an independent writer (rosbags): rosbag2
 directories in mcap and in sqlite3 storage, a split one (two storage files listed in order), and a
 bare `.db3` replay with the same plans as the shipped bare `.mcap`; a rosbag2 directory written by
-`preshape replay --out DIR` opens in rosbags with the counts its metadata.yaml states."""
+`preshape replay --out DIR` opens in rosbags with the counts and REP 2011 type hashes its
+metadata.yaml states."""
 import json
 import shutil
 import subprocess
@@ -126,6 +127,12 @@ def test_a_written_rosbag2_directory_opens_in_rosbags_with_its_stated_counts():
             stamps.append(stamp)
         assert counted == stated
         assert reader.start_time == min(stamps) and reader.end_time == max(stamps) + 1
+    # Each topic's type_description_hash is REP 2011's hash of its type, as rosbags computes it
+    # from the recorded definitions (AnyReader also refuses a bag whose hashes disagree).
+    with AnyReader([out]) as r:
+        assert len(r.connections) >= 6
+        for c in r.connections:
+            assert c.digest.startswith("RIHS01_") and c.digest == r.typestore.hash_rihs01(c.msgtype), c
     # Every message decodes by its recorded definition, as the bare file's do.
     with AnyReader([out]) as r:
         plans = [r.deserialize(raw, c.msgtype) for c, _, raw in r.messages() if c.topic == "/preshape/grasp_plan"]

@@ -113,6 +113,8 @@ struct TopicCount {
     ty: String,
     format: String,
     count: u64,
+    /// REP 2011's hash of the type, when preshape knows the type.
+    hash: String,
 }
 
 impl Tally {
@@ -133,6 +135,7 @@ impl Tally {
             ty: ty.into(),
             format: format.into(),
             count: 0,
+            hash: crate::wire::msgs::type_hash_of(ty).unwrap_or_default(),
         });
         self.topics.len() - 1
     }
@@ -240,7 +243,7 @@ impl TopicEntry {
                 ty: t.ty.clone(),
                 serialization_format: t.format.clone(),
                 offered_qos_profiles: Vec::new(),
-                type_description_hash: String::new(),
+                type_description_hash: t.hash.clone(),
             },
             message_count: t.count,
         }

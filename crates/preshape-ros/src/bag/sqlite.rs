@@ -8,8 +8,6 @@ use rusqlite::{Connection, OpenFlags, OptionalExtension};
 use std::collections::HashMap;
 use std::path::Path;
 
-include!(concat!(env!("OUT_DIR"), "/known_types.rs"));
-
 /// The most topics one storage file may declare.
 const MAX_TOPICS: usize = 10_000;
 
@@ -277,6 +275,6 @@ fn definitions(db: &Connection) -> rusqlite::Result<HashMap<String, (String, Vec
 
 /// The `.msg` definition of a type preshape knows.
 fn known_definition(ty: &str) -> Option<(String, Vec<u8>)> {
-    use crate::wire::msgs::RosMessage;
-    with_known_type!(ty, T => Some(("ros2msg".to_string(), <T as RosMessage>::DEFINITION.as_bytes().to_vec())), None)
+    let text = crate::wire::msgs::definition_of(ty)?;
+    Some(("ros2msg".to_string(), text.as_bytes().to_vec()))
 }

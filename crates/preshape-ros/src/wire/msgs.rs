@@ -9,6 +9,32 @@ pub trait RosMessage: Serialize + DeserializeOwned {
     const TYPE_NAME: &'static str;
     /// The `.msg` text with its dependencies, as rosbag2 stores it in a bag's schema.
     const DEFINITION: &'static str;
+    /// REP 2011's hashable type description (JSON), which [`type_hash`] digests.
+    const TYPE_DESCRIPTION: &'static str;
+}
+
+/// REP 2011's type hash of `T`, `RIHS01_` and the SHA-256 of its type description in hex: what
+/// Jazzy and later write in a bag's metadata and announce for each endpoint.
+pub fn type_hash<T: RosMessage>() -> String {
+    hash_of(T::TYPE_DESCRIPTION)
+}
+
+fn hash_of(description: &str) -> String {
+    let digest = ring::digest::digest(&ring::digest::SHA256, description.as_bytes());
+    let hex: String = digest.as_ref().iter().map(|b| format!("{b:02x}")).collect();
+    format!("RIHS01_{hex}")
+}
+
+include!(concat!(env!("OUT_DIR"), "/known_types.rs"));
+
+/// The `.msg` definition (with its dependencies) of a type under `msg/`, by name.
+pub fn definition_of(type_name: &str) -> Option<&'static str> {
+    with_known_type!(type_name, T => Some(<T as RosMessage>::DEFINITION), None)
+}
+
+/// The type hash of a type under `msg/`, by name.
+pub fn type_hash_of(type_name: &str) -> Option<String> {
+    with_known_type!(type_name, T => Some(type_hash::<T>()), None)
 }
 
 // The generated types are documented where they are defined: their `.msg` files under `msg/`,
@@ -127,5 +153,53 @@ mod tests {
                 && g.contains("MSG: trajectory_msgs/JointTrajectoryPoint")
         );
         assert_eq!(preshape_msgs::msg::PlannedGrasp::STRATEGY_P2, 2);
+    }
+
+    #[test]
+    fn type_hashes_are_those_of_the_ros_2_distribution() {
+        // RIHS01 hashes of the Jazzy types as rosbags 0.11.9 computes them from its own copies
+        // of the definitions (`get_typestore(Stores.ROS2_JAZZY).hash_rihs01(name)`), not from
+        // msg/: a field type, bound, order or nesting out of step changes the hash.
+        for (name, want) in [
+            (
+                "tf2_msgs/msg/TFMessage",
+                "e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
+            ),
+            (
+                "sensor_msgs/msg/PointCloud2",
+                "9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5",
+            ),
+            (
+                "visualization_msgs/msg/MarkerArray",
+                "86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
+            ),
+            (
+                "sensor_msgs/msg/CameraInfo",
+                "b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275",
+            ),
+            (
+                "sensor_msgs/msg/Image",
+                "d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47",
+            ),
+            (
+                "rosgraph_msgs/msg/Clock",
+                "692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
+            ),
+            (
+                "shape_msgs/msg/SolidPrimitive",
+                "2802a15190aadc3f496584df4b0b4c5824d8a0b31aaef839faa75bc34dda38ac",
+            ),
+            (
+                "trajectory_msgs/msg/JointTrajectory",
+                "179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e",
+            ),
+            (
+                "sensor_msgs/msg/JointState",
+                "a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e",
+            ),
+        ] {
+            assert_eq!(type_hash_of(name), Some(format!("RIHS01_{want}")), "{name}");
+        }
+        assert_eq!(type_hash_of("nav_msgs/msg/Odometry"), None);
     }
 }
