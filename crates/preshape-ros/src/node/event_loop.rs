@@ -505,6 +505,9 @@ impl<'a> Serving<'a> {
     fn on_tick(&mut self) {
         self.on_waiting_pair();
         let (said, changed) = self.io.parameter_services.serve(&mut self.parameters);
+        if !said.is_empty() || !changed.is_empty() {
+            self.busy();
+        }
         for why in said {
             if let Some(more) = self.once_a_second("parameters") {
                 say!(self, Warn, "{why}{more}");
@@ -561,7 +564,8 @@ impl<'a> Serving<'a> {
         self.trimmed = false;
     }
 
-    /// Once the node has been at rest for a second (no view, no goal), the heap's free memory
+    /// Once the node has been at rest for a second (no view, no goal, no refused or applied
+    /// request), the heap's free memory
     /// goes back to the system. main.rs keeps freed memory in the heap for speed under load;
     /// at rest, a burst (a flood of large requests) should not leave its high-water mark.
     fn give_back_memory(&mut self) {
@@ -580,6 +584,10 @@ impl<'a> Serving<'a> {
     /// `limit_topic`).
     fn report_dropped_requests(&mut self) {
         let (dropped, more) = ros2_client::dds::rustdds::take_dropped_samples();
+        if !dropped.is_empty() || more > 0 {
+            // What the refused samples' fragments took goes back once the flood ends.
+            self.busy();
+        }
         for d in dropped {
             if let Some(also) = self.once_a_second("oversized request") {
                 say!(
