@@ -38,6 +38,34 @@ fn yaml_docs(text: &str) -> Vec<serde_yaml_ng::Value> {
         .collect()
 }
 
+/// The node (`node` and its arguments) and an echo of `count` plans, then `play BAG --delay 1
+/// PLAY_ARGS`, in a private network namespace, files named after `name`: (the script ran to its
+/// end, its output with `echo=R node=R`, the node's log, the plans echoed as YAML text).
+fn node_plans_played(
+    name: &str,
+    node: &str,
+    bag: &Path,
+    play: &str,
+    count: usize,
+) -> (bool, String, String, String) {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let (log, echo) = (
+        dir.join(format!("{name}.log")),
+        dir.join(format!("{name}.yaml")),
+    );
+    let script = format!(
+        "B={b}; $B {node} > {log} 2>&1 & N=$!; $B echo /preshape/grasp_plan --count {count} --timeout 60 > {echo} & E=$!; sleep 2; \
+         $B play {bag} --delay 1 {play} >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
+        b = bin(),
+        log = log.display(),
+        echo = echo.display(),
+        bag = bag.display()
+    );
+    let (ok, text) = in_netns(&script);
+    let read = |f: &Path| std::fs::read_to_string(f).unwrap_or_default();
+    (ok, text, read(&log), read(&echo))
+}
+
 #[test]
 fn node_plans_a_played_bag_and_publishes_the_grasp_plan() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
@@ -181,18 +209,13 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
         w.write_raw(m).unwrap();
     }
     w.finish().unwrap();
-    let log = dir.join("node-bad.log");
-    let echo = dir.join("node-bad.yaml");
-    let script = format!(
-        "B={b}; $B node --ros-args -p pair_tolerence:=1 > {log} 2>&1 & N=$!; $B echo /preshape/grasp_plan --count 1 --timeout 60 > {echo} & E=$!; sleep 2; \
-         $B play {bag} --delay 1 >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
-        b = bin(),
-        log = log.display(),
-        echo = echo.display(),
-        bag = bad_bag.display()
+    let (ok, text, log, echo) = node_plans_played(
+        "node-bad",
+        "node --ros-args -p pair_tolerence:=1",
+        &bad_bag,
+        "",
+        1,
     );
-    let (ok, text) = in_netns(&script);
-    let log = std::fs::read_to_string(&log).unwrap_or_default();
     assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
     assert!(
         log.contains("ignoring overrides of parameters the node does not declare: pair_tolerence"),
@@ -204,7 +227,7 @@ fn node_refuses_bad_clouds_and_bad_arguments_and_keeps_serving() {
         1,
         "{log}"
     );
-    assert_eq!(yaml_docs(&std::fs::read_to_string(&echo).unwrap()).len(), 1);
+    assert_eq!(yaml_docs(&echo).len(), 1);
 }
 
 #[test]
@@ -359,23 +382,12 @@ fn a_far_future_pair_and_time_going_back_do_not_blind_the_node() {
         w.write_raw(&again).unwrap();
     }
     w.finish().unwrap();
-    let log = dir.join("node-time.log");
-    let echo = dir.join("node-time.yaml");
-    let script = format!(
-        "B={b}; $B node > {log} 2>&1 & N=$!; $B echo /preshape/grasp_plan --count 6 --timeout 60 > {echo} & E=$!; sleep 2; \
-         $B play {bag} --delay 1 >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
-        b = bin(),
-        log = log.display(),
-        echo = echo.display(),
-        bag = bag.display()
-    );
-    let (ok, text) = in_netns(&script);
-    let log = std::fs::read_to_string(&log).unwrap_or_default();
+    let (ok, text, log, echo) = node_plans_played("node-time", "node", &bag, "", 6);
     assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
     assert!(log.contains("after its arrival"), "{log}");
     assert!(log.contains("time jumped back"), "{log}");
     assert!(!log.contains("out of order"), "{log}");
-    assert_eq!(yaml_docs(&std::fs::read_to_string(&echo).unwrap()).len(), 6);
+    assert_eq!(yaml_docs(&echo).len(), 6);
 }
 
 #[test]
@@ -503,20 +515,8 @@ fn with_use_sim_time_a_bag_from_another_time_plans_by_its_clock() {
         "/**:\n  ros__parameters:\n    use_sim_time: true\n    controller_frequency: 20.0\n",
     )
     .unwrap();
-    let log = dir.join("node-sim-time.log");
-    let echo = dir.join("node-sim-time.yaml");
-    let script = format!(
-        "B={b}; $B node --ros-args --params-file {params} > {log} 2>&1 & N=$!; \
-         $B echo /preshape/grasp_plan --count 3 --timeout 60 > {echo} & E=$!; sleep 2; \
-         $B play {bag} --delay 1 --clock 100 >/dev/null 2>&1; wait $E; R=$?; kill -TERM $N; wait $N; echo \"echo=$R node=$?\"",
-        b = bin(),
-        params = params.display(),
-        log = log.display(),
-        echo = echo.display(),
-        bag = bag.display()
-    );
-    let (ok, text) = in_netns(&script);
-    let log = std::fs::read_to_string(&log).unwrap_or_default();
+    let node = format!("node --ros-args --params-file {}", params.display());
+    let (ok, text, log, echo) = node_plans_played("node-sim-time", &node, &bag, "--clock 100", 3);
     assert!(ok && text.contains("echo=0 node=0"), "{text}\n{log}");
     assert!(
         log.contains(
@@ -526,7 +526,7 @@ fn with_use_sim_time_a_bag_from_another_time_plans_by_its_clock() {
     );
     assert!(log.contains("/clock: simulated time starts at"), "{log}");
     assert!(!log.contains("after its arrival"), "{log}");
-    let plans = yaml_docs(&std::fs::read_to_string(&echo).unwrap());
+    let plans = yaml_docs(&echo);
     assert_eq!(plans.len(), 3);
     for p in &plans {
         let sec = p["header"]["stamp"]["sec"].as_i64().unwrap();

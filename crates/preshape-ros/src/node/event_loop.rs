@@ -303,11 +303,8 @@ impl<'a> Serving<'a> {
     }
 
     fn say(&self, level: LogLevel, text: String) {
-        if level < self.log.level {
-            return;
-        }
         self.log.line(level, &text);
-        if self.log.rosout {
+        if self.log.rosout && level >= self.log.level {
             ros2_client::rosout!(**self.node, level, "{}", text);
         }
     }

@@ -52,20 +52,20 @@ pub fn clouds() -> QosProfile {
 /// clouds at 15 Hz (147 MB/s) repairs queued behind each other and plans came seconds late
 /// (`node_latency` bench, p99 0.7–6 s; best effort 0.38–0.42 s).
 pub fn sensor_data() -> QosProfile {
-    let q = QosPolicyBuilder::new()
-        .reliability(policy::Reliability::BestEffort)
-        .history(policy::History::KeepLast { depth: 2 })
-        .durability(policy::Durability::Volatile)
-        .build();
-    (&q).into()
+    best_effort(2)
 }
 
 /// `/clock` in: rclcpp's clock profile (best effort, keep last 1), which takes a reliable
 /// publisher's clock too; only the latest time matters.
 pub fn clock() -> QosProfile {
+    best_effort(1)
+}
+
+/// Best effort, volatile, keeping the latest `depth`.
+fn best_effort(depth: i32) -> QosProfile {
     let q = QosPolicyBuilder::new()
         .reliability(policy::Reliability::BestEffort)
-        .history(policy::History::KeepLast { depth: 1 })
+        .history(policy::History::KeepLast { depth })
         .durability(policy::Durability::Volatile)
         .build();
     (&q).into()
