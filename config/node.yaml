@@ -18,6 +18,7 @@
     retreat_min_distance: 0.02    # m
     max_contact_force: 0.0        # N, moveit_msgs/Grasp.max_contact_force (0: no limit)
     service_mapping: enhanced     # or cyclone: how clients put request ids on the wire (their RMW)
+    managed: false                # true: a lifecycle node, planning only once configured and activated
     hand:
       link_lengths: [0.045, 0.028, 0.020]
       thumb_base: [-0.030, 0.0, 0.0]

@@ -262,15 +262,21 @@ fn read_package(dir: &Path, pkg: &str, files: &mut Vec<File>) {
             _ => continue,
         };
         let text = std::fs::read_to_string(&p).unwrap();
-        let sections: Vec<&str> = text.split("\n---\n").collect();
+        // Parts are split by `---` lines; an empty request starts the file with one.
+        let mut sections = vec![String::new()];
+        for line in text.lines() {
+            match line.trim_end() == "---" {
+                true => sections.push(String::new()),
+                false => {
+                    let last = sections.last_mut().unwrap();
+                    last.push_str(line);
+                    last.push('\n');
+                }
+            }
+        }
         assert_eq!(sections.len(), parts.len(), "{}: parts", p.display());
         for (part, body) in parts.iter().zip(sections) {
-            files.push((
-                pkg.to_string(),
-                kind,
-                format!("{name}{part}"),
-                body.to_string(),
-            ));
+            files.push((pkg.to_string(), kind, format!("{name}{part}"), body));
         }
     }
 }

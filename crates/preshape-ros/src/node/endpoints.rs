@@ -1,6 +1,7 @@
 //! Every topic, service and action the node serves, made from its parameters and remaps, and
-//! a plan published on them.
+//! a plan published on them; apart, what it serves in every lifecycle state.
 
+use crate::node::lifecycle_services::LifecycleServices;
 use crate::node::parameter_services;
 use crate::node::params::{NodeParams, WireMapping};
 use crate::session::{view_name, PairOutput};
@@ -48,10 +49,42 @@ pub(super) struct Endpoints {
     pub(super) service: PlanningServer,
     /// `~/grasp_planning`.
     pub(super) action: PlanningAction,
+}
+
+/// What the node serves in every state: its parameters, and when managed its lifecycle.
+pub(super) struct NodeServices {
     /// `~/get_parameters`, `~/set_parameters`, …
-    pub(super) parameter_services: parameter_services::Services,
+    pub(super) parameters: parameter_services::Services,
     /// `/parameter_events`: each set the node applied.
     pub(super) parameter_events: Publisher<ParameterEvent>,
+    /// `~/get_state`, `~/change_state`, … and `~/transition_event`, when `managed`.
+    pub(super) lifecycle: Option<LifecycleServices>,
+}
+
+impl NodeServices {
+    pub(super) fn new(node: &mut dds::DdsNode, managed: bool) -> Result<Self, RosError> {
+        // rclcpp's parameter services QoS (rmw_qos_profile_parameters: reliable, keep last 1000).
+        let parameters =
+            parameter_services::Services::new(node, ServiceMapping::Enhanced, qos::reliable(1000))?;
+        let lifecycle = match managed {
+            true => Some(LifecycleServices::new(node, ServiceMapping::Enhanced)?),
+            false => None,
+        };
+        Ok(NodeServices {
+            parameters,
+            parameter_events: Self::parameter_events(node)?,
+            lifecycle,
+        })
+    }
+
+    /// `/parameter_events` as rclcpp publishes it (reliable, keep last 1000).
+    fn parameter_events(node: &mut dds::DdsNode) -> Result<Publisher<ParameterEvent>, RosError> {
+        let (name, ty) = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent");
+        let q = qos::never_waiting(qos::reliable(1000));
+        let t = dds::topic(node, name, ty, &q, dds::End::Writer)?;
+        node.create_publisher::<ParameterEvent>(&t, None)
+            .map_err(|e| RosError::topic(name, e))
+    }
 }
 
 /// The RPC-over-DDS mapping the service and the action speak (`service_mapping`).
@@ -70,10 +103,6 @@ impl Endpoints {
     ) -> Result<Self, RosError> {
         let (cloud_topics, clouds, depths, labels) = Self::views(node, params, resolve)?;
         let (service, action) = Self::planning(node, params, resolve)?;
-        // rclcpp's parameter services QoS (rmw_qos_profile_parameters: reliable, keep last 1000).
-        let parameter_services =
-            parameter_services::Services::new(node, ServiceMapping::Enhanced, qos::reliable(1000))?;
-        let parameter_events = Self::parameter_events(node)?;
         let best_joints = match params.publish_best_grasp_joints {
             true => Some(dds::publisher(
                 node,
@@ -112,18 +141,7 @@ impl Endpoints {
             labels,
             service,
             action,
-            parameter_services,
-            parameter_events,
         })
-    }
-
-    /// `/parameter_events` as rclcpp publishes it (reliable, keep last 1000).
-    fn parameter_events(node: &mut dds::DdsNode) -> Result<Publisher<ParameterEvent>, RosError> {
-        let (name, ty) = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent");
-        let q = qos::never_waiting(qos::reliable(1000));
-        let t = dds::topic(node, name, ty, &q, dds::End::Writer)?;
-        node.create_publisher::<ParameterEvent>(&t, None)
-            .map_err(|e| RosError::topic(name, e))
     }
 
     /// Every view's topic, the cloud views' subscriptions, the depth views' (image and camera

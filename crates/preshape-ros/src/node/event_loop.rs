@@ -6,9 +6,10 @@
 
 use crate::node::args::{self, LogLevel, RosArgs};
 use crate::node::clock::{NodeClock, Tick};
-use crate::node::endpoints::{camera_info_topic, Endpoints};
+use crate::node::endpoints::{camera_info_topic, Endpoints, NodeServices};
+use crate::node::lifecycle::{Lifecycle, Outcome, State, Step, Transition};
 use crate::node::parameter_services::Parameters;
-use crate::node::params::{configure, declared_parameters, Mode, NodeParams};
+use crate::node::params::{configure, declared_parameters, is_live, Mode, NodeParams};
 use crate::node::request_endpoints::{
     cancel_info, result_response, service_response, status_enum, Caller, Requests,
     ACTION_READS_PER_POLL,
@@ -51,30 +52,78 @@ pub fn run(ros: &RosArgs) -> Result<(), RosError> {
     }
     let mut node = ros_node(&ns, &name, &params, ros)?;
     let resolve = |t: &str| args::resolve(t, &ns, &name, &ros.remaps);
-    let io = Endpoints::new(&mut node, &params, &resolve)?;
-    log.line(
-        LogLevel::Info,
-        &format!(
-            "node {ns}{}{name} on DDS ({} mode); clouds {:?} -> {}, {}, {}; service {}, action {}",
-            if ns.ends_with('/') { "" } else { "/" },
-            match params.mode {
-                Mode::Continuous => "continuous",
-                Mode::OnRequest => "on_request",
-            },
-            io.cloud_topics,
-            resolve("~/grasp_plan"),
-            resolve("~/grasps"),
-            resolve("~/markers"),
-            resolve("~/plan_grasps"),
-            resolve("~/grasp_planning"),
-        ),
-    );
+    let own = NodeServices::new(&mut node, params.managed)?;
+    let sep = if ns.ends_with('/') { "" } else { "/" };
+    let io = match params.managed {
+        true => {
+            let text = format!("managed node {ns}{sep}{name} on DDS: unconfigured; its endpoints are made at configure");
+            say(&node, &log, LogLevel::Info, &text);
+            None
+        }
+        false => {
+            let io = Endpoints::new(&mut node, &params, &resolve)?;
+            let what = endpoints_line(&io, &params, &resolve);
+            say(
+                &node,
+                &log,
+                LogLevel::Info,
+                &format!("node {ns}{sep}{name} on DDS {what}"),
+            );
+            Some(io)
+        }
+    };
     let (worker, results) = Worker::spawn(params.clone());
     let rt = dds::runtime(2)?;
-    let result = rt.block_on(serve(node, &io, &params, &worker, results, log));
+    let shell = Shell {
+        own: &own,
+        worker: &worker,
+        log,
+        resolve: &resolve,
+    };
+    let result = rt.block_on(serve(node, io, &params, shell, results));
     worker.stop();
     log.line(LogLevel::Info, "shut down");
     result
+}
+
+/// What the endpoints are, for the log.
+fn endpoints_line(io: &Endpoints, params: &NodeParams, resolve: &dyn Fn(&str) -> String) -> String {
+    format!(
+        "({} mode); clouds {:?} -> {}, {}, {}; service {}, action {}",
+        match params.mode {
+            Mode::Continuous => "continuous",
+            Mode::OnRequest => "on_request",
+        },
+        io.cloud_topics,
+        resolve("~/grasp_plan"),
+        resolve("~/grasps"),
+        resolve("~/markers"),
+        resolve("~/plan_grasps"),
+        resolve("~/grasp_planning"),
+    )
+}
+
+/// What lasts the node's whole run, whatever its lifecycle state.
+struct Shell<'a> {
+    own: &'a NodeServices,
+    worker: &'a Worker,
+    log: Log,
+    resolve: &'a dyn Fn(&str) -> String,
+}
+
+/// What a managed node keeps from one configuration to the next: its parameters and state.
+struct Kept {
+    parameters: Parameters,
+    lifecycle: Lifecycle,
+    limit: LogLimit,
+}
+
+/// Why the serving of one state ended.
+enum Leave {
+    /// SIGINT, SIGTERM, or the worker gone.
+    Exit,
+    /// A change the event loop makes outside that state's loop: configure, cleanup, shutdown.
+    Change(RmwRequestId, Transition),
 }
 
 /// Where the node's log lines go, from which level: rcl's logging arguments applied to the
@@ -150,15 +199,15 @@ fn first_refusals(
 /// How many refused transforms are logged one by one.
 const MAX_WARNED_TRANSFORMS: usize = 100;
 
-/// The event loop: transforms and clouds into the session, pairs to the worker, requests
-/// served, results out. Each event goes to a method of [`Serving`].
+/// The node's states, one after another: while configured (always, unmanaged) the event loop of
+/// [`Serving`]; before configure (or once finalized) only the node's own services. A managed
+/// node's configure, cleanup and shutdown run here, between the two.
 async fn serve(
     mut node: dds::DdsNode,
-    io: &Endpoints,
+    mut io: Option<Endpoints>,
     params: &NodeParams,
-    worker: &Worker,
+    shell: Shell<'_>,
     mut results: tokio::sync::mpsc::Receiver<JobResult>,
-    log: Log,
 ) -> Result<(), RosError> {
     let spinner = node.spinner().map_err(|e| RosError::dds("spinner", e))?;
     let spin = tokio::spawn(spinner.spin());
@@ -166,30 +215,214 @@ async fn serve(
     // ros2-client's action server reads without waiting (its async wrapper waits on result
     // requests without bound and keeps unknown ones): poll it, and the parameter services,
     // 100 times a second.
-    let mut action_tick = tokio::time::interval(std::time::Duration::from_millis(10));
-    action_tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-    {
-        let mut s = Serving::new(&node, io, params, worker, log);
-        loop {
-            tokio::select! {
-                _ = shutdown.recv() => break,
-                m = io.tf_static.async_take() => if let Ok((m, _)) = m { s.on_transforms(&m, true) },
-                m = io.tf.async_take() => if let Ok((m, _)) = m { s.on_transforms(&m, false) },
-                t = next_clock(io) => s.on_clock(t),
-                (view, m) = next_view(io) => if let Some(m) = m { s.on_view(view, m) },
-                r = io.service.async_receive_request() => s.on_service_request(r),
-                _ = action_tick.tick() => s.on_tick(),
-                r = results.recv() => match r {
-                    Some((source, res)) => s.on_result(source, res),
-                    None => break,
-                },
+    let mut tick = tokio::time::interval(std::time::Duration::from_millis(10));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let mut kept = Kept {
+        parameters: Parameters::of_node(params),
+        lifecycle: Lifecycle::default(),
+        limit: LogLimit::default(),
+    };
+    kept.parameters.set_unconfigured(params.managed);
+    loop {
+        let leave = match &io {
+            Some(io) => {
+                let mut s = Serving::new(&node, io, &shell, &mut kept);
+                let leave = s.run(&mut shutdown, &mut tick, &mut results).await;
+                s.farewell();
+                leave
             }
-        }
-        s.farewell();
+            None => unconfigured(&node, &shell, &mut kept, &mut shutdown, &mut tick).await,
+        };
+        let Leave::Change(id, t) = leave else { break };
+        let (ok, edges) = kept.lifecycle.change(t, |step| match step {
+            Step::Configure => configure_endpoints(&mut node, &mut io, &shell, &kept.parameters),
+            _ => {
+                // Cleanup, shutdown, or an error's undoing: the endpoints go.
+                io = None;
+                Outcome::Success
+            }
+        });
+        kept.parameters.set_unconfigured(io.is_none());
+        changed(&node, &shell, &kept.lifecycle, id, ok, &edges);
     }
     node.stop_spinner();
     let _ = spin.await;
     Ok(())
+}
+
+/// Configure: the endpoints from the parameters as set now, and the worker told of them.
+fn configure_endpoints(
+    node: &mut dds::DdsNode,
+    io: &mut Option<Endpoints>,
+    shell: &Shell<'_>,
+    parameters: &Parameters,
+) -> Outcome {
+    let Some(params) = parameters.current() else {
+        return Outcome::Failure;
+    };
+    match Endpoints::new(node, params, shell.resolve) {
+        Ok(e) => {
+            let what = endpoints_line(&e, params, shell.resolve);
+            say(
+                node,
+                &shell.log,
+                LogLevel::Info,
+                &format!("configured {what}"),
+            );
+            shell.worker.update(params.clone());
+            *io = Some(e);
+            Outcome::Success
+        }
+        Err(e) => {
+            say(
+                node,
+                &shell.log,
+                LogLevel::Error,
+                &format!("configure failed: {e}"),
+            );
+            Outcome::Error
+        }
+    }
+}
+
+/// A change made: its answer, its edges on `~/transition_event`, a log line.
+fn changed(
+    node: &dds::DdsNode,
+    shell: &Shell<'_>,
+    l: &Lifecycle,
+    id: RmwRequestId,
+    ok: bool,
+    edges: &[Transition],
+) {
+    let Some(services) = &shell.own.lifecycle else {
+        return;
+    };
+    services.answer(id, ok);
+    let stamp = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    services.announce(edges, stamp);
+    let path: Vec<&str> = edges.iter().map(|e| e.goal.label()).collect();
+    let first = edges.first().map_or("", |e| e.label);
+    let level = if ok { LogLevel::Info } else { LogLevel::Warn };
+    let text = format!(
+        "lifecycle: {first}: {} (now {})",
+        path.join(" -> "),
+        l.state().label()
+    );
+    say(node, &shell.log, level, &text);
+}
+
+/// A change request that cannot start from this state: answered `false`, with the reason in
+/// the log.
+fn refuse_change(node: &dds::DdsNode, shell: &Shell<'_>, id: RmwRequestId, why: &str) {
+    if let Some(services) = &shell.own.lifecycle {
+        services.answer(id, false);
+    }
+    say(
+        node,
+        &shell.log,
+        LogLevel::Warn,
+        &format!("lifecycle: {why}"),
+    );
+}
+
+/// A managed node before configure or once finalized: its parameters and lifecycle served,
+/// nothing else; until a change that makes or unmakes endpoints, or the end.
+async fn unconfigured(
+    node: &dds::DdsNode,
+    shell: &Shell<'_>,
+    kept: &mut Kept,
+    shutdown: &mut dds::Shutdown,
+    tick: &mut tokio::time::Interval,
+) -> Leave {
+    loop {
+        tokio::select! {
+            _ = shutdown.recv() => return Leave::Exit,
+            _ = tick.tick() => {}
+        }
+        serve_parameters(node, shell, kept);
+        let Some(services) = &shell.own.lifecycle else {
+            return Leave::Exit;
+        };
+        for (id, t) in services.serve(&kept.lifecycle) {
+            match kept.lifecycle.requested(t.id, &t.label) {
+                Ok(t) if t.label == "configure" => return Leave::Change(id, t),
+                Ok(t) => {
+                    // Shutdown: nothing to unmake.
+                    let (ok, edges) = kept.lifecycle.change(t, |_| Outcome::Success);
+                    changed(node, shell, &kept.lifecycle, id, ok, &edges);
+                }
+                Err(why) => refuse_change(node, shell, id, &why.to_string()),
+            }
+        }
+    }
+}
+
+/// The parameter services answered; what was set goes on `/parameter_events` and in the log.
+/// Returns whether any request was refused or applied, and the changes.
+fn serve_parameters(
+    node: &dds::DdsNode,
+    shell: &Shell<'_>,
+    kept: &mut Kept,
+) -> (bool, Vec<(String, ros2_client::ParameterValue)>) {
+    let (said, changed) = shell.own.parameters.serve(&mut kept.parameters);
+    for why in &said {
+        if let Some(more) = kept.limit.line("parameters") {
+            say(node, &shell.log, LogLevel::Warn, &format!("{why}{more}"));
+        }
+    }
+    let parameters = &kept.parameters;
+    if changed.is_empty() {
+        return (!said.is_empty(), changed);
+    }
+    let event = ros2_client::parameters::raw::ParameterEvent {
+        stamp: Time::now(),
+        node: node.fully_qualified_name(),
+        new_parameters: Vec::new(),
+        changed_parameters: changed
+            .iter()
+            .map(|(name, value)| ros2_client::parameters::raw::Parameter {
+                name: name.clone(),
+                value: value.clone().into(),
+            })
+            .collect(),
+        deleted_parameters: Vec::new(),
+    };
+    if let Err(e) = shell.own.parameter_events.publish(event) {
+        say(
+            node,
+            &shell.log,
+            LogLevel::Warn,
+            &format!("/parameter_events: {e:?}"),
+        );
+    }
+    let list: Vec<String> = changed
+        .iter()
+        .map(|(n, v)| format!("{n} = {v:?}"))
+        .collect();
+    let when = match parameters
+        .current()
+        .is_some_and(|_| !changed.iter().all(|(n, _)| is_live(n)))
+    {
+        true => "read at configure",
+        false => "applied from the next pair",
+    };
+    say(
+        node,
+        &shell.log,
+        LogLevel::Info,
+        &format!("parameters set, {when}: {}", list.join(", ")),
+    );
+    (true, changed)
+}
+
+/// A log line to the terminal and, as rcl's arguments allow, to `/rosout`.
+fn say(node: &dds::DdsNode, log: &Log, level: LogLevel, text: &str) {
+    log.line(level, text);
+    if log.rosout && level >= log.level {
+        ros2_client::rosout!(**node, level, "{}", text);
+    }
 }
 
 /// The next `/clock` time, ns; never without `use_sim_time`.
@@ -235,16 +468,19 @@ macro_rules! say {
 
 /// What the event loop keeps between events: the session, the requests, the counts, and
 /// what the log has said.
-struct Serving<'a> {
+struct Serving<'a, 'k> {
     node: &'a dds::DdsNode,
     io: &'a Endpoints,
-    params: &'a NodeParams,
+    shell: &'a Shell<'a>,
+    kept: &'k mut Kept,
+    /// The parameters as configured, the live ones as set since.
+    params: NodeParams,
+    /// Planning and publishing (always, unmanaged; from activate to deactivate, managed).
+    active: bool,
     worker: &'a Worker,
     session: Session,
     requests: Requests,
-    parameters: Parameters,
     tf_warned: HashSet<(String, String)>,
-    limit: LogLimit,
     pairs: u64,
     rejected: u64,
     published: u64,
@@ -257,35 +493,69 @@ struct Serving<'a> {
     clock: NodeClock,
     /// With simulated time and no `/clock` yet: each view's latest message, held.
     held: Vec<Option<ViewMessage>>,
+    /// A lifecycle change to make outside this loop (cleanup, shutdown).
+    leave: Option<Leave>,
 }
 
-impl<'a> Serving<'a> {
+impl<'a, 'k> Serving<'a, 'k> {
     fn new(
         node: &'a dds::DdsNode,
         io: &'a Endpoints,
-        params: &'a NodeParams,
-        worker: &'a Worker,
-        log: Log,
+        shell: &'a Shell<'a>,
+        kept: &'k mut Kept,
     ) -> Self {
+        let params = kept.parameters.current().cloned().unwrap_or_default();
+        let active = shell.own.lifecycle.is_none() || kept.lifecycle.state() == State::Active;
         Serving {
             node,
             io,
-            params,
-            worker,
+            shell,
+            active,
+            worker: shell.worker,
             session: Session::new(&params.session()),
-            requests: Requests::new(params),
-            parameters: Parameters::of_node(params),
+            requests: Requests::new(&params),
             tf_warned: HashSet::new(),
-            limit: LogLimit::default(),
             pairs: 0,
             rejected: 0,
             published: 0,
             camera_infos: vec![None; io.depths.len()],
             busy_at: std::time::Instant::now(),
             trimmed: false,
-            log,
+            log: shell.log,
             clock: NodeClock::new(params.use_sim_time),
             held: Vec::new(),
+            leave: None,
+            params,
+            kept,
+        }
+    }
+
+    /// The event loop: transforms and clouds into the session, pairs to the worker, requests
+    /// served, results out; until the end or a change made outside it.
+    async fn run(
+        &mut self,
+        shutdown: &mut dds::Shutdown,
+        tick: &mut tokio::time::Interval,
+        results: &mut tokio::sync::mpsc::Receiver<JobResult>,
+    ) -> Leave {
+        let io = self.io;
+        loop {
+            tokio::select! {
+                _ = shutdown.recv() => return Leave::Exit,
+                m = io.tf_static.async_take() => if let Ok((m, _)) = m { self.on_transforms(&m, true) },
+                m = io.tf.async_take() => if let Ok((m, _)) = m { self.on_transforms(&m, false) },
+                t = next_clock(io) => self.on_clock(t),
+                (view, m) = next_view(io) => if let Some(m) = m { self.on_view(view, m) },
+                r = io.service.async_receive_request() => self.on_service_request(r),
+                _ = tick.tick() => self.on_tick(),
+                r = results.recv() => match r {
+                    Some((source, res)) => self.on_result(source, res),
+                    None => return Leave::Exit,
+                },
+            }
+            if let Some(leave) = self.leave.take() {
+                return leave;
+            }
         }
     }
 
@@ -295,30 +565,25 @@ impl<'a> Serving<'a> {
         // A pair still waiting for its transforms was not planned.
         self.rejected += self.session.abandon().len() as u64;
         let (published, pairs, rejected) = (self.published, self.pairs, self.rejected);
+        let what = match self.shell.own.lifecycle {
+            Some(_) => "endpoints made at configure closed",
+            None => "shutting down",
+        };
         say!(
             self,
             Info,
-            "shutting down: {published} plans published, {pairs} pairs, {rejected} rejected"
+            "{what}: {published} plans published, {pairs} pairs, {rejected} rejected"
         );
     }
 
     fn say(&self, level: LogLevel, text: String) {
-        self.log.line(level, &text);
-        if self.log.rosout && level >= self.log.level {
-            ros2_client::rosout!(**self.node, level, "{}", text);
-        }
+        say(self.node, &self.log, level, &text);
     }
 
     /// `Some` for a line of kind `key` at most once a second, saying how many like it were
     /// not logged.
     fn once_a_second(&mut self, key: &'static str) -> Option<String> {
-        self.limit.allow(key, std::time::Instant::now()).map(|n| {
-            if n > 0 {
-                format!(" ({n} more like it since the last line)")
-            } else {
-                String::new()
-            }
-        })
+        self.kept.limit.line(key)
     }
 
     fn on_transforms(&mut self, m: &TFMessage, latched: bool) {
@@ -365,6 +630,10 @@ impl<'a> Serving<'a> {
 
     fn on_view(&mut self, view: usize, m: ViewMessage) {
         self.busy();
+        if !self.active {
+            // Inactive: taken and dropped, as a lifecycle node's callbacks do nothing then.
+            return;
+        }
         let Some(now) = self.clock.now() else {
             return self.hold(view, m);
         };
@@ -423,6 +692,8 @@ impl<'a> Serving<'a> {
         match arrival {
             Arrival::Waiting => {}
             Arrival::Refused(why) => self.refused(source, why),
+            // A pair that waited for its transforms past deactivate.
+            Arrival::Job(_) if !self.active => {}
             Arrival::Job(job) => {
                 self.pairs += 1;
                 if let Some(n) = self.requests.pair(job, self.worker) {
@@ -475,6 +746,10 @@ impl<'a> Serving<'a> {
         r: Result<(RmwRequestId, GraspPlanningRequest), E>,
     ) {
         match r {
+            Ok((id, _)) if !self.active => {
+                let a = Answer::failed(MoveItErrorCodes::FAILURE, INACTIVE.into());
+                let _ = self.io.service.send_response(id, service_response(&a));
+            }
             Ok((id, req)) => {
                 if let Some(a) = self.requests.service(&req, id, self.worker) {
                     if let Some(more) = self.once_a_second("service") {
@@ -501,18 +776,14 @@ impl<'a> Serving<'a> {
     /// result requests.
     fn on_tick(&mut self) {
         self.on_waiting_pair();
-        let (said, changed) = self.io.parameter_services.serve(&mut self.parameters);
-        if !said.is_empty() || !changed.is_empty() {
+        let (said, changed) = serve_parameters(self.node, self.shell, self.kept);
+        if said || !changed.is_empty() {
             self.busy();
         }
-        for why in said {
-            if let Some(more) = self.once_a_second("parameters") {
-                say!(self, Warn, "{why}{more}");
-            }
-        }
         if !changed.is_empty() {
-            self.on_parameters_set(changed);
+            self.on_parameters_set();
         }
+        self.serve_lifecycle();
         self.receive_goals();
         self.receive_cancels();
         self.receive_result_requests();
@@ -520,40 +791,47 @@ impl<'a> Serving<'a> {
         self.give_back_memory();
     }
 
-    /// Parameters set by a peer: to the worker for the next job, to the answers' Grasp
-    /// fields, on `/parameter_events`, and in the log.
-    fn on_parameters_set(&mut self, changed: Vec<(String, ros2_client::ParameterValue)>) {
-        let Some(now) = self.parameters.current().cloned() else {
+    /// Parameters set by a peer: to the worker for the next job and to the answers' Grasp
+    /// fields (serve_parameters announced and logged them).
+    fn on_parameters_set(&mut self) {
+        let Some(now) = self.kept.parameters.current().cloned() else {
             return;
         };
         self.worker.update(now.clone());
         self.requests.set_export(now.grasp_export());
-        let event = ros2_client::parameters::raw::ParameterEvent {
-            stamp: Time::now(),
-            node: self.node.fully_qualified_name(),
-            new_parameters: Vec::new(),
-            changed_parameters: changed
-                .iter()
-                .map(|(name, value)| ros2_client::parameters::raw::Parameter {
-                    name: name.clone(),
-                    value: value.clone().into(),
-                })
-                .collect(),
-            deleted_parameters: Vec::new(),
+        self.params = now;
+    }
+
+    /// The lifecycle's queries answered; activate and deactivate made here, cleanup and
+    /// shutdown handed to [`serve`].
+    fn serve_lifecycle(&mut self) {
+        let Some(services) = &self.shell.own.lifecycle else {
+            return;
         };
-        if let Err(e) = self.io.parameter_events.publish(event) {
-            say!(self, Warn, "/parameter_events: {e:?}");
+        for (id, t) in services.serve(&self.kept.lifecycle) {
+            let t = match self.kept.lifecycle.requested(t.id, &t.label) {
+                Err(why) => {
+                    refuse_change(self.node, self.shell, id, &why.to_string());
+                    continue;
+                }
+                Ok(t) => t,
+            };
+            if self.leave.is_some() {
+                refuse_change(self.node, self.shell, id, "another change is under way");
+                continue;
+            }
+            let to_active = match t.label {
+                "activate" => true,
+                "deactivate" => false,
+                _ => {
+                    self.leave = Some(Leave::Change(id, t));
+                    continue;
+                }
+            };
+            let (ok, edges) = self.kept.lifecycle.change(t, |_| Outcome::Success);
+            self.active = to_active;
+            changed(self.node, self.shell, &self.kept.lifecycle, id, ok, &edges);
         }
-        let list: Vec<String> = changed
-            .iter()
-            .map(|(n, v)| format!("{n} = {v:?}"))
-            .collect();
-        say!(
-            self,
-            Info,
-            "parameters set, applied from the next pair: {}",
-            list.join(", ")
-        );
     }
 
     fn busy(&mut self) {
@@ -619,6 +897,17 @@ impl<'a> Serving<'a> {
                 accepted,
                 stamp: Time::now(),
             };
+            if !self.active {
+                let _ = action.send_goal_response(req, reply(false));
+                if let Some(more) = self.once_a_second("goal refused") {
+                    say!(
+                        self,
+                        Warn,
+                        "~/grasp_planning: goal refused: {INACTIVE}{more}"
+                    );
+                }
+                continue;
+            }
             match self.requests.goal(
                 g.goal_id,
                 g.goal,
@@ -739,6 +1028,8 @@ impl<'a> Serving<'a> {
             }
         }
         match res {
+            // Deactivated while it was planned: its callers have their answer, nothing goes out.
+            Ok(_) if !self.active => {}
             Ok(out) => self.publish(source, out, &answer),
             Err(e) => {
                 self.rejected += 1;
@@ -786,6 +1077,9 @@ impl<'a> Serving<'a> {
     }
 }
 
+/// Why a request gets no plan while a managed node is inactive.
+const INACTIVE: &str = "the node is inactive: activate it (lifecycle_msgs/srv/ChangeState) to plan";
+
 /// At most one log line a second of each kind, counting those left out: a flood of bad clouds
 /// or a fast camera must not flood the terminal and `/rosout` (rclcpp's `*_THROTTLE`).
 #[derive(Default)]
@@ -794,6 +1088,18 @@ struct LogLimit {
 }
 
 impl LogLimit {
+    /// `Some` for a line of `kind` at most once a second, saying how many like it were not
+    /// logged.
+    fn line(&mut self, kind: &'static str) -> Option<String> {
+        self.allow(kind, std::time::Instant::now()).map(|n| {
+            if n > 0 {
+                format!(" ({n} more like it since the last line)")
+            } else {
+                String::new()
+            }
+        })
+    }
+
     /// Whether a line of `kind` may go out at `now`, with how many were left out since the last.
     fn allow(&mut self, kind: &'static str, now: std::time::Instant) -> Option<u64> {
         match self.kinds.get_mut(kind) {

@@ -34,6 +34,9 @@ pub struct Parameters {
     values: BTreeMap<String, ParameterValue>,
     /// The node's parameters as set now, when the live ones may be set.
     current: Option<NodeParams>,
+    /// A managed node before configure: every parameter but `managed` may be set, since
+    /// configure makes the endpoints from them.
+    unconfigured: bool,
 }
 
 /// Why a request got an empty answer.
@@ -67,6 +70,7 @@ impl Parameters {
         Self {
             values,
             current: None,
+            unconfigured: false,
         }
     }
 
@@ -76,6 +80,16 @@ impl Parameters {
             current: Some(params.clone()),
             ..Self::new(declared_parameters(params))
         }
+    }
+
+    /// Whether the node is unconfigured, when the fixed parameters may be set too.
+    pub fn set_unconfigured(&mut self, unconfigured: bool) {
+        self.unconfigured = unconfigured;
+    }
+
+    /// Whether `name` may be set now: a live parameter, or any but `managed` before configure.
+    fn changeable(&self, name: &str) -> bool {
+        is_live(name) || (self.unconfigured && name != "managed")
     }
 
     /// The parameters as set now (`None` for a store made by [`Parameters::new`]).
@@ -113,6 +127,9 @@ impl Parameters {
                     name: n.clone(),
                     r#type: known.map_or(0, ParameterValue::to_parameter_type_raw),
                     description: match (known, self.settable(n)) {
+                        (Some(_), true) if !is_live(n) => {
+                            "read at configure (config/node.yaml)".into()
+                        }
                         (Some(_), true) => "applied from the next pair (config/node.yaml)".into(),
                         (Some(_), false) => "fixed while the node runs (config/node.yaml)".into(),
                         (None, _) => "not a parameter of this node".into(),
@@ -161,7 +178,7 @@ impl Parameters {
     }
 
     fn settable(&self, name: &str) -> bool {
-        self.current.is_some() && self.values.contains_key(name) && is_live(name)
+        self.current.is_some() && self.values.contains_key(name) && self.changeable(name)
     }
 
     /// The parameters with `name` set to `value`, or why not: an unknown or fixed name, a
@@ -171,7 +188,7 @@ impl Parameters {
         let Some(declared) = self.values.get(name) else {
             return Err(Refused::Unknown(name_()));
         };
-        let (Some(current), true) = (&self.current, is_live(name)) else {
+        let (Some(current), true) = (&self.current, self.changeable(name)) else {
             return Err(Refused::Fixed(name_()));
         };
         let (want, got) = (type_name(declared), type_name(value));
@@ -476,6 +493,34 @@ mod tests {
             .set(&[set("planner.mu", ParameterValue::Double(0.4))])
             .unwrap();
         assert!(!r.results[0].successful && r.results[0].reason.contains("fixed"));
+    }
+
+    #[test]
+    fn an_unconfigured_managed_node_takes_its_fixed_parameters_but_managed() {
+        let mut p = Parameters::of_node(&NodeParams {
+            managed: true,
+            ..Default::default()
+        });
+        p.set_unconfigured(true);
+        let topics = ParameterValue::StringArray(vec!["/cam/points".into()]);
+        let r = p
+            .set(&[
+                set("cloud_topics", topics.clone()),
+                set("managed", ParameterValue::Boolean(false)),
+                set("max_points", ParameterValue::Integer(-5)),
+            ])
+            .unwrap();
+        let ok: Vec<bool> = r.results.iter().map(|r| r.successful).collect();
+        assert_eq!(ok, vec![true, false, false], "{:?}", r.results);
+        assert!(r.results[1].reason.contains("managed is fixed"));
+        assert_eq!(p.current().unwrap().cloud_topics, vec!["/cam/points"]);
+        let d = p.describe(&names(&["cloud_topics", "managed"])).unwrap();
+        assert!(!d[0].read_only && d[0].description.contains("read at configure"));
+        assert!(d[1].read_only);
+        // Configured: fixed again.
+        p.set_unconfigured(false);
+        let r = p.set(&[set("cloud_topics", topics)]).unwrap();
+        assert!(!r.results[0].successful);
     }
 
     #[test]

@@ -58,6 +58,9 @@ pub struct NodeParams {
     /// Read time from `/clock` (rosgraph_msgs/Clock), as every ROS 2 node does when set: a
     /// replayed bag's stamps or a simulator's time, not the wall clock.
     pub use_sim_time: bool,
+    /// A managed (lifecycle) node: it starts unconfigured and makes its endpoints, plans and
+    /// publishes only as a lifecycle manager configures and activates it.
+    pub managed: bool,
 }
 
 impl Default for NodeParams {
@@ -83,6 +86,7 @@ impl Default for NodeParams {
             segmentation: SegmentationParams::default(),
             objects: ObjectParams::default(),
             use_sim_time: false,
+            managed: false,
         }
     }
 }

@@ -87,6 +87,12 @@ pub fn services() -> QosProfile {
     reliable(10)
 }
 
+/// A managed node's `~/transition_event`: rcl's default publisher profile (reliable, volatile,
+/// keep last 10), as rcl_lifecycle publishes it.
+pub fn transition_events() -> QosProfile {
+    never_waiting(reliable(10))
+}
+
 /// Action goal status: as rcl_action publishes it (reliable, transient local, keep last 1), so
 /// a client that joins late still sees where its goal is.
 pub fn action_status() -> QosProfile {
