@@ -5,6 +5,7 @@ pkg::action::dds_::Type_Goal_...). An action's wrapper types (SendGoal, GetResul
 FeedbackMessage) and action_msgs' are written out here from the ROS 2 action design."""
 
 import pathlib
+import re
 import types
 from dataclasses import dataclass, field
 
@@ -54,7 +55,8 @@ def _files():
                 if f.suffix not in PARTS:
                     continue
                 kind, parts = PARTS[f.suffix]
-                sections = f.read_text().split("\n---\n")
+                # Parts are split by `---` lines; an empty request starts the file with one.
+                sections = re.split(r"(?m)^---[ \t]*\n?", f.read_text())
                 for part, text in zip(parts, sections):
                     yield d.name, kind, f.stem + part, text
                 if kind == "action":

@@ -407,3 +407,42 @@ def test_sim_time_from_an_rclpy_clock_plans_recorded_stamps(ros, preshape):
     assert (plan.header.stamp.sec, plan.header.stamp.nanosec) == (ahead // 10 ** 9, ahead % 10 ** 9)
     assert "ahead" not in p.text(), p.text()
     bag.destroy()
+
+
+def test_every_topic_of_the_node_announces_rclpys_type_hash(ros, preshape):
+    """REP 2011: each endpoint's hash as rclpy sees it in discovery equals the hash rclpy's own
+    endpoint of that type announces (rosidl's, from the wheels' and colcon's generated code)."""
+    topics = {"/preshape/grasp_plan": (GraspPlan, "pub"), "/preshape/grasps": (GraspList, "pub"),
+              "/preshape/markers": (MarkerArray, "pub"), "/preshape/labels/view_a": (PointCloud2, "pub"),
+              "/striper/view_a/points": (PointCloud2, "sub"), "/tf_static": (TFMessage, "sub"),
+              "/tf": (TFMessage, "sub")}
+    topics.update({"/rosout": (Log, "pub"), "/parameter_events": (ParameterEvent, "pub"),
+                   "/preshape/transition_event": (TransitionEvent, "pub")})
+    # rclpy's own endpoint at the other end of each topic.
+    subs = [ros.create_subscription(ty, t, lambda _: None, RELIABLE) for t, (ty, e) in topics.items() if e == "pub"]
+    pubs = [ros.create_publisher(ty, t, RELIABLE) for t, (ty, e) in topics.items() if e == "sub"]
+    preshape("-p", "managed:=true")
+    # A managed node's planning endpoints are made at configure.
+    change = ros.create_client(ChangeState, "/preshape/change_state")
+    assert call(ros, change, ChangeState.Request(transition=Transition(label="configure"))).success
+
+    def infos(topic, end):
+        get = ros.get_publishers_info_by_topic if end == "pub" else ros.get_subscriptions_info_by_topic
+        return get(topic)
+
+    def theirs_and_mine(topic, end):
+        node_end = infos(topic, end)
+        mine = infos(topic, "sub" if end == "pub" else "pub")
+        return ([str(i.topic_type_hash) for i in node_end if i.node_name == "preshape"],
+                [str(i.topic_type_hash) for i in mine if i.node_name == "rclpy_peer"])
+    spin_until(ros, lambda: all(theirs_and_mine(t, e)[0] for t, (_, e) in topics.items()), 30,
+               "the node's endpoints in rclpy's graph")
+    for topic, (_, end) in topics.items():
+        theirs, mine = theirs_and_mine(topic, end)
+        assert mine and mine[0].startswith("RIHS01_") and mine[0] != "RIHS01_" + "0" * 64, (topic, mine)
+        assert set(theirs) == {mine[0]}, (topic, theirs, mine)
+    for s in subs:
+        ros.destroy_subscription(s)
+    for p in pubs:
+        ros.destroy_publisher(p)
+    ros.destroy_client(change)

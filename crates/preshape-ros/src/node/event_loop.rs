@@ -176,6 +176,9 @@ fn ros_node(
         options = options.declare_parameter(&n, v);
     }
     let node_name = NodeName::new(ns, name).map_err(|e| RosError::dds("node name", e))?;
+    // ros2-client makes /rosout and a /parameter_events writer of its own with the node.
+    dds::announce_type_hash("rt/rosout", "rcl_interfaces/msg/Log");
+    dds::announce_type_hash("rt/parameter_events", "rcl_interfaces/msg/ParameterEvent");
     dds::DdsNode::new(node_name, options, enclave)
 }
 

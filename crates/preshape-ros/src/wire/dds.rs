@@ -236,6 +236,7 @@ pub(crate) fn topic(
 ) -> Result<Topic, RosError> {
     let parsed = Name::parse(name).map_err(|e| RosError::topic(name, e))?;
     let dds_name = parsed.to_dds_name("rt", &node.name, "");
+    announce_type_hash(&dds_name, ty);
     node.participant
         .create_topic(
             dds_name,
@@ -244,6 +245,16 @@ pub(crate) fn topic(
             TopicKind::NoKey,
         )
         .map_err(|e| RosError::topic(name, e))
+}
+
+/// Endpoints made on DDS topic `dds_name` announce the REP 2011 hash of ROS 2 type `ty` in
+/// their USER_DATA (`typehash=RIHS01_…;`), as rmw_fastrtps and rmw_cyclonedds do: their peers
+/// then report a valid hash for each of the node's endpoints, where they reported it invalid.
+pub(crate) fn announce_type_hash(dds_name: &str, ty: &str) {
+    if let Some(hash) = crate::wire::msgs::type_hash_of(ty) {
+        let user_data = format!("typehash={hash};").into_bytes();
+        ros2_client::dds::rustdds::set_user_data(dds_name, user_data);
+    }
 }
 
 /// `qos` as DDS policies, with the resource limits of its keep-last depth at `end`.
