@@ -446,3 +446,36 @@ def test_every_topic_of_the_node_announces_rclpys_type_hash(ros, preshape):
     for p in pubs:
         ros.destroy_publisher(p)
     ros.destroy_client(change)
+
+
+def test_get_type_description_answers_as_rclpys_own_service(ros, preshape):
+    """~/get_type_description of the node against the same service of the rclpy node (rcl's,
+    from rosidl's generated descriptions), for a type both use."""
+    from type_description_interfaces.srv import GetTypeDescription
+
+    sub = ros.create_subscription(GraspPlan, "/preshape/grasp_plan", lambda _: None, RELIABLE)
+    preshape()
+    spin_until(ros, lambda: any(i.node_name == "preshape" for i in ros.get_publishers_info_by_topic(
+        "/preshape/grasp_plan")), 30, "the node's GraspPlan publisher")
+    hash_ = next(str(i.topic_type_hash) for i in ros.get_subscriptions_info_by_topic("/preshape/grasp_plan")
+                 if i.node_name == "rclpy_peer")
+    request = GetTypeDescription.Request(type_name="preshape_msgs/msg/GraspPlan", type_hash=hash_,
+                                         include_type_sources=True)
+    theirs = ros.create_client(GetTypeDescription, "/preshape/get_type_description")
+    mine = ros.create_client(GetTypeDescription, "/rclpy_peer/get_type_description")
+    a, b = call(ros, theirs, request), call(ros, mine, request)
+    assert b.successful, b.failure_reason
+    assert a.successful, a.failure_reason
+
+    def shape(d):
+        return [(t.type_name, [(f.name, f.type.type_id, f.type.capacity, f.type.string_capacity,
+                                f.type.nested_type_name) for f in t.fields])
+                for t in [d.type_description, *d.referenced_type_descriptions]]
+    assert shape(a.type_description) == shape(b.type_description)
+    assert len(shape(a.type_description)) > 10  # GraspPlan refers to many types
+    assert {s.type_name for s in a.type_sources} == {s.type_name for s in b.type_sources}
+    wrong = call(ros, theirs, GetTypeDescription.Request(type_name="x/msg/Y", type_hash="RIHS01_" + "0" * 64))
+    assert not wrong.successful and "not currently in use" in wrong.failure_reason
+    ros.destroy_client(theirs)
+    ros.destroy_client(mine)
+    ros.destroy_subscription(sub)

@@ -13,7 +13,11 @@ use crate::wire::msgs::preshape_msgs::msg::{GraspList, GraspPlan};
 use crate::wire::msgs::rosgraph_msgs::msg::Clock;
 use crate::wire::msgs::sensor_msgs::msg::{CameraInfo, Image, JointState, PointCloud2};
 use crate::wire::msgs::tf2_msgs::msg::TFMessage;
+use crate::wire::msgs::type_description_interfaces::srv::{
+    GetTypeDescriptionRequest, GetTypeDescriptionResponse,
+};
 use crate::wire::msgs::visualization_msgs::msg::MarkerArray;
+use crate::wire::type_description::describe;
 use crate::wire::{convert, dds, qos};
 use crate::RosError;
 use ros2_client::action::ActionServer;
@@ -59,6 +63,8 @@ pub(super) struct NodeServices {
     pub(super) parameter_events: Publisher<ParameterEvent>,
     /// `~/get_state`, `~/change_state`, … and `~/transition_event`, when `managed`.
     pub(super) lifecycle: Option<LifecycleServices>,
+    /// `~/get_type_description`.
+    type_descriptions: Server<GetTypeDescriptionRequest, GetTypeDescriptionResponse>,
 }
 
 impl NodeServices {
@@ -74,7 +80,41 @@ impl NodeServices {
             parameters,
             parameter_events: Self::parameter_events(node)?,
             lifecycle,
+            type_descriptions: Self::type_descriptions(node)?,
         })
+    }
+
+    /// `~/get_type_description`, as every Jazzy node serves it (rcl's services profile).
+    fn type_descriptions(
+        node: &mut dds::DdsNode,
+    ) -> Result<Server<GetTypeDescriptionRequest, GetTypeDescriptionResponse>, RosError> {
+        let fqn = node.fully_qualified_name();
+        let service = "get_type_description";
+        let name = Name::new(&fqn, service).map_err(|e| RosError::dds(service, e))?;
+        qos::limit_requests(&format!("{fqn}/{service}"), qos::SMALL_MESSAGE_BYTES);
+        let ty = ServiceTypeName::new("type_description_interfaces", "GetTypeDescription");
+        node.create_server(
+            ServiceMapping::Enhanced,
+            &name,
+            &ty,
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(|e| RosError::dds("service ~/get_type_description", e))
+    }
+
+    /// Answers the type description requests that have come in (a few per poll).
+    pub(super) fn serve_type_descriptions(&self) -> bool {
+        let mut any = false;
+        for _ in 0..8 {
+            let Ok(Some((id, req))) = self.type_descriptions.receive_request() else {
+                break;
+            };
+            any = true;
+            // A client that went away is no reason to stop serving the others.
+            let _ = self.type_descriptions.send_response(id, describe(&req));
+        }
+        any
     }
 
     /// `/parameter_events` as rclcpp publishes it (reliable, keep last 1000).

@@ -362,13 +362,15 @@ async fn unconfigured(
     }
 }
 
-/// The parameter services answered; what was set goes on `/parameter_events` and in the log.
-/// Returns whether any request was refused or applied, and the changes.
+/// The parameter services and `~/get_type_description` answered; what was set goes on
+/// `/parameter_events` and in the log. Returns whether any request came that was refused,
+/// applied or described, and the changes.
 fn serve_parameters(
     node: &dds::DdsNode,
     shell: &Shell<'_>,
     kept: &mut Kept,
 ) -> (bool, Vec<(String, ros2_client::ParameterValue)>) {
+    let described = shell.own.serve_type_descriptions();
     let (said, changed) = shell.own.parameters.serve(&mut kept.parameters);
     for why in &said {
         if let Some(more) = kept.limit.line("parameters") {
@@ -377,7 +379,7 @@ fn serve_parameters(
     }
     let parameters = &kept.parameters;
     if changed.is_empty() {
-        return (!said.is_empty(), changed);
+        return (described || !said.is_empty(), changed);
     }
     let event = ros2_client::parameters::raw::ParameterEvent {
         stamp: Time::now(),

@@ -252,6 +252,7 @@ pub(crate) fn topic(
 /// then report a valid hash for each of the node's endpoints, where they reported it invalid.
 pub(crate) fn announce_type_hash(dds_name: &str, ty: &str) {
     if let Some(hash) = crate::wire::msgs::type_hash_of(ty) {
+        crate::wire::type_description::record_in_use(&hash, ty);
         let user_data = format!("typehash={hash};").into_bytes();
         ros2_client::dds::rustdds::set_user_data(dds_name, user_data);
     }

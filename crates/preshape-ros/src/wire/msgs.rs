@@ -32,6 +32,11 @@ pub fn definition_of(type_name: &str) -> Option<&'static str> {
     with_known_type!(type_name, T => Some(<T as RosMessage>::DEFINITION), None)
 }
 
+/// REP 2011's hashable description (JSON) of a type under `msg/`, by name.
+pub fn description_of(type_name: &str) -> Option<&'static str> {
+    with_known_type!(type_name, T => Some(<T as RosMessage>::TYPE_DESCRIPTION), None)
+}
+
 /// The type hash of a type under `msg/`, by name.
 pub fn type_hash_of(type_name: &str) -> Option<String> {
     with_known_type!(type_name, T => Some(type_hash::<T>()), None)
