@@ -169,10 +169,17 @@ fn parse(
     }
 }
 
-fn rust_type(t: &FieldType) -> String {
+fn rust_type(t: &FieldType, msgs: &BTreeMap<(String, String), Msg>) -> String {
     let base = match &t.base {
         Base::Primitive(p) => rust_primitive(p).to_string(),
-        Base::Message(pkg, name) => format!("crate::wire::msgs::{pkg}::msg::{name}"),
+        Base::Message(pkg, name) => {
+            // A part of an action or a service is in its kind's module, without underscores.
+            let kind = msgs
+                .get(&(pkg.clone(), name.clone()))
+                .map_or("msg", |m| m.kind);
+            let name = name.replace('_', "");
+            format!("crate::wire::msgs::{pkg}::{kind}::{name}")
+        }
     };
     match t.array {
         Array::None => base,
@@ -278,6 +285,16 @@ fn read_package(dir: &Path, pkg: &str, files: &mut Vec<File>) {
         for (part, body) in parts.iter().zip(sections) {
             files.push((pkg.to_string(), kind, format!("{name}{part}"), body));
         }
+        if kind == "action" {
+            // What rcl_action publishes on the action's feedback topic.
+            let text = format!("unique_identifier_msgs/UUID goal_id\n{name}_Feedback feedback\n");
+            files.push((
+                pkg.to_string(),
+                kind,
+                format!("{name}_FeedbackMessage"),
+                text,
+            ));
+        }
     }
 }
 
@@ -328,7 +345,13 @@ fn write_message(out: &mut String, m: &Msg, msgs: &BTreeMap<(String, String), Ms
         if bytes && matches!(f.ty.array, Array::Unbounded | Array::Bounded(_)) {
             writeln!(out, "    #[serde(with = \"serde_bytes\")]").unwrap();
         }
-        writeln!(out, "    pub {}: {},", ident(&f.name), rust_type(&f.ty)).unwrap();
+        writeln!(
+            out,
+            "    pub {}: {},",
+            ident(&f.name),
+            rust_type(&f.ty, msgs)
+        )
+        .unwrap();
     }
     writeln!(out, "}}").unwrap();
     if has_defaults {
@@ -402,24 +425,30 @@ fn type_description(m: &Msg, msgs: &BTreeMap<(String, String), Msg>) -> String {
     deps(msgs, &(m.package.clone(), m.name.clone()), &mut refs);
     let mut refs: Vec<(String, &Msg)> = refs
         .iter()
-        .map(|(p, n)| (format!("{p}/msg/{n}"), &msgs[&(p.clone(), n.clone())]))
+        .map(|(p, n)| {
+            let r = &msgs[&(p.clone(), n.clone())];
+            (format!("{p}/{}/{n}", r.kind), r)
+        })
         .collect();
     refs.sort_by(|a, b| a.0.cmp(&b.0));
-    let refs: Vec<String> = refs.iter().map(|(name, r)| struct_json(name, r)).collect();
+    let refs: Vec<String> = refs
+        .iter()
+        .map(|(name, r)| struct_json(name, r, msgs))
+        .collect();
     let own = format!("{}/{}/{}", m.package, m.kind, m.name);
     format!(
         "{{\"type_description\": {}, \"referenced_type_descriptions\": [{}]}}",
-        struct_json(&own, m),
+        struct_json(&own, m, msgs),
         refs.join(", ")
     )
 }
 
-fn struct_json(name: &str, m: &Msg) -> String {
+fn struct_json(name: &str, m: &Msg, msgs: &BTreeMap<(String, String), Msg>) -> String {
     let mut fields: Vec<String> = m
         .fields
         .iter()
         .map(|f| {
-            let (id, capacity, strings, nested) = type_id(&f.ty);
+            let (id, capacity, strings, nested) = type_id(&f.ty, msgs);
             field_json(&f.name, id, capacity, strings, &nested)
         })
         .collect();
@@ -448,7 +477,7 @@ fn field_json(name: &str, id: usize, capacity: usize, strings: usize, nested: &s
 
 /// type_description_interfaces/FieldType's id of a field type (arrays +48, bounded sequences
 /// +96, sequences +144), its capacity, its string capacity and its nested type's name.
-fn type_id(t: &FieldType) -> (usize, usize, usize, String) {
+fn type_id(t: &FieldType, msgs: &BTreeMap<(String, String), Msg>) -> (usize, usize, usize, String) {
     let (step, capacity) = match t.array {
         Array::None => (0, 0),
         Array::Fixed(n) => (48, n),
@@ -456,7 +485,11 @@ fn type_id(t: &FieldType) -> (usize, usize, usize, String) {
         Array::Unbounded => (144, 0),
     };
     match &t.base {
-        Base::Message(p, n) => (step + 1, capacity, 0, format!("{p}/msg/{n}")),
+        Base::Message(p, n) => {
+            // A part of an action or a service is named by its kind (`pkg/action/Type_Feedback`).
+            let kind = msgs.get(&(p.clone(), n.clone())).map_or("msg", |m| m.kind);
+            (step + 1, capacity, 0, format!("{p}/{kind}/{n}"))
+        }
         Base::Primitive(s) if s == "string" && t.string_capacity > 0 => {
             (step + 21, capacity, t.string_capacity, String::new())
         }
@@ -496,12 +529,16 @@ fn dispatch(msgs: &BTreeMap<(String, String), Msg>) -> String {
          ($name:expr, $T:ident => $body:expr, $otherwise:expr) => {{\n        \
          match $name {\n",
     );
-    for m in msgs.values().filter(|m| m.kind == "msg") {
+    // Messages, and an action's feedback message, which travels on a topic of its own.
+    let on_topics = |m: &&Msg| m.kind == "msg" || m.name.ends_with("_FeedbackMessage");
+    for m in msgs.values().filter(on_topics) {
         writeln!(
             known,
-            "            \"{p}/msg/{n}\" => {{\n                type $T = crate::wire::msgs::{p}::msg::{n};\n                $body\n            }}",
+            "            \"{p}/{k}/{n}\" => {{\n                type $T = crate::wire::msgs::{p}::{k}::{r};\n                $body\n            }}",
             p = m.package,
-            n = m.name
+            k = m.kind,
+            n = m.name,
+            r = m.name.replace('_', "")
         )
         .unwrap();
     }

@@ -87,9 +87,20 @@ def spin_until(node, done, timeout=30.0, what="condition"):
     pytest.fail(f"timed out waiting for {what}")
 
 
+_SETTLED = set()
+
+
 def call(node, client, request, timeout=30.0):
-    """A service call from rclpy's own client, waited for."""
+    """A service call from rclpy's own client, waited for. `service_is_ready` says only that the
+    client has found the server's endpoints: a request sent before the server has found the
+    client's is lost, as between any two DDS nodes, so the first call of each client waits a
+    second more."""
     spin_until(node, client.service_is_ready, timeout, f"service {client.srv_name}")
+    if id(client) not in _SETTLED:
+        _SETTLED.add(id(client))
+        end = time.time() + 1.0
+        while time.time() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
     future = client.call_async(request)
     spin_until(node, future.done, timeout, f"an answer from {client.srv_name}")
     return future.result()

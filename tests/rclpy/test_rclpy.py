@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time
-from action_msgs.msg import GoalStatus
+from action_msgs.msg import GoalStatus, GoalStatusArray
 from geometry_msgs.msg import TransformStamped
 from grasping_msgs.msg import Object
 from moveit_msgs.msg import CollisionObject
@@ -417,7 +417,9 @@ def test_every_topic_of_the_node_announces_rclpys_type_hash(ros, preshape):
               "/striper/view_a/points": (PointCloud2, "sub"), "/tf_static": (TFMessage, "sub"),
               "/tf": (TFMessage, "sub")}
     topics.update({"/rosout": (Log, "pub"), "/parameter_events": (ParameterEvent, "pub"),
-                   "/preshape/transition_event": (TransitionEvent, "pub")})
+                   "/preshape/transition_event": (TransitionEvent, "pub"),
+                   "/preshape/grasp_planning/_action/feedback": (GraspPlanningAction.Impl.FeedbackMessage, "pub"),
+                   "/preshape/grasp_planning/_action/status": (GoalStatusArray, "pub")})
     # rclpy's own endpoint at the other end of each topic.
     subs = [ros.create_subscription(ty, t, lambda _: None, RELIABLE) for t, (ty, e) in topics.items() if e == "pub"]
     pubs = [ros.create_publisher(ty, t, RELIABLE) for t, (ty, e) in topics.items() if e == "sub"]

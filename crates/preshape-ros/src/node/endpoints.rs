@@ -247,6 +247,11 @@ impl Endpoints {
             let service = format!("{action}/_action/{s}");
             qos::limit_requests(&service, qos::SMALL_MESSAGE_BYTES);
         }
+        // ros2-client makes the action's topics: their hashes go on before it does.
+        let feedback = "grasping_msgs/action/GraspPlanning_FeedbackMessage";
+        dds::announce_type_hash(&format!("rt{action}/_action/feedback"), feedback);
+        let status = "action_msgs/msg/GoalStatusArray";
+        dds::announce_type_hash(&format!("rt{action}/_action/status"), status);
         let service = node
             .create_server(
                 service_mapping(params),

@@ -1,0 +1,2 @@
+# An array of goal statuses.
+GoalStatus[] status_list
