@@ -90,6 +90,13 @@ def spin_until(node, done, timeout=30.0, what="condition"):
 _SETTLED = set()
 
 
+def spin_for(node, seconds):
+    """Spins `node` for `seconds`."""
+    end = time.time() + seconds
+    while time.time() < end:
+        rclpy.spin_once(node, timeout_sec=0.02)
+
+
 def call(node, client, request, timeout=30.0):
     """A service call from rclpy's own client, waited for. `service_is_ready` says only that the
     client has found the server's endpoints: a request sent before the server has found the
@@ -98,9 +105,7 @@ def call(node, client, request, timeout=30.0):
     spin_until(node, client.service_is_ready, timeout, f"service {client.srv_name}")
     if id(client) not in _SETTLED:
         _SETTLED.add(id(client))
-        end = time.time() + 1.0
-        while time.time() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+        spin_for(node, 1.0)
     future = client.call_async(request)
     spin_until(node, future.done, timeout, f"an answer from {client.srv_name}")
     return future.result()
@@ -157,9 +162,7 @@ class BagPublisher:
         pytest.fail(f"timed out waiting for {what}")
 
     def spin(self, seconds):
-        end = time.time() + seconds
-        while time.time() < end:
-            rclpy.spin_once(self.node, timeout_sec=0.02)
+        spin_for(self.node, seconds)
 
     def destroy(self):
         for p in self.pubs.values():

@@ -31,7 +31,7 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
-from conftest import LATCHED, RELIABLE, BagPublisher, call, spin_until
+from conftest import LATCHED, RELIABLE, BagPublisher, call, spin_for, spin_until
 
 SUCCESS, INVALID_OBJECT_NAME = 1, -19
 BAG = "cuboid.mcap"
@@ -292,7 +292,7 @@ def test_set_parameters_changes_the_next_plan_and_is_announced(ros, preshape):
     spin_until(ros, lambda: any(e.node == "/preshape" and any(p.name == "planner.edge_margin" and
                abs(p.value.double_value - 0.012) < 1e-12 for p in e.changed_parameters) for e in events.items),
                10, "the set on /parameter_events")
-    spin_n(ros, 0.5)
+    spin_for(ros, 0.5)
     n = len(plans.items)
     bag.publish(skip=["/tf_static"])
     spin_until(ros, lambda: len(plans.items) > n, 30, "a plan after the set")
@@ -347,20 +347,20 @@ def test_the_managed_node_walks_rcl_lifecycles_graph_and_plans_only_while_active
     bag.publish()
     bag.spin(3.5)  # past Fast DDS's heartbeat: /tf_static is in (publish_until)
     bag.publish(skip=["/tf_static"])
-    spin_n(ros, 2.0)
+    spin_for(ros, 2.0)
     assert not plans.items, "planned while inactive"
     assert change("activate") and state().label == "active"
     bag.publish_until(lambda: plans.items, "a plan once active")
     assert change("deactivate") and state().label == "inactive"
-    spin_n(ros, 1.0)
+    spin_for(ros, 1.0)
     n = len(plans.items)
     bag.publish(skip=["/tf_static"])
-    spin_n(ros, 2.0)
+    spin_for(ros, 2.0)
     assert len(plans.items) == n, "planned after deactivate"
     assert change("cleanup") and state().label == "unconfigured"
     n = len(plans.items)
     bag.publish(skip=["/tf_static"])
-    spin_n(ros, 2.0)
+    spin_for(ros, 2.0)
     assert len(plans.items) == n, "planned after cleanup"
     # Configured again, the endpoints are made anew and plan once active; shutdown from active.
     assert change("configure") and change("activate")
@@ -379,12 +379,6 @@ def test_the_managed_node_walks_rcl_lifecycles_graph_and_plans_only_while_active
                       (3, "inactive", "activating"), (30, "activating", "active"),
                       (7, "active", "shuttingdown"), (50, "shuttingdown", "finalized")], walked
     bag.destroy()
-
-
-def spin_n(ros, seconds):
-    end = time.time() + seconds
-    while time.time() < end:
-        rclpy.spin_once(ros, timeout_sec=0.05)
 
 
 def test_sim_time_from_an_rclpy_clock_plans_recorded_stamps(ros, preshape):

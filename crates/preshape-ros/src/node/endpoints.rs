@@ -106,7 +106,7 @@ impl NodeServices {
     /// Answers the type description requests that have come in (a few per poll).
     pub(super) fn serve_type_descriptions(&self) -> bool {
         let mut any = false;
-        for _ in 0..8 {
+        for _ in 0..parameter_services::PER_POLL {
             let Ok(Some((id, req))) = self.type_descriptions.receive_request() else {
                 break;
             };

@@ -17,8 +17,7 @@ use ros2_client::{Name, Publisher, RmwRequestId, Server, ServiceMapping, Service
 
 type Transitions = Server<GetAvailableTransitionsRequest, GetAvailableTransitionsResponse>;
 
-/// Requests read per service and poll.
-const PER_POLL: usize = 8;
+use crate::node::parameter_services::PER_POLL;
 
 pub(super) struct LifecycleServices {
     get_state: Server<GetStateRequest, GetStateResponse>,

@@ -27,7 +27,7 @@ use std::collections::BTreeMap;
 pub const MAX_NAMES: usize = 1024;
 
 /// Requests read per service and poll.
-const PER_POLL: usize = 8;
+pub(super) const PER_POLL: usize = 8;
 
 /// The node's parameters as its services answer for them.
 pub struct Parameters {
