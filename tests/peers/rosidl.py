@@ -2,7 +2,7 @@
 for preshape_msgs, msg/standard/<pkg> for the standard ones): one IdlStruct dataclass per
 message, named as ROS 2 names its DDS types (pkg::msg::dds_::Type_, pkg::srv::dds_::Type_Request_,
 pkg::action::dds_::Type_Goal_...). An action's wrapper types (SendGoal, GetResult,
-FeedbackMessage) and action_msgs' are written out here from the ROS 2 action design."""
+FeedbackMessage) are written out here from the ROS 2 action design."""
 
 import pathlib
 import re
@@ -24,26 +24,6 @@ DEFAULTS = {bool: False, str: ""}
 
 PARTS = {".msg": ("msg", [""]), ".srv": ("srv", ["_Request", "_Response"]),
          ".action": ("action", ["_Goal", "_Result", "_Feedback"])}
-# The action machinery's own types (action_msgs, unique_identifier_msgs), as ROS 2 defines them.
-BUILTIN = {
-    ("unique_identifier_msgs", "UUID"): ("msg", "uint8[16] uuid"),
-    ("action_msgs", "GoalInfo"): ("msg", "unique_identifier_msgs/UUID goal_id\nbuiltin_interfaces/Time stamp"),
-    ("action_msgs", "GoalStatus"): ("msg", "action_msgs/GoalInfo goal_info\nint8 status"),
-    ("action_msgs", "GoalStatusArray"): ("msg", "action_msgs/GoalStatus[] status_list"),
-    ("action_msgs", "CancelGoal_Request"): ("srv", "action_msgs/GoalInfo goal_info"),
-    ("action_msgs", "CancelGoal_Response"): ("srv", "int8 return_code\naction_msgs/GoalInfo[] goals_canceling"),
-    # The parameter services every ROS 2 node serves (rcl_interfaces, Jazzy).
-    ("rcl_interfaces", "ParameterValue"): ("msg", "uint8 type\nbool bool_value\nint64 integer_value\n"
-                                           "float64 double_value\nstring string_value\nbyte[] byte_array_value\n"
-                                           "bool[] bool_array_value\nint64[] integer_array_value\n"
-                                           "float64[] double_array_value\nstring[] string_array_value"),
-    ("rcl_interfaces", "Parameter"): ("msg", "string name\nrcl_interfaces/ParameterValue value"),
-    ("rcl_interfaces", "SetParametersResult"): ("msg", "bool successful\nstring reason"),
-    ("rcl_interfaces", "SetParameters_Request"): ("srv", "rcl_interfaces/Parameter[] parameters"),
-    ("rcl_interfaces", "SetParameters_Response"): ("srv", "rcl_interfaces/SetParametersResult[] results"),
-    ("rcl_interfaces", "GetParameters_Request"): ("srv", "string[] names"),
-    ("rcl_interfaces", "GetParameters_Response"): ("srv", "rcl_interfaces/ParameterValue[] values"),
-}
 
 
 def _files():
@@ -67,8 +47,6 @@ def _files():
                     yield d.name, "action", f.stem + "_GetResult_Request", "unique_identifier_msgs/UUID goal_id"
                     yield d.name, "action", f.stem + "_GetResult_Response", f"int8 status\n{n}_Result result"
                     yield d.name, "action", f.stem + "_FeedbackMessage", f"unique_identifier_msgs/UUID goal_id\n{n}_Feedback feedback"
-    for (pkg, name), (kind, text) in BUILTIN.items():
-        yield pkg, kind, name, text
 
 
 def _fields(pkg, text):

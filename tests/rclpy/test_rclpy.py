@@ -444,6 +444,53 @@ def test_every_topic_of_the_node_announces_rclpys_type_hash(ros, preshape):
     ros.destroy_client(change)
 
 
+def test_every_service_of_the_node_announces_rclpys_type_hashes(ros, preshape):
+    """REP 2011 for services: the request topic of each of the node's services (its reader)
+    carries the hash of the service's request type and the reply topic (its writer) that of the
+    response type, as the writer and reader of rclpy's own client of that service do."""
+    from action_msgs.srv import CancelGoal
+    from rcl_interfaces.srv import (DescribeParameters, GetParameters, GetParameterTypes,
+                                    ListParameters, SetParametersAtomically)
+    from type_description_interfaces.srv import GetTypeDescription
+
+    impl = GraspPlanningAction.Impl
+    services = {"plan_grasps": GraspPlanning, "get_type_description": GetTypeDescription,
+                "grasp_planning/_action/send_goal": impl.SendGoalService,
+                "grasp_planning/_action/get_result": impl.GetResultService,
+                "grasp_planning/_action/cancel_goal": CancelGoal,
+                "get_parameters": GetParameters, "get_parameter_types": GetParameterTypes,
+                "describe_parameters": DescribeParameters, "list_parameters": ListParameters,
+                "set_parameters": SetParameters, "set_parameters_atomically": SetParametersAtomically,
+                "get_state": GetState, "change_state": ChangeState,
+                "get_available_states": GetAvailableStates,
+                "get_available_transitions": GetAvailableTransitions,
+                "get_transition_graph": GetAvailableTransitions}
+    clients = [ros.create_client(ty, f"/preshape/{s}") for s, ty in services.items()]
+    preshape("-p", "managed:=true")
+    change = ros.create_client(ChangeState, "/preshape/change_state")
+    assert call(ros, change, ChangeState.Request(transition=Transition(label="configure"))).success
+
+    def hashes(topic, node_end):
+        """The node's hashes on DDS topic `topic` (at its `node_end`) and rclpy's own."""
+        pubs = ros.get_publishers_info_by_topic(topic, no_mangle=True)
+        subs = ros.get_subscriptions_info_by_topic(topic, no_mangle=True)
+        theirs, mine = (subs, pubs) if node_end == "reader" else (pubs, subs)
+        return ({str(i.topic_type_hash) for i in theirs if i.node_name == "preshape"},
+                {str(i.topic_type_hash) for i in mine if i.node_name == "rclpy_peer"})
+    topics = [(f"rq/preshape/{s}Request", "reader") for s in services]
+    topics += [(f"rr/preshape/{s}Reply", "writer") for s in services]
+    spin_until(ros, lambda: all(all(hashes(t, e)) for t, e in topics), 30,
+               "the node's service endpoints and rclpy's clients in the graph")
+    for topic, end in topics:
+        theirs, mine = hashes(topic, end)
+        assert len(mine) == 1 and next(iter(mine)) != "RIHS01_" + "0" * 64, (topic, mine)
+        assert theirs == mine, (topic, theirs, mine)
+    # Request and response are different types with different hashes.
+    assert hashes("rq/preshape/get_stateRequest", "reader") != hashes("rr/preshape/get_stateReply", "writer")
+    for c in [*clients, change]:
+        ros.destroy_client(c)
+
+
 def test_get_type_description_answers_as_rclpys_own_service(ros, preshape):
     """~/get_type_description of the node against the same service of the rclpy node (rcl's,
     from rosidl's generated descriptions), for a type both use."""

@@ -92,6 +92,8 @@ impl NodeServices {
         let service = "get_type_description";
         let name = Name::new(&fqn, service).map_err(|e| RosError::dds(service, e))?;
         qos::limit_requests(&format!("{fqn}/{service}"), qos::SMALL_MESSAGE_BYTES);
+        let srv = "type_description_interfaces/srv/GetTypeDescription";
+        dds::announce_service_hashes(&format!("{fqn}/{service}"), srv);
         let ty = ServiceTypeName::new("type_description_interfaces", "GetTypeDescription");
         node.create_server(
             ServiceMapping::Enhanced,
@@ -125,6 +127,41 @@ impl NodeServices {
         node.create_publisher::<ParameterEvent>(&t, None)
             .map_err(|e| RosError::topic(name, e))
     }
+}
+
+/// What the planning service's and action's topics need before ros2-client makes them: byte
+/// limits on their requests (larger ones than any the node would plan on are dropped unread)
+/// and their type hashes. The action's services and topics are under its resolved name.
+fn prepare_planning_topics(params: &NodeParams, service: &str, action: &str) {
+    let bytes = qos::planning_request_bytes(params.max_points);
+    qos::limit_requests(service, bytes);
+    dds::announce_service_hashes(service, "moveit_msgs/srv/GraspPlanning");
+    let services = [
+        (
+            "send_goal",
+            bytes,
+            "grasping_msgs/action/GraspPlanning_SendGoal",
+        ),
+        (
+            "get_result",
+            qos::SMALL_MESSAGE_BYTES,
+            "grasping_msgs/action/GraspPlanning_GetResult",
+        ),
+        (
+            "cancel_goal",
+            qos::SMALL_MESSAGE_BYTES,
+            "action_msgs/srv/CancelGoal",
+        ),
+    ];
+    for (s, bytes, ty) in services {
+        let service = format!("{action}/_action/{s}");
+        qos::limit_requests(&service, bytes);
+        dds::announce_service_hashes(&service, ty);
+    }
+    let feedback = "grasping_msgs/action/GraspPlanning_FeedbackMessage";
+    dds::announce_type_hash(&format!("rt{action}/_action/feedback"), feedback);
+    let status = "action_msgs/msg/GoalStatusArray";
+    dds::announce_type_hash(&format!("rt{action}/_action/status"), status);
 }
 
 /// The RPC-over-DDS mapping the service and the action speak (`service_mapping`).
@@ -237,21 +274,11 @@ impl Endpoints {
             let full = resolve(t);
             Name::parse(&full).map_err(|e| RosError::topic(&full, e))
         };
-        // Requests larger than any the node would plan on are dropped unread.
-        let bytes = qos::planning_request_bytes(params.max_points);
-        qos::limit_requests(&resolve("~/plan_grasps"), bytes);
-        // The action's services are under its resolved name, as ros2-client names them.
-        let action = resolve("~/grasp_planning");
-        qos::limit_requests(&format!("{action}/_action/send_goal"), bytes);
-        for s in ["cancel_goal", "get_result"] {
-            let service = format!("{action}/_action/{s}");
-            qos::limit_requests(&service, qos::SMALL_MESSAGE_BYTES);
-        }
-        // ros2-client makes the action's topics: their hashes go on before it does.
-        let feedback = "grasping_msgs/action/GraspPlanning_FeedbackMessage";
-        dds::announce_type_hash(&format!("rt{action}/_action/feedback"), feedback);
-        let status = "action_msgs/msg/GoalStatusArray";
-        dds::announce_type_hash(&format!("rt{action}/_action/status"), status);
+        prepare_planning_topics(
+            params,
+            &resolve("~/plan_grasps"),
+            &resolve("~/grasp_planning"),
+        );
         let service = node
             .create_server(
                 service_mapping(params),

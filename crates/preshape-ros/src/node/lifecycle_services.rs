@@ -53,6 +53,8 @@ impl LifecycleServices {
             ($name:literal, $ty:literal) => {{
                 let name = Name::new(&fqn, $name).map_err(|e| RosError::dds($name, e))?;
                 qos::limit_requests(&format!("{fqn}/{}", $name), qos::SMALL_MESSAGE_BYTES);
+                let srv = concat!("lifecycle_msgs/srv/", $ty);
+                dds::announce_service_hashes(&format!("{fqn}/{}", $name), srv);
                 node.create_server(
                     mapping,
                     &name,

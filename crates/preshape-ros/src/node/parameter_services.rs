@@ -326,6 +326,10 @@ impl Services {
                     &format!("{fqn}/{}", $name),
                     crate::wire::qos::PARAMETER_REQUEST_BYTES,
                 );
+                crate::wire::dds::announce_service_hashes(
+                    &format!("{fqn}/{}", $name),
+                    concat!("rcl_interfaces/srv/", $ty),
+                );
                 node.create_server(
                     mapping,
                     &name,

@@ -70,8 +70,11 @@ where
         .rsplit_once('/')
         .map(|(a, b)| (if a.is_empty() { "/" } else { a }, b))
         .unwrap_or(("/", target));
-    let name = Name::new(&format!("{}/{base}", ns.trim_end_matches('/')), service)
+    let node_fqn = format!("{}/{base}", ns.trim_end_matches('/'));
+    let name = Name::new(&node_fqn, service)
         .map_err(|e| RosError::dds(format!("service name {service} of {target}"), e))?;
+    let srv = format!("rcl_interfaces/srv/{ty}");
+    dds::announce_service_hashes(&format!("{node_fqn}/{service}"), &srv);
     let qos = qos::reliable(10);
     node.create_client::<Q, P>(
         ServiceMapping::Enhanced,

@@ -258,6 +258,14 @@ pub(crate) fn announce_type_hash(dds_name: &str, ty: &str) {
     }
 }
 
+/// A server of ROS 2 service type `srv` (`pkg/srv/Type`, or an action's
+/// `pkg/action/Type_SendGoal`) at fully qualified `service` announces the hash of the request
+/// type on its request topic and of the response type on its reply topic, as rmw does.
+pub(crate) fn announce_service_hashes(service: &str, srv: &str) {
+    announce_type_hash(&format!("rq{service}Request"), &format!("{srv}_Request"));
+    announce_type_hash(&format!("rr{service}Reply"), &format!("{srv}_Response"));
+}
+
 /// `qos` as DDS policies, with the resource limits of its keep-last depth at `end`.
 pub(crate) fn bounded(qos: &QosProfile, end: End) -> QosPolicies {
     let base = QosPolicies::from(qos);

@@ -29,17 +29,17 @@ include!(concat!(env!("OUT_DIR"), "/known_types.rs"));
 
 /// The `.msg` definition (with its dependencies) of a type under `msg/`, by name.
 pub fn definition_of(type_name: &str) -> Option<&'static str> {
-    with_known_type!(type_name, T => Some(<T as RosMessage>::DEFINITION), None)
+    with_any_type!(type_name, T => Some(<T as RosMessage>::DEFINITION), None)
 }
 
 /// REP 2011's hashable description (JSON) of a type under `msg/`, by name.
 pub fn description_of(type_name: &str) -> Option<&'static str> {
-    with_known_type!(type_name, T => Some(<T as RosMessage>::TYPE_DESCRIPTION), None)
+    with_any_type!(type_name, T => Some(<T as RosMessage>::TYPE_DESCRIPTION), None)
 }
 
 /// The type hash of a type under `msg/`, by name.
 pub fn type_hash_of(type_name: &str) -> Option<String> {
-    with_known_type!(type_name, T => Some(type_hash::<T>()), None)
+    with_any_type!(type_name, T => Some(type_hash::<T>()), None)
 }
 
 // The generated types are documented where they are defined: their `.msg` files under `msg/`,
@@ -201,6 +201,31 @@ mod tests {
             (
                 "sensor_msgs/msg/JointState",
                 "a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e",
+            ),
+            // The parts of services and actions, as rosidl names and hashes them.
+            (
+                "moveit_msgs/srv/GraspPlanning_Request",
+                "3c0c610c8d2369bc95caf7fd4a2dc4f43dbc83c39f1e5dfc0b0885de56f58885",
+            ),
+            (
+                "rcl_interfaces/srv/SetParameters_Response",
+                "7a0e8140a0b8d98308fa81a5403a766e610af29a239caf54b7553227906fc266",
+            ),
+            (
+                "lifecycle_msgs/srv/GetState_Request",
+                "77a9c844e7975f15bc2221e8bbebafc4d118afb78c7f7071eef91f83f940f2f6",
+            ),
+            (
+                "action_msgs/srv/CancelGoal_Response",
+                "35e682cf3f510e83c70a82a4aac888496dedee56773bf9d8e5e0aa81f9e1c960",
+            ),
+            (
+                "grasping_msgs/action/GraspPlanning_SendGoal_Request",
+                "6aaaee54e82ee5be81a5ff875a4da6b6d57dac89364bb6d5b25fec94857856cc",
+            ),
+            (
+                "grasping_msgs/action/GraspPlanning_GetResult_Response",
+                "db92b94eec7c0958c6bba66df0c84f8642fdcf55c0f9c21f0f9799e600d876fb",
             ),
         ] {
             assert_eq!(type_hash_of(name), Some(format!("RIHS01_{want}")), "{name}");
