@@ -24,3 +24,4 @@ mod rosbag2;
 mod segmentation;
 mod striper;
 mod validity;
+mod wrench;

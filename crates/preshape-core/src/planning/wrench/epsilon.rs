@@ -1,0 +1,93 @@
+//! Ferrari & Canny's ε (1992): the radius of the largest ball about the origin inside the grasp
+//! wrench space, the set of net wrenches the contacts can apply with bounded forces. ε > 0 is 3-D
+//! force closure (any disturbing wrench, out of the aperture plane too, can be resisted); its
+//! size says how much wrench the weakest direction takes for a unit of contact force.
+//!
+//! Each contact pushes along its inward normal with Coulomb friction μ: its cone is linearised by
+//! `cone_edges` forces of unit normal component, `d + μ (cos φ t₁ + sin φ t₂)`. The pyramid lies
+//! inside the circular cone and contains the cone of friction μ·cos(π/edges), so the ε here lies
+//! between the true ε at those two coefficients (8 edges: μ·0.924). Torques are taken about the
+//! object's centre and divided by its radius ([`WrenchFrame`]), so a force and a torque of one
+//! unit weigh the same and ε has no unit.
+//!
+//! This is the L1 ε (the sum of the contacts' normal forces at most 1): the hull of every
+//! contact's edge wrenches. The L∞ one (each normal force at most 1) is the hull of their
+//! Minkowski sum, 729 points for three 8-edge cones whose flat faces this hull would
+//! triangulate into tens of thousands of facets; it is not computed.
+
+use super::hull::{origin_depth, W};
+pub use crate::config::MAX_CONE_EDGES;
+use crate::geometry::{P3, V3};
+
+/// A contact: where, and the surface's outward unit normal there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WrenchContact {
+    /// On the object's surface, m.
+    pub point: P3,
+    /// Outward unit normal of the surface; the digit pushes along its reverse.
+    pub normal: V3,
+}
+
+/// Where torques are taken and how they are scaled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WrenchFrame {
+    /// The object's centre, m.
+    pub origin: P3,
+    /// The object's radius about it, m: a torque is divided by it.
+    pub radius: f64,
+}
+
+/// Each contact's edge wrenches (force, torque / radius).
+pub fn edge_wrenches(
+    contacts: &[WrenchContact],
+    frame: &WrenchFrame,
+    friction: f64,
+    edges: usize,
+) -> Vec<Vec<W>> {
+    contacts
+        .iter()
+        .map(|c| {
+            let push = -c.normal.normalize();
+            let (t1, t2) = tangents(&push);
+            let arm = (c.point - frame.origin) / frame.radius;
+            (0..edges)
+                .map(|j| {
+                    let phi = std::f64::consts::TAU * j as f64 / edges as f64;
+                    let f = push + friction * (phi.cos() * t1 + phi.sin() * t2);
+                    let t = arm.cross(&f);
+                    [f.x, f.y, f.z, t.x, t.y, t.z]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// ε (L1) of `contacts` with friction coefficient `friction` and `edges` cone edges each (3 to
+/// [`MAX_CONE_EDGES`]); 0 without 3-D force closure.
+pub fn epsilon_l1(
+    contacts: &[WrenchContact],
+    frame: &WrenchFrame,
+    friction: f64,
+    edges: usize,
+) -> f64 {
+    wrenches(contacts, frame, friction, edges).map_or(0.0, |w| origin_depth(&w.concat()))
+}
+
+/// The edge wrenches, or `None` for a frame, friction or cone nothing can be computed in.
+fn wrenches(
+    contacts: &[WrenchContact],
+    frame: &WrenchFrame,
+    friction: f64,
+    edges: usize,
+) -> Option<Vec<Vec<W>>> {
+    let ok = frame.radius.is_finite() && frame.radius > 0.0 && friction.is_finite();
+    (ok && (3..=MAX_CONE_EDGES).contains(&edges) && !contacts.is_empty() && contacts.len() <= 4)
+        .then(|| edge_wrenches(contacts, frame, friction.max(0.0), edges))
+}
+
+/// Two unit vectors completing `n` to an orthonormal basis.
+fn tangents(n: &V3) -> (V3, V3) {
+    let helper = if n.x.abs() < 0.9 { V3::x() } else { V3::y() };
+    let t1 = n.cross(&helper).normalize();
+    (t1, n.cross(&t1))
+}

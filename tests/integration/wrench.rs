@@ -1,0 +1,351 @@
+//! Ferrari–Canny ε against geometry worked out by hand (two contacts never close in 3-D; a slab
+//! whose sides slope more than the friction cone has no closure, and one at a larger μ has) and
+//! against independent computations in the test: every supporting hyperplane of the wrench set
+//! by brute force over all its six-point subsets, and its support function in many directions.
+
+use nalgebra::DMatrix;
+use preshape_core::geometry::{P3, V3};
+use preshape_core::planning::wrench::{edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame};
+use rand::{Rng, SeedableRng};
+
+type W = [f64; 6];
+
+fn contact(p: [f64; 3], n: [f64; 3]) -> WrenchContact {
+    WrenchContact {
+        point: P3::new(p[0], p[1], p[2]),
+        normal: V3::new(n[0], n[1], n[2]).normalize(),
+    }
+}
+
+fn frame(radius: f64) -> WrenchFrame {
+    WrenchFrame {
+        origin: P3::origin(),
+        radius,
+    }
+}
+
+/// A thumb on one side of a 60 × 40 × 80 mm box and two fingers opposite, 15 mm either side.
+fn box_grasp() -> Vec<WrenchContact> {
+    vec![
+        contact([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        contact([0.03, 0.015, 0.0], [1.0, 0.0, 0.0]),
+        contact([0.03, -0.015, 0.0], [1.0, 0.0, 0.0]),
+    ]
+}
+
+/// The least distance from the origin to a hyperplane through six of `pts` with all of them on
+/// one side, or 0 when the origin is not strictly inside: every subset tried, each plane from
+/// an SVD (not the planner's cofactors).
+fn brute_force_depth(pts: &[W]) -> f64 {
+    let n = pts.len();
+    let mut best = f64::INFINITY;
+    let mut idx = [0, 1, 2, 3, 4, 5];
+    loop {
+        if let Some((normal, offset)) = plane_through(pts, &idx) {
+            let side: Vec<f64> = pts.iter().map(|p| dot(&normal, p) - offset).collect();
+            let tol = 1e-12;
+            let above = side.iter().all(|s| *s <= tol);
+            let below = side.iter().all(|s| *s >= -tol);
+            if above || below {
+                // The origin's signed depth on the points' side.
+                let depth = if above { offset } else { -offset };
+                best = best.min(depth);
+            }
+        }
+        if !next_subset(&mut idx, n) {
+            break;
+        }
+    }
+    if best.is_finite() {
+        best.max(0.0)
+    } else {
+        0.0
+    }
+}
+
+fn plane_through(pts: &[W], idx: &[usize; 6]) -> Option<(W, f64)> {
+    let o = pts[idx[0]];
+    let m = DMatrix::from_fn(5, 6, |r, c| pts[idx[r + 1]][c] - o[c]);
+    // The normal spans the null space of the five differences: the eigenvector of mᵀm with
+    // eigenvalue 0, unique when the next one is not 0 too.
+    let eig = (m.transpose() * &m).symmetric_eigen();
+    let mut order: Vec<usize> = (0..6).collect();
+    order.sort_by(|a, b| eig.eigenvalues[*a].total_cmp(&eig.eigenvalues[*b]));
+    if eig.eigenvalues[order[1]] < 1e-12 {
+        return None;
+    }
+    let v = eig.eigenvectors.column(order[0]);
+    let n: W = std::array::from_fn(|k| v[k] / v.norm());
+    Some((n, dot(&n, &o)))
+}
+
+fn next_subset(idx: &mut [usize; 6], n: usize) -> bool {
+    let k = idx.len();
+    let mut i = k;
+    while i > 0 {
+        i -= 1;
+        if idx[i] < n - k + i {
+            idx[i] += 1;
+            for j in i + 1..k {
+                idx[j] = idx[j - 1] + 1;
+            }
+            return true;
+        }
+    }
+    false
+}
+
+fn dot(a: &W, b: &W) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The support function of the wrench set in direction `u`: its farthest edge wrench.
+fn l1_support(per_contact: &[Vec<W>], u: &W) -> f64 {
+    per_contact
+        .iter()
+        .flatten()
+        .map(|w| dot(u, w))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn random_unit(rng: &mut rand::rngs::StdRng) -> W {
+    loop {
+        let v: W = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        let n = dot(&v, &v).sqrt();
+        if n > 0.1 && n <= 1.0 {
+            return v.map(|x| x / n);
+        }
+    }
+}
+
+/// The least support over many directions, each refined by a local search: an upper bound on
+/// ε (the ball's radius is at most the support in any direction).
+fn least_support(support: impl Fn(&W) -> f64, seed: u64) -> f64 {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut starts: Vec<(f64, W)> = (0..20_000)
+        .map(|_| {
+            let u = random_unit(&mut rng);
+            (support(&u), u)
+        })
+        .collect();
+    starts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = starts[0].0;
+    for (mut h, mut u) in starts.into_iter().take(20) {
+        let mut step = 0.2;
+        while step > 1e-7 {
+            let mut moved = false;
+            for _ in 0..40 {
+                let d = random_unit(&mut rng);
+                let mut v: W = std::array::from_fn(|k| u[k] + step * d[k]);
+                let n = dot(&v, &v).sqrt();
+                v.iter_mut().for_each(|x| *x /= n);
+                let hv = support(&v);
+                if hv < h {
+                    (h, u, moved) = (hv, v, true);
+                }
+            }
+            if !moved {
+                step *= 0.5;
+            }
+        }
+        best = best.min(h);
+    }
+    best
+}
+
+#[test]
+fn two_contacts_never_close_in_three_dimensions() {
+    // Point contacts with friction cannot resist a torque about the line through them.
+    let pair = [
+        contact([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        contact([0.03, 0.0, 0.0], [1.0, 0.0, 0.0]),
+    ];
+    for mu in [0.3, 1.0, 3.0] {
+        assert_eq!(epsilon_l1(&pair, &frame(0.05), mu, 8), 0.0, "μ {mu}");
+    }
+}
+
+#[test]
+fn a_slab_whose_sides_slope_past_the_friction_cone_has_no_closure() {
+    // The slab: sides whose outward normals rise 29° above horizontal. Squeezing pushes
+    // the object down, and friction can hold it up only if μ > tan 29° = 0.554. The 8-edge
+    // pyramid lies inside the μ cone and holds the μ·cos 22.5° one.
+    let rise = 29f64.to_radians();
+    let (c, s) = (rise.cos(), rise.sin());
+    let slab = [
+        contact([-0.04, 0.0, 0.012], [-c, 0.0, s]),
+        contact([0.04, 0.02, 0.012], [c, 0.0, s]),
+        contact([0.04, -0.02, 0.012], [c, 0.0, s]),
+    ];
+    assert_eq!(epsilon_l1(&slab, &frame(0.07), 0.5, 8), 0.0);
+    // 0.65 · cos 22.5° = 0.60 > 0.554: closure.
+    assert!(epsilon_l1(&slab, &frame(0.07), 0.65, 8) > 1e-4);
+    // The same sides upright close at μ 0.5.
+    let upright = [
+        contact([-0.04, 0.0, 0.012], [-1.0, 0.0, 0.0]),
+        contact([0.04, 0.02, 0.012], [1.0, 0.0, 0.0]),
+        contact([0.04, -0.02, 0.012], [1.0, 0.0, 0.0]),
+    ];
+    assert!(epsilon_l1(&upright, &frame(0.07), 0.5, 8) > 1e-3);
+}
+
+#[test]
+fn epsilon_equals_the_brute_force_hull() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let mut cases = vec![(box_grasp(), 0.5, 0.05)];
+    // Both fingers at one point (a two-feature set's fingers can nearly meet) and a thumb
+    // between two fingers at different heights.
+    cases.push((
+        vec![
+            contact([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+            contact([0.03, 0.0, 0.01], [1.0, 0.0, 0.0]),
+            contact([0.03, 0.0, 0.01], [1.0, 0.0, 0.0]),
+        ],
+        0.5,
+        0.05,
+    ));
+    cases.push((
+        vec![
+            contact([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+            contact([0.03, 0.01, 0.02], [1.0, 0.0, 0.0]),
+            contact([0.03, -0.01, -0.02], [1.0, 0.0, 0.0]),
+        ],
+        0.8,
+        0.05,
+    ));
+    // Three contacts on a sphere of radius 40 mm at random, normals outward.
+    for _ in 0..4 {
+        let pts: Vec<WrenchContact> = (0..3)
+            .map(|_| {
+                let v = V3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-0.4..0.4),
+                )
+                .normalize();
+                contact([0.04 * v.x, 0.04 * v.y, 0.04 * v.z], [v.x, v.y, v.z])
+            })
+            .collect();
+        cases.push((pts, rng.random_range(0.3..0.9), 0.04));
+    }
+    let mut closed = 0;
+    for (i, (contacts, mu, radius)) in cases.iter().enumerate() {
+        for edges in [4, 6, 8] {
+            let e = epsilon_l1(contacts, &frame(*radius), *mu, edges);
+            let all = edge_wrenches(contacts, &frame(*radius), *mu, edges).concat();
+            let truth = brute_force_depth(&all);
+            assert!(
+                (e - truth).abs() < 1e-6,
+                "case {i}, {edges} edges: ε {e} against {truth} (μ {mu})"
+            );
+            closed += usize::from(truth > 0.0);
+        }
+    }
+    assert!(
+        closed >= 9,
+        "the cases should include closed grasps: {closed}"
+    );
+}
+
+#[test]
+fn the_epsilon_ball_fits_the_wrench_set_and_touches_its_boundary() {
+    let contacts = box_grasp();
+    let f = frame(0.05);
+    let e = epsilon_l1(&contacts, &f, 0.5, 8);
+    let per = edge_wrenches(&contacts, &f, 0.5, 8);
+    assert!(e > 0.0);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+    for _ in 0..20_000 {
+        let u = random_unit(&mut rng);
+        assert!(l1_support(&per, &u) >= e - 1e-9);
+    }
+    let least = least_support(|u| l1_support(&per, u), 1);
+    assert!(least <= e * 1.01, "least support {least} against ε {e}");
+}
+
+#[test]
+fn more_friction_never_lowers_epsilon_and_the_cone_bound_holds() {
+    let contacts = box_grasp();
+    let f = frame(0.05);
+    let mut last = 0.0;
+    for mu in [0.2, 0.4, 0.6, 0.8] {
+        let e = epsilon_l1(&contacts, &f, mu, 8);
+        assert!(e >= last - 1e-12, "μ {mu}: {e} < {last}");
+        last = e;
+    }
+    // A pyramid of the smaller coefficient the 8-edge one is guaranteed to hold gives less.
+    let eight = epsilon_l1(&contacts, &f, 0.5, 8);
+    let inner = epsilon_l1(&contacts, &f, 0.5 * (std::f64::consts::PI / 8.0).cos(), 8);
+    assert!(inner < eight, "{inner} {eight}");
+    // Out-of-range cones and frames give nothing rather than a wrong figure.
+    assert_eq!(epsilon_l1(&contacts, &f, 0.5, 9), 0.0);
+    assert_eq!(epsilon_l1(&contacts, &frame(0.0), 0.5, 8), 0.0);
+    assert_eq!(epsilon_l1(&contacts, &f, f64::NAN, 8), 0.0);
+}
+
+#[test]
+fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
+    // On the triangular prism's faces, 60° apart (inward normals 120° apart), a thumb on one
+    // face and both fingers on another need μ ≥ tan 30° = 0.577 even in the aperture plane, so
+    // no closure at 0.5, whose pyramid lies inside the 0.5 cone. Every grasp's ε, at 0.5 and at
+    // 1.0, is the brute-force hull's on its contacts.
+    use preshape_core::planning::planner::{plan, PlannedGrasp};
+    use preshape_core::planning::wrench::object_frame;
+    use preshape_core::HandModel;
+    let mut patches = preshape_sim::Solid::triangular_prism(0.060, 0.050)
+        .patches(1)
+        .unwrap();
+    patches.push(preshape_sim::table_patch(100, 0.3));
+    let mut params = preshape_core::PlannerParams::default();
+    let mut at = |mu: f64| {
+        params.wrench_friction = mu;
+        plan(&patches, &HandModel::default(), &params).unwrap()
+    };
+    let (low, high) = (at(0.5), at(1.0));
+    let two_feature = |g: &&PlannedGrasp| g.set.fingers.len() == 1;
+    let pairs: Vec<_> = low.grasps.iter().filter(two_feature).collect();
+    assert!(!pairs.is_empty(), "the prism has two-feature grasps");
+    for g in &pairs {
+        assert!(
+            (g.min_friction_coefficient - 30f64.to_radians().tan()).abs() < 0.01,
+            "{}",
+            g.id
+        );
+        assert_eq!(g.epsilon, 0.0, "{} closes at μ 0.5", g.id);
+    }
+    let mut closed = 0;
+    for (plan, mu) in [(&low, 0.5), (&high, 1.0)] {
+        for g in &plan.grasps {
+            let cs: Vec<WrenchContact> = g
+                .contacts
+                .iter()
+                .map(|c| WrenchContact {
+                    point: c.point,
+                    normal: c.normal,
+                })
+                .collect();
+            let points: Vec<P3> = plan
+                .grasps
+                .iter()
+                .flat_map(|g| g.contacts.iter().map(|c| c.point))
+                .collect();
+            let frame = object_frame(&patches, &points).unwrap();
+            let truth = brute_force_depth(&edge_wrenches(&cs, &frame, mu, 8).concat());
+            assert!(
+                (g.epsilon - truth).abs() < 1e-6,
+                "{} at μ {mu}: {} against {truth}",
+                g.id,
+                g.epsilon
+            );
+            closed += usize::from(truth > 0.0);
+        }
+    }
+    // Thumb and fingers on three faces need no friction in the plane: they close at 0.5.
+    let threes: Vec<_> = low
+        .grasps
+        .iter()
+        .filter(|g| g.set.fingers.len() == 2)
+        .collect();
+    assert!(!threes.is_empty() && threes.iter().all(|g| g.epsilon > 1e-3));
+    assert!(closed >= 2 * threes.len(), "{closed}");
+}
