@@ -15,8 +15,7 @@ trajectory_msgs/JointTrajectory pre_grasp_posture   # one point: the preshape
 trajectory_msgs/JointTrajectory grasp_posture       # preshape to contact; last point = contact
 DigitContact[] contacts     # thumb, finger_1, finger_2
 float64 distance_variance   # m^2, of the projected preshape-to-contact distances
-float64 min_friction_coefficient  # least mu for equilibrium in the aperture plane (the paper's)
-float64 epsilon             # Ferrari-Canny epsilon (L1) in 3-D at planner.wrench_friction; 0: no force closure
+float64 min_friction_coefficient
 float64 preshape_deviation  # rad, RMS closure angle
 float64 height_shift        # m, aperture-plane shift verification needed
 float64 quality             # ranking score in (0, 1]

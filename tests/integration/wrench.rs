@@ -213,6 +213,17 @@ fn epsilon_equals_the_brute_force_hull() {
         0.8,
         0.05,
     ));
+    // A side grasp of the cuboid bag: all three contacts in one vertical plane, normals
+    // parallel (a thumb between fingers 24 mm apart in height).
+    cases.push((
+        vec![
+            contact([-0.03, 0.0, 0.0399], [-1.0, 0.0, 0.0]),
+            contact([0.03, 0.0, 0.0279], [1.0, 0.0, 0.0]),
+            contact([0.03, 0.0, 0.0519], [1.0, 0.0, 0.0]),
+        ],
+        0.5,
+        0.06,
+    ));
     // Three contacts on a sphere of radius 40 mm at random, normals outward.
     for _ in 0..4 {
         let pts: Vec<WrenchContact> = (0..3)
@@ -287,65 +298,52 @@ fn more_friction_never_lowers_epsilon_and_the_cone_bound_holds() {
 fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
     // On the triangular prism's faces, 60° apart (inward normals 120° apart), a thumb on one
     // face and both fingers on another need μ ≥ tan 30° = 0.577 even in the aperture plane, so
-    // no closure at 0.5, whose pyramid lies inside the 0.5 cone. Every grasp's ε, at 0.5 and at
-    // 1.0, is the brute-force hull's on its contacts.
-    use preshape_core::planning::planner::{plan, PlannedGrasp};
-    use preshape_core::planning::wrench::object_frame;
+    // no closure at 0.5, whose pyramid lies inside the 0.5 cone. Each planned grasp's ε, at 0.5
+    // and at 1.0, is the brute-force hull's on its contacts (torques about the prism's centre).
+    use preshape_core::planning::planner::plan;
     use preshape_core::HandModel;
     let mut patches = preshape_sim::Solid::triangular_prism(0.060, 0.050)
         .patches(1)
         .unwrap();
     patches.push(preshape_sim::table_patch(100, 0.3));
-    let mut params = preshape_core::PlannerParams::default();
-    let mut at = |mu: f64| {
-        params.wrench_friction = mu;
-        plan(&patches, &HandModel::default(), &params).unwrap()
+    let planned = plan(&patches, &HandModel::default(), &Default::default()).unwrap();
+    let centre = WrenchFrame {
+        origin: P3::new(0.0, 0.0, 0.025),
+        radius: 0.05,
     };
-    let (low, high) = (at(0.5), at(1.0));
-    let two_feature = |g: &&PlannedGrasp| g.set.fingers.len() == 1;
-    let pairs: Vec<_> = low.grasps.iter().filter(two_feature).collect();
-    assert!(!pairs.is_empty(), "the prism has two-feature grasps");
-    for g in &pairs {
-        assert!(
-            (g.min_friction_coefficient - 30f64.to_radians().tan()).abs() < 0.01,
-            "{}",
-            g.id
-        );
-        assert_eq!(g.epsilon, 0.0, "{} closes at μ 0.5", g.id);
-    }
-    let mut closed = 0;
-    for (plan, mu) in [(&low, 0.5), (&high, 1.0)] {
-        for g in &plan.grasps {
-            let cs: Vec<WrenchContact> = g
-                .contacts
-                .iter()
-                .map(|c| WrenchContact {
-                    point: c.point,
-                    normal: c.normal,
-                })
-                .collect();
-            let points: Vec<P3> = plan
-                .grasps
-                .iter()
-                .flat_map(|g| g.contacts.iter().map(|c| c.point))
-                .collect();
-            let frame = object_frame(&patches, &points).unwrap();
-            let truth = brute_force_depth(&edge_wrenches(&cs, &frame, mu, 8).concat());
+    let (mut pairs, mut threes) = (0, 0);
+    for g in &planned.grasps {
+        let cs: Vec<WrenchContact> = g
+            .contacts
+            .iter()
+            .map(|c| WrenchContact {
+                point: c.point,
+                normal: c.normal,
+            })
+            .collect();
+        for mu in [0.5, 1.0] {
+            let e = epsilon_l1(&cs, &centre, mu, 8);
+            let truth = brute_force_depth(&edge_wrenches(&cs, &centre, mu, 8).concat());
             assert!(
-                (g.epsilon - truth).abs() < 1e-6,
-                "{} at μ {mu}: {} against {truth}",
-                g.id,
-                g.epsilon
+                (e - truth).abs() < 1e-6,
+                "{} at μ {mu}: {e} against {truth}",
+                g.id
             );
-            closed += usize::from(truth > 0.0);
+        }
+        let e = epsilon_l1(&cs, &centre, 0.5, 8);
+        if g.set.fingers.len() == 1 {
+            assert!(
+                (g.min_friction_coefficient - 30f64.to_radians().tan()).abs() < 0.01,
+                "{}",
+                g.id
+            );
+            assert_eq!(e, 0.0, "{} closes at μ 0.5", g.id);
+            pairs += 1;
+        } else {
+            // Thumb and fingers on three faces need no friction in the plane.
+            assert!(e > 1e-3, "{}: {e}", g.id);
+            threes += 1;
         }
     }
-    // Thumb and fingers on three faces need no friction in the plane: they close at 0.5.
-    let threes: Vec<_> = low
-        .grasps
-        .iter()
-        .filter(|g| g.set.fingers.len() == 2)
-        .collect();
-    assert!(!threes.is_empty() && threes.iter().all(|g| g.epsilon > 1e-3));
-    assert!(closed >= 2 * threes.len(), "{closed}");
+    assert!(pairs > 0 && threes > 0, "{pairs} {threes}");
 }

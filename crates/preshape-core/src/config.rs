@@ -7,11 +7,6 @@ use crate::objects::ObjectParams;
 use crate::param::ParamError;
 use serde::{Deserialize, Serialize};
 
-/// The finest friction cone ε is computed with (`cone_edges`): beyond 8 edges the cones' many
-/// nearly coplanar wrenches make the hull's facets too thin to orient reliably (12 edges gave a
-/// box grasp no depth).
-pub const MAX_CONE_EDGES: usize = 8;
-
 /// The planner's parameters (`config/planner.yaml`'s `planner:` section), SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -91,13 +86,6 @@ pub struct PlannerParams {
     /// A side or tilted grasp's quality is multiplied by this in the ranking (1: no preference;
     /// below 1 prefers top-down grasps, above 1 the others).
     pub side_weight: f64,
-    /// The Coulomb friction coefficient the contacts can count on, for each grasp's 3-D
-    /// Ferrari–Canny ε (planning/wrench), at most 1.
-    pub wrench_friction: f64,
-    /// Edges of each contact's linearised friction cone for ε, 3 to 8: the pyramid lies inside
-    /// the cone of `wrench_friction` and holds that of `wrench_friction`·cos(π/edges) (8: 0.924
-    /// of it).
-    pub cone_edges: usize,
 }
 
 impl Default for PlannerParams {
@@ -131,8 +119,6 @@ impl Default for PlannerParams {
             approach_axis: [0.0, 0.0, -1.0],
             approach_cone: std::f64::consts::PI,
             side_weight: 1.0,
-            wrench_friction: 0.5,
-            cone_edges: 8,
         }
     }
 }
@@ -265,20 +251,6 @@ impl PlannerParams {
             p.min_contact_points as f64,
             p.min_contact_points <= 10_000,
             "must be at most 10000",
-        )?;
-        check(
-            "wrench_friction",
-            p.wrench_friction,
-            // Wider cones make facets of the hull too thin to orient reliably (at 3 a prism
-            // grasp got no depth where the brute-force hull has 0.22).
-            (0.0..=1.0).contains(&p.wrench_friction),
-            "must lie in [0, 1]",
-        )?;
-        check(
-            "cone_edges",
-            p.cone_edges as f64,
-            (3..=MAX_CONE_EDGES).contains(&p.cone_edges),
-            "must lie in [3, 8]",
         )?;
         check(
             "fit_candidates",

@@ -48,9 +48,6 @@ pub struct PlannedGrasp {
     pub distance_variance: f64,
     /// The least friction coefficient for equilibrium of the three contacts in the aperture plane.
     pub min_friction_coefficient: f64,
-    /// Ferrari–Canny ε (L1) of the three contacts in 3-D at `wrench_friction`: 0 without force
-    /// closure out of the aperture plane too ([`crate::planning::wrench`]).
-    pub epsilon: f64,
     /// RMS closure angle of the digits, rad.
     pub preshape_deviation: f64,
     /// Aperture-plane shift verification needed, m.

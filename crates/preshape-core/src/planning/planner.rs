@@ -18,7 +18,6 @@ pub use crate::planning::plan::{Plan, PlanAttempt, PlannedGrasp, StageTimes, Tra
 use crate::planning::preshape_choice::{self, PreshapeChoice};
 use crate::planning::quality::{self, PlanarContact};
 use crate::planning::verification::{self, Attempt, DigitContact};
-use crate::planning::wrench;
 use crate::surface::{Shape, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
 use rayon::prelude::*;
@@ -93,7 +92,6 @@ fn plan_checked(
         }
     }
     let mut out = out.unwrap_or_default();
-    wrench::set_epsilons(&mut out.grasps, patches, params);
     out.grasps
         .sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
     Ok(out)
@@ -786,8 +784,6 @@ fn finish(
         contacts: ver.contacts,
         distance_variance: fit.variance,
         min_friction_coefficient: mu,
-        // Set with the whole object's frame once the grasp is in the planning frame.
-        epsilon: 0.0,
         preshape_deviation: deviation,
         height_shift: ver.height_shift,
         quality: quality::score(mu, fit.variance, deviation),

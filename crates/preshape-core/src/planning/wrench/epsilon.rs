@@ -16,7 +16,10 @@
 //! triangulate into tens of thousands of facets; it is not computed.
 
 use super::hull::{origin_depth, W};
-pub use crate::config::MAX_CONE_EDGES;
+
+/// The finest friction cone: beyond 8 edges the cones' many nearly coplanar wrenches make the
+/// hull's facets too thin to orient reliably (12 edges gave a box grasp no depth).
+pub const MAX_CONE_EDGES: usize = 8;
 use crate::geometry::{P3, V3};
 
 /// A contact: where, and the surface's outward unit normal there.

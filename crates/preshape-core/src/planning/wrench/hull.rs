@@ -16,7 +16,7 @@ const JITTER: f64 = 1e-9;
 /// Points closer than this (relative) to a facet's plane are not beyond it: a hull that took
 /// them would triangulate each flat face through every point on it (wrench sets have many),
 /// for a depth that changes by no more than this.
-const BEYOND: f64 = 1e-8;
+const BEYOND: f64 = 1e-6;
 
 /// A facet: its vertices (indices into the points) and its outward plane `normal · x = offset`.
 struct Facet {
@@ -39,12 +39,17 @@ pub fn origin_depth(points: &[W]) -> f64 {
     if scale == 0.0 {
         return 0.0;
     }
-    let pts: Vec<W> = points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| jittered(p, i, scale * JITTER))
-        .collect();
-    let Some(facets) = hull(&pts, scale) else {
+    // A jitter can still leave facets too thin to orient, and the hull then cuts through its
+    // own points: check that every facet supports them all, and jitter again if not.
+    let Some(facets) = (0..TRIES).find_map(|attempt| {
+        let pts: Vec<W> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| jittered(p, i + attempt * points.len(), scale * JITTER))
+            .collect();
+        let facets = hull(&pts, scale)?;
+        supports_all(&facets, &pts, scale).then_some(facets)
+    }) else {
         return 0.0;
     };
     let depth = facets
@@ -57,6 +62,17 @@ pub fn origin_depth(points: &[W]) -> f64 {
     } else {
         0.0
     }
+}
+
+/// Jitters tried before a hull is given up as unorientable.
+const TRIES: usize = 4;
+
+/// Whether every point lies on the inner side of every facet (within the hull's tolerance).
+fn supports_all(facets: &[Facet], pts: &[W], scale: f64) -> bool {
+    let tol = 10.0 * BEYOND * scale;
+    facets
+        .iter()
+        .all(|f| pts.iter().all(|p| dot(&f.normal, p) - f.offset <= tol))
 }
 
 /// `p` moved by a fixed pseudo-random amount below `size` in each coordinate (the same for the

@@ -1,11 +1,10 @@
 //! The grasp wrench space in 3-D: Ferrari & Canny's [`epsilon`] from the contacts' points and
-//! normals, over the distance from the origin to a convex [`hull`]'s boundary, and set on the
-//! planned [`grasps`] in their object's frame.
+//! normals, over the distance from the origin to a convex [`hull`]'s boundary. Not yet used
+//! by the planner: the hull gives no depth for some nearly degenerate wrench sets that have
+//! one (docs/DESIGN.md §4.8).
 
 pub mod epsilon;
-pub mod grasps;
 pub mod hull;
 
 pub use epsilon::{edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame, MAX_CONE_EDGES};
-pub use grasps::{object_frame, set_epsilons};
 pub use hull::origin_depth;
