@@ -275,7 +275,7 @@ fn the_epsilon_ball_fits_the_wrench_set_and_touches_its_boundary() {
 }
 
 #[test]
-fn more_friction_never_lowers_epsilon_and_the_cone_bound_holds() {
+fn more_friction_never_lowers_epsilon_and_bad_inputs_give_nothing() {
     let contacts = box_grasp();
     let f = frame(0.05);
     let mut last = 0.0;
@@ -284,7 +284,7 @@ fn more_friction_never_lowers_epsilon_and_the_cone_bound_holds() {
         assert!(e >= last - 1e-12, "μ {mu}: {e} < {last}");
         last = e;
     }
-    // A pyramid of the smaller coefficient the 8-edge one is guaranteed to hold gives less.
+    // The pyramid of μ·cos 22.5°, which the μ pyramid holds, gives less.
     let eight = epsilon_l1(&contacts, &f, 0.5, 8);
     let inner = epsilon_l1(&contacts, &f, 0.5 * (std::f64::consts::PI / 8.0).cos(), 8);
     assert!(inner < eight, "{inner} {eight}");

@@ -91,9 +91,8 @@ impl NodeServices {
         let fqn = node.fully_qualified_name();
         let service = "get_type_description";
         let name = Name::new(&fqn, service).map_err(|e| RosError::dds(service, e))?;
-        qos::limit_requests(&format!("{fqn}/{service}"), qos::SMALL_MESSAGE_BYTES);
         let srv = "type_description_interfaces/srv/GetTypeDescription";
-        dds::announce_service_hashes(&format!("{fqn}/{service}"), srv);
+        dds::prepare_server(&format!("{fqn}/{service}"), srv, qos::SMALL_MESSAGE_BYTES);
         let ty = ServiceTypeName::new("type_description_interfaces", "GetTypeDescription");
         node.create_server(
             ServiceMapping::Enhanced,
@@ -134,8 +133,7 @@ impl NodeServices {
 /// and their type hashes. The action's services and topics are under its resolved name.
 fn prepare_planning_topics(params: &NodeParams, service: &str, action: &str) {
     let bytes = qos::planning_request_bytes(params.max_points);
-    qos::limit_requests(service, bytes);
-    dds::announce_service_hashes(service, "moveit_msgs/srv/GraspPlanning");
+    dds::prepare_server(service, "moveit_msgs/srv/GraspPlanning", bytes);
     let services = [
         (
             "send_goal",
@@ -154,9 +152,7 @@ fn prepare_planning_topics(params: &NodeParams, service: &str, action: &str) {
         ),
     ];
     for (s, bytes, ty) in services {
-        let service = format!("{action}/_action/{s}");
-        qos::limit_requests(&service, bytes);
-        dds::announce_service_hashes(&service, ty);
+        dds::prepare_server(&format!("{action}/_action/{s}"), ty, bytes);
     }
     let feedback = "grasping_msgs/action/GraspPlanning_FeedbackMessage";
     dds::announce_type_hash(&format!("rt{action}/_action/feedback"), feedback);

@@ -5,6 +5,7 @@
 //! step and answers it.
 
 use crate::node::lifecycle::{Lifecycle, State, Transition, GRAPH};
+use crate::node::parameter_services::PER_POLL;
 use crate::wire::msgs::lifecycle_msgs::msg as lc;
 use crate::wire::msgs::lifecycle_msgs::srv::{
     ChangeStateRequest, ChangeStateResponse, GetAvailableStatesRequest, GetAvailableStatesResponse,
@@ -16,8 +17,6 @@ use crate::RosError;
 use ros2_client::{Name, Publisher, RmwRequestId, Server, ServiceMapping, ServiceTypeName};
 
 type Transitions = Server<GetAvailableTransitionsRequest, GetAvailableTransitionsResponse>;
-
-use crate::node::parameter_services::PER_POLL;
 
 pub(super) struct LifecycleServices {
     get_state: Server<GetStateRequest, GetStateResponse>,
@@ -52,9 +51,8 @@ impl LifecycleServices {
         macro_rules! server {
             ($name:literal, $ty:literal) => {{
                 let name = Name::new(&fqn, $name).map_err(|e| RosError::dds($name, e))?;
-                qos::limit_requests(&format!("{fqn}/{}", $name), qos::SMALL_MESSAGE_BYTES);
                 let srv = concat!("lifecycle_msgs/srv/", $ty);
-                dds::announce_service_hashes(&format!("{fqn}/{}", $name), srv);
+                dds::prepare_server(&format!("{fqn}/{}", $name), srv, qos::SMALL_MESSAGE_BYTES);
                 node.create_server(
                     mapping,
                     &name,

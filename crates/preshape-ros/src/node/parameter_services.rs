@@ -322,13 +322,10 @@ impl Services {
         macro_rules! server {
             ($name:literal, $ty:literal) => {{
                 let name = Name::new(&fqn, $name).map_err(|e| RosError::dds($name, e))?;
-                crate::wire::qos::limit_requests(
-                    &format!("{fqn}/{}", $name),
-                    crate::wire::qos::PARAMETER_REQUEST_BYTES,
-                );
-                crate::wire::dds::announce_service_hashes(
+                crate::wire::dds::prepare_server(
                     &format!("{fqn}/{}", $name),
                     concat!("rcl_interfaces/srv/", $ty),
+                    crate::wire::qos::PARAMETER_REQUEST_BYTES,
                 );
                 node.create_server(
                     mapping,

@@ -258,12 +258,22 @@ pub(crate) fn announce_type_hash(dds_name: &str, ty: &str) {
     }
 }
 
-/// A server of ROS 2 service type `srv` (`pkg/srv/Type`, or an action's
-/// `pkg/action/Type_SendGoal`) at fully qualified `service` announces the hash of the request
-/// type on its request topic and of the response type on its reply topic, as rmw does.
+/// The endpoints of ROS 2 service type `srv` (`pkg/srv/Type`, or an action's
+/// `pkg/action/Type_SendGoal`) at fully qualified `service`, a server's or a client's, announce
+/// the hash of the request type on its request topic and of the response type on its reply
+/// topic, as rmw does.
 pub(crate) fn announce_service_hashes(service: &str, srv: &str) {
-    announce_type_hash(&format!("rq{service}Request"), &format!("{srv}_Request"));
+    let request = crate::wire::qos::request_topic(service);
+    announce_type_hash(&request, &format!("{srv}_Request"));
     announce_type_hash(&format!("rr{service}Reply"), &format!("{srv}_Response"));
+}
+
+/// What a server of `srv` at fully qualified `service` needs before ros2-client makes it:
+/// requests over `request_bytes` dropped unread ([`crate::wire::qos::limit_requests`]) and
+/// its topics' type hashes.
+pub(crate) fn prepare_server(service: &str, srv: &str, request_bytes: usize) {
+    crate::wire::qos::limit_requests(service, request_bytes);
+    announce_service_hashes(service, srv);
 }
 
 /// `qos` as DDS policies, with the resource limits of its keep-last depth at `end`.

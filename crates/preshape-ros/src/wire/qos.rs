@@ -163,7 +163,7 @@ fn limit_dds_topic(dds_topic: &str, bytes: usize) {
 
 /// The DDS topic of a service's requests, as ros2-client and rmw name it: `rq` + the fully
 /// qualified name + `Request`.
-fn request_topic(service: &str) -> String {
+pub(crate) fn request_topic(service: &str) -> String {
     format!("rq{service}Request")
 }
 

@@ -16,11 +16,15 @@
 //! triangulate into tens of thousands of facets; it is not computed.
 
 use super::hull::{origin_depth, W};
+use crate::geometry::{P3, V3};
 
 /// The finest friction cone: beyond 8 edges the cones' many nearly coplanar wrenches make the
 /// hull's facets too thin to orient reliably (12 edges gave a box grasp no depth).
 pub const MAX_CONE_EDGES: usize = 8;
-use crate::geometry::{P3, V3};
+
+/// The most contacts: the hull's facets grow fast with the wrenches (a hand's three digits
+/// give 24).
+pub const MAX_CONTACTS: usize = 4;
 
 /// A contact: where, and the surface's outward unit normal there.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,8 +69,8 @@ pub fn edge_wrenches(
         .collect()
 }
 
-/// ε (L1) of `contacts` with friction coefficient `friction` and `edges` cone edges each (3 to
-/// [`MAX_CONE_EDGES`]); 0 without 3-D force closure.
+/// ε (L1) of up to [`MAX_CONTACTS`] `contacts` with friction coefficient `friction` and `edges`
+/// cone edges each (3 to [`MAX_CONE_EDGES`]); 0 without 3-D force closure.
 pub fn epsilon_l1(
     contacts: &[WrenchContact],
     frame: &WrenchFrame,
@@ -84,7 +88,7 @@ fn wrenches(
     edges: usize,
 ) -> Option<Vec<Vec<W>>> {
     let ok = frame.radius.is_finite() && frame.radius > 0.0 && friction.is_finite();
-    (ok && (3..=MAX_CONE_EDGES).contains(&edges) && !contacts.is_empty() && contacts.len() <= 4)
+    (ok && (3..=MAX_CONE_EDGES).contains(&edges) && (1..=MAX_CONTACTS).contains(&contacts.len()))
         .then(|| edge_wrenches(contacts, frame, friction.max(0.0), edges))
 }
 

@@ -6,5 +6,7 @@
 pub mod epsilon;
 pub mod hull;
 
-pub use epsilon::{edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame, MAX_CONE_EDGES};
+pub use epsilon::{
+    edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame, MAX_CONE_EDGES, MAX_CONTACTS,
+};
 pub use hull::origin_depth;
