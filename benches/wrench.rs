@@ -1,5 +1,5 @@
 //! Ferrari–Canny ε for one grasp (planning/wrench): three contacts of a box grasp (thumb on one
-//! side, two fingers opposite) with 4, 6 and 8 cone edges, the hull of 12, 18 and 24 wrenches.
+//! side, two fingers opposite) with 4, 6, 8 and 12 cone edges, the hull of 12, 18, 24 and 36 wrenches.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use preshape_core::geometry::{P3, V3};
@@ -22,7 +22,7 @@ fn epsilon(c: &mut Criterion) {
         origin: P3::origin(),
         radius: 0.05,
     };
-    for edges in [4, 6, 8] {
+    for edges in [4, 6, 8, 12] {
         c.bench_function(&format!("epsilon/box grasp/{edges} edges"), |b| {
             b.iter(|| epsilon_l1(black_box(&grasp), &frame, 0.5, edges))
         });

@@ -44,6 +44,9 @@
       approach_axis: [0.0, 0.0, -1.0] # planning frame: approaches (the way the palm moves) within approach_cone of this
       approach_cone: 3.141592653589793  # rad, half-angle (pi: any approach; 0: approach_axis only, a fixed aperture plane)
       side_weight: 1.0                # a side grasp's quality is multiplied by this in the ranking
+      wrench_friction: 0.5            # Coulomb friction the contacts count on, for each grasp's 3-D epsilon
+      cone_edges: 8                   # edges of each linearised friction cone for epsilon (3-16)
+      rank_by_epsilon: true           # quality x epsilon/(epsilon+0.05): no 3-D closure ranks last; false: the paper's ranking
     segmentation:
       window: 7
       residual_sigmas: 3.0

@@ -11,5 +11,6 @@ planner:
   boundary_overshoot: 0.0
   collision_checks: false
   accessible_abduction: false          # the abduction the finger features' normals ask for
+  rank_by_epsilon: false                # the paper's ranking (mu in the aperture plane, variance, closure angle)
 objects:
   piece_radius: 0.0                     # plan on segmented patches only

@@ -88,7 +88,7 @@ fn print_attempts(plan: &Plan) {
 /// The ranked grasps, a row each.
 fn print_grasps(plan: &Plan) {
     println!(
-        "\n{:<14} {:>6} {:>8} {:>8} {:>24} {:>10} {:>6} {:>7}  contacts",
+        "\n{:<14} {:>6} {:>8} {:>8} {:>24} {:>10} {:>6} {:>6} {:>7}  contacts",
         "grasp",
         "object",
         "aperture",
@@ -96,6 +96,7 @@ fn print_grasps(plan: &Plan) {
         "travel thumb/f1/f2 (mm)",
         "var (mm²)",
         "μ",
+        "ε",
         "quality"
     );
     for g in &plan.grasps {
@@ -110,7 +111,7 @@ fn print_grasps(plan: &Plan) {
             .map(|c| format!("{:?}", c.kind).to_lowercase())
             .collect();
         println!(
-            "{:<14} {:>6} {:>7.1}mm {:>7.1}° {:>24} {:>10.3} {:>6.3} {:>7.3}  {}",
+            "{:<14} {:>6} {:>7.1}mm {:>7.1}° {:>24} {:>10.3} {:>6.3} {:>6} {:>7.3}  {}",
             g.id,
             g.object,
             g.aperture * 1e3,
@@ -118,6 +119,7 @@ fn print_grasps(plan: &Plan) {
             t.join("/"),
             g.distance_variance * 1e6,
             g.min_friction_coefficient,
+            g.epsilon.map_or("-".to_string(), |e| format!("{e:.3}")),
             g.quality,
             kinds.join("/")
         );

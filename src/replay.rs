@@ -177,6 +177,7 @@ fn pair_summary(res: &PairOutput, log_time: u64) -> serde_json::Value {
             "aperture": p.aperture,
             "abduction": p.abduction,
             "min_friction_coefficient": p.min_friction_coefficient,
+            "epsilon": p.epsilon,
             "position": [p.wrist_pose.pose.position.x, p.wrist_pose.pose.position.y, p.wrist_pose.pose.position.z],
             "orientation_xyzw": [p.wrist_pose.pose.orientation.x, p.wrist_pose.pose.orientation.y, p.wrist_pose.pose.orientation.z, p.wrist_pose.pose.orientation.w],
             "contacts": p.contacts.iter().map(|c| serde_json::json!({"digit": c.digit, "point": [c.point.x, c.point.y, c.point.z], "kind": c.kind})).collect::<Vec<_>>(),

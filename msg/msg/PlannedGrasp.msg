@@ -15,10 +15,11 @@ trajectory_msgs/JointTrajectory pre_grasp_posture   # one point: the preshape
 trajectory_msgs/JointTrajectory grasp_posture       # preshape to contact; last point = contact
 DigitContact[] contacts     # thumb, finger_1, finger_2
 float64 distance_variance   # m^2, of the projected preshape-to-contact distances
-float64 min_friction_coefficient
+float64 min_friction_coefficient  # least mu for equilibrium in the aperture plane (the paper's)
+float64 epsilon             # Ferrari-Canny epsilon (L1) in 3-D at planner.wrench_friction; 0: no force closure; NaN: not computed
 float64 preshape_deviation  # rad, RMS closure angle
 float64 height_shift        # m, aperture-plane shift verification needed
-float64 quality             # ranking score in (0, 1]
+float64 quality             # ranking score in [0, 1]: the paper's, times epsilon/(epsilon+0.05) when planner.rank_by_epsilon (0: no 3-D closure)
 geometry_msgs/Vector3 approach_direction   # unit, planning frame: +z_palm, the way the hand moves in
 shape_msgs/Plane aperture_plane  # planning frame, ax + by + cz + d = 0 (m): (a, b, c) = approach_direction, through the contacts' centroid
 float64 approach_distance   # m, how far back the collision-checked approach starts (0: not checked)

@@ -17,6 +17,11 @@ fn contact(p: [f64; 3], n: [f64; 3]) -> WrenchContact {
     }
 }
 
+/// ε, which every case here can compute.
+fn eps(contacts: &[WrenchContact], frame: &WrenchFrame, mu: f64, edges: usize) -> f64 {
+    epsilon_l1(contacts, frame, mu, edges).expect("an ε")
+}
+
 fn frame(radius: f64) -> WrenchFrame {
     WrenchFrame {
         origin: P3::origin(),
@@ -161,7 +166,7 @@ fn two_contacts_never_close_in_three_dimensions() {
         contact([0.03, 0.0, 0.0], [1.0, 0.0, 0.0]),
     ];
     for mu in [0.3, 1.0, 3.0] {
-        assert_eq!(epsilon_l1(&pair, &frame(0.05), mu, 8), 0.0, "μ {mu}");
+        assert_eq!(eps(&pair, &frame(0.05), mu, 8), 0.0, "μ {mu}");
     }
 }
 
@@ -177,16 +182,16 @@ fn a_slab_whose_sides_slope_past_the_friction_cone_has_no_closure() {
         contact([0.04, 0.02, 0.012], [c, 0.0, s]),
         contact([0.04, -0.02, 0.012], [c, 0.0, s]),
     ];
-    assert_eq!(epsilon_l1(&slab, &frame(0.07), 0.5, 8), 0.0);
+    assert_eq!(eps(&slab, &frame(0.07), 0.5, 8), 0.0);
     // 0.65 · cos 22.5° = 0.60 > 0.554: closure.
-    assert!(epsilon_l1(&slab, &frame(0.07), 0.65, 8) > 1e-4);
+    assert!(eps(&slab, &frame(0.07), 0.65, 8) > 1e-4);
     // The same sides upright close at μ 0.5.
     let upright = [
         contact([-0.04, 0.0, 0.012], [-1.0, 0.0, 0.0]),
         contact([0.04, 0.02, 0.012], [1.0, 0.0, 0.0]),
         contact([0.04, -0.02, 0.012], [1.0, 0.0, 0.0]),
     ];
-    assert!(epsilon_l1(&upright, &frame(0.07), 0.5, 8) > 1e-3);
+    assert!(eps(&upright, &frame(0.07), 0.5, 8) > 1e-3);
 }
 
 #[test]
@@ -242,7 +247,7 @@ fn epsilon_equals_the_brute_force_hull() {
     let mut closed = 0;
     for (i, (contacts, mu, radius)) in cases.iter().enumerate() {
         for edges in [4, 6, 8] {
-            let e = epsilon_l1(contacts, &frame(*radius), *mu, edges);
+            let e = eps(contacts, &frame(*radius), *mu, edges);
             let all = edge_wrenches(contacts, &frame(*radius), *mu, edges).concat();
             let truth = brute_force_depth(&all);
             assert!(
@@ -262,7 +267,7 @@ fn epsilon_equals_the_brute_force_hull() {
 fn the_epsilon_ball_fits_the_wrench_set_and_touches_its_boundary() {
     let contacts = box_grasp();
     let f = frame(0.05);
-    let e = epsilon_l1(&contacts, &f, 0.5, 8);
+    let e = eps(&contacts, &f, 0.5, 8);
     let per = edge_wrenches(&contacts, &f, 0.5, 8);
     assert!(e > 0.0);
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
@@ -280,18 +285,18 @@ fn more_friction_never_lowers_epsilon_and_bad_inputs_give_nothing() {
     let f = frame(0.05);
     let mut last = 0.0;
     for mu in [0.2, 0.4, 0.6, 0.8] {
-        let e = epsilon_l1(&contacts, &f, mu, 8);
+        let e = eps(&contacts, &f, mu, 8);
         assert!(e >= last - 1e-12, "μ {mu}: {e} < {last}");
         last = e;
     }
     // The pyramid of μ·cos 22.5°, which the μ pyramid holds, gives less.
-    let eight = epsilon_l1(&contacts, &f, 0.5, 8);
-    let inner = epsilon_l1(&contacts, &f, 0.5 * (std::f64::consts::PI / 8.0).cos(), 8);
+    let eight = eps(&contacts, &f, 0.5, 8);
+    let inner = eps(&contacts, &f, 0.5 * (std::f64::consts::PI / 8.0).cos(), 8);
     assert!(inner < eight, "{inner} {eight}");
     // Out-of-range cones and frames give nothing rather than a wrong figure.
-    assert_eq!(epsilon_l1(&contacts, &f, 0.5, 9), 0.0);
-    assert_eq!(epsilon_l1(&contacts, &frame(0.0), 0.5, 8), 0.0);
-    assert_eq!(epsilon_l1(&contacts, &f, f64::NAN, 8), 0.0);
+    assert_eq!(epsilon_l1(&contacts, &f, 0.5, 17), None);
+    assert_eq!(epsilon_l1(&contacts, &frame(0.0), 0.5, 8), None);
+    assert_eq!(epsilon_l1(&contacts, &f, f64::NAN, 8), None);
 }
 
 #[test]
@@ -322,7 +327,7 @@ fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
             })
             .collect();
         for mu in [0.5, 1.0] {
-            let e = epsilon_l1(&cs, &centre, mu, 8);
+            let e = eps(&cs, &centre, mu, 8);
             let truth = brute_force_depth(&edge_wrenches(&cs, &centre, mu, 8).concat());
             assert!(
                 (e - truth).abs() < 1e-6,
@@ -330,7 +335,7 @@ fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
                 g.id
             );
         }
-        let e = epsilon_l1(&cs, &centre, 0.5, 8);
+        let e = eps(&cs, &centre, 0.5, 8);
         if g.set.fingers.len() == 1 {
             assert!(
                 (g.min_friction_coefficient - 30f64.to_radians().tan()).abs() < 0.01,
@@ -346,4 +351,201 @@ fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
         }
     }
     assert!(pairs > 0 && threes > 0, "{pairs} {threes}");
+}
+
+/// The grasps planned on a shipped bag's first pair (both striper views), with the defaults.
+fn bag_grasps(name: &str) -> Vec<preshape_core::PlannedGrasp> {
+    use preshape_ros::wire::msgs::decode;
+    use preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2;
+    use preshape_ros::wire::msgs::tf2_msgs::msg::TFMessage;
+    let bag = preshape_ros::bag::read(std::path::Path::new(&format!(
+        "{}/bags/{name}.mcap",
+        env!("CARGO_MANIFEST_DIR")
+    )))
+    .unwrap();
+    let mut tf = preshape_ros::session::TfBuffer::default();
+    for m in bag.iter().filter(|m| m.topic == "/tf_static") {
+        tf.add(&decode::<TFMessage>(&m.data).unwrap(), m.log_time, true);
+    }
+    let clouds: Vec<_> = ["/striper/view_a/points", "/striper/view_b/points"]
+        .iter()
+        .map(|t| {
+            let m = bag.iter().find(|m| m.topic == *t).unwrap();
+            let c: PointCloud2 = decode(&m.data).unwrap();
+            let pose = tf.lookup(&c.header.frame_id, "world").unwrap();
+            (
+                preshape_ros::wire::pointcloud::read(&c, u64::MAX).unwrap(),
+                pose,
+            )
+        })
+        .collect();
+    let views: Vec<preshape_core::ViewInput> = clouds
+        .iter()
+        .enumerate()
+        .map(|(v, (c, pose))| preshape_core::ViewInput {
+            view: v as u32,
+            width: c.width,
+            height: c.height,
+            points: &c.points,
+            sensor_pose: *pose,
+        })
+        .collect();
+    let cfg = preshape_core::PlannerConfig::default();
+    preshape_core::plan_views(&views, &preshape_core::SegmentationParams::default(), &cfg)
+        .unwrap()
+        .plan
+        .grasps
+}
+
+#[test]
+fn measured_grasps_nearly_degenerate_wrench_sets_get_the_brute_force_epsilon() {
+    // On the cuboid bag the contacts are coplanar with normals parallel to within a degree, and
+    // the cylinder's side grasps have two fingers on one curved strip: each contact's eight
+    // cone edges lie on one ellipse, so the wrench sets are far from general position.
+    let mut checked = 0;
+    for (name, mu) in [("cuboid", 0.5), ("cylinder", 1.0)] {
+        for g in bag_grasps(name) {
+            let cs: Vec<WrenchContact> = g
+                .contacts
+                .iter()
+                .map(|c| WrenchContact {
+                    point: c.point,
+                    normal: c.normal,
+                })
+                .collect();
+            let mid = g
+                .contacts
+                .iter()
+                .fold(V3::zeros(), |s, c| s + c.point.coords)
+                / 3.0;
+            let f = WrenchFrame {
+                origin: P3::from(mid + V3::new(0.0, 0.001, -0.005)),
+                radius: 0.05,
+            };
+            let e = eps(&cs, &f, mu, 8);
+            let truth = brute_force_depth(&edge_wrenches(&cs, &f, mu, 8).concat());
+            assert!(
+                (e - truth).abs() < 1e-9,
+                "{name} {} at μ {mu}: ε {e} against {truth}",
+                g.id
+            );
+            // Finer cones are computed too, and hold the coarser one's set.
+            let fine = epsilon_l1(&cs, &f, mu, 16).expect("an ε with 16 edges");
+            assert!(fine >= e - 1e-9, "{}: {fine} < {e}", g.id);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked} grasps");
+}
+
+/// The slab: 96 × 96 mm at the table, 24 mm high, its four sides leaning in so that
+/// their outward normals rise 29° above horizontal (a 69.4 mm square on top).
+fn sloped_slab() -> Vec<preshape_core::surface::SurfacePatch> {
+    use preshape_sim::{Face, Solid};
+    let (b, h) = (0.048, 0.024);
+    let t = b - h * 29f64.to_radians().tan();
+    let corner = |s: f64, x: f64, y: f64, z: f64| P3::new(s * x, s * y, z);
+    let ring = |s: f64, z: f64| {
+        [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(x, y)| corner(s, x, y, z))
+    };
+    let (low, high) = (ring(b, 0.0), ring(t, h));
+    let mut faces = vec![
+        Face {
+            polygon: high.to_vec(),
+            normal: V3::z(),
+            label: 1,
+        },
+        Face {
+            polygon: low.iter().rev().copied().collect(),
+            normal: -V3::z(),
+            label: 2,
+        },
+    ];
+    for i in 0..4 {
+        let j = (i + 1) % 4;
+        let polygon = vec![low[i], low[j], high[j], high[i]];
+        let normal = (low[j] - low[i]).cross(&(high[i] - low[i])).normalize();
+        faces.push(Face {
+            polygon,
+            normal,
+            label: 3 + i as u32,
+        });
+    }
+    let slab = Solid {
+        name: "sloped slab".into(),
+        faces,
+    };
+    assert!(slab.faces.iter().all(preshape_sim::face_is_consistent));
+    let mut patches = slab.patches(1).unwrap();
+    patches.push(preshape_sim::table_patch(100, 0.3));
+    patches
+}
+
+#[test]
+fn grasps_on_sides_sloping_past_the_friction_cone_get_no_epsilon_and_rank_last() {
+    // Each side's inward normal points 29° below horizontal: a fingertip's force pushes the
+    // slab down unless friction holds it, which needs μ > tan 29° = 0.554 (0.6 with the 8-edge
+    // pyramid's cos 22.5°). The planar μ cannot see it: in the aperture plane the sides oppose.
+    use preshape_core::planning::planner::plan;
+    use preshape_core::HandModel;
+    let patches = sloped_slab();
+    let mut cfg = preshape_core::PlannerConfig::default();
+    let at_half = plan(&patches, &HandModel::default(), &cfg.planner).unwrap();
+    assert!(!at_half.grasps.is_empty());
+    for g in &at_half.grasps {
+        assert!(g.min_friction_coefficient < 0.01, "{}", g.id);
+        assert_eq!(g.epsilon, Some(0.0), "{} closes at μ 0.5", g.id);
+        assert_eq!(g.quality, 0.0, "{}", g.id);
+    }
+    cfg.planner.wrench_friction = 0.7;
+    let at_more = plan(&patches, &HandModel::default(), &cfg.planner).unwrap();
+    assert!(at_more
+        .grasps
+        .iter()
+        .all(|g| g.epsilon.unwrap() > 0.0 && g.quality > 0.0));
+}
+
+#[test]
+fn closed_grasps_rank_first_and_the_papers_ranking_stays_available() {
+    // On the triangular prism a thumb and both fingers on two faces need μ = tan 30° in the
+    // aperture plane (no closure at 0.5); on three faces none. By ε the three-face grasps all
+    // come first; by the paper's ranking the order is its quality, which ε does not change.
+    use preshape_core::planning::planner::plan;
+    use preshape_core::planning::quality::score;
+    use preshape_core::HandModel;
+    let mut patches = preshape_sim::Solid::triangular_prism(0.060, 0.050)
+        .patches(1)
+        .unwrap();
+    patches.push(preshape_sim::table_patch(100, 0.3));
+    let mut cfg = preshape_core::PlannerConfig::default();
+    let by_eps = plan(&patches, &HandModel::default(), &cfg.planner).unwrap();
+    let kinds: Vec<usize> = by_eps.grasps.iter().map(|g| g.set.fingers.len()).collect();
+    let first_pair = kinds
+        .iter()
+        .position(|k| *k == 1)
+        .expect("a two-face grasp");
+    assert!(
+        kinds[..first_pair].iter().all(|k| *k == 2) && first_pair > 0,
+        "{kinds:?}"
+    );
+    assert!(kinds[first_pair..].iter().all(|k| *k == 1), "{kinds:?}");
+    cfg.planner.rank_by_epsilon = false;
+    let paper = plan(&patches, &HandModel::default(), &cfg.planner).unwrap();
+    for w in paper.grasps.windows(2) {
+        assert!(w[0].quality >= w[1].quality);
+    }
+    for g in &paper.grasps {
+        let s = score(
+            g.min_friction_coefficient,
+            g.distance_variance,
+            g.preshape_deviation,
+        );
+        assert!(
+            (g.quality - s).abs() < 1e-12,
+            "{}: {} against {s}",
+            g.id,
+            g.quality
+        );
+        assert!(g.epsilon.is_some(), "{}: ε is computed either way", g.id);
+    }
 }

@@ -7,6 +7,10 @@ use crate::objects::ObjectParams;
 use crate::param::ParamError;
 use serde::{Deserialize, Serialize};
 
+/// The finest friction cone ε is computed with (`cone_edges`): the hull's cost grows about as
+/// the square of the wrenches (2.7 ms for a 12-edge grasp, benches/wrench).
+pub const MAX_CONE_EDGES: usize = 16;
+
 /// The planner's parameters (`config/planner.yaml`'s `planner:` section), SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -86,6 +90,17 @@ pub struct PlannerParams {
     /// A side or tilted grasp's quality is multiplied by this in the ranking (1: no preference;
     /// below 1 prefers top-down grasps, above 1 the others).
     pub side_weight: f64,
+    /// The Coulomb friction coefficient the contacts can count on, for each grasp's 3-D
+    /// Ferrari–Canny ε (planning/wrench).
+    pub wrench_friction: f64,
+    /// Edges of each contact's linearised friction cone for ε, 3 to 16: the pyramid lies inside
+    /// the cone of `wrench_friction` and holds that of `wrench_friction`·cos(π/edges) (8: 0.924
+    /// of it).
+    pub cone_edges: usize,
+    /// Rank by what holds: each grasp's quality is scaled by ε / (ε + 0.05), so a grasp
+    /// without 3-D force closure at `wrench_friction` has quality 0 and comes last. Off: the
+    /// paper's ranking (μ in the aperture plane, fitting variance, closure angle).
+    pub rank_by_epsilon: bool,
 }
 
 impl Default for PlannerParams {
@@ -119,6 +134,9 @@ impl Default for PlannerParams {
             approach_axis: [0.0, 0.0, -1.0],
             approach_cone: std::f64::consts::PI,
             side_weight: 1.0,
+            wrench_friction: 0.5,
+            cone_edges: 8,
+            rank_by_epsilon: true,
         }
     }
 }
@@ -296,6 +314,18 @@ impl PlannerParams {
             p.side_weight,
             p.side_weight > 0.0 && p.side_weight <= 10.0,
             "must lie in (0, 10]",
+        )?;
+        check(
+            "wrench_friction",
+            p.wrench_friction,
+            (0.0..=3.0).contains(&p.wrench_friction),
+            "must lie in [0, 3]",
+        )?;
+        check(
+            "cone_edges",
+            p.cone_edges as f64,
+            (3..=MAX_CONE_EDGES).contains(&p.cone_edges),
+            "must lie in [3, 16]",
         )?;
         Ok(())
     }

@@ -48,11 +48,15 @@ pub struct PlannedGrasp {
     pub distance_variance: f64,
     /// The least friction coefficient for equilibrium of the three contacts in the aperture plane.
     pub min_friction_coefficient: f64,
+    /// Ferrari–Canny ε (L1) of the three contacts in 3-D at `wrench_friction`, torques about
+    /// the object's measured centre over its radius: 0 without force closure out of the
+    /// aperture plane too ([`crate::planning::wrench`]); `None` where it could not be computed.
+    pub epsilon: Option<f64>,
     /// RMS closure angle of the digits, rad.
     pub preshape_deviation: f64,
     /// Aperture-plane shift verification needed, m.
     pub height_shift: f64,
-    /// Ranking score in (0, 1]; higher is better.
+    /// Ranking score in [0, 1]; higher is better (0: no 3-D force closure, when ranked by ε).
     pub quality: f64,
     /// How far back along −z_palm the collision-checked approach starts, m; 0 where nothing
     /// was measured to check it against. The hand moves in along +z_palm.

@@ -18,6 +18,7 @@ pub use crate::planning::plan::{Plan, PlanAttempt, PlannedGrasp, StageTimes, Tra
 use crate::planning::preshape_choice::{self, PreshapeChoice};
 use crate::planning::quality::{self, PlanarContact};
 use crate::planning::verification::{self, Attempt, DigitContact};
+use crate::planning::wrench;
 use crate::surface::{Shape, SurfacePatch};
 use nalgebra::{Isometry3, Translation3};
 use rayon::prelude::*;
@@ -92,8 +93,7 @@ fn plan_checked(
         }
     }
     let mut out = out.unwrap_or_default();
-    out.grasps
-        .sort_by(|a: &PlannedGrasp, b| b.quality.total_cmp(&a.quality));
+    wrench::rank(&mut out.grasps, patches, params);
     Ok(out)
 }
 
@@ -784,6 +784,8 @@ fn finish(
         contacts: ver.contacts,
         distance_variance: fit.variance,
         min_friction_coefficient: mu,
+        // Set with the object's frame once the grasp is in the planning frame.
+        epsilon: None,
         preshape_deviation: deviation,
         height_shift: ver.height_shift,
         quality: quality::score(mu, fit.variance, deviation),

@@ -165,6 +165,7 @@ pub fn planned_grasp(g: &PlannedGrasp, header: &Header) -> pm::PlannedGrasp {
             .collect(),
         distance_variance: g.distance_variance,
         min_friction_coefficient: g.min_friction_coefficient,
+        epsilon: g.epsilon.unwrap_or(f64::NAN),
         preshape_deviation: g.preshape_deviation,
         height_shift: g.height_shift,
         quality: g.quality,

@@ -16,11 +16,8 @@
 //! triangulate into tens of thousands of facets; it is not computed.
 
 use super::hull::{origin_depth, W};
+pub use crate::config::MAX_CONE_EDGES;
 use crate::geometry::{P3, V3};
-
-/// The finest friction cone: beyond 8 edges the cones' many nearly coplanar wrenches make the
-/// hull's facets too thin to orient reliably (12 edges gave a box grasp no depth).
-pub const MAX_CONE_EDGES: usize = 8;
 
 /// The most contacts: the hull's facets grow fast with the wrenches (a hand's three digits
 /// give 24).
@@ -70,14 +67,15 @@ pub fn edge_wrenches(
 }
 
 /// ε (L1) of up to [`MAX_CONTACTS`] `contacts` with friction coefficient `friction` and `edges`
-/// cone edges each (3 to [`MAX_CONE_EDGES`]); 0 without 3-D force closure.
+/// cone edges each (3 to [`MAX_CONE_EDGES`]); 0 without 3-D force closure. `None` for inputs
+/// outside those ranges, and when the hull cannot be oriented ([`origin_depth`]).
 pub fn epsilon_l1(
     contacts: &[WrenchContact],
     frame: &WrenchFrame,
     friction: f64,
     edges: usize,
-) -> f64 {
-    wrenches(contacts, frame, friction, edges).map_or(0.0, |w| origin_depth(&w.concat()))
+) -> Option<f64> {
+    origin_depth(&wrenches(contacts, frame, friction, edges)?.concat())
 }
 
 /// The edge wrenches, or `None` for a frame, friction or cone nothing can be computed in.

@@ -1,22 +1,27 @@
 //! The distance from the origin to the boundary of the convex hull of a few points in wrench
 //! space (6-D), by an incremental (beneath–beyond) hull of simplicial facets.
 //!
-//! Contact wrenches are rarely in general position (two fingers on one face share their force
-//! directions), so the points are first moved by a deterministic jitter of `JITTER` times their
-//! spread, as qhull's `QJ` does: every facet is then a simplex and the result moves by no more
-//! than the jitter.
+//! Contact wrenches are far from general position: a contact's cone edges lie on one 2-D
+//! ellipse, so every facet through three of them holds the other five, and a hull that decides
+//! "beyond or not" within a rounding tolerance then builds facets through points that are
+//! coplanar to within it, whose planes are noise. As qhull's `QJ` does, the points are first
+//! moved by a deterministic joggle (`JOGGLE` of their spread) far above that tolerance: every
+//! point is then clearly beyond a facet or clearly not. The depth is then made exact again on
+//! the unjoggled points: each of the nearest facets is refitted to the points that support it.
+
+use nalgebra::{SMatrix, SVector};
 
 /// Wrench space: three force and three (scaled) torque components.
 pub const D: usize = 6;
 /// A point in wrench space.
 pub type W = [f64; D];
 
-/// The jitter, relative to the points' largest coordinate.
-const JITTER: f64 = 1e-9;
-/// Points closer than this (relative) to a facet's plane are not beyond it: a hull that took
-/// them would triangulate each flat face through every point on it (wrench sets have many),
-/// for a depth that changes by no more than this.
-const BEYOND: f64 = 1e-6;
+/// The joggles tried in turn, relative to the points' largest coordinate.
+const JOGGLE: [f64; 2] = [1e-4, 3e-4];
+/// Points closer than this (relative) to a facet's plane are not beyond it.
+const BEYOND: f64 = 1e-10;
+/// Passes that add again the points a pass left beyond a facet.
+const REPAIRS: usize = 8;
 
 /// A facet: its vertices (indices into the points) and its outward plane `normal · x = offset`.
 struct Facet {
@@ -26,46 +31,91 @@ struct Facet {
 }
 
 /// How far the origin lies inside the convex hull of `points`: the least distance from it to a
-/// facet, or 0 when it is outside, on the boundary, or the hull has no interior (the points span
-/// fewer than six dimensions).
-pub fn origin_depth(points: &[W]) -> f64 {
+/// facet, or 0 when it is outside, on the boundary, within the joggle of it, or the hull has no
+/// interior (the points span fewer than six dimensions). `None` when no joggle gives a hull
+/// whose every facet supports the points (not seen on a grasp's wrenches).
+pub fn origin_depth(points: &[W]) -> Option<f64> {
     if points.len() <= D || points.iter().flatten().any(|v| !v.is_finite()) {
-        return 0.0;
+        return Some(0.0);
     }
     let scale = points
         .iter()
         .flat_map(|p| p.iter())
         .fold(0.0_f64, |m, v| m.max(v.abs()));
     if scale == 0.0 {
-        return 0.0;
+        return Some(0.0);
     }
-    // A jitter can still leave facets too thin to orient, and the hull then cuts through its
-    // own points: check that every facet supports them all, and jitter again if not.
-    let Some(facets) = (0..TRIES).find_map(|attempt| {
+    JOGGLE.iter().enumerate().find_map(|(attempt, &joggle)| {
         let pts: Vec<W> = points
             .iter()
             .enumerate()
-            .map(|(i, p)| jittered(p, i + attempt * points.len(), scale * JITTER))
+            .map(|(i, p)| jittered(p, i + attempt * points.len(), scale * joggle))
             .collect();
-        let facets = hull(&pts, scale)?;
-        supports_all(&facets, &pts, scale).then_some(facets)
-    }) else {
-        return 0.0;
-    };
-    let depth = facets
-        .iter()
-        .map(|f| f.offset)
-        .fold(f64::INFINITY, f64::min);
-    // The jitter moved each facet by up to √6 of it, and points within BEYOND were left out.
-    if depth > 4.0 * scale * (JITTER + BEYOND) {
-        depth
-    } else {
-        0.0
-    }
+        let facets = match hull(&pts, scale) {
+            Hull::Flat => return Some(0.0),
+            Hull::Unoriented => return None,
+            Hull::Facets(f) => f,
+        };
+        if !supports_all(&facets, &pts, scale) {
+            return None;
+        }
+        let depth = exact_depth(points, &facets, scale * joggle);
+        Some(if depth > 4.0 * scale * joggle {
+            depth
+        } else {
+            0.0
+        })
+    })
 }
 
-/// Jitters tried before a hull is given up as unorientable.
-const TRIES: usize = 4;
+/// The depth on the unjoggled `points` from the joggled hull's `facets`: each facet's normal
+/// bounds it from above by the points' support in that direction, and so does the plane
+/// through the unjoggled points of a facet's vertices, which is the true facet's plane when
+/// they span it. The joggle splits a true facet into simplices whose volumes sum to its own,
+/// so one of them spans it.
+fn exact_depth(points: &[W], facets: &[Facet], joggle: f64) -> f64 {
+    let bounds: Vec<f64> = facets.iter().map(|f| support(points, &f.normal)).collect();
+    let least = bounds.iter().copied().fold(f64::INFINITY, f64::min);
+    let band = 8.0 * joggle;
+    facets
+        .iter()
+        .zip(&bounds)
+        .filter(|(_, b)| **b <= least + band)
+        .filter_map(|(f, _)| plane_through(points, &f.vertices, &f.normal))
+        .map(|n| support(points, &n))
+        .fold(least, f64::min)
+}
+
+/// The unit normal of the hyperplane through `points[v]`, on `towards`' side: `None` when they
+/// do not span one (five dimensions).
+fn plane_through(points: &[W], v: &[usize; D], towards: &W) -> Option<W> {
+    let o = SVector::from(points[v[0]]);
+    let cov = v[1..].iter().fold(SMatrix::<f64, D, D>::zeros(), |c, &i| {
+        let d = SVector::from(points[i]) - o;
+        c + d * d.transpose()
+    });
+    let eig = cov.symmetric_eigen();
+    let mut order: [usize; D] = std::array::from_fn(|k| k);
+    order.sort_by(|a, b| eig.eigenvalues[*a].total_cmp(&eig.eigenvalues[*b]));
+    // One direction with no spread, the other five with some.
+    if eig.eigenvalues[order[1]] <= 1e-12 * eig.eigenvalues[order[D - 1]] {
+        return None;
+    }
+    let u = eig.eigenvectors.column(order[0]);
+    let sign = if dot(&std::array::from_fn(|k| u[k]), towards) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    Some(std::array::from_fn(|k| sign * u[k] / u.norm()))
+}
+
+/// The farthest any of `pts` reaches along `n`.
+fn support(pts: &[W], n: &W) -> f64 {
+    pts.iter()
+        .map(|p| dot(n, p))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
 
 /// Whether every point lies on the inner side of every facet (within the hull's tolerance).
 fn supports_all(facets: &[Facet], pts: &[W], scale: f64) -> bool {
@@ -91,11 +141,26 @@ fn jittered(p: &W, index: usize, size: f64) -> W {
     out
 }
 
-/// The hull's facets, oriented away from an interior point; `None` when the points span fewer
-/// than six dimensions (no interior, beyond the jitter).
-fn hull(pts: &[W], scale: f64) -> Option<Vec<Facet>> {
-    let simplex = initial_simplex(pts, scale)?;
-    let inside = centroid(pts, &simplex);
+/// What a hull of jittered points came to.
+enum Hull {
+    /// The points span fewer than six dimensions (no interior, beyond the jitter).
+    Flat,
+    /// A facet's normal could not be found.
+    Unoriented,
+    /// The facets, oriented away from an interior point.
+    Facets(Vec<Facet>),
+}
+
+fn hull(pts: &[W], scale: f64) -> Hull {
+    let Some(simplex) = initial_simplex(pts, scale) else {
+        return Hull::Flat;
+    };
+    facets_from(pts, &simplex, scale).map_or(Hull::Unoriented, Hull::Facets)
+}
+
+/// The hull grown from `simplex` by adding the other points, far ones first.
+fn facets_from(pts: &[W], simplex: &[usize; D + 1], scale: f64) -> Option<Vec<Facet>> {
+    let inside = centroid(pts, simplex);
     let mut facets = Vec::with_capacity(64);
     for skip in 0..=D {
         let mut v = [0; D];
@@ -113,8 +178,26 @@ fn hull(pts: &[W], scale: f64) -> Option<Vec<Facet>> {
     let far = |i: &usize| -dist2(&pts[*i], &inside);
     order.sort_by(|a, b| far(a).total_cmp(&far(b)));
     let tol = BEYOND * scale;
-    for i in order {
+    for &i in &order {
         add_point(pts, i, &inside, tol, &mut facets)?;
+    }
+    // A point nearly on a facet that it does not see, beside one it does, leaves a slightly
+    // concave ridge, and a point that lay just beneath the old facet can be beyond the new
+    // one: add such points again until none is.
+    for _ in 0..REPAIRS {
+        let beyond: Vec<usize> = (0..pts.len())
+            .filter(|&i| {
+                facets
+                    .iter()
+                    .any(|f| dot(&f.normal, &pts[i]) - f.offset > tol)
+            })
+            .collect();
+        if beyond.is_empty() {
+            break;
+        }
+        for i in beyond {
+            add_point(pts, i, &inside, tol, &mut facets)?;
+        }
     }
     Some(facets)
 }
@@ -307,7 +390,7 @@ mod tests {
                 pts.push(p);
             }
         }
-        let d = origin_depth(&pts);
+        let d = origin_depth(&pts).unwrap();
         assert!((d - 1.0 / 6f64.sqrt()).abs() < 1e-8, "{d}");
     }
 
@@ -323,7 +406,7 @@ mod tests {
                 }
             }));
         }
-        assert!((origin_depth(&cube) - 1.0).abs() < 1e-8);
+        assert!((origin_depth(&cube).unwrap() - 1.0).abs() < 1e-8);
         let shifted: Vec<W> = cube
             .iter()
             .map(|p| {
@@ -332,7 +415,7 @@ mod tests {
                 q
             })
             .collect();
-        assert_eq!(origin_depth(&shifted), 0.0);
+        assert_eq!(origin_depth(&shifted), Some(0.0));
     }
 
     #[test]
@@ -350,8 +433,39 @@ mod tests {
                 ]
             })
             .collect();
-        assert_eq!(origin_depth(&flat), 0.0);
-        assert_eq!(origin_depth(&[]), 0.0);
-        assert_eq!(origin_depth(&[[f64::NAN; D]; 8]), 0.0);
+        assert_eq!(origin_depth(&flat), Some(0.0));
+        assert_eq!(origin_depth(&[]), Some(0.0));
+        assert_eq!(origin_depth(&[[f64::NAN; D]; 8]), Some(0.0));
+    }
+
+    /// Points on ellipses in wrench space, eight to each as a contact's cone edges are: every
+    /// facet through three of an ellipse's points holds the other five, which an unjoggled
+    /// hull turned into facets that cut through its own points.
+    #[test]
+    fn points_eight_to_an_ellipse_give_a_hull() {
+        let mut s = 12345u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for contacts in [3usize, 4] {
+            for _ in 0..20 {
+                let mut pts = Vec::new();
+                for _ in 0..contacts {
+                    let c: W = std::array::from_fn(|_| next());
+                    let a: W = std::array::from_fn(|_| next() * 0.5);
+                    let b: W = std::array::from_fn(|_| next() * 0.5);
+                    for j in 0..8 {
+                        let phi = std::f64::consts::TAU * j as f64 / 8.0;
+                        pts.push(std::array::from_fn(|k| {
+                            c[k] + phi.cos() * a[k] + phi.sin() * b[k]
+                        }));
+                    }
+                }
+                assert!(origin_depth(&pts).is_some(), "{contacts} ellipses");
+            }
+        }
     }
 }
