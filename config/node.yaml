@@ -45,7 +45,7 @@
       approach_cone: 3.141592653589793  # rad, half-angle (pi: any approach; 0: approach_axis only, a fixed aperture plane)
       side_weight: 1.0                # a side grasp's quality is multiplied by this in the ranking
       wrench_friction: 0.5            # Coulomb friction the contacts count on, for each grasp's 3-D epsilon
-      cone_edges: 8                   # edges of each linearised friction cone for epsilon (3-16)
+      cone_edges: 4                   # edges of each friction pyramid for epsilon (3-16): holds the cone of 0.707 mu; 8: 0.924 mu, +6-12 ms a pair
       rank_by_epsilon: true           # quality x epsilon/(epsilon+0.05): no 3-D closure ranks last; false: the paper's ranking
     segmentation:
       window: 7

@@ -490,6 +490,7 @@ fn grasps_on_sides_sloping_past_the_friction_cone_get_no_epsilon_and_rank_last()
     use preshape_core::HandModel;
     let patches = sloped_slab();
     let mut cfg = preshape_core::PlannerConfig::default();
+    cfg.planner.cone_edges = 8;
     let at_half = plan(&patches, &HandModel::default(), &cfg.planner).unwrap();
     assert!(!at_half.grasps.is_empty());
     for g in &at_half.grasps {

@@ -94,8 +94,8 @@ pub struct PlannerParams {
     /// Ferrari–Canny ε (planning/wrench).
     pub wrench_friction: f64,
     /// Edges of each contact's linearised friction cone for ε, 3 to 16: the pyramid lies inside
-    /// the cone of `wrench_friction` and holds that of `wrench_friction`·cos(π/edges) (8: 0.924
-    /// of it).
+    /// the cone of `wrench_friction` and holds that of `wrench_friction`·cos(π/edges) (4: 0.707
+    /// of it, 8: 0.924). 4 costs under 1 ms a pair; 8 adds 6–12 ms (docs/PERFORMANCE.md).
     pub cone_edges: usize,
     /// Rank by what holds: each grasp's quality is scaled by ε / (ε + 0.05), so a grasp
     /// without 3-D force closure at `wrench_friction` has quality 0 and comes last. Off: the
@@ -135,7 +135,7 @@ impl Default for PlannerParams {
             approach_cone: std::f64::consts::PI,
             side_weight: 1.0,
             wrench_friction: 0.5,
-            cone_edges: 8,
+            cone_edges: 4,
             rank_by_epsilon: true,
         }
     }

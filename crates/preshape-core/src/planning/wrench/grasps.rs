@@ -9,7 +9,7 @@ use crate::surface::SurfacePatch;
 use rayon::prelude::*;
 
 /// The ε at which a grasp keeps half its paper quality in the ranking: a box grasp's thumb
-/// against two fingers, 30 mm apart, at μ 0.5 has about 0.05 with 8 cone edges.
+/// against two fingers 30 mm apart has about 0.05 at μ 0.5 with 8 cone edges.
 pub const EPSILON_HALF: f64 = 0.05;
 
 /// The object the patches measure (all but the support and walls): the area-weighted mean of
