@@ -35,6 +35,7 @@
       max_friction_coefficient: 1.0
       approach_distance: 0.10
       clearance: 0.001
+      squeeze_travel: 0.001           # m: no link of a closing digit comes this close to the table or a wall (the squeeze past contact)
       edge_margin: 0.00175
       boundary_overshoot: 0.00125
       collision_checks: true

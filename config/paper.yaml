@@ -10,6 +10,7 @@ planner:
   edge_margin: 0.0
   boundary_overshoot: 0.0
   collision_checks: false
+  squeeze_travel: 0.0                   # exact positioning: no squeeze past the contact
   accessible_abduction: false          # the abduction the finger features' normals ask for
   rank_by_epsilon: false                # the paper's ranking (mu in the aperture plane, variance, closure angle)
 objects:

@@ -466,3 +466,47 @@ fn edge_margin_covers_how_far_segmented_boundaries_overshoot_true_edges() {
     assert!(max < p.boundary_overshoot, "{max}");
     assert!(p.edge_margin >= 0.0015, "edge_margin {} m", p.edge_margin);
 }
+
+/// The least height over the table of any link of a closing digit (capsules of the fingertip
+/// radius along base, middle joint, distal joint, fingertip, by this file's kinematics) at any
+/// sampled point of any grasp's closure.
+fn least_link_height(grasps: &[PlannedGrasp]) -> f64 {
+    let mut least = f64::INFINITY;
+    for g in grasps {
+        for t in &g.grasp_posture {
+            let p = &t.posture;
+            for (d, j) in [p.thumb, p.finger_1, p.finger_2].iter().enumerate() {
+                let pts = digit_points(d, [j.theta, j.phi, j.psi], g.abduction);
+                for q in &pts[1..] {
+                    least = least.min((g.wrist_pose * q).z - FINGERTIP);
+                }
+            }
+        }
+    }
+    least
+}
+
+#[test]
+fn no_closing_link_comes_within_the_squeeze_travel_of_the_table() {
+    // A 75 × 25 × 15 mm block lying on the table: a fingertip pressing on its 15 mm sides sits
+    // low, and the distal links close a few millimetres above the table.
+    let mut patches = Solid::cuboid(0.075, 0.025, 0.015).patches(1).unwrap();
+    patches.push(preshape_sim::table_patch(100, 0.3));
+    let hand = preshape_core::HandModel::default();
+    let mut cfg = PlannerConfig::default();
+    let mut least = Vec::new();
+    for squeeze in [0.0, 0.002, 0.004] {
+        cfg.planner.squeeze_travel = squeeze;
+        let plan = preshape_core::plan(&patches, &hand, &cfg.planner).unwrap();
+        let h = least_link_height(&plan.grasps);
+        assert!(
+            h >= squeeze - 1e-6,
+            "squeeze {squeeze}: a link {:.2} mm above the table",
+            h * 1e3
+        );
+        least.push((plan.grasps.len(), h));
+    }
+    // Without the band some link closes within 2 mm of the table; with it grasps remain.
+    assert!(least[0].1 < 0.002, "{least:?}");
+    assert!(least[1].0 > 0, "{least:?}");
+}

@@ -48,6 +48,10 @@ pub struct PlannerParams {
     /// At the final posture nothing but a contacting distal link may come this close to the
     /// data, m (covers the gaps between measured points and their noise).
     pub clearance: f64,
+    /// How far a digit may close past its contact when the hand squeezes, m: no link of a
+    /// closing digit comes this close to the support plane or a wall, from the preshape to the
+    /// contact, so the squeeze cannot drive it into them.
+    pub squeeze_travel: f64,
     /// Every contact at least this far from its face's true edges, in the face's plane, m: room
     /// for the hand's positioning error.
     pub edge_margin: f64,
@@ -121,6 +125,7 @@ impl Default for PlannerParams {
             trajectory_points: 11,
             approach_distance: 0.10,
             clearance: 0.001,
+            squeeze_travel: 0.001,
             edge_margin: 0.00175,
             boundary_overshoot: 0.00125,
             min_contact_points: 3,
@@ -241,6 +246,7 @@ impl PlannerParams {
         for (name, v, max) in [
             ("approach_distance", p.approach_distance, 1.0),
             ("clearance", p.clearance, 0.05),
+            ("squeeze_travel", p.squeeze_travel, 0.02),
             ("edge_margin", p.edge_margin, 0.05),
             ("boundary_overshoot", p.boundary_overshoot, 0.05),
             ("contact_footprint", p.contact_footprint, 0.05),

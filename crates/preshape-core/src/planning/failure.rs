@@ -240,6 +240,8 @@ fn miss_text(k: MissKind) -> &'static str {
         MissKind::NeverReaches => "it never reaches the surface",
         MissKind::OutsideBoundary => "it meets the surface outside the patch boundary",
         MissKind::StartsInside => "the preshape already penetrates the surface",
-        MissKind::HitsSupport => "it would hit the table or a wall first",
+        MissKind::HitsSupport => {
+            "it would hit the table or a wall, or come within squeeze_travel of one, first"
+        }
     }
 }

@@ -164,20 +164,22 @@ fn advance(
 ) -> Result<((f64, f64), f64, f64), MissKind> {
     let speed = 5.0 / 3.0 * at.hand.link_lengths.iter().sum::<f64>();
     let min_step = at.params.sweep_step / 16.0;
+    let squeeze = at.params.squeeze_travel;
     let (mut prev, mut q) = ((q0, g0), q0);
     let hit = loop {
         let (gq, sq) = at_q(q);
+        // The squeeze band holds at the contact too: the squeeze starts there.
+        if sq < squeeze - 1e-9 {
+            return Err(MissKind::HitsSupport);
+        }
         if gq <= 0.0 {
             break Some((prev, q, gq));
-        }
-        if sq < -1e-9 {
-            return Err(MissKind::HitsSupport);
         }
         if q >= q1 {
             break None;
         }
         prev = (q, gq);
-        q = (q + (gq.min(sq) / speed).max(min_step)).min(q1);
+        q = (q + (gq.min(sq - squeeze) / speed).max(min_step)).min(q1);
     };
     hit.ok_or(MissKind::NeverReaches)
 }
