@@ -5,7 +5,9 @@
 
 use nalgebra::DMatrix;
 use preshape_core::geometry::{P3, V3};
-use preshape_core::planning::wrench::{edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame};
+use preshape_core::planning::wrench::{
+    contacts_of, edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame,
+};
 use rand::{Rng, SeedableRng};
 
 type W = [f64; 6];
@@ -299,6 +301,15 @@ fn more_friction_never_lowers_epsilon_and_bad_inputs_give_nothing() {
     assert_eq!(epsilon_l1(&contacts, &f, f64::NAN, 8), None);
 }
 
+/// The triangular prism (60 mm sides, 50 mm high) on the table, as exact patches.
+fn prism_on_table() -> Vec<preshape_core::surface::SurfacePatch> {
+    let mut patches = preshape_sim::Solid::triangular_prism(0.060, 0.050)
+        .patches(1)
+        .unwrap();
+    patches.push(preshape_sim::table_patch(100, 0.3));
+    patches
+}
+
 #[test]
 fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
     // On the triangular prism's faces, 60° apart (inward normals 120° apart), a thumb on one
@@ -307,10 +318,7 @@ fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
     // and at 1.0, is the brute-force hull's on its contacts (torques about the prism's centre).
     use preshape_core::planning::planner::plan;
     use preshape_core::HandModel;
-    let mut patches = preshape_sim::Solid::triangular_prism(0.060, 0.050)
-        .patches(1)
-        .unwrap();
-    patches.push(preshape_sim::table_patch(100, 0.3));
+    let patches = prism_on_table();
     let planned = plan(&patches, &HandModel::default(), &Default::default()).unwrap();
     let centre = WrenchFrame {
         origin: P3::new(0.0, 0.0, 0.025),
@@ -318,14 +326,7 @@ fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
     };
     let (mut pairs, mut threes) = (0, 0);
     for g in &planned.grasps {
-        let cs: Vec<WrenchContact> = g
-            .contacts
-            .iter()
-            .map(|c| WrenchContact {
-                point: c.point,
-                normal: c.normal,
-            })
-            .collect();
+        let cs = contacts_of(g);
         for mu in [0.5, 1.0] {
             let e = eps(&cs, &centre, mu, 8);
             let truth = brute_force_depth(&edge_wrenches(&cs, &centre, mu, 8).concat());
@@ -353,48 +354,25 @@ fn a_prisms_grasps_close_in_three_dimensions_only_when_their_faces_allow_it() {
     assert!(pairs > 0 && threes > 0, "{pairs} {threes}");
 }
 
-/// The grasps planned on a shipped bag's first pair (both striper views), with the defaults.
+/// The grasps of a shipped bag's first pair (both striper views), replayed with the defaults.
 fn bag_grasps(name: &str) -> Vec<preshape_core::PlannedGrasp> {
-    use preshape_ros::wire::msgs::decode;
-    use preshape_ros::wire::msgs::sensor_msgs::msg::PointCloud2;
-    use preshape_ros::wire::msgs::tf2_msgs::msg::TFMessage;
-    let bag = preshape_ros::bag::read(std::path::Path::new(&format!(
+    let msgs = preshape_ros::bag::read(std::path::Path::new(&format!(
         "{}/bags/{name}.mcap",
         env!("CARGO_MANIFEST_DIR")
     )))
     .unwrap();
-    let mut tf = preshape_ros::session::TfBuffer::default();
-    for m in bag.iter().filter(|m| m.topic == "/tf_static") {
-        tf.add(&decode::<TFMessage>(&m.data).unwrap(), m.log_time, true);
-    }
-    let clouds: Vec<_> = ["/striper/view_a/points", "/striper/view_b/points"]
-        .iter()
-        .map(|t| {
-            let m = bag.iter().find(|m| m.topic == *t).unwrap();
-            let c: PointCloud2 = decode(&m.data).unwrap();
-            let pose = tf.lookup(&c.header.frame_id, "world").unwrap();
-            (
-                preshape_ros::wire::pointcloud::read(&c, u64::MAX).unwrap(),
-                pose,
-            )
-        })
-        .collect();
-    let views: Vec<preshape_core::ViewInput> = clouds
-        .iter()
-        .enumerate()
-        .map(|(v, (c, pose))| preshape_core::ViewInput {
-            view: v as u32,
-            width: c.width,
-            height: c.height,
-            points: &c.points,
-            sensor_pose: *pose,
-        })
-        .collect();
-    let cfg = preshape_core::PlannerConfig::default();
-    preshape_core::plan_views(&views, &preshape_core::SegmentationParams::default(), &cfg)
-        .unwrap()
-        .plan
-        .grasps
+    let mut pairs = Vec::new();
+    preshape_ros::session::replay_stream(
+        msgs.iter().map(Ok),
+        &preshape_ros::session::ReplayOptions::default(),
+        &preshape_core::PlannerConfig::default(),
+        &preshape_core::SegmentationParams::default(),
+        None::<&mut preshape_ros::bag::BagWriter<std::io::BufWriter<std::fs::File>>>,
+        |r: &preshape_ros::session::PairOutput, _| pairs.push(r.plan.grasps.clone()),
+        |_| {},
+    )
+    .unwrap();
+    pairs.swap_remove(0)
 }
 
 #[test]
@@ -405,14 +383,7 @@ fn measured_grasps_nearly_degenerate_wrench_sets_get_the_brute_force_epsilon() {
     let mut checked = 0;
     for (name, mu) in [("cuboid", 0.5), ("cylinder", 1.0)] {
         for g in bag_grasps(name) {
-            let cs: Vec<WrenchContact> = g
-                .contacts
-                .iter()
-                .map(|c| WrenchContact {
-                    point: c.point,
-                    normal: c.normal,
-                })
-                .collect();
+            let cs = contacts_of(&g);
             let mid = g
                 .contacts
                 .iter()
@@ -514,10 +485,7 @@ fn closed_grasps_rank_first_and_the_papers_ranking_stays_available() {
     use preshape_core::planning::planner::plan;
     use preshape_core::planning::quality::score;
     use preshape_core::HandModel;
-    let mut patches = preshape_sim::Solid::triangular_prism(0.060, 0.050)
-        .patches(1)
-        .unwrap();
-    patches.push(preshape_sim::table_patch(100, 0.3));
+    let patches = prism_on_table();
     let mut cfg = preshape_core::PlannerConfig::default();
     let by_eps = plan(&patches, &HandModel::default(), &cfg.planner).unwrap();
     let kinds: Vec<usize> = by_eps.grasps.iter().map(|g| g.set.fingers.len()).collect();

@@ -12,6 +12,14 @@ use rayon::prelude::*;
 /// against two fingers 30 mm apart has about 0.05 at μ 0.5 with 8 cone edges.
 pub const EPSILON_HALF: f64 = 0.05;
 
+/// A grasp's three contacts, as the wrench space takes them.
+pub fn contacts_of(g: &PlannedGrasp) -> [WrenchContact; 3] {
+    g.contacts.each_ref().map(|c| WrenchContact {
+        point: c.point,
+        normal: c.normal,
+    })
+}
+
 /// The object the patches measure (all but the support and walls): the area-weighted mean of
 /// their centroids, and the largest distance from it to a boundary point or `contacts`. `None`
 /// without such a patch.
@@ -45,16 +53,14 @@ pub fn rank(grasps: &mut Vec<PlannedGrasp>, patches: &[SurfacePatch], params: &P
         .collect();
     let frame = object_frame(patches, &points);
     grasps.par_iter_mut().for_each(|g| {
-        let contacts: Vec<WrenchContact> = g
-            .contacts
-            .iter()
-            .map(|c| WrenchContact {
-                point: c.point,
-                normal: c.normal,
-            })
-            .collect();
-        g.epsilon = frame
-            .and_then(|f| epsilon_l1(&contacts, &f, params.wrench_friction, params.cone_edges));
+        g.epsilon = frame.and_then(|f| {
+            epsilon_l1(
+                &contacts_of(g),
+                &f,
+                params.wrench_friction,
+                params.cone_edges,
+            )
+        });
     });
     let mut keyed: Vec<(f64, PlannedGrasp)> = grasps
         .drain(..)

@@ -7,9 +7,7 @@
 //! coplanar to within it, whose planes are noise. As qhull's `QJ` does, the points are first
 //! moved by a deterministic joggle (`JOGGLE` of their spread) far above that tolerance: every
 //! point is then clearly beyond a facet or clearly not. The depth is then made exact again on
-//! the unjoggled points: each of the nearest facets is refitted to the points that support it.
-
-use nalgebra::{SMatrix, SVector};
+//! the unjoggled points: the plane through the unjoggled vertices of each of the nearest facets.
 
 /// Wrench space: three force and three (scaled) torque components.
 pub const D: usize = 6;
@@ -42,23 +40,17 @@ pub fn origin_depth(points: &[W]) -> Option<f64> {
         .iter()
         .flat_map(|p| p.iter())
         .fold(0.0_f64, |m, v| m.max(v.abs()));
-    if scale == 0.0 {
+    // No interior: the points span fewer than six dimensions.
+    if scale == 0.0 || initial_simplex(points, scale).is_none() {
         return Some(0.0);
     }
     JOGGLE.iter().enumerate().find_map(|(attempt, &joggle)| {
         let pts: Vec<W> = points
             .iter()
             .enumerate()
-            .map(|(i, p)| jittered(p, i + attempt * points.len(), scale * joggle))
+            .map(|(i, p)| joggled(p, i + attempt * points.len(), scale * joggle))
             .collect();
-        let facets = match hull(&pts, scale) {
-            Hull::Flat => return Some(0.0),
-            Hull::Unoriented => return None,
-            Hull::Facets(f) => f,
-        };
-        if !supports_all(&facets, &pts, scale) {
-            return None;
-        }
+        let facets = hull(&pts, scale)?;
         let depth = exact_depth(points, &facets, scale * joggle);
         Some(if depth > 4.0 * scale * joggle {
             depth
@@ -86,28 +78,14 @@ fn exact_depth(points: &[W], facets: &[Facet], joggle: f64) -> f64 {
         .fold(least, f64::min)
 }
 
-/// The unit normal of the hyperplane through `points[v]`, on `towards`' side: `None` when they
-/// do not span one (five dimensions).
+/// The unit normal of the hyperplane through `points[v]`, on `towards`' side. Where they
+/// barely span one it is any direction, whose support still bounds the depth from above.
 fn plane_through(points: &[W], v: &[usize; D], towards: &W) -> Option<W> {
-    let o = SVector::from(points[v[0]]);
-    let cov = v[1..].iter().fold(SMatrix::<f64, D, D>::zeros(), |c, &i| {
-        let d = SVector::from(points[i]) - o;
-        c + d * d.transpose()
-    });
-    let eig = cov.symmetric_eigen();
-    let mut order: [usize; D] = std::array::from_fn(|k| k);
-    order.sort_by(|a, b| eig.eigenvalues[*a].total_cmp(&eig.eigenvalues[*b]));
-    // One direction with no spread, the other five with some.
-    if eig.eigenvalues[order[1]] <= 1e-12 * eig.eigenvalues[order[D - 1]] {
-        return None;
-    }
-    let u = eig.eigenvectors.column(order[0]);
-    let sign = if dot(&std::array::from_fn(|k| u[k]), towards) < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
-    Some(std::array::from_fn(|k| sign * u[k] / u.norm()))
+    let o = &points[v[0]];
+    let mut rows: [W; D - 1] = std::array::from_fn(|r| sub(&points[v[r + 1]], o));
+    let n = null_vector(&mut rows)?;
+    let len = dot(&n, &n).sqrt() * dot(&n, towards).signum();
+    (len.is_finite() && len != 0.0).then(|| n.map(|x| x / len))
 }
 
 /// The farthest any of `pts` reaches along `n`.
@@ -117,9 +95,8 @@ fn support(pts: &[W], n: &W) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Whether every point lies on the inner side of every facet (within the hull's tolerance).
-fn supports_all(facets: &[Facet], pts: &[W], scale: f64) -> bool {
-    let tol = 10.0 * BEYOND * scale;
+/// Whether every point lies within `tol` of the inner side of every facet.
+fn within(facets: &[Facet], pts: &[W], tol: f64) -> bool {
     facets
         .iter()
         .all(|f| pts.iter().all(|p| dot(&f.normal, p) - f.offset <= tol))
@@ -127,7 +104,7 @@ fn supports_all(facets: &[Facet], pts: &[W], scale: f64) -> bool {
 
 /// `p` moved by a fixed pseudo-random amount below `size` in each coordinate (the same for the
 /// same index, so every call gives the same result).
-fn jittered(p: &W, index: usize, size: f64) -> W {
+fn joggled(p: &W, index: usize, size: f64) -> W {
     let mut out = *p;
     let mut s = (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
     for v in &mut out {
@@ -141,25 +118,11 @@ fn jittered(p: &W, index: usize, size: f64) -> W {
     out
 }
 
-/// What a hull of jittered points came to.
-enum Hull {
-    /// The points span fewer than six dimensions (no interior, beyond the jitter).
-    Flat,
-    /// A facet's normal could not be found.
-    Unoriented,
-    /// The facets, oriented away from an interior point.
-    Facets(Vec<Facet>),
-}
-
-fn hull(pts: &[W], scale: f64) -> Hull {
-    let Some(simplex) = initial_simplex(pts, scale) else {
-        return Hull::Flat;
-    };
-    facets_from(pts, &simplex, scale).map_or(Hull::Unoriented, Hull::Facets)
-}
-
-/// The hull grown from `simplex` by adding the other points, far ones first.
-fn facets_from(pts: &[W], simplex: &[usize; D + 1], scale: f64) -> Option<Vec<Facet>> {
+/// The hull's facets, oriented away from an interior point, grown from an initial simplex by
+/// adding the other points, far ones first; `None` when a facet's normal cannot be found or
+/// the hull still cuts through its points.
+fn hull(pts: &[W], scale: f64) -> Option<Vec<Facet>> {
+    let simplex = &initial_simplex(pts, scale)?;
     let inside = centroid(pts, simplex);
     let mut facets = Vec::with_capacity(64);
     for skip in 0..=D {
@@ -193,13 +156,13 @@ fn facets_from(pts: &[W], simplex: &[usize; D + 1], scale: f64) -> Option<Vec<Fa
             })
             .collect();
         if beyond.is_empty() {
-            break;
+            return Some(facets);
         }
         for i in beyond {
             add_point(pts, i, &inside, tol, &mut facets)?;
         }
     }
-    Some(facets)
+    within(&facets, pts, 10.0 * tol).then_some(facets)
 }
 
 /// Adds point `i` to the hull: the facets it sees are replaced by the cone from it to their

@@ -9,5 +9,5 @@ pub mod hull;
 pub use epsilon::{
     edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame, MAX_CONE_EDGES, MAX_CONTACTS,
 };
-pub use grasps::{object_frame, rank, EPSILON_HALF};
+pub use grasps::{contacts_of, object_frame, rank, EPSILON_HALF};
 pub use hull::origin_depth;
