@@ -1160,3 +1160,32 @@ fn under_a_shelf_seen_low_the_hand_keeps_to_space_the_views_saw_free() {
     let (seen, seen_bad) = invalid(&preshape_core::sight_of(&views, &segs));
     assert!(seen > 0 && seen_bad == 0, "{seen_bad} of {seen} invalid");
 }
+
+/// A 6 mm domino on end, seen by the striper at its two 6 mm ends only (its broad faces and
+/// most of its top unseen): the two ends face away from each other 25 mm apart with the
+/// domino between them, so they are one object, although the table is seen a few
+/// millimetres beside that line and the top's few points make no patch.
+#[test]
+fn a_thin_block_seen_at_its_two_ends_only_is_one_object() {
+    let c = all_cases()
+        .into_iter()
+        .find(|c| c.name.starts_with("domino"))
+        .expect("the case");
+    let scans = scans(&c);
+    let views: Vec<ViewInput> = scans.iter().map(|s| s.view_input()).collect();
+    let cfg = PlannerConfig::default();
+    let vp = plan_views(&views, &SegmentationParams::default(), &cfg).unwrap();
+    let objects = &vp.plan.objects;
+    assert_eq!(objects.len(), 1, "{objects:?}");
+    // Its patches are both ends, one from each view, facing away from each other.
+    let ends: Vec<_> = vp
+        .patches
+        .iter()
+        .filter(|p| objects[0].patches.contains(&p.id) && !p.piece)
+        .collect();
+    let seen_by: std::collections::BTreeSet<u32> = ends.iter().map(|p| p.view).collect();
+    assert_eq!(seen_by.len(), 2, "{:?}", objects[0].patches);
+    assert!(ends
+        .iter()
+        .any(|a| ends.iter().any(|b| a.normal.dot(&b.normal) < -0.99)));
+}

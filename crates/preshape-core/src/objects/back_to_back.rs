@@ -9,8 +9,13 @@ use crate::geometry::{P3, V3};
 use crate::surface::SurfacePatch;
 use std::collections::HashMap;
 
-/// How far from the line between the two sides a measured point blocks the merge, m.
+/// How far from the line between the two sides a measured point blocks the merge, m, at most:
+/// no further than half the narrower side's width across that line, since beside a thin
+/// object the table is seen right next to it.
 const COLUMN_RADIUS: f64 = 0.010;
+
+/// How far below the lower side's top a point in no patch may be the object's own top, m.
+const TOP_BAND: f64 = 0.005;
 
 /// Joins the components whose patches are back to back across an unseen gap: each component's
 /// point indices and patch ids are appended to the one it joins (which keeps its index; the
@@ -69,27 +74,28 @@ fn back_to_back(a: &SurfacePatch, b: &SurfacePatch, max_width: f64) -> bool {
 
 /// No measured point of another patch (or of none) in the upright column along the segment
 /// between the two patches' centroids (its middle 80%, within `COLUMN_RADIUS` of it seen from
-/// above, from the support up to the taller patch's top).
+/// above or half the narrower patch's width across it, from the support up to the taller
+/// patch's top). Points in no patch within [`TOP_BAND`] below the lower side's top do not
+/// count: they are where the object's own top was seen too little to make a patch.
 fn nothing_between(a: &SurfacePatch, b: &SurfacePatch, points: &[(P3, u32)]) -> bool {
     let (p, q) = (a.centroid, b.centroid);
-    let top = a
-        .boundary
-        .iter()
-        .chain(&b.boundary)
-        .map(|v| v.z)
-        .fold(f64::NEG_INFINITY, f64::max)
-        + 0.005;
+    let (top_a, top_b) = (a.z_range().1, b.z_range().1);
+    let (top, own_top) = (top_a.max(top_b) + 0.005, top_a.min(top_b) - TOP_BAND);
     let d = V3::new(q.x - p.x, q.y - p.y, 0.0);
     let len2 = d.norm_squared();
     if len2 < 1e-12 {
         return false;
     }
+    let across = V3::new(-d.y, d.x, 0.0).normalize();
+    let half_width = |s: &SurfacePatch| {
+        let (lo, hi) = s.extent_along(&across);
+        (hi - lo) / 2.0
+    };
+    let radius = COLUMN_RADIUS.min(half_width(a)).min(half_width(b));
     !points.iter().any(|(x, id)| {
-        if *id == a.id || *id == b.id || x.z > top {
-            return false;
-        }
+        let ignored = *id == a.id || *id == b.id || x.z > top || (*id == 0 && x.z >= own_top);
         let w = V3::new(x.x - p.x, x.y - p.y, 0.0);
         let t = w.dot(&d) / len2;
-        (0.1..=0.9).contains(&t) && (w - d * t).norm() <= COLUMN_RADIUS
+        !ignored && (0.1..=0.9).contains(&t) && (w - d * t).norm() <= radius
     })
 }
