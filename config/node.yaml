@@ -34,6 +34,7 @@
       useful_decrease: 1.0e-6
       max_friction_coefficient: 1.0
       approach_distance: 0.10
+      approach_clearance: 0.001       # m: links and palm keep this from the data on the approach
       clearance: 0.001
       squeeze_travel: 0.001           # m: no link of a closing digit comes this close to the table or a wall (the squeeze past contact)
       edge_margin: 0.00175

@@ -11,6 +11,7 @@ planner:
   boundary_overshoot: 0.0
   collision_checks: false
   squeeze_travel: 0.0                   # exact positioning: no squeeze past the contact
+  approach_clearance: 0.0               # ... and no clearance on the approach
   accessible_abduction: false          # the abduction the finger features' normals ask for
   rank_by_epsilon: false                # the paper's ranking (mu in the aperture plane, variance, closure angle)
 objects:

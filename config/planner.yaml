@@ -28,6 +28,7 @@ planner:
   sweep_step: 0.008726646259971648      # 0.5 deg
   trajectory_points: 11
   approach_distance: 0.10               # the checked approach starts this far back along -z_palm (m)
+  approach_clearance: 0.001             # ... keeping this from everything measured above the table (m)
   clearance: 0.001                      # at the final posture only contacting distal links nearer (m)
   edge_margin: 0.00175                  # contacts this far from their face's true edges (m) ...
   boundary_overshoot: 0.00125           # ... which segmented boundaries overshoot by up to this (m)

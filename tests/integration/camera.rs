@@ -309,12 +309,9 @@ fn the_shipped_camera_bag_replays_with_valid_grasps() {
 /// contacts, μ = tan 30°) for a grasp with nothing on the hidden third face.
 #[test]
 fn one_camera_alone_plans_valid_grasps_on_the_prism() {
-    // This camera sees the faces at 60° from head-on: 4 mm of its data cannot confirm a
-    // contact's normal to the default 2.5° (planner.max_normal_error, set for the striper's
-    // noise; issue 28's note), so the test allows 5°. Every grasp is still checked against
-    // the true mesh below.
-    let mut cfg = PlannerConfig::default();
-    cfg.planner.max_normal_error = PlannerConfig::default().planner.max_normal_error;
+    // This camera sees the faces at 60° from head-on; the defaults plan on it (the normal
+    // check allows for the camera's noise). Every grasp is checked against the true mesh below.
+    let cfg = PlannerConfig::default();
     let (per_pair, bad) =
         replay_camera_bag_with("camera_single_prism.mcap", &prism(), &cfg, |_| {});
     eprintln!("one camera, prism: grasps per frame {per_pair:?}");

@@ -510,3 +510,77 @@ fn no_closing_link_comes_within_the_squeeze_travel_of_the_table() {
     assert!(least[0].1 < 0.002, "{least:?}");
     assert!(least[1].0 > 0, "{least:?}");
 }
+
+/// The least gap (m) between the true surface above the table's band and the hand on the
+/// published approaches (every link's capsule beyond its radius, and the palm box), and how
+/// many grasps were checked, over the objects here planned with `cfg`.
+fn least_approach_gap(cfg: &PlannerConfig) -> (f64, usize) {
+    let (mut least, mut n) = (f64::INFINITY, 0);
+    for scene in objects() {
+        let p = plan_on(&scene, cfg, true);
+        // The table's band is the support's business (its plane is checked, not its points).
+        let above: Vec<P3> = p.surface.iter().filter(|q| q.z >= 0.003).copied().collect();
+        for g in &p.grasps {
+            n += 1;
+            let z = g.wrist_pose.rotation * V3::z();
+            for k in 0..=40 {
+                let w =
+                    Translation3::from(-z * (APPROACH * (1.0 - k as f64 / 40.0))) * g.wrist_pose;
+                for (_, _, a, b, r) in capsules(&g.pre_grasp_posture, &w) {
+                    let d = above
+                        .iter()
+                        .map(|q| point_segment_distance(q, &a, &b))
+                        .fold(f64::INFINITY, f64::min);
+                    least = least.min(d - r);
+                }
+                let inv = w.inverse();
+                for q in &above {
+                    least = least.min(outside_box_distance(&(inv * q)));
+                }
+            }
+        }
+    }
+    (least, n)
+}
+
+fn point_segment_distance(p: &P3, a: &P3, b: &P3) -> f64 {
+    let t = ((p - a).dot(&(b - a)) / (b - a).norm_squared().max(1e-18)).clamp(0.0, 1.0);
+    (p - (a + (b - a) * t)).norm()
+}
+
+/// How far a point (palm frame) is outside the palm box: 0 inside.
+fn outside_box_distance(q: &P3) -> f64 {
+    (0..3)
+        .map(|i| (PALM.0[i] - q[i]).max(q[i] - PALM.1[i]).max(0.0))
+        .map(|d| d * d)
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// On the approach the hand keeps `approach_clearance` from the objects: by this file's
+/// kinematics against the true surface, every published grasp's links and palm stay that far
+/// off, less 1 mm for the data's noise, at the default (1 mm) and at the edge margin (1.75 mm,
+/// the positioning error the contacts allow for); without the clearance some approach passes
+/// nearer than 1.75 mm.
+#[test]
+fn the_approach_keeps_its_clearance_from_the_objects() {
+    let mut cfg = PlannerConfig::default();
+    for c in [cfg.planner.approach_clearance, cfg.planner.edge_margin] {
+        cfg.planner.approach_clearance = c;
+        let (least, n) = least_approach_gap(&cfg);
+        println!(
+            "clearance {:.2} mm: least gap {:.2} mm over {n} grasps",
+            c * 1e3,
+            least * 1e3
+        );
+        assert!(n >= 20, "only {n} grasps");
+        assert!(least >= c - 0.001, "{:.2} mm", least * 1e3);
+    }
+    cfg.planner.approach_clearance = 0.0;
+    let (without, m) = least_approach_gap(&cfg);
+    println!(
+        "without the clearance: least gap {:.2} mm over {m} grasps",
+        without * 1e3
+    );
+    assert!(without < cfg.planner.edge_margin, "{:.2} mm", without * 1e3);
+}

@@ -45,6 +45,9 @@ pub struct PlannerParams {
     /// The approach checked for collisions: the hand at its preshape moving along +z_palm
     /// from this far back to the wrist pose, m.
     pub approach_distance: f64,
+    /// On the approach every link and the palm keep this from everything measured above the
+    /// table's noise band, m: room for the arm's positioning error on the way in.
+    pub approach_clearance: f64,
     /// At the final posture nothing but a contacting distal link may come this close to the
     /// data, m (covers the gaps between measured points and their noise).
     pub clearance: f64,
@@ -124,6 +127,7 @@ impl Default for PlannerParams {
             sweep_step: 0.5f64.to_radians(),
             trajectory_points: 11,
             approach_distance: 0.10,
+            approach_clearance: 0.001,
             clearance: 0.001,
             squeeze_travel: 0.001,
             edge_margin: 0.00175,
@@ -246,6 +250,7 @@ impl PlannerParams {
         for (name, v, max) in [
             ("approach_distance", p.approach_distance, 1.0),
             ("clearance", p.clearance, 0.05),
+            ("approach_clearance", p.approach_clearance, 0.05),
             ("squeeze_travel", p.squeeze_travel, 0.02),
             ("edge_margin", p.edge_margin, 0.05),
             ("boundary_overshoot", p.boundary_overshoot, 0.05),

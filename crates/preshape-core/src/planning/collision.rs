@@ -252,6 +252,19 @@ impl Obstacles {
     /// The first point inside the box `lo`..`hi` of the frame at `pose`, the box extended by
     /// `sweep` along the frame's −z (the palm box over an approach).
     pub fn in_box(&self, pose: &Isometry3<f64>, lo: &V3, hi: &V3, sweep: f64) -> Option<Hit> {
+        self.in_box_where(pose, lo, hi, sweep, |_, _| false)
+    }
+
+    /// [`in_box`](Self::in_box) for the points that `ignore` (given the point, in this frame,
+    /// and its patch) does not set aside.
+    pub fn in_box_where(
+        &self,
+        pose: &Isometry3<f64>,
+        lo: &V3,
+        hi: &V3,
+        sweep: f64,
+        ignore: impl Fn(&P3, u32) -> bool,
+    ) -> Option<Hit> {
         let pose = &match self.turn {
             Some(t) => Isometry3::from_parts(Default::default(), t.inverse().into()) * pose,
             None => *pose,
@@ -271,9 +284,9 @@ impl Obstacles {
             .iter()
             .fold((corners[0], corners[0]), |(a, b), c| (a.inf(c), b.sup(c)));
         self.in_envelope(wlo, whi)
-            .find(|(p, _)| {
+            .find(|(p, l)| {
                 let q = pose.inverse_transform_point(p);
-                (0..3).all(|i| q[i] > lo[i] && q[i] < hi[i])
+                (0..3).all(|i| q[i] > lo[i] && q[i] < hi[i]) && !ignore(&self.fwd(*p), *l)
             })
             .map(|(point, patch)| Hit {
                 point: self.fwd(point),

@@ -679,26 +679,50 @@ fn palm_above_support(at: &Attempt, wrist: &Isometry3<f64>) -> Result<(), Failur
     Ok(())
 }
 
+/// Points this near the support plane are the table's (its noise band), m: the approach's
+/// extra clearance is from the objects; the table is kept off by the planes' own checks.
+const TABLE_BAND: f64 = 0.002;
+
 /// The hand at its preshape, moving along +z_palm from `approach_distance` back to the wrist
-/// pose: every link swept along the way, and the palm box, touch nothing.
+/// pose: every link swept along the way, and the palm box, touch nothing, and keep
+/// `approach_clearance` from everything measured above the table's band.
 fn approach_clear(at: &Attempt, obs: &Obstacles, wrist: &Isometry3<f64>) -> Result<(), Failure> {
-    let d = at.params.approach_distance;
+    let (d, c) = (at.params.approach_distance, at.params.approach_clearance);
+    let on_table = |p: &P3, _: u32| {
+        at.support
+            .as_ref()
+            .is_some_and(|s| s.signed_distance(p) < TABLE_BAND)
+    };
     let z = wrist.rotation * V3::z();
     let back = -z * d;
     let q0 = at.closure.closure_range().0;
     for digit in Digit::ALL {
         let pts = at.digit_world(wrist, digit, q0);
         for (k, l) in Link::ALL.into_iter().enumerate() {
-            let (a, b) = (pts[k] + back, pts[k + 1] + back);
-            if let Some(hit) =
-                obs.near_swept_segment(&a, &b, &(z * d), link_radius(at, l), |_, _| false)
-            {
+            let (a, b, r) = (pts[k] + back, pts[k + 1] + back, link_radius(at, l));
+            let hit = obs
+                .near_swept_segment(&a, &b, &(z * d), r, |_, _| false)
+                .or_else(|| {
+                    (c > 0.0)
+                        .then(|| obs.near_swept_segment(&a, &b, &(z * d), r + c, on_table))
+                        .flatten()
+                });
+            if let Some(hit) = hit {
                 return Err(collision(Stage::Approach, HandPart::Link(digit, l), hit));
             }
         }
     }
-    let (lo, hi) = (at.hand.palm_box_min, at.hand.palm_box_max);
-    match obs.in_box(wrist, &V3::from(lo), &V3::from(hi), d) {
+    let (lo, hi) = (
+        V3::from(at.hand.palm_box_min),
+        V3::from(at.hand.palm_box_max),
+    );
+    let hit = obs.in_box(wrist, &lo, &hi, d).or_else(|| {
+        let (lo, hi) = (lo.add_scalar(-c), hi.add_scalar(c));
+        (c > 0.0)
+            .then(|| obs.in_box_where(wrist, &lo, &hi, d, on_table))
+            .flatten()
+    });
+    match hit {
         Some(hit) => Err(collision(Stage::Approach, HandPart::Palm, hit)),
         None => Ok(()),
     }
