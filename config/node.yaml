@@ -61,6 +61,6 @@
       separation: 0.03              # m, objects further apart are always told apart
       min_height: 0.006             # m, points lower above the support belong to it
       max_hidden_width: 0.12        # m, two sides back to back with nothing seen between them this close are one object
-      hidden_faces: false           # true: a box-like object gets the sides no view saw (one camera on a box)
+      hidden_faces: true            # a box-like object gets the sides no view saw (one camera on a box); false: grasp only what was measured
       piece_radius: 0.02            # m, an object whose patches give no grasp is planned on discs of its measured surface this wide (0: never)
       piece_max_rms: 0.0005         # m, how closely a disc's quadric must fit its points

@@ -16,3 +16,4 @@ planner:
   rank_by_epsilon: false                # the paper's ranking (mu in the aperture plane, variance, closure angle)
 objects:
   piece_radius: 0.0                     # plan on segmented patches only
+  hidden_faces: false                   # no sides inferred: the paper's striper sees what it grasps

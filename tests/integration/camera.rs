@@ -319,9 +319,9 @@ fn one_camera_alone_plans_valid_grasps_on_the_prism() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
-/// One camera sees a box's faces at most 90° apart: no candidate set has opposition, and by
-/// default (`objects.hidden_faces` off) nothing is published (a grasp would need the hidden
-/// side).
+/// One camera sees a box's faces at most 90° apart: planned on its segmented patches alone
+/// (no object stage, so no side is inferred), no candidate set has opposition and nothing is
+/// published (a grasp would need a hidden side).
 #[test]
 fn one_camera_alone_publishes_no_grasp_on_a_box_it_cannot_see_round() {
     let params = SegmentationParams::default();
@@ -344,7 +344,7 @@ fn one_camera_alone_publishes_no_grasp_on_a_box_it_cannot_see_round() {
     }
 }
 
-/// With `objects.hidden_faces`, one camera's view of a box gets the sides it could not see,
+/// With the defaults (`objects.hidden_faces` on), one camera's view of a box gets the sides it could not see,
 /// inferred from the top's far edges, and the planner grasps across them. Each inferred side
 /// is checked against the box's true mesh (its plane within 1.5 mm of a true face's, normal
 /// within 2°), and every grasp by the independent checks against the whole true mesh.
@@ -352,8 +352,7 @@ fn one_camera_alone_publishes_no_grasp_on_a_box_it_cannot_see_round() {
 fn one_camera_plans_valid_grasps_on_a_box_with_its_hidden_sides_inferred() {
     let params = SegmentationParams::default();
     let scene = Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
-    let mut cfg = PlannerConfig::default();
-    cfg.objects.hidden_faces = true;
+    let cfg = PlannerConfig::default();
     let tris = triangles(&scene);
     let surface = surface_samples(&tris);
     let mut bad = Vec::new();
@@ -409,8 +408,7 @@ fn one_camera_plans_valid_grasps_on_a_box_with_its_hidden_sides_inferred() {
 #[test]
 fn hidden_sides_are_inferred_for_boxes_only() {
     let params = SegmentationParams::default();
-    let mut cfg = PlannerConfig::default();
-    cfg.objects.hidden_faces = true;
+    let cfg = PlannerConfig::default();
     let cylinder = Scene::cylinder(0.035, 0.080, 128, Vector3::zeros());
     for scene in [prism(), cylinder] {
         for az in [0.0f64, 45.0, 90.0, 225.0] {
@@ -433,15 +431,17 @@ fn hidden_sides_are_inferred_for_boxes_only() {
 
 /// The shipped single-camera box bag (`preshape simulate --sensor camera --object cuboid
 /// --azimuths 225 --frames 2 --bag bags/camera_single_cuboid.mcap`) through the node's own
-/// pair job: nothing by default; with `objects.hidden_faces`, grasps on every frame, each valid
-/// by the independent checks, and the GraspPlan marks the two inferred sides (no points).
+/// pair job: nothing without `objects.hidden_faces`; with the defaults, grasps on every frame,
+/// each valid by the independent checks, and the GraspPlan marks the two inferred sides (no
+/// points).
 #[test]
 fn the_shipped_single_camera_box_bag_plans_with_hidden_sides_inferred() {
     let scene = Scene::from_solid(&Solid::cuboid(0.060, 0.040, 0.080), &Isometry3::identity());
-    let (per_pair, _) = replay_camera_bag("camera_single_cuboid.mcap", &scene);
+    let mut off = PlannerConfig::default();
+    off.objects.hidden_faces = false;
+    let (per_pair, _) = replay_camera_bag_with("camera_single_cuboid.mcap", &scene, &off, |_| {});
     assert_eq!(per_pair, vec![0, 0]);
-    let mut cfg = PlannerConfig::default();
-    cfg.objects.hidden_faces = true;
+    let cfg = PlannerConfig::default();
     let mut marked = Vec::new();
     let (per_pair, bad) = replay_camera_bag_with("camera_single_cuboid.mcap", &scene, &cfg, |r| {
         let inferred: Vec<_> = r.grasp_plan.patches.iter().filter(|p| p.inferred).collect();

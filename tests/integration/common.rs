@@ -165,5 +165,6 @@ pub fn top_down() -> preshape_core::PlannerConfig {
     cfg.planner.min_feature_area = 2.5e-4;
     cfg.planner.min_feature_width = 0.016;
     cfg.objects.piece_radius = 0.0;
+    cfg.objects.hidden_faces = false;
     cfg
 }

@@ -541,6 +541,14 @@ fn scenes() -> Vec<Case> {
             k as u32 + 1,
             TwoCameras,
         ));
+        // One camera: the objects hide parts of each other, and the box's unseen sides are
+        // inferred (objects.hidden_faces) where its neighbours may stand behind it.
+        out.push(case_of(
+            &format!("cluttered table, one camera: {name}"),
+            table(),
+            k as u32 + 1,
+            OneCamera,
+        ));
     }
     out
 }
@@ -1055,7 +1063,7 @@ fn the_defaults_grasp_more_graspable_objects_and_every_grasp_is_valid() {
     assert!(rows.len() >= 40);
     assert!(invalid.is_empty(), "{invalid:#?}");
     assert!(invalid_before.is_empty(), "{invalid_before:#?}");
-    assert!(covered >= 50, "{covered} of {graspable}");
+    assert!(covered >= 52, "{covered} of {graspable}");
     assert!(covered > covered_before);
 }
 

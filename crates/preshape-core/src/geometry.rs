@@ -146,6 +146,34 @@ pub fn point_in_polygon_2d(p: &P2, poly: &[P2], tol: f64) -> bool {
             && (0..n).any(|i| distance_to_segment_2d(p, &poly[i], &poly[(i + 1) % n]) <= tol))
 }
 
+/// The convex hull of `pts` (Andrew's monotone chain), counter-clockwise, without collinear
+/// points; `pts` is sorted on the way.
+pub fn convex_hull_2d(pts: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
+    pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
 /// A 2-D polygon prepared for many containment tests: convex polygons get their edges'
 /// half-planes (a handful of multiply-adds per test), others the even-odd test.
 #[derive(Debug, Clone)]

@@ -292,7 +292,7 @@ fn upright_box(
 /// rectangle has a side along an edge of the convex hull (Freeman & Shapira), so each hull edge
 /// is tried. (1, 0) for fewer than three points off one line.
 fn least_area_direction(mut pts: Vec<[f64; 2]>) -> [f64; 2] {
-    let hull = convex_hull(&mut pts);
+    let hull = crate::geometry::convex_hull_2d(&mut pts);
     let mut best = (f64::INFINITY, [1.0, 0.0]);
     for i in 0..hull.len() {
         let (p, q) = (hull[i], hull[(i + 1) % hull.len()]);
@@ -315,34 +315,6 @@ fn least_area_direction(mut pts: Vec<[f64; 2]>) -> [f64; 2] {
         }
     }
     best.1
-}
-
-/// The convex hull of `pts` (Andrew's monotone chain), counter-clockwise, without collinear
-/// points; `pts` is sorted on the way.
-pub(super) fn convex_hull(pts: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
-    pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
-    let mut hull: Vec<[f64; 2]> = Vec::new();
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
-    hull
 }
 
 /// Union–find with path halving and union by size.

@@ -28,8 +28,9 @@ pub struct ObjectParams {
     pub separation: f64,
     /// Points less than this above the support belong to it, not to an object, m.
     pub min_height: f64,
-    /// Give a box-like object the sides no view saw (`hidden.rs`): off by default, since a
-    /// grasp on them rests on the box hypothesis, not on measurement.
+    /// Give a box-like object the sides no view saw (`hidden.rs`): one camera can then grasp a
+    /// box. A grasp on them rests on the box hypothesis, not on measurement; the seen-space
+    /// check still keeps the hand out of space hidden by anything but the box's own faces.
     pub hidden_faces: bool,
     /// Two sides facing away from each other with nothing measured between them, at most this
     /// far apart, are one object whose top no view saw (`back_to_back.rs`), m; 0: never.
@@ -48,7 +49,7 @@ impl Default for ObjectParams {
             point: [0.0; 3],
             separation: 0.030,
             min_height: 0.006,
-            hidden_faces: false,
+            hidden_faces: true,
             max_hidden_width: 0.12,
             piece_radius: 0.02,
             piece_max_rms: 0.0005,

@@ -262,7 +262,7 @@ fn fit_piece(
         return None;
     }
     let mut uv: Vec<[f64; 2]> = local.iter().map(|&(u, v, _)| [u, v]).collect();
-    let hull = super::group::convex_hull(&mut uv);
+    let hull = crate::geometry::convex_hull_2d(&mut uv);
     if hull.len() < 3 {
         return None;
     }

@@ -7,6 +7,7 @@ pub mod aperture;
 pub mod candidates;
 pub mod checked;
 pub mod collision;
+pub mod extent;
 pub mod failure;
 pub mod features;
 pub mod fitting;

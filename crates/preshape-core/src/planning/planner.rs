@@ -11,6 +11,7 @@ use crate::planning::aperture::{self, Approach};
 use crate::planning::candidates::{self, CandidateSet};
 pub use crate::planning::checked::Checked;
 use crate::planning::collision::Obstacles;
+use crate::planning::extent::Extent;
 use crate::planning::failure::{Failure, MissKind};
 use crate::planning::features::{self, FeatureVerdict};
 use crate::planning::fitting;
@@ -236,6 +237,7 @@ fn plan_level(
             Some(_) => twins(patches.iter(), &feature_ids),
             None => Vec::new(),
         },
+        extent: hypothesis_extent(patches.iter(), support.as_ref()),
         cfg,
     };
     let mut attempts = Vec::new();
@@ -444,6 +446,7 @@ fn reclose_inputs<'a>(
         params,
         obstacles: None,
         twins: &[],
+        extent: None,
     };
     Ok((attempt, fitted))
 }
@@ -481,6 +484,7 @@ pub fn plan_set_among(
             Some(_) => twins(patches.values().copied(), &ids),
             None => Vec::new(),
         },
+        extent: hypothesis_extent(patches.values().copied(), support),
         cfg,
     };
     plan_set_timed(set, strategy, &on, &mut StageTimes::default())
@@ -503,7 +507,21 @@ struct Planning<'a> {
     obstacles: Option<&'a Obstacles>,
     /// Pairs (a, b) and (b, a) of patches that are one surface, a among the features.
     twins: Vec<(u32, u32)>,
+    /// The object's extent, when some of its sides are inferred (the box hypothesis).
+    extent: Option<Extent>,
     cfg: Checked<'a>,
+}
+
+/// The extent of an object some of whose sides are inferred (`objects.hidden_faces`): its
+/// own seen faces hide nothing beyond it from the seen-space check.
+fn hypothesis_extent<'a>(
+    patches: impl Iterator<Item = &'a SurfacePatch> + Clone,
+    support: Option<&Plane>,
+) -> Option<Extent> {
+    let inferred = patches.clone().any(|p| p.inferred);
+    support
+        .filter(|_| inferred)
+        .and_then(|s| Extent::of(patches, s))
 }
 
 /// Every pair of patches, one of them among `of`, that are one surface ([`Shape::same_surface`]),
@@ -581,6 +599,7 @@ fn accessible_abduction(
         walls: on.walls.clone(),
         obstacles: on.obstacles,
         twins: on.twins.clone(),
+        extent: on.extent.clone(),
         cfg: on.cfg.with_params(&coarse_params),
     };
     let try_at = |a: f64, times: &mut StageTimes| {
@@ -685,6 +704,7 @@ fn plan_choice(
         params,
         obstacles: on.obstacles,
         twins: &on.twins,
+        extent: on.extent.as_ref(),
     };
     // The best-fitting thumb position first; where its grasp is not valid (a collision, a
     // contact at an edge or where nothing was measured), the next ones. A miss ends the search

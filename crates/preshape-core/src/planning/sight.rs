@@ -58,19 +58,45 @@ impl Sight {
 
     /// What the views say of `q` (planning frame).
     pub fn of(&self, q: &P3) -> Seen {
+        self.judge(q, None)
+    }
+
+    /// What the views say of `q` when the surfaces where `through` holds (planning frame) are
+    /// taken to hide nothing beyond them: a box's own seen faces, behind which the box
+    /// hypothesis (`objects.hidden_faces`) puts the box and free space past its unseen sides.
+    /// Every other surface hides what is behind it as in [`Sight::of`].
+    pub fn of_beyond(&self, q: &P3, through: &dyn Fn(&P3) -> bool) -> Seen {
+        self.judge(q, Some(through))
+    }
+
+    fn judge(&self, q: &P3, through: Option<&dyn Fn(&P3) -> bool>) -> Seen {
         let mut judged = false;
         for (g, t) in self.grids.iter().zip(&self.to_sensor) {
             let s = t * q;
             let Some((col, row)) = pixel(g, &s) else {
                 continue;
             };
+            // A return's depth; a surface `through` holds for hides nothing: infinitely deep.
+            let depth_at = |c: usize, r: usize| {
+                let d = g.depth()[r * g.width() + c];
+                let seen_through = |f: &dyn Fn(&P3) -> bool| {
+                    d <= s.z && f(&(t.inverse() * sensor_point(g, c, r, d)))
+                };
+                match d.is_finite() {
+                    false => None,
+                    true if through.is_some_and(seen_through) => Some(f64::INFINITY),
+                    true => Some(d),
+                }
+            };
             // Most points are decided by their own ray.
-            if s.z < g.depth()[row * g.width() + col] {
+            if depth_at(col, row).is_some_and(|d| s.z < d) {
                 return Seen::Free;
             }
             // The rays around it: a ray that grazed a silhouette has no return, its neighbours
             // do. No return at all says nothing (the ray may have gone past the sensor's range).
-            let mut depths = around(g, col, row).filter(|d| d.is_finite()).peekable();
+            let mut depths = around(g, col, row)
+                .filter_map(|(c, r)| depth_at(c, r))
+                .peekable();
             if depths.peek().is_none() {
                 continue;
             }
@@ -89,12 +115,23 @@ impl Sight {
 /// How many pixels each side of a point's own the rays around it reach.
 const AROUND: usize = 2;
 
-/// The depths of the pixels within [`AROUND`] of (col, row).
-fn around(g: &DepthGrid, col: usize, row: usize) -> impl Iterator<Item = f64> + '_ {
+/// The pixels (col, row) within [`AROUND`] of (col, row).
+fn around(g: &DepthGrid, col: usize, row: usize) -> impl Iterator<Item = (usize, usize)> {
     let (w, h) = (g.width(), g.height());
     let cols = col.saturating_sub(AROUND)..(col + AROUND + 1).min(w);
     let rows = row.saturating_sub(AROUND)..(row + AROUND + 1).min(h);
-    rows.flat_map(move |r| cols.clone().map(move |c| g.depth()[r * w + c]))
+    rows.flat_map(move |r| cols.clone().map(move |c| (c, r)))
+}
+
+/// The sensor-frame point pixel (col, row) measured at depth `d`.
+fn sensor_point(g: &DepthGrid, col: usize, row: usize, d: f64) -> P3 {
+    let (c, r) = (col as f64, row as f64);
+    match g.projection() {
+        Projection::Orthographic { spacing, x0, y0 } => {
+            P3::new(x0 + c * spacing, y0 + r * spacing, d)
+        }
+        Projection::Pinhole { fx, fy, cx, cy } => P3::new((c - cx) * d / fx, (r - cy) * d / fy, d),
+    }
 }
 
 /// The pixel (column, row) whose ray passes nearest the sensor-frame point `s`, if the grid
@@ -150,6 +187,19 @@ mod tests {
             "outside the grid"
         );
         assert_eq!(Sight::default().of(&P3::new(0.0, 0.0, 0.0)), Seen::Unjudged);
+    }
+
+    #[test]
+    fn a_surface_seen_through_hides_nothing_and_the_rest_of_the_wall_still_does() {
+        // The wall's columns 0–2 (x < 0.025) are the object's own face; behind them is free.
+        let s = wall();
+        let own = |p: &P3| p.x < 0.025;
+        assert_eq!(s.of_beyond(&P3::new(0.02, 0.03, 0.6), &own), Seen::Free);
+        assert_eq!(s.of(&P3::new(0.02, 0.03, 0.6)), Seen::Hidden);
+        // Column 5: its own ray and those within two columns (3–7) meet the rest of the wall.
+        assert_eq!(s.of_beyond(&P3::new(0.05, 0.03, 0.6), &own), Seen::Hidden);
+        // In front of the wall, free either way.
+        assert_eq!(s.of_beyond(&P3::new(0.05, 0.03, 0.4), &own), Seen::Free);
     }
 
     #[test]

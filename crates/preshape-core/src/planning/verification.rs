@@ -8,6 +8,7 @@ use crate::geometry::{principal_axes, Plane, P3, V3};
 use crate::hand::Closure;
 use crate::hand::{Digit, HandModel};
 use crate::planning::collision::{HandPart, Hit, Link, Obstacles, Stage};
+use crate::planning::extent::Extent;
 use crate::planning::failure::{Failure, MissKind};
 use crate::planning::sight::{Seen, Sight};
 use crate::surface::{PieceSurface, Shape, SurfacePatch, SurfaceRegion};
@@ -93,6 +94,9 @@ pub struct Attempt<'a> {
     /// Pairs of patch ids that are one surface (a cylinder's halves seen by two views): a
     /// fingertip touching its feature may touch the feature's twin beside the contact.
     pub twins: &'a [(u32, u32)],
+    /// The object's extent when some of its sides are inferred: its own seen faces hide
+    /// nothing beyond it from the seen-space check (`extent.rs`).
+    pub extent: Option<&'a Extent>,
 }
 
 struct Target<'a> {
@@ -424,12 +428,23 @@ fn valid(
     for c in contacts {
         closure_clear(at, obs, wrist, c)?;
     }
-    // A grasp on an inferred side (objects.hidden_faces) rests on the guess that the space
-    // behind the seen faces is the box and beyond it free: no view saw it either way.
-    if at.targets.iter().any(|t| t.inferred) {
-        return Ok(());
-    }
     in_seen_space(at, obs.sight(), wrist, contacts)
+}
+
+/// How far beyond its patches' outline an object's own surface is still its own, m: the
+/// boundaries' overshoot and a camera's mixed pixels at its silhouette.
+const OWN_SURFACE_MARGIN: f64 = 0.004;
+
+/// Whether the hand at `q` is in space no view saw free. A grasp on an inferred side
+/// (objects.hidden_faces) rests on the guess that behind the object's seen faces is the box
+/// and beyond it free space: those faces hide nothing beyond it, every other surface does.
+/// Inside the outline is the box itself, hidden there as ever.
+fn unseen(at: &Attempt, sight: &Sight, q: &P3) -> bool {
+    let judged = match at.extent.filter(|_| at.targets.iter().any(|t| t.inferred)) {
+        Some(e) if !e.holds(q, 0.0) => sight.of_beyond(q, &|p| e.holds(p, OWN_SURFACE_MARGIN)),
+        _ => sight.of(q),
+    };
+    judged == Seen::Hidden
 }
 
 /// The hand keeps to space the views saw free, where they judge it: each link's axis every
@@ -469,10 +484,7 @@ fn in_seen_space(
             let f = [i % 3, (i / 3) % 3, i / 9].map(|j| j as f64 / 2.0);
             lo + (hi - lo).component_mul(&V3::from(f))
         });
-        if let Some(point) = palm
-            .map(|p| w * P3::from(p))
-            .find(|q| sight.of(q) == Seen::Hidden)
-        {
+        if let Some(point) = palm.map(|p| w * P3::from(p)).find(|q| unseen(at, sight, q)) {
             let part = HandPart::Palm;
             return Err(Failure::Unseen {
                 stage: Stage::Approach,
@@ -499,7 +511,7 @@ fn digit_seen(
         let n = ((b - a).norm() / 0.004).ceil().max(1.0) as usize;
         let hidden = (0..=n)
             .map(|k| a + (b - a) * (k as f64 / n as f64))
-            .find(|p| sight.of(p) == Seen::Hidden);
+            .find(|p| unseen(at, sight, p));
         if let Some(point) = hidden {
             let part = HandPart::Link(digit, l);
             return Err(Failure::Unseen { stage, part, point });

@@ -527,14 +527,14 @@ mod tests {
         let p = configured(&[
             "objects.selection:=nearest",
             "objects.point:=[0.1, -0.2, 0.05]",
-            "objects.hidden_faces:=true",
+            "objects.hidden_faces:=false",
         ])
         .unwrap();
         let cfg = p.planner_config();
         assert_eq!(cfg.objects.selection, Selection::Nearest);
         assert_eq!(cfg.objects.point, [0.1, -0.2, 0.05]);
-        assert!(cfg.objects.hidden_faces);
-        assert!(!NodeParams::default().planner_config().objects.hidden_faces);
+        assert!(!cfg.objects.hidden_faces);
+        assert!(NodeParams::default().planner_config().objects.hidden_faces);
         for (bad, name) in [
             ("objects.separation:=.nan", "objects.separation"),
             ("objects.min_height:=-1.0", "objects.min_height"),
