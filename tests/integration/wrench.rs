@@ -6,7 +6,7 @@
 use nalgebra::DMatrix;
 use preshape_core::geometry::{P3, V3};
 use preshape_core::planning::wrench::{
-    contacts_of, edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame,
+    contacts_of, edge_wrenches, epsilon_l1, epsilon_linf, WrenchContact, WrenchFrame,
 };
 use rand::{Rng, SeedableRng};
 
@@ -113,6 +113,16 @@ fn l1_support(per_contact: &[Vec<W>], u: &W) -> f64 {
         .flatten()
         .map(|w| dot(u, w))
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The support function of the L∞ set in direction `u`: each contact's cone cut at unit normal
+/// force reaches farthest at the origin or at an edge wrench, and a Minkowski sum's support is
+/// the sum of its parts'.
+fn linf_support(per_contact: &[Vec<W>], u: &W) -> f64 {
+    per_contact
+        .iter()
+        .map(|ws| ws.iter().map(|w| dot(u, w)).fold(0.0, f64::max))
+        .sum()
 }
 
 fn random_unit(rng: &mut rand::rngs::StdRng) -> W {
@@ -279,6 +289,69 @@ fn the_epsilon_ball_fits_the_wrench_set_and_touches_its_boundary() {
     }
     let least = least_support(|u| l1_support(&per, u), 1);
     assert!(least <= e * 1.01, "least support {least} against ε {e}");
+}
+
+#[test]
+fn the_linf_epsilon_is_the_least_support_of_the_minkowski_sum_and_within_its_l1_bounds() {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let side = vec![
+        contact([-0.03, 0.0, 0.0399], [-1.0, 0.0, 0.0]),
+        contact([0.03, 0.0, 0.0279], [1.0, 0.0, 0.0]),
+        contact([0.03, 0.0, 0.0519], [1.0, 0.0, 0.0]),
+    ];
+    let pair = vec![
+        contact([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        contact([0.03, 0.0, 0.0], [1.0, 0.0, 0.0]),
+    ];
+    let mut cases = vec![
+        (box_grasp(), 0.5, 0.05),
+        (side, 0.5, 0.06),
+        (pair, 1.0, 0.05),
+    ];
+    for _ in 0..3 {
+        let pts: Vec<WrenchContact> = (0..3)
+            .map(|_| {
+                let v = random_unit(&mut rng);
+                let v = V3::new(v[0], v[1], 0.4 * v[2]).normalize();
+                contact([0.04 * v.x, 0.04 * v.y, 0.04 * v.z], [v.x, v.y, v.z])
+            })
+            .collect();
+        cases.push((pts, rng.random_range(0.3..0.9), 0.04));
+    }
+    let mut closed = 0;
+    for (i, (contacts, mu, radius)) in cases.iter().enumerate() {
+        for edges in [4, 6] {
+            let f = frame(*radius);
+            let linf = epsilon_linf(contacts, &f, *mu, edges).expect("an L∞ ε");
+            let l1 = eps(contacts, &f, *mu, edges);
+            let n = contacts.len() as f64;
+            assert!(
+                l1 <= linf + 1e-9 && linf <= n * l1 + 1e-9,
+                "case {i}, {edges} edges: L1 {l1}, L∞ {linf}"
+            );
+            let per = edge_wrenches(contacts, &f, *mu, edges);
+            for _ in 0..2000 {
+                let u = random_unit(&mut rng);
+                assert!(
+                    linf_support(&per, &u) >= linf - 1e-9,
+                    "case {i}: ball outside"
+                );
+            }
+            let least = least_support(|u| linf_support(&per, u), 3);
+            assert!(
+                least <= linf * 1.01 + 1e-6,
+                "case {i}, {edges} edges: least support {least} against L∞ ε {linf}"
+            );
+            closed += usize::from(linf > 0.0);
+        }
+    }
+    assert!(
+        closed >= 6,
+        "the cases should include closed grasps: {closed}"
+    );
+    // More points than the set may have: four contacts at 8 edges would be 9⁴.
+    let four = [box_grasp(), box_grasp()[..1].to_vec()].concat();
+    assert_eq!(epsilon_linf(&four, &frame(0.05), 0.5, 8), None);
 }
 
 #[test]

@@ -10,10 +10,12 @@
 //! object's centre and divided by its radius ([`WrenchFrame`]), so a force and a torque of one
 //! unit weigh the same and ε has no unit.
 //!
-//! This is the L1 ε (the sum of the contacts' normal forces at most 1): the hull of every
-//! contact's edge wrenches. The L∞ one (each normal force at most 1) is the hull of their
-//! Minkowski sum, 729 points for three 8-edge cones whose flat faces this hull would
-//! triangulate into tens of thousands of facets; it is not computed.
+//! The L1 ε (the sum of the contacts' normal forces at most 1) is over the hull of every
+//! contact's edge wrenches. The L∞ ε (each contact's normal force at most 1, independently: what
+//! a hand whose digits each push up to their own limit can do) is over the Minkowski sum of the
+//! contacts' cones cut at unit normal force, the hull of every sum of one point per contact
+//! (the origin or an edge wrench): (edges + 1)^contacts points, 125 for three contacts at 4
+//! edges. Its set holds the L1 one and lies inside n times it, so L1 ≤ L∞ ≤ n · L1.
 
 use super::hull::{origin_depth, W};
 pub use crate::config::MAX_CONE_EDGES;
@@ -76,6 +78,37 @@ pub fn epsilon_l1(
     edges: usize,
 ) -> Option<f64> {
     origin_depth(&wrenches(contacts, frame, friction, edges)?.concat())
+}
+
+/// The most points the L∞ set is built from: three contacts at up to 6 edges (343), four at 3.
+pub const MAX_LINF_POINTS: usize = 343;
+
+/// ε (L∞) of `contacts`, as [`epsilon_l1`] takes them; `None` also when the set would have more
+/// than [`MAX_LINF_POINTS`] points.
+pub fn epsilon_linf(
+    contacts: &[WrenchContact],
+    frame: &WrenchFrame,
+    friction: f64,
+    edges: usize,
+) -> Option<f64> {
+    let per_contact = wrenches(contacts, frame, friction, edges)?;
+    let n: usize = per_contact.iter().map(|w| w.len() + 1).product();
+    if n > MAX_LINF_POINTS {
+        return None;
+    }
+    let mut sums: Vec<W> = vec![[0.0; 6]];
+    for edge_wrenches in &per_contact {
+        sums = sums
+            .iter()
+            .flat_map(|s| {
+                let moved = edge_wrenches
+                    .iter()
+                    .map(|w| std::array::from_fn(|k| s[k] + w[k]));
+                std::iter::once(*s).chain(moved)
+            })
+            .collect();
+    }
+    origin_depth(&sums)
 }
 
 /// The edge wrenches, or `None` for a frame, friction or cone nothing can be computed in.

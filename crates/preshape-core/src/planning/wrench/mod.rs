@@ -7,7 +7,8 @@ pub mod grasps;
 pub mod hull;
 
 pub use epsilon::{
-    edge_wrenches, epsilon_l1, WrenchContact, WrenchFrame, MAX_CONE_EDGES, MAX_CONTACTS,
+    edge_wrenches, epsilon_l1, epsilon_linf, WrenchContact, WrenchFrame, MAX_CONE_EDGES,
+    MAX_CONTACTS, MAX_LINF_POINTS,
 };
 pub use grasps::{contacts_of, object_frame, rank, EPSILON_HALF};
 pub use hull::origin_depth;
