@@ -64,7 +64,9 @@ result_rq = rpc_writer(f"rq{act}/get_resultRequest", "grasping_msgs/GraspPlannin
 result_rr = rpc_reader(f"rr{act}/get_resultReply", "grasping_msgs/GraspPlanning_GetResult_Response")
 cancel_rq = rpc_writer(f"rq{act}/cancel_goalRequest", "action_msgs/CancelGoal_Request")
 cancel_rr = rpc_reader(f"rr{act}/cancel_goalReply", "action_msgs/CancelGoal_Response")
-feedback = reader(f"rt{act}/feedback", "grasping_msgs/GraspPlanning_FeedbackMessage")
+# Every goal that finds grasps sends feedback (the burst's ten among them): deep enough for all.
+feedback_qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(100), XCDR1)
+feedback = reader(f"rt{act}/feedback", "grasping_msgs/GraspPlanning_FeedbackMessage", feedback_qos)
 status = reader(f"rt{act}/status", "action_msgs/GoalStatusArray", status_qos)
 
 bag_writers, messages = peer.bag_writers(dp, bag)

@@ -120,8 +120,8 @@ def test_moveit_planning_service_and_action(tmp_path, mode, mapping):
     assert gl["accepted"] and gl["status"] == SUCCEEDED
     assert [g["id"] for g in gl["grasps"]] == plan["ids"]
     # The action on a cloud it brought (one view): planned for it, named as the goal names it.
-    # One striper view never shows two opposed faces of the cuboid, so its plan has patches but
-    # no grasp, and the goal ends aborted.
+    # One striper view never shows two opposed faces of the cuboid: its grasps, if any, are on
+    # the sides it infers (objects.hidden_faces); without grasps the goal ends aborted.
     gc = out["goal_cloud"]
     assert gc["accepted"]
     cp = out["cloud_plan"]

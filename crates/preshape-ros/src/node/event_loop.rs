@@ -14,7 +14,7 @@ use crate::node::request_endpoints::{
     cancel_info, result_response, service_response, status_enum, Caller, Requests,
     ACTION_READS_PER_POLL,
 };
-use crate::node::requests::{CancelOutcome, ResultNow, Source};
+use crate::node::requests::{CancelOutcome, GoalState, ResultNow, Source};
 use crate::node::worker::{JobResult, Worker};
 use crate::session::tf::RefusedTransform;
 use crate::session::PairOutput;
@@ -996,25 +996,19 @@ impl<'a, 'k> Serving<'a, 'k> {
         }
     }
 
-    /// A goal's answer: its grasps as feedback, then its result to every result request
-    /// waiting, and the goals' statuses.
+    /// A goal's answer: a goal that succeeded gets its grasps as feedback; then its result (a
+    /// canceled goal's without grasps) goes to every result request waiting, and the goals'
+    /// statuses out.
     fn answer_goal(&mut self, id: GoalId, a: Arc<Answer>) {
         let action = &self.io.action;
-        if !a.grasps.is_empty() {
-            let _ = action.send_feedback(
-                id,
-                GraspPlanningFeedback {
-                    grasps: a.grasps.clone(),
-                },
-            );
-        }
-        if let Some((state, waiting)) =
-            self.requests
-                .goals
-                .finish(id, a.clone(), std::time::Instant::now())
-        {
+        let now = std::time::Instant::now();
+        if let Some((state, result, waiting)) = self.requests.goals.finish(id, a, now) {
+            if state == GoalState::Succeeded {
+                let grasps = result.grasps.clone();
+                let _ = action.send_feedback(id, GraspPlanningFeedback { grasps });
+            }
             for r in waiting {
-                let _ = action.send_result(r, result_response(status_enum(state), &a));
+                let _ = action.send_result(r, result_response(status_enum(state), &result));
             }
         }
         let _ = action.send_goal_statuses(self.requests.statuses());

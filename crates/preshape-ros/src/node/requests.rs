@@ -216,13 +216,14 @@ impl<Id: PartialEq + Copy, R> GoalTable<Id, R> {
     }
 
     /// The goal's plan returned: it ends canceled (if a cancel came), succeeded (with grasps)
-    /// or aborted. Gives its end state and the result requests to answer.
+    /// or aborted. Gives its end state, its result (a canceled goal's holds no grasps) and the
+    /// result requests to answer with it.
     pub fn finish(
         &mut self,
         id: Id,
         answer: Arc<Answer>,
         now: Instant,
-    ) -> Option<(GoalState, Vec<R>)> {
+    ) -> Option<(GoalState, Arc<Answer>, Vec<R>)> {
         let g = self
             .goals
             .iter_mut()
@@ -243,7 +244,8 @@ impl<Id: PartialEq + Copy, R> GoalTable<Id, R> {
             _ => answer,
         });
         g.ended = Some(now);
-        Some((g.state, std::mem::take(&mut g.result_requests)))
+        let result = g.result.clone()?;
+        Some((g.state, result, std::mem::take(&mut g.result_requests)))
     }
 
     /// A result request for goal `id`: answered now if it has ended or is unknown, held until
@@ -332,9 +334,10 @@ mod tests {
         assert_eq!(t.accept(1, 300, t0), Err(GoalRefusal::Duplicate));
         // A result request before the end is held, and answered when the goal ends.
         assert_eq!(t.result_request(1, "r1", t0), ResultNow::Later);
-        let (state, reqs) = t.finish(1, answer(3), t0).unwrap();
+        let (state, result, reqs) = t.finish(1, answer(3), t0).unwrap();
         assert_eq!((state, reqs), (GoalState::Succeeded, vec!["r1"]));
-        let (state, _) = t.finish(2, answer(0), t0).unwrap();
+        assert_eq!(result.grasps.len(), 3);
+        let (state, _, _) = t.finish(2, answer(0), t0).unwrap();
         assert_eq!(state, GoalState::Aborted);
         // After: answered at once, until the result expires.
         match t.result_request(1, "r2", t0 + Duration::from_secs(1)) {
@@ -363,9 +366,12 @@ mod tests {
         // By stamp: those accepted at or before it.
         let (o, c) = t.cancel(None, 200);
         assert_eq!((o, c), (CancelOutcome::Canceling, vec![(1, 100), (2, 200)]));
-        // A canceling goal ends canceled, with no grasps, whatever its plan found.
-        let (state, _) = t.finish(1, answer(2), t0).unwrap();
-        assert_eq!(state, GoalState::Canceled);
+        // A canceling goal ends canceled, with no grasps, whatever its plan found: for the
+        // result requests waiting as for those that come later.
+        assert_eq!(t.result_request(1, (), t0), ResultNow::Later);
+        let (state, result, waiting) = t.finish(1, answer(2), t0).unwrap();
+        assert_eq!((state, waiting.len()), (GoalState::Canceled, 1));
+        assert!(result.grasps.is_empty());
         match t.result_request(1, (), t0) {
             ResultNow::Ended(GoalState::Canceled, a) => assert!(a.grasps.is_empty()),
             other => panic!("{other:?}"),
