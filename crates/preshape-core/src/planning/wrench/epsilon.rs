@@ -15,7 +15,8 @@
 //! a hand whose digits each push up to their own limit can do) is over the Minkowski sum of the
 //! contacts' cones cut at unit normal force, the hull of every sum of one point per contact
 //! (the origin or an edge wrench): (edges + 1)^contacts points, 125 for three contacts at 4
-//! edges. Its set holds the L1 one and lies inside n times it, so L1 ≤ L∞ ≤ n · L1.
+//! edges. Its set holds the L1 one and lies inside n times it, so L1 ≤ L∞ ≤ n · L1. Its hull
+//! costs about 600 times the L1 one's (docs/PERFORMANCE.md), so a grasp's published ε is L1.
 
 use super::hull::{origin_depth, W};
 pub use crate::config::MAX_CONE_EDGES;
