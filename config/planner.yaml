@@ -46,5 +46,6 @@ objects:
   separation: 0.03                      # objects further apart are always told apart (m)
   min_height: 0.006                     # points lower above the support belong to it (m)
   max_hidden_width: 0.12                # two sides back to back, nothing seen between, this close: one object (m)
+  hidden_faces: true                    # a box-like object gets the sides no view saw (false: grasp only what was measured)
   piece_radius: 0.02                    # no grasp on its patches: plan on discs of measured surface this wide (m; 0: never)
   piece_max_rms: 0.0005                 # a disc's quadric fits its points this closely (m)
