@@ -704,7 +704,10 @@ fn plan_choice(
         params,
         obstacles: on.obstacles,
         twins: &on.twins,
-        extent: on.extent.as_ref(),
+        extent: on
+            .extent
+            .as_ref()
+            .filter(|_| targets.iter().any(|t| t.inferred)),
     };
     // The best-fitting thumb position first; where its grasp is not valid (a collision, a
     // contact at an edge or where nothing was measured), the next ones. A miss ends the search

@@ -94,8 +94,8 @@ pub struct Attempt<'a> {
     /// Pairs of patch ids that are one surface (a cylinder's halves seen by two views): a
     /// fingertip touching its feature may touch the feature's twin beside the contact.
     pub twins: &'a [(u32, u32)],
-    /// The object's extent when some of its sides are inferred: its own seen faces hide
-    /// nothing beyond it from the seen-space check (`extent.rs`).
+    /// The object's extent when some of the targets are inferred sides: its own seen faces
+    /// hide nothing beyond it from the seen-space check (`extent.rs`).
     pub extent: Option<&'a Extent>,
 }
 
@@ -440,7 +440,7 @@ const OWN_SURFACE_MARGIN: f64 = 0.004;
 /// and beyond it free space: those faces hide nothing beyond it, every other surface does.
 /// Inside the outline is the box itself, hidden there as ever.
 fn unseen(at: &Attempt, sight: &Sight, q: &P3) -> bool {
-    let judged = match at.extent.filter(|_| at.targets.iter().any(|t| t.inferred)) {
+    let judged = match at.extent {
         Some(e) if !e.holds(q, 0.0) => sight.of_beyond(q, &|p| e.holds(p, OWN_SURFACE_MARGIN)),
         _ => sight.of(q),
     };
